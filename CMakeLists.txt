@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.25)
+project(softmpc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SOFTMPC_WERROR "Treat warnings in project code as errors" OFF)
+# x86-64-v3 = AVX2 + FMA (any x86 PC since about 2015). AVX-512 (native on this machine) is
+# avoided: GCC 12 reports false maybe-uninitialized warnings in its intrinsics with Eigen.
+set(SOFTMPC_ARCH "x86-64-v3" CACHE STRING "-march for project code ('' = compiler default)")
+set(SOFTMPC_SANITIZE "" CACHE STRING "Sanitizers for project targets: '', 'address;undefined' or 'thread'")
+option(SOFTMPC_BUILD_TESTS "Build the unit tests" ON)
+option(SOFTMPC_BUILD_BENCH "Build the Google Benchmark executable 'bench'" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(ProjectOptions)
+include(Dependencies)
+
+# One target per room of the house plan; links only point one way (ARCHITECTURE.md).
+add_subdirectory(config)
+add_subdirectory(planner)
+add_subdirectory(rt)
+add_subdirectory(firmware)
+add_subdirectory(tools)
+
+if(SOFTMPC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

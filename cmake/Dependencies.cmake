@@ -1,0 +1,17 @@
+# Third-party packages, all from Debian 12 (see README). Eigen is a system include so that its
+# own warnings never hide ours.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+if(SOFTMPC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(SOFTMPC_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
+  # Orocos KDL: an independent reference for the rigid-body dynamics (tests and bench only).
+  find_package(orocos_kdl REQUIRED)
+  add_library(softmpc_kdl INTERFACE)
+  target_include_directories(softmpc_kdl SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(softmpc_kdl INTERFACE ${orocos_kdl_LIBRARIES})
+endif()

@@ -1,0 +1,95 @@
+#pragma once
+// The header the customer edits: every tunable of the controller, grouped by concern, in SI
+// units, each group checked by static_asserts so that an invalid value fails to compile.
+// Groups: robot | contact | horizon. (Later groups: cost weights, ADMM penalties, joint
+// impedance, admittance compliance, safety limits, rates, network addresses.)
+
+#include "config/types.hpp"
+
+namespace config {
+
+// ---------------------------------------------------------------------------------------------
+// robot: KUKA LBR iiwa 14 R820 (kinematics and inertias from the public Drake iiwa14 model,
+// limits from KUKA's technical data; see data/iiwa14/PARAMETERS.md).
+// ---------------------------------------------------------------------------------------------
+namespace robot {
+
+inline constexpr int kNq = 7;
+
+/// [m/s^2] gravity in the base frame (z up).
+inline constexpr Vec3 kGravity{0.0, 0.0, -9.81};
+
+// clang-format off
+inline constexpr std::array<LinkSpec, kNq> kLinks{{
+  // pos                    quat              mass  com                       inertia diag             inertia quat    q_min       q_max       qd_max      tau_max viscous
+  {{0, 0, 0.1575},       {1, 0, 0, 0}, 5.76, {0, -0.03, 0.12},        {0.0333, 0.033, 0.0123},  {1, 0, 0, 0}, deg(-170), deg(170), deg(85),  320.0, 0.0},
+  {{0, 0, 0.2025},       {0, 0, 1, 1}, 6.35, {0.0003, 0.059, 0.042},  {0.0305, 0.0304, 0.011},  {0, 0, 1, 1}, deg(-120), deg(120), deg(85),  320.0, 0.0},
+  {{0, 0.2045, 0},       {0, 0, 1, 1}, 3.5,  {0, 0.03, 0.13},         {0.025, 0.0238, 0.0076},  {1, 0, 0, 0}, deg(-170), deg(170), deg(100), 176.0, 0.0},
+  {{0, 0, 0.2155},       {1, 1, 0, 0}, 3.5,  {0, 0.067, 0.034},       {0.017, 0.0164, 0.006},   {1, 1, 0, 0}, deg(-120), deg(120), deg(75),  176.0, 0.0},
+  {{0, 0.1845, 0},       {0, 0, 1, 1}, 3.5,  {0.0001, 0.021, 0.076},  {0.01, 0.0087, 0.00449},  {1, 0, 0, 0}, deg(-170), deg(170), deg(130), 110.0, 0.0},
+  {{0, 0, 0.2155},       {1, 1, 0, 0}, 1.8,  {0, 0.0006, 0.0004},     {0.0049, 0.0047, 0.0036}, {1, 1, 0, 0}, deg(-120), deg(120), deg(135), 40.0,  0.0},
+  {{0, 0.081, 0},        {0, 0, 1, 1}, 1.2,  {0, 0, 0.02},            {0.001, 0.001, 0.001},    {1, 0, 0, 0}, deg(-175), deg(175), deg(135), 40.0,  0.0},
+}};
+// clang-format on
+
+/// Sphere-tipped probe on the flange (the paper's tool; the simulator's MJCF uses the same).
+inline constexpr ToolSpec kTool{
+    .flange_pos = {0, 0, 0.045},
+    .mass = 0.2,
+    .com = {0, 0, 0.05},
+    .inertia_diag = {2e-4, 2e-4, 5e-5},
+    .tip_center = {0, 0, 0.1},
+    .tip_radius = 0.015,
+};
+
+static_assert(kNq == 7, "the iiwa has seven joints; the model is sized from kNq");
+static_assert(validChain(kLinks), "robot: masses, inertias and limits must be physical/ordered");
+static_assert(kTool.mass >= 0 && physicalInertia(kTool.inertia_diag), "robot: tool inertia");
+static_assert(kTool.tip_radius > 0, "robot: tool tip radius must be positive");
+static_assert(norm2(kGravity) > 0, "robot: gravity vector");
+
+}  // namespace robot
+
+// ---------------------------------------------------------------------------------------------
+// contact: the soft surface (Hertz contact of the rigid tip sphere on a soft half-space).
+// ---------------------------------------------------------------------------------------------
+namespace contact {
+
+inline constexpr double kYoungModulus = 50e3;  ///< [Pa] E of the surface (silicone 30-100 kPa)
+inline constexpr double kPoisson = 0.49;       ///< [-] nu of the surface, 0 <= nu < 0.5
+inline constexpr double kFriction = 0.4512;    ///< [-] mu, sliding (paper's EcoFlex value)
+inline constexpr double kDamping = 13.13;      ///< [N s/m] k_d, tangential viscous term
+
+/// Surface as a plane: unit normal n (pointing out of the surface) through a point p_s.
+inline constexpr Vec3 kNormal{0.0, 0.0, 1.0};
+inline constexpr Vec3 kPoint{0.55, 0.0, 0.11};  ///< [m] top of the pad in the simulator model
+
+/// Smoothing of the singular points of the law, so that exact derivatives exist:
+/// |v_t| -> sqrt(|v_t|^2 + eps_v^2) in the sliding direction, and
+/// F_n -> (F_n + sqrt(F_n^2 + 4 eps_F^2)) / 2 (a smooth max(F_n, 0)) in K(F_n), d(F_n).
+/// With these values the smoothed law is within 1 % of the exact one for F_n >= 0.5 N and
+/// |v_t| >= 0.01 m/s (tested).
+inline constexpr double kVelocityEps = 1e-3;  ///< [m/s]
+inline constexpr double kForceEps = 0.05;     ///< [N]
+
+static_assert(kYoungModulus > 0, "contact: E must be positive");
+static_assert(kPoisson >= 0 && kPoisson < 0.5, "contact: 0 <= nu < 0.5");
+static_assert(kFriction >= 0 && kDamping >= 0, "contact: mu and k_d are non-negative");
+static_assert(norm2(kNormal) > 0.999999 && norm2(kNormal) < 1.000001, "contact: |n| = 1");
+static_assert(kVelocityEps > 0 && kForceEps > 0, "contact: smoothing constants positive");
+
+}  // namespace contact
+
+// ---------------------------------------------------------------------------------------------
+// horizon: the planner's time grid.
+// ---------------------------------------------------------------------------------------------
+namespace horizon {
+
+inline constexpr double kDt = 0.02;  ///< [s] planner knot spacing (paper: 0.02 s)
+inline constexpr int kKnots = 50;    ///< [-] N, knots over the horizon (paper: 1 s)
+
+static_assert(kDt > 0 && kKnots > 0, "horizon: dt and N positive");
+
+}  // namespace horizon
+
+}  // namespace config

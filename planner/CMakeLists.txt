@@ -1,0 +1,12 @@
+# Pure math: models, (later) the optimal control problem, solvers and MPC. Depends on config only.
+add_library(planner STATIC
+  model/hertz.cpp
+  model/contact_model.cpp
+  model/robot_model.cpp
+  model/kinematics.cpp
+  model/dynamics.cpp
+  model/dynamics_derivatives.cpp
+  model/coupled_dynamics.cpp
+)
+target_link_libraries(planner PUBLIC config)
+softmpc_target(planner)

@@ -1,0 +1,121 @@
+// The planner's robot model on a table of random states (so that no work can be hoisted out of
+// the loop): RNEA, CRBA, forward dynamics and its derivatives.
+
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cstddef>
+#include <random>
+
+#include "config/config.hpp"
+#include "planner/model/dynamics.hpp"
+
+namespace bench {
+void reportWorstCase(benchmark::internal::Benchmark* b);  // main.cpp: adds the "max" statistic
+}
+
+namespace {
+
+namespace pm = planner::model;
+
+constexpr std::size_t kStates = 64;  // power of two: the index wraps with a mask
+
+struct State {
+  pm::VecQ q, qd, qdd, tau;
+  pm::Vec3 F;
+};
+
+/// Random states inside the configured limits, torques from RNEA so forward dynamics stays in
+/// a realistic range, a contact force pushing on the tool.
+const std::array<State, kStates>& states() {
+  static const std::array<State, kStates> table = [] {
+    std::array<State, kStates> t{};
+    std::mt19937_64 rng(7);
+    auto uniform = [&rng](double lo, double hi) {
+      return std::uniform_real_distribution<>(lo, hi)(rng);
+    };
+    const pm::RobotModel model = pm::RobotModel::fromConfig();
+    pm::RobotData data{model};
+    for (State& s : t) {
+      for (int i = 0; i < pm::kNq; ++i) {
+        const config::LinkSpec& l = config::robot::kLinks[static_cast<std::size_t>(i)];
+        s.q[i] = uniform(l.q_min, l.q_max);
+        s.qd[i] = uniform(-l.qd_max, l.qd_max);
+        s.qdd[i] = uniform(-5, 5);
+      }
+      s.F = {uniform(-10, 10), uniform(-10, 10), uniform(0, 30)};
+      s.tau = pm::rnea(model, data, s.q, s.qd, s.qdd);
+    }
+    return t;
+  }();
+  return table;
+}
+
+void modelRnea(benchmark::State& state) {
+  const pm::RobotModel model = pm::RobotModel::fromConfig();
+  pm::RobotData data{model};
+  const auto& table = states();
+  std::size_t k = 0;
+  for ([[maybe_unused]] auto _ : state) {
+    const State& s = table[k++ & (kStates - 1)];
+    const pm::VecQ& tau = pm::rnea(model, data, s.q, s.qd, s.qdd);
+    benchmark::DoNotOptimize(tau.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void modelMassMatrix(benchmark::State& state) {
+  const pm::RobotModel model = pm::RobotModel::fromConfig();
+  pm::RobotData data{model};
+  const auto& table = states();
+  std::size_t k = 0;
+  for ([[maybe_unused]] auto _ : state) {
+    const State& s = table[k++ & (kStates - 1)];
+    const pm::MatQ& M = pm::massMatrix(model, data, s.q);
+    benchmark::DoNotOptimize(M.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void modelForwardDynamics(benchmark::State& state) {
+  const pm::RobotModel model = pm::RobotModel::fromConfig();
+  pm::RobotData data{model};
+  const auto& table = states();
+  std::size_t k = 0;
+  for ([[maybe_unused]] auto _ : state) {
+    const State& s = table[k++ & (kStates - 1)];
+    pm::ModelStatus status = pm::forwardDynamics(model, data, s.q, s.qd, s.tau, s.F);
+    benchmark::DoNotOptimize(status);
+    benchmark::DoNotOptimize(data.qdd.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void modelForwardDynamicsDerivatives(benchmark::State& state) {
+  const pm::RobotModel model = pm::RobotModel::fromConfig();
+  pm::RobotData data{model};
+  const auto& table = states();
+  std::size_t k = 0;
+  for ([[maybe_unused]] auto _ : state) {
+    const State& s = table[k++ & (kStates - 1)];
+    pm::ModelStatus status = pm::forwardDynamicsDerivatives(model, data, s.q, s.qd, s.tau, s.F);
+    benchmark::DoNotOptimize(status);
+    benchmark::DoNotOptimize(data.dqdd_dq.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+BENCHMARK(modelRnea)->Name("model/rnea")->Apply(bench::reportWorstCase);
+BENCHMARK(modelMassMatrix)->Name("model/mass_matrix")->Apply(bench::reportWorstCase);
+BENCHMARK(modelForwardDynamics)->Name("model/forward_dynamics")->Apply(bench::reportWorstCase);
+BENCHMARK(modelForwardDynamicsDerivatives)
+    ->Name("model/forward_dynamics_derivatives")
+    ->Apply(bench::reportWorstCase);
+
+// ---------------------------------------------------------------------------------------------
+// TODO(step_linearization): `model/step_linearization` goes here (added by the model owner
+// together with the discrete step and its Jacobians). Register it like the others, with
+// ->Name("model/step_linearization")->Apply(bench::reportWorstCase), iterating over states().
+// ---------------------------------------------------------------------------------------------
+
+}  // namespace

@@ -1,0 +1,2 @@
+// Placeholder so the tree configures; replaced below.
+int main() { return 0; }
