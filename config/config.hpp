@@ -1,8 +1,8 @@
 #pragma once
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
-// Groups: robot | contact | horizon. (Later groups: cost weights, ADMM penalties, joint
-// impedance, admittance compliance, safety limits, rates, network addresses.)
+// Groups: robot | contact | task | horizon | integration. (Later groups: cost weights, ADMM
+// penalties, joint impedance, admittance compliance, safety limits, rates, network addresses.)
 
 #include "config/types.hpp"
 
@@ -66,7 +66,8 @@ inline constexpr Vec3 kPoint{0.55, 0.0, 0.11};  ///< [m] top of the pad in the s
 
 /// Smoothing of the singular points of the law, so that exact derivatives exist:
 /// |v_t| -> sqrt(|v_t|^2 + eps_v^2) in the sliding direction, and
-/// F_n -> (F_n + sqrt(F_n^2 + 4 eps_F^2)) / 2 (a smooth max(F_n, 0)) in K(F_n), d(F_n).
+/// F_n -> eps_F ln(1 + exp(F_n / eps_F)) (a softplus, smooth max(F_n, 0)) in K(F_n), d(F_n)
+/// and the friction magnitude.
 /// With these values the smoothed law is within 1 % of the exact one for F_n >= 0.5 N and
 /// |v_t| >= 0.01 m/s (tested).
 inline constexpr double kVelocityEps = 1e-3;  ///< [m/s]
@@ -81,6 +82,19 @@ static_assert(kVelocityEps > 0 && kForceEps > 0, "contact: smoothing constants p
 }  // namespace contact
 
 // ---------------------------------------------------------------------------------------------
+// task: the force-modulation task (later: paths, speeds and force profiles).
+// ---------------------------------------------------------------------------------------------
+namespace task {
+
+inline constexpr double kNormalForce = 3.0;  ///< [N] desired normal force (paper: 3 N constant)
+/// [rad] a posture above the pad with the tool roughly normal to it: the start of IK searches.
+inline constexpr std::array<double, robot::kNq> kNominalPosture{0.0, 0.6, 0.0, -1.5, 0.0, 1.0, 0.0};
+
+static_assert(kNormalForce > 0, "task: the desired normal force presses (F_n > 0)");
+
+}  // namespace task
+
+// ---------------------------------------------------------------------------------------------
 // horizon: the planner's time grid.
 // ---------------------------------------------------------------------------------------------
 namespace horizon {
@@ -91,5 +105,23 @@ inline constexpr int kKnots = 50;    ///< [-] N, knots over the horizon (paper: 
 static_assert(kDt > 0 && kKnots > 0, "horizon: dt and N positive");
 
 }  // namespace horizon
+
+// ---------------------------------------------------------------------------------------------
+// integration: the planner's discrete coupled dynamics (planner/model/coupled_dynamics.hpp).
+// ---------------------------------------------------------------------------------------------
+namespace integration {
+
+/// The friction channel is implicit in each step (a 3x3 Newton solve): near sticking the
+/// smoothed friction acts as a damper of mu F_n / eps_v (~1000 N s/m) that an explicit step
+/// at 0.02 s would amplify.
+inline constexpr int kFrictionNewtonIterations = 30;       ///< [-] cap per step
+inline constexpr double kFrictionNewtonTolerance = 1e-10;  ///< [N] on the residual force
+inline constexpr int kFrictionLineSearchHalvings = 30;     ///< [-] backtracking cap per iterate
+
+static_assert(kFrictionNewtonIterations >= 1 && kFrictionNewtonTolerance > 0 &&
+                  kFrictionLineSearchHalvings >= 0,
+              "integration: Newton caps and tolerance positive");
+
+}  // namespace integration
 
 }  // namespace config

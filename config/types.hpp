@@ -18,16 +18,16 @@ struct Quat {
 
 /// One moving link of a serial chain with a revolute joint about the link's local z axis.
 struct LinkSpec {
-  Vec3 pos;              ///< [m] link frame origin in the parent frame
-  Quat quat;             ///< link frame orientation in the parent frame
-  double mass;           ///< [kg]
-  Vec3 com;              ///< [m] centre of mass in the link frame
-  Vec3 inertia_diag;     ///< [kg m^2] principal inertia about the com
-  Quat inertia_quat;     ///< principal axes relative to the link frame
-  double q_min, q_max;   ///< [rad] joint position limits
-  double qd_max;         ///< [rad/s] joint speed limit (symmetric)
-  double tau_max;        ///< [N m] joint torque limit (symmetric)
-  double viscous;        ///< [N m s/rad] joint viscous friction used by the model (0 = off)
+  Vec3 pos;             ///< [m] link frame origin in the parent frame
+  Quat quat;            ///< link frame orientation in the parent frame
+  double mass;          ///< [kg]
+  Vec3 com;             ///< [m] centre of mass in the link frame
+  Vec3 inertia_diag;    ///< [kg m^2] principal inertia about the com
+  Quat inertia_quat;    ///< principal axes relative to the link frame
+  double q_min, q_max;  ///< [rad] joint position limits
+  double qd_max;        ///< [rad/s] joint speed limit (symmetric)
+  double tau_max;       ///< [N m] joint torque limit (symmetric)
+  double viscous;       ///< [N m s/rad] joint viscous friction used by the model (0 = off)
 };
 
 /// A rigid sphere-tipped tool bolted to the flange of the last link.
@@ -48,8 +48,7 @@ constexpr double norm2(Quat q) { return q.w * q.w + q.x * q.x + q.y * q.y + q.z 
 
 /// Triangle inequality of a physical inertia: each principal moment <= sum of the other two.
 constexpr bool physicalInertia(Vec3 i) {
-  return i.x > 0 && i.y > 0 && i.z > 0 && i.x <= i.y + i.z && i.y <= i.x + i.z &&
-         i.z <= i.x + i.y;
+  return i.x > 0 && i.y > 0 && i.z > 0 && i.x <= i.y + i.z && i.y <= i.x + i.z && i.z <= i.x + i.y;
 }
 
 template <std::size_t N>

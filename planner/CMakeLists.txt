@@ -7,6 +7,7 @@ add_library(planner STATIC
   model/dynamics.cpp
   model/dynamics_derivatives.cpp
   model/coupled_dynamics.cpp
+  model/contact_constraint.cpp
 )
 target_link_libraries(planner PUBLIC config)
 softmpc_target(planner)

@@ -21,6 +21,7 @@ softmpc_test(robot_tests
 target_link_libraries(robot_tests PRIVATE kdl_reference)
 softmpc_test(coupled_tests
   planner/model/coupled_dynamics_test.cpp
+  planner/model/contact_constraint_test.cpp
 )
 softmpc_test(rt_tests
   rt/alloc_counter_test.cpp

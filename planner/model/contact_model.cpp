@@ -20,7 +20,8 @@ Magnitude frictionMagnitude(const ContactModel& m, double F_n) noexcept {
   // d = C s^(2/3), so s dd/ds = 2/3 d: dM/ds = mu (1 + 5/3 c d/R), d2M/ds2 = 10/9 mu c d/(R s).
   const double d_over_R = hertz::indentation(s.value, m.E_star, m.R) / m.R;
   const double dM_ds = m.mu * (1.0 + 5.0 / 3.0 * c * d_over_R);
-  const double d2M_ds2 = 10.0 / 9.0 * m.mu * c * d_over_R / s.value;
+  // d/s ~ s^(-1/3) is unbounded as s -> 0 but multiplies s'^2 ~ s^2: the product vanishes.
+  const double d2M_ds2 = s.value > 0.0 ? 10.0 / 9.0 * m.mu * c * d_over_R / s.value : 0.0;
   return {m.mu * s.value * (1.0 + c * d_over_R), dM_ds * s.d1,
           d2M_ds2 * s.d1 * s.d1 + dM_ds * s.d2};
 }
@@ -46,12 +47,12 @@ ContactModel ContactModel::fromConfig() noexcept {
 }
 
 Smoothed smoothPositive(double F, double eps) noexcept {
-  const double r = std::sqrt(F * F + 4.0 * eps * eps);
-  const double e2 = 2.0 * eps * eps;
-  // For F < 0 use (F + r)/2 = 2 eps^2 / (r - F), which does not cancel.
-  const double value = F >= 0.0 ? 0.5 * (F + r) : e2 / (r - F);
-  const double d1 = F >= 0.0 ? 0.5 * (1.0 + F / r) : e2 / ((r - F) * r);
-  return {value, d1, e2 / (r * r * r)};
+  // Softplus s = eps ln(1 + e^(F/eps)), written so that neither branch overflows.
+  const double x = F / eps;
+  const double e = std::exp(-std::abs(x));
+  const double value = (x > 0.0 ? F : 0.0) + eps * std::log1p(e);
+  const double sigma = x > 0.0 ? 1.0 / (1.0 + e) : e / (1.0 + e);
+  return {value, sigma, sigma * (1.0 - sigma) / eps};
 }
 
 Vec3 frictionForceExact(const ContactModel& m, double F_n, const Vec3& v_t) noexcept {
@@ -67,16 +68,23 @@ Vec3 frictionForceExact(const ContactModel& m, double F_n, const Vec3& v_t) noex
 }
 
 Vec3 frictionForce(const ContactModel& m, double F_n, const Vec3& v_t) noexcept {
-  const Vec3 vt = v_t - m.n.dot(v_t) * m.n;
-  const double w = std::sqrt(vt.squaredNorm() + m.eps_v * m.eps_v);
-  return -(frictionMagnitude(m, F_n).M / w + m.k_d) * vt;
+  return frictionLaw(m, F_n, v_t).Phi;
+}
+
+FrictionLaw frictionLaw(const ContactModel& m, double F_n, const Vec3& v) noexcept {
+  const Mat3 P = tangentProjector(m.n);
+  const Vec3 v_t = P * v;
+  const double w = std::sqrt(v_t.squaredNorm() + m.eps_v * m.eps_v);
+  const Vec3 u = v_t / w;
+  const Magnitude M = frictionMagnitude(m, F_n);
+  return {-(M.M * u + m.k_d * v_t), -M.dM * u, -(M.M / w * (P - u * u.transpose()) + m.k_d * P)};
 }
 
 Stiffness smoothedStiffness(const ContactModel& m, double F_n) noexcept {
   const Smoothed s = smoothPositive(F_n, m.eps_F);
   const double K = std::cbrt(6.0 * m.E_star * m.E_star * m.R * s.value);
-  // K = C s^(1/3): dK/ds = K / (3 s).
-  return {K, K / (3.0 * s.value) * s.d1};
+  // K = C s^(1/3): dK/ds = K / (3 s); s' ~ s as s -> 0, so the product stays finite.
+  return {K, s.value > 0.0 ? K / (3.0 * s.value) * s.d1 : 0.0};
 }
 
 void forceRate(const ContactModel& m, const Vec3& v, const Vec3& a, const Vec3& F,

@@ -13,21 +13,24 @@ namespace planner::model {
 
 /// Constant parameters of the contact (built once from config::contact and the tool).
 struct ContactModel {
-  double E_star;      ///< [Pa] lumped modulus
-  double R;           ///< [m] tip sphere radius
-  double nu;          ///< [-] Poisson ratio of the surface
-  double mu;          ///< [-] sliding friction coefficient
-  double k_d;         ///< [N s/m] tangential damping
-  double eps_v;       ///< [m/s] velocity smoothing
-  double eps_F;       ///< [N] force smoothing
-  Vec3 n;             ///< unit surface normal
-  Vec3 p_s;           ///< [m] a point of the surface plane
+  double E_star;  ///< [Pa] lumped modulus
+  double R;       ///< [m] tip sphere radius
+  double nu;      ///< [-] Poisson ratio of the surface
+  double mu;      ///< [-] sliding friction coefficient
+  double k_d;     ///< [N s/m] tangential damping
+  double eps_v;   ///< [m/s] velocity smoothing
+  double eps_F;   ///< [N] force smoothing
+  Vec3 n;         ///< unit surface normal
+  Vec3 p_s;       ///< [m] a point of the surface plane
 
   /// From the configuration header (config::contact and config::robot::kTool.tip_radius).
   static ContactModel fromConfig() noexcept;
 };
 
-/// Smooth max(F, 0): s(F) = (F + sqrt(F^2 + 4 eps^2)) / 2, with ds/dF and d2s/dF2.
+/// Smooth max(F, 0), a softplus s(F) = eps ln(1 + exp(F / eps)), with ds/dF and d2s/dF2.
+/// Below zero it decays exponentially, so that a tip leaving the surface feels a pull that
+/// grows only logarithmically with the distance (an algebraic smooth max ~ eps^2/|F| gives
+/// K ~ |F|^(-1/3) and a pull growing as distance^(3/4)).
 struct Smoothed {
   double value, d1, d2;
 };
@@ -41,6 +44,15 @@ Vec3 frictionForceExact(const ContactModel& m, double F_n, const Vec3& v_t) noex
 /// and in the contact radius, v_t/|v_t| -> v_t / sqrt(|v_t|^2 + eps_v^2).
 Vec3 frictionForce(const ContactModel& m, double F_n, const Vec3& v_t) noexcept;
 
+/// The smoothed law with its exact Jacobians with respect to F_n and v (v may have a normal
+/// part; only v_t = (I - n n^T) v enters).
+struct FrictionLaw {
+  Vec3 Phi;       ///< [N]
+  Vec3 dPhi_dFn;  ///< [-]
+  Mat3 dPhi_dv;   ///< [N s/m]
+};
+FrictionLaw frictionLaw(const ContactModel& m, double F_n, const Vec3& v) noexcept;
+
 /// Smoothed normal stiffness K_s(F_n) = (6 E*^2 R s(F_n))^(1/3) and its derivative.
 struct Stiffness {
   double K, dK_dFn;
@@ -52,10 +64,10 @@ Stiffness smoothedStiffness(const ContactModel& m, double F_n) noexcept;
 /// the paper's compact model. v and a are the contact point velocity and acceleration relative
 /// to the surface. Exact Jacobians of dF/dt with respect to v, a and F.
 struct ForceRate {
-  Vec3 Fdot;       ///< [N/s]
-  Mat3 dFdot_dv;   ///< d Fdot / d v
-  Mat3 dFdot_da;   ///< d Fdot / d a
-  Mat3 dFdot_dF;   ///< d Fdot / d F
+  Vec3 Fdot;      ///< [N/s]
+  Mat3 dFdot_dv;  ///< d Fdot / d v
+  Mat3 dFdot_da;  ///< d Fdot / d a
+  Mat3 dFdot_dF;  ///< d Fdot / d F
 };
 void forceRate(const ContactModel& m, const Vec3& v, const Vec3& a, const Vec3& F,
                ForceRate& out) noexcept;
@@ -65,8 +77,8 @@ void forceRate(const ContactModel& m, const Vec3& v, const Vec3& a, const Vec3& 
 struct CentripetalConstraint {
   double g;
   double dg_dmeff;
-  Vec3 dg_dv;     ///< with respect to the (full) contact velocity v; only v_t enters
-  Vec3 dg_dF;     ///< with respect to F (only F_n = n.F enters)
+  Vec3 dg_dv;  ///< with respect to the (full) contact velocity v; only v_t enters
+  Vec3 dg_dF;  ///< with respect to F (only F_n = n.F enters)
   double dg_dkappa;
 };
 CentripetalConstraint centripetalConstraint(const ContactModel& m, double m_eff, const Vec3& v,

@@ -1,5 +1,9 @@
 #include "planner/model/coupled_dynamics.hpp"
 
+#include <cmath>
+
+#include <Eigen/LU>
+
 #include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/model/passes.hpp"
@@ -8,6 +12,7 @@ namespace planner::model {
 namespace {
 
 constexpr int kLast = kNq - 1;
+constexpr double kArmijo = 1e-4;  ///< sufficient-decrease fraction of the line search
 
 /// v_c and a_c from the motion pass at the solved qdd (A includes the base acceleration -g).
 void contactPointMotion(const CoupledModel& model, CoupledData& data) noexcept {
@@ -36,8 +41,8 @@ void contactPointMotionPartials(const CoupledModel& model, CoupledData& data) no
     const Vec6 dV_rel = Vn - rd.V.col(j);
     // q_j
     const Vec6 dVq = spatial::crossMotion(S, dV_rel);
-    const Vec6 dAq = spatial::crossMotion(S, An - rd.A.col(j)) +
-                     spatial::crossMotion(rd.Sdot.col(j), dV_rel);
+    const Vec6 dAq =
+        spatial::crossMotion(S, An - rd.A.col(j)) + spatial::crossMotion(rd.Sdot.col(j), dV_rel);
     const Vec3 dp = spatial::pointVelocity(S, rd.tip_pos);
     const Vec3 dv_q = spatial::pointVelocity(dVq, rd.contact_pos) + w.cross(dp);
     const Vec3 dvtip_q = dv_q - dVq.head<3>().cross(r);
@@ -49,21 +54,116 @@ void contactPointMotionPartials(const CoupledModel& model, CoupledData& data) no
     const Vec3 dv_qd = spatial::pointVelocity(S, rd.contact_pos);
     const Vec3 dvtip_qd = dv_qd - S.head<3>().cross(r);
     data.dv_dqd.col(j) = dv_qd;
-    data.da_dqd.col(j) = spatial::pointVelocity(dAqd, rd.contact_pos) +
-                         S.head<3>().cross(v_tip) + w.cross(dvtip_qd);
+    data.da_dqd.col(j) =
+        spatial::pointVelocity(dAqd, rd.contact_pos) + S.head<3>().cross(v_tip) + w.cross(dvtip_qd);
   }
 }
 
 bool finite(const VecX& x, const VecU& u) { return x.allFinite() && u.allFinite(); }
 
-ModelStatus solveAndMove(const CoupledModel& model, CoupledData& data, const VecX& x,
-                         const VecU& u) noexcept {
+Mat3 tangentProjector(const Vec3& n) { return Mat3::Identity() - n * n.transpose(); }
+
+/// The arm's dynamics at (q, qd, u) with no contact force (M, J, bias, qdd_free in data.robot),
+/// then M^-1 J_p^T and J_p M^-1 J_p^T for the affine maps F -> qdd, F -> a_c.
+ModelStatus solveFree(const CoupledModel& model, CoupledData& data, const VecX& x,
+                      const VecU& u) noexcept {
+  RobotData& rd = data.robot;
   const ModelStatus st =
-      forwardDynamics(model.robot, data.robot, positions(x), velocities(x), u, force(x));
+      passes::solveForwardDynamics(model.robot, rd, positions(x), velocities(x), u, Vec3::Zero());
   if (st != ModelStatus::kOk) return st;
-  passes::motionPass(model.robot, data.robot, velocities(x), data.robot.qdd, true);
-  contactPointMotion(model, data);
+  data.Minv_Jt = rd.J.topRows<3>().transpose();
+  rd.llt.solveInPlace(data.Minv_Jt);
+  data.Lambda_inv.noalias() = rd.J.topRows<3>() * data.Minv_Jt;
   return ModelStatus::kOk;
+}
+
+/// End-of-step contact quantities for a trial friction force y (the arm feels
+/// F_arm = n s(F_n) + y): a_c, v_c+, F_n+ = F_n - dt K_s(F_n) n.v_c+, Phi(F_n+, v_c+).
+struct EndOfStep {
+  Vec3 a, v;
+  double F_n;
+  FrictionLaw law;
+};
+
+EndOfStep endOfStep(const CoupledModel& model, const CoupledData& data, const Vec3& a_free,
+                    const Vec3& F_normal_arm, double F_n, const Stiffness& K,
+                    const Vec3& y) noexcept {
+  EndOfStep e;
+  e.a = a_free + data.Lambda_inv * (F_normal_arm + y);
+  e.v = data.v_c + model.dt * e.a;
+  e.F_n = F_n - model.dt * K.K * model.contact.n.dot(e.v);
+  e.law = frictionLaw(model.contact, e.F_n, e.v);
+  return e;
+}
+
+/// d r / d y of the friction residual r(y) = y - P F - Phi(F_n+, v_c+) + Phi(F_n, v_c).
+Mat3 residualJacobian(const CoupledModel& model, const CoupledData& data, const Stiffness& K,
+                      const EndOfStep& e) noexcept {
+  const double dt = model.dt;
+  const Mat3 dv_dy = dt * data.Lambda_inv;
+  const Eigen::RowVector3d dFn_dy = -dt * K.K * model.contact.n.transpose() * dv_dy;
+  return Mat3::Identity() - e.law.dPhi_dFn * dFn_dy - e.law.dPhi_dv * dv_dy;
+}
+
+/// The friction channel integrated exactly over the step: F_t+ = F_t + Phi(end) - Phi(start),
+/// the integral of d Phi / dt. Its end point depends on the friction the arm feels, so y = F_t+
+/// is found by Newton's method on r(y) = y - P F - Phi(F_n+(y), v_c+(y)) + Phi(F_n, v_c),
+/// globalised by backtracking on |r|. d r / d y = I + (positive semi-definite) (positive
+/// definite) is never singular. On return data.robot.qdd, data.a_c belong to the solution.
+ModelStatus solveFriction(const CoupledModel& model, CoupledData& data, const VecX& x) noexcept {
+  RobotData& rd = data.robot;
+  const Vec3& n = model.contact.n;
+  const Mat3 P = tangentProjector(n);
+  const Vec3 F = force(x);
+  const double F_n = n.dot(F);
+  const Vec3 F_normal_arm = n * smoothPositive(F_n, model.contact.eps_F).value;
+  const Stiffness K = smoothedStiffness(model.contact, F_n);
+  // Motion with the free acceleration; the force the arm feels enters a_c through Lambda_inv.
+  passes::motionPass(model.robot, rd, velocities(x), rd.qdd, true);
+  contactPointMotion(model, data);
+  const VecQ qdd_free = rd.qdd;
+  const Vec3 a_free = data.a_c;
+  const Vec3 Phi_start = frictionLaw(model.contact, F_n, data.v_c).Phi;
+  auto residual = [&](const Vec3& y, EndOfStep& e) {
+    e = endOfStep(model, data, a_free, F_normal_arm, F_n, K, y);
+    return Vec3(y - P * F - e.law.Phi + Phi_start);
+  };
+  EndOfStep e;
+  data.y = P * F;
+  Vec3 r = residual(data.y, e);
+  double r_norm = r.norm();
+  for (data.newton_iterations = 0; r_norm > model.newton_tolerance; ++data.newton_iterations) {
+    if (data.newton_iterations >= model.newton_iterations || !std::isfinite(r_norm)) {
+      return ModelStatus::kNotConverged;
+    }
+    const Vec3 delta = -residualJacobian(model, data, K, e).partialPivLu().solve(r);
+    double alpha = 1.0;
+    EndOfStep e_trial;
+    Vec3 r_trial = residual(data.y + delta, e_trial);
+    for (int halving = 0; halving < model.line_search_halvings &&
+                          !(r_trial.norm() <= (1.0 - kArmijo * alpha) * r_norm);
+         ++halving) {
+      alpha *= 0.5;
+      r_trial = residual(data.y + alpha * delta, e_trial);
+    }
+    data.y += alpha * delta;
+    e = e_trial;
+    r = r_trial;
+    r_norm = r.norm();
+  }
+  data.a_c = e.a;
+  data.F_n_next = e.F_n;
+  rd.qdd = qdd_free + data.Minv_Jt * (F_normal_arm + data.y);
+  return ModelStatus::kOk;
+}
+
+void writeNextState(const CoupledModel& model, CoupledData& data, const VecX& x,
+                    VecX& x_next) noexcept {
+  const double dt = model.dt;
+  const VecQ qd_next = velocities(x) + dt * data.robot.qdd;
+  x_next.segment<kNq>(0) = positions(x) + dt * qd_next;
+  x_next.segment<kNq>(kNq) = qd_next;
+  x_next.segment<kNf>(2 * kNq) = model.contact.n * data.F_n_next + data.y;
 }
 
 }  // namespace
@@ -81,83 +181,127 @@ CoupledData::CoupledData(const CoupledModel& model) : robot(model.robot) {
   dv_dqd.setZero();
   da_dq.setZero();
   da_dqd.setZero();
-  Da_dx.setZero();
-  Dv_dx.setZero();
-  Da_du.setZero();
+  y.setZero();
+  Minv_Jt.setZero();
+  Lambda_inv.setZero();
+  F_n_next = 0;
+  Ga_x.setZero();
+  Gv_x.setZero();
+  dy_dx.setZero();
+  Ga_u.setZero();
+  dy_du.setZero();
 }
 
 ModelStatus continuousDynamics(const CoupledModel& model, CoupledData& data, const VecX& x,
                                const VecU& u, VecX& xdot) noexcept {
   if (!finite(x, u)) return ModelStatus::kNonFinite;
-  const ModelStatus st = solveAndMove(model, data, x, u);
+  RobotData& rd = data.robot;
+  const Vec3& n = model.contact.n;
+  const Vec3 F = force(x);
+  const double F_n = n.dot(F);
+  const Vec3 F_arm = F + n * (smoothPositive(F_n, model.contact.eps_F).value - F_n);
+  const ModelStatus st = forwardDynamics(model.robot, rd, positions(x), velocities(x), u, F_arm);
   if (st != ModelStatus::kOk) return st;
-  forceRate(model.contact, data.v_c, data.a_c, force(x), data.rate);
-  xdot << velocities(x), data.robot.qdd, data.rate.Fdot;
+  passes::motionPass(model.robot, rd, velocities(x), rd.qdd, true);
+  contactPointMotion(model, data);
+  forceRate(model.contact, data.v_c, data.a_c, F, data.rate);
+  xdot.segment<kNq>(0) = velocities(x);
+  xdot.segment<kNq>(kNq) = rd.qdd;
+  xdot.segment<kNf>(2 * kNq) = data.rate.Fdot;
   return ModelStatus::kOk;
 }
 
 ModelStatus step(const CoupledModel& model, CoupledData& data, const VecX& x, const VecU& u,
                  VecX& x_next) noexcept {
   if (!finite(x, u)) return ModelStatus::kNonFinite;
-  const ModelStatus st = solveAndMove(model, data, x, u);
+  ModelStatus st = solveFree(model, data, x, u);
+  if (st == ModelStatus::kOk) st = solveFriction(model, data, x);
   if (st != ModelStatus::kOk) return st;
-  const double dt = model.dt;
-  const Vec3 v_next = data.v_c + dt * data.a_c;
-  forceRate(model.contact, v_next, data.a_c, force(x), data.rate);
-  const VecQ qd_next = velocities(x) + dt * data.robot.qdd;
-  x_next << positions(x) + dt * qd_next, qd_next, force(x) + dt * data.rate.Fdot;
+  writeNextState(model, data, x, x_next);
   return ModelStatus::kOk;
 }
 
 ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, const VecX& x,
                               const VecU& u, VecX& x_next, MatXX& A, MatXU& B) noexcept {
   if (!finite(x, u)) return ModelStatus::kNonFinite;
-  RobotData& rd = data.robot;
-  const ModelStatus st = forwardDynamicsDerivatives(model.robot, rd, positions(x), velocities(x),
-                                                    u, force(x));
+  ModelStatus st = solveFree(model, data, x, u);
+  if (st == ModelStatus::kOk) st = solveFriction(model, data, x);
   if (st != ModelStatus::kOk) return st;
-  // forwardDynamicsDerivatives leaves the motion pass at the solved qdd.
-  contactPointMotion(model, data);
+  writeNextState(model, data, x, x_next);
+
+  // Derivatives of the arm at the solved acceleration, for the force F_arm it felt.
+  RobotData& rd = data.robot;
+  const ContactModel& cm = model.contact;
+  const Vec3& n = cm.n;
+  const Mat3 P = tangentProjector(n);
+  const Vec3 F = force(x);
+  const double F_n = n.dot(F);
+  const Smoothed s_n = smoothPositive(F_n, cm.eps_F);
+  const Vec3 F_arm = n * s_n.value + data.y;
+  passes::derivativesAtSolution(model.robot, rd, velocities(x), F_arm);
   contactPointMotionPartials(model, data);
 
   const double dt = model.dt;
   const Jac3 Jp = rd.J.topRows<3>();
   constexpr int q0 = 0, v0 = kNq, f0 = 2 * kNq;
-  data.Da_dx.middleCols<kNq>(q0).noalias() = data.da_dq + Jp * rd.dqdd_dq;
-  data.Da_dx.middleCols<kNq>(v0).noalias() = data.da_dqd + Jp * rd.dqdd_dqd;
-  data.Da_dx.middleCols<kNf>(f0).noalias() = Jp * rd.dqdd_dF;
-  data.Da_du.noalias() = Jp * rd.dqdd_dtau;
-  // v_c+ = v_c + dt a_c
-  data.Dv_dx.middleCols<kNq>(q0) = data.dv_dq;
-  data.Dv_dx.middleCols<kNq>(v0) = data.dv_dqd;
-  data.Dv_dx.middleCols<kNf>(f0).setZero();
-  data.Dv_dx += dt * data.Da_dx;
-
+  const Eigen::RowVector3d nT = n.transpose();
+  const Mat3 Ns = s_n.d1 * (n * nT);  // d F_arm / d F at fixed y
+  const Stiffness K = smoothedStiffness(cm, F_n);
   const Vec3 v_next = data.v_c + dt * data.a_c;
-  ForceRate& fr = data.rate;
-  forceRate(model.contact, v_next, data.a_c, force(x), fr);
+  const FrictionLaw end = frictionLaw(cm, data.F_n_next, v_next);
+  const FrictionLaw start = frictionLaw(cm, F_n, data.v_c);
 
-  const VecQ qd_next = velocities(x) + dt * rd.qdd;
-  x_next << positions(x) + dt * qd_next, qd_next, force(x) + dt * fr.Fdot;
+  // Partials at fixed y (written _x, _u), and with respect to y (_y).
+  // qdd and a_c:
+  Eigen::Matrix<double, kNq, kNx> qdd_x;
+  qdd_x.middleCols<kNq>(q0) = rd.dqdd_dq;
+  qdd_x.middleCols<kNq>(v0) = rd.dqdd_dqd;
+  qdd_x.middleCols<kNf>(f0).noalias() = rd.dqdd_dF * Ns;
+  data.Ga_x.noalias() = Jp * qdd_x;
+  data.Ga_x.middleCols<kNq>(q0) += data.da_dq;
+  data.Ga_x.middleCols<kNq>(v0) += data.da_dqd;
+  data.Ga_u.noalias() = Jp * rd.dqdd_dtau;
+  // v_c+ = v_c + dt a_c:
+  data.Gv_x = dt * data.Ga_x;
+  data.Gv_x.middleCols<kNq>(q0) += data.dv_dq;
+  data.Gv_x.middleCols<kNq>(v0) += data.dv_dqd;
+  const Mat3 v_y = dt * data.Lambda_inv;
+  // F_n+ = F_n - dt K(F_n) n.v_c+:
+  Eigen::Matrix<double, 1, kNx> Fn_x = -dt * K.K * nT * data.Gv_x;
+  Fn_x.middleCols<kNf>(f0) += (1.0 - dt * K.dK_dFn * n.dot(v_next)) * nT;
+  const Eigen::Matrix<double, 1, kNu> Fn_u = -dt * K.K * nT * (dt * data.Ga_u);
+  const Eigen::RowVector3d Fn_y = -dt * K.K * nT * v_y;
+  // r = y - P F - Phi(F_n+, v_c+) + Phi(F_n, v_c):
+  Eigen::Matrix<double, 3, kNx> r_x = -(end.dPhi_dFn * Fn_x + end.dPhi_dv * data.Gv_x);
+  r_x.middleCols<kNq>(q0).noalias() += start.dPhi_dv * data.dv_dq;
+  r_x.middleCols<kNq>(v0).noalias() += start.dPhi_dv * data.dv_dqd;
+  r_x.middleCols<kNf>(f0).noalias() += start.dPhi_dFn * nT - P;
+  const Eigen::Matrix<double, 3, kNu> r_u = -(end.dPhi_dFn * Fn_u + end.dPhi_dv * (dt * data.Ga_u));
+  const Mat3 r_y = Mat3::Identity() - end.dPhi_dFn * Fn_y - end.dPhi_dv * v_y;
+  // Implicit function theorem: dy = -r_y^-1 (r_x dx + r_u du).
+  const Eigen::PartialPivLU<Mat3> lu(r_y);
+  data.dy_dx = -lu.solve(r_x);
+  data.dy_du = -lu.solve(r_u);
 
-  // Rows of qd+ = qd + dt qdd and q+ = q + dt qd+.
-  A.setZero();
-  A.middleRows<kNq>(v0).middleCols<kNq>(q0) = dt * rd.dqdd_dq;
-  A.middleRows<kNq>(v0).middleCols<kNq>(v0) = dt * rd.dqdd_dqd;
-  A.middleRows<kNq>(v0).middleCols<kNf>(f0) = dt * rd.dqdd_dF;
+  // Total derivatives.
+  Eigen::Matrix<double, kNq, kNx> Dqdd_x = qdd_x;
+  Dqdd_x.noalias() += rd.dqdd_dF * data.dy_dx;
+  Eigen::Matrix<double, kNq, kNu> Dqdd_u = rd.dqdd_dtau;
+  Dqdd_u.noalias() += rd.dqdd_dF * data.dy_du;
+  Eigen::Matrix<double, 1, kNx> DFn_x = Fn_x;
+  DFn_x.noalias() += Fn_y * data.dy_dx;
+  Eigen::Matrix<double, 1, kNu> DFn_u = Fn_u;
+  DFn_u.noalias() += Fn_y * data.dy_du;
+
+  A.middleRows<kNq>(v0) = dt * Dqdd_x;
   A.middleRows<kNq>(v0).middleCols<kNq>(v0).diagonal().array() += 1.0;
   A.middleRows<kNq>(q0) = dt * A.middleRows<kNq>(v0);
   A.middleRows<kNq>(q0).middleCols<kNq>(q0).diagonal().array() += 1.0;
-  // Rows of F+ = F + dt Fdot(v_c+, a_c, F).
-  A.middleRows<kNf>(f0).noalias() = dt * fr.dFdot_dv * data.Dv_dx;
-  A.middleRows<kNf>(f0).noalias() += dt * fr.dFdot_da * data.Da_dx;
-  A.middleRows<kNf>(f0).middleCols<kNf>(f0) += dt * fr.dFdot_dF;
-  A.middleRows<kNf>(f0).middleCols<kNf>(f0).diagonal().array() += 1.0;
+  A.middleRows<kNf>(f0).noalias() = n * DFn_x + data.dy_dx;
 
-  B.middleRows<kNq>(v0) = dt * rd.dqdd_dtau;
+  B.middleRows<kNq>(v0) = dt * Dqdd_u;
   B.middleRows<kNq>(q0) = dt * B.middleRows<kNq>(v0);
-  const Mat3 dFdot_du_lead = dt * fr.dFdot_dv + fr.dFdot_da;
-  B.middleRows<kNf>(f0).noalias() = dt * dFdot_du_lead * data.Da_du;
+  B.middleRows<kNf>(f0).noalias() = n * DFn_u + data.dy_du;
   return ModelStatus::kOk;
 }
 

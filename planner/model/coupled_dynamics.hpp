@@ -1,15 +1,28 @@
 #pragma once
 // The coupled arm + soft-contact system of the planner: x = [q, qd, F] (17), u = tau (7).
-//   qd-dot = qdd(q, qd, tau, F)                 arm dynamics with the contact force fed back
+//   qd-dot = qdd(q, qd, tau, F_arm)             arm dynamics with the contact force fed back
 //   F-dot  = forceRate(v_c, a_c, F)             Hertz normal channel + friction channel
-// with v_c, a_c the velocity and acceleration of the contact point (surface at rest).
+// with v_c, a_c the velocity and acceleration of the contact point (surface at rest), and
+// F_arm = n s(F_n) + P F: the arm feels the smoothed positive part s of the normal force
+// (contact_model.hpp), never a pull. After the tip leaves the surface the state F_n keeps a
+// small negative value (the model has no depth state to restart from); the planner
+// re-initialises F from the measurement at every solve.
 //
-// Discrete step at dt (semi-implicit Euler): the arm integrates qd first and q with the new qd;
-// the contact channel sees the contact point's velocity at the end of the step,
-// v_c+ = v_c + dt a_c. The pair (qd, F) then behaves like a symplectic Euler spring-mass step,
-// which neither gains nor loses energy on an undamped contact oscillation (explicit Euler
-// amplifies it by sqrt(1 + (omega dt)^2) per step: about 8 % at 0.02 s on a 1000 N/m pad).
+// Discrete step at dt, x -> x+ (semi-implicit Euler with an implicit friction channel):
+//   qdd   = M^-1 (tau - C qd - G - D qd + J_p^T F_arm),  qd+ = qd + dt qdd,  q+ = q + dt qd+
+//   v_c+  = v_c + dt a_c                     (contact point velocity at the end of the step)
+//   F_n+  = F_n - dt K_s(F_n) n.v_c+         (normal channel with the new velocity)
+//   F_t+  = F_t + Phi(F_n+, v_c+) - Phi(F_n, v_c)   (friction channel integrated exactly)
+//   F_arm = n s(F_n) + F_t+                  (the arm feels the end-of-step friction)
+// F_t+ appears on both sides; a 3x3 Newton solve finds it. The normal pair (qd, F_n) is then a
+// symplectic Euler spring-mass step (no energy gain on an undamped contact oscillation, where
+// explicit Euler amplifies by sqrt(1 + (omega dt)^2) per step, 8 % at 0.02 s on a 1000 N/m
+// pad), and the friction, which near sticking is a damper of mu F_n / eps_v (~1000 N s/m, far
+// past the explicit limit 2 m_eff / dt), is implicit (unconditionally stable). As in the
+// continuous model, F_t - Phi(F_n, v_c) is invariant: a consistent state stays consistent.
+// The Jacobians are exact: the implicit function theorem on the Newton residual.
 
+#include "config/config.hpp"
 #include "planner/model/contact_model.hpp"
 #include "planner/model/robot_model.hpp"
 
@@ -19,6 +32,9 @@ struct CoupledModel {
   RobotModel robot;
   ContactModel contact;
   double dt;  ///< [s] step of the discrete dynamics
+  int newton_iterations = config::integration::kFrictionNewtonIterations;
+  double newton_tolerance = config::integration::kFrictionNewtonTolerance;  ///< [N]
+  int line_search_halvings = config::integration::kFrictionLineSearchHalvings;
 
   /// From the configuration header (robot, contact, horizon::kDt).
   static CoupledModel fromConfig();
@@ -30,16 +46,31 @@ struct CoupledData {
 
   RobotData robot;
   ForceRate rate;
-  Vec3 v_c, a_c;                 ///< contact point velocity and acceleration (world)
-  Jac3 dv_dq, dv_dqd;            ///< partials of v_c
-  Jac3 da_dq, da_dqd;            ///< partials of a_c at fixed qdd (d a_c / d qdd = J_p)
-  Eigen::Matrix<double, 3, kNx> Da_dx, Dv_dx;  ///< total derivatives through qdd
-  Eigen::Matrix<double, 3, kNu> Da_du;
+  Vec3 v_c, a_c;              ///< contact point velocity and acceleration (world)
+  Jac3 dv_dq, dv_dqd;         ///< partials of v_c
+  Jac3 da_dq, da_dqd;         ///< partials of a_c at fixed qdd (d a_c / d qdd = J_p)
+  Vec3 y;                     ///< end-of-step friction force felt by the arm
+  int newton_iterations = 0;  ///< of the last step
+  MatQ3 Minv_Jt;              ///< M^-1 J_p^T
+  Mat3 Lambda_inv;            ///< J_p M^-1 J_p^T
+  double F_n_next;            ///< end-of-step normal force
+  Eigen::Matrix<double, 3, kNx> Ga_x, Gv_x, dy_dx;  ///< scratch of the linearisation
+  Eigen::Matrix<double, 3, kNu> Ga_u, dy_du;
 };
 
-inline auto positions(const VecX& x) { return x.segment<kNq>(0); }
-inline auto velocities(const VecX& x) { return x.segment<kNq>(kNq); }
-inline auto force(const VecX& x) { return x.segment<kNf>(2 * kNq); }
+/// Views of the state's parts (writable for a non-const state).
+template <class X>
+auto positions(X&& x) {
+  return x.template segment<kNq>(0);
+}
+template <class X>
+auto velocities(X&& x) {
+  return x.template segment<kNq>(kNq);
+}
+template <class X>
+auto force(X&& x) {
+  return x.template segment<kNf>(2 * kNq);
+}
 
 /// x-dot = f_c(x, u) of the continuous coupled system.
 [[nodiscard]] ModelStatus continuousDynamics(const CoupledModel& model, CoupledData& data,

@@ -1,6 +1,8 @@
 #include "planner/model/dynamics.hpp"
 
 #include <Eigen/LU>
+#include <array>
+#include <cmath>
 
 #include "planner/model/kinematics.hpp"
 #include "planner/model/passes.hpp"
@@ -70,30 +72,69 @@ void crba(RobotData& data) noexcept {
 
 }  // namespace passes
 
+namespace {
+
+/// Newton-Euler in link coordinates (Luh, Walker and Paul): joint axes are the local z, inertias
+/// stay constant in their own frames, and only the angular velocity and the classical linear
+/// acceleration of each link origin are propagated. Cheaper than the world-frame passes, which
+/// the derivatives need; both are checked against KDL.
+void rneaLinkFrames(const RobotModel& model, const VecQ& q, const VecQ& qd, const VecQ& qdd,
+                    bool with_gravity, VecQ& tau) noexcept {
+  std::array<Mat3, kNq> Rl;  // link i in link i-1
+  std::array<Vec3, kNq> f, n;
+  Vec3 w = Vec3::Zero(), dw = Vec3::Zero();
+  Vec3 dv = with_gravity ? Vec3(-model.gravity) : Vec3::Zero();
+  for (int i = 0; i < kNq; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const Mat3& Rf = model.R_parent[k];
+    const Vec3& p = model.p_parent[k];
+    const double c = std::cos(q[i]);
+    const double s = std::sin(q[i]);
+    Rl[k].col(0) = c * Rf.col(0) + s * Rf.col(1);
+    Rl[k].col(1) = c * Rf.col(1) - s * Rf.col(0);
+    Rl[k].col(2) = Rf.col(2);
+    const Mat3 RT = Rl[k].transpose();
+    // Origin acceleration from the parent's motion, then the joint's own rate.
+    dv = RT * (dv + dw.cross(p) + w.cross(w.cross(p)));
+    const Vec3 w_in = RT * w;
+    w = w_in;
+    w.z() += qd[i];
+    dw = RT * dw;
+    dw.x() += w_in.y() * qd[i];  // w_in x (qd e_z)
+    dw.y() -= w_in.x() * qd[i];
+    dw.z() += qdd[i];
+    const BodyInertia& b = model.body[k];
+    const Vec3 a_com = dv + dw.cross(b.com) + w.cross(w.cross(b.com));
+    f[k] = b.mass * a_com;
+    n[k] = b.inertia_com * dw + w.cross(b.inertia_com * w) + b.com.cross(f[k]);
+  }
+  for (int i = kNq - 1; i >= 0; --i) {
+    const auto k = static_cast<std::size_t>(i);
+    tau[i] = n[k].z();
+    if (i > 0) {
+      const Vec3 f_parent = Rl[k] * f[k];
+      f[k - 1] += f_parent;
+      n[k - 1] += Rl[k] * n[k] + model.p_parent[k].cross(f_parent);
+    }
+  }
+}
+
+}  // namespace
+
 const VecQ& rnea(const RobotModel& model, RobotData& data, const VecQ& q, const VecQ& qd,
                  const VecQ& qdd) noexcept {
-  forwardKinematics(model, data, q);
-  passes::worldInertias(model, data);
-  passes::motionPass(model, data, qd, qdd, true);
-  passes::forcePass(data, Vec3::Zero(), data.tau);
+  rneaLinkFrames(model, q, qd, qdd, true, data.tau);
   return data.tau;
 }
 
 const VecQ& gravityTorque(const RobotModel& model, RobotData& data, const VecQ& q) noexcept {
-  forwardKinematics(model, data, q);
-  passes::worldInertias(model, data);
-  // Gravity only: the static composite-mass moment about each joint axis.
-  passes::motionPass(model, data, VecQ::Zero(), VecQ::Zero(), true);
-  passes::forcePass(data, Vec3::Zero(), data.g);
+  rneaLinkFrames(model, q, VecQ::Zero(), VecQ::Zero(), true, data.g);
   return data.g;
 }
 
 const VecQ& coriolisTorque(const RobotModel& model, RobotData& data, const VecQ& q,
                            const VecQ& qd) noexcept {
-  forwardKinematics(model, data, q);
-  passes::worldInertias(model, data);
-  passes::motionPass(model, data, qd, VecQ::Zero(), false);
-  passes::forcePass(data, Vec3::Zero(), data.cqd);
+  rneaLinkFrames(model, q, qd, VecQ::Zero(), false, data.cqd);
   return data.cqd;
 }
 
@@ -128,8 +169,8 @@ ModelStatus solveForwardDynamics(const RobotModel& model, RobotData& data, const
 
 }  // namespace passes
 
-ModelStatus forwardDynamics(const RobotModel& model, RobotData& data, const VecQ& q,
-                            const VecQ& qd, const VecQ& tau, const Vec3& F) noexcept {
+ModelStatus forwardDynamics(const RobotModel& model, RobotData& data, const VecQ& q, const VecQ& qd,
+                            const VecQ& tau, const Vec3& F) noexcept {
   return passes::solveForwardDynamics(model, data, q, qd, tau, F);
 }
 

@@ -23,15 +23,14 @@ const MatQ& massMatrix(const RobotModel& model, RobotData& data, const VecQ& q) 
 
 /// Forward dynamics qdd = M^-1 (tau + J_p^T F - C qd - G - D qd) via the Cholesky of the CRBA
 /// matrix. Result in data.qdd (also leaves data.M, data.llt, data.J valid).
-[[nodiscard]] ModelStatus forwardDynamics(const RobotModel& model, RobotData& data,
-                                          const VecQ& q, const VecQ& qd, const VecQ& tau,
-                                          const Vec3& F) noexcept;
+[[nodiscard]] ModelStatus forwardDynamics(const RobotModel& model, RobotData& data, const VecQ& q,
+                                          const VecQ& qd, const VecQ& tau, const Vec3& F) noexcept;
 
 /// Forward dynamics and its exact first derivatives with respect to q, qd, tau and F, in
 /// data.qdd, dqdd_dq, dqdd_dqd, dqdd_dtau (= M^-1) and dqdd_dF (= M^-1 J_p^T).
 [[nodiscard]] ModelStatus forwardDynamicsDerivatives(const RobotModel& model, RobotData& data,
-                                                     const VecQ& q, const VecQ& qd,
-                                                     const VecQ& tau, const Vec3& F) noexcept;
+                                                     const VecQ& q, const VecQ& qd, const VecQ& tau,
+                                                     const Vec3& F) noexcept;
 
 /// Operational-space (translational) inertia of the contact point,
 /// Lambda = (J_p M^-1 J_p^T)^-1 [kg]; the effective mass along a unit direction e is

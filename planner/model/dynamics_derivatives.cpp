@@ -22,11 +22,18 @@ ModelStatus forwardDynamicsDerivatives(const RobotModel& model, RobotData& data,
                                        const VecQ& qd, const VecQ& tau, const Vec3& F) noexcept {
   const ModelStatus status = passes::solveForwardDynamics(model, data, q, qd, tau, F);
   if (status != ModelStatus::kOk) return status;
+  passes::derivativesAtSolution(model, data, qd, F);
+  return ModelStatus::kOk;
+}
 
+namespace passes {
+
+void derivativesAtSolution(const RobotModel& model, RobotData& data, const VecQ& qd,
+                           const Vec3& F) noexcept {
   // Inverse dynamics pass at the solved acceleration: A now includes S qdd.
-  passes::motionPass(model, data, qd, data.qdd, true);
+  motionPass(model, data, qd, data.qdd, true);
   VecQ tau_id;
-  passes::forcePass(data, F, tau_id);
+  forcePass(data, F, tau_id);
 
   // Composite Coriolis-derivative matrices, subtree sums of body forces, and per-joint rows.
   Jac6 rowI;  // Ic_i S_i
@@ -70,8 +77,8 @@ ModelStatus forwardDynamicsDerivatives(const RobotModel& model, RobotData& data,
       Vec6 dFext = Vec6::Zero();
       dFext.head<3>() = dp.cross(F);
       // Derivative of the whole subtree's force F_j, seen by every joint below j.
-      const Vec6 Gq = crossForce(S, Fnet.col(j)) - data.I_c[kj].apply(w1) + data.Bc[kj] * Sd -
-                      dFext;
+      const Vec6 Gq =
+          crossForce(S, Fnet.col(j)) - data.I_c[kj].apply(w1) + data.Bc[kj] * Sd - dFext;
       const Vec6 Gqd = 2.0 * data.I_c[kj].apply(Sd) + data.Bc[kj] * S;
       for (int i = 0; i < j; ++i) {
         data.dtau_dq(i, j) = data.S.col(i).dot(Gq);
@@ -86,7 +93,8 @@ ModelStatus forwardDynamicsDerivatives(const RobotModel& model, RobotData& data,
   data.dqdd_dq.noalias() = -data.dqdd_dtau * data.dtau_dq;
   data.dqdd_dqd.noalias() = -data.dqdd_dtau * data.dtau_dqd;
   data.dqdd_dF.noalias() = data.dqdd_dtau * data.J.topRows<3>().transpose();
-  return ModelStatus::kOk;
 }
+
+}  // namespace passes
 
 }  // namespace planner::model

@@ -28,7 +28,7 @@ double frictionFactor(double a, double R, double nu) noexcept;
 
 /// Surface stresses inside the contact circle divided by p_m, at rho = r / a in [0, 1]
 /// (appendix A, written as in Johnson eq. 3.41 with p_0 = 3/2 p_m; the paper's appendix swaps
-/// the second terms of sigma_r and sigma_theta and drops the 3/2 exponent, see MODEL.md).
+/// the second terms of sigma_r and sigma_theta and drops the 3/2 exponent).
 struct StressRatios {
   double sigma_z;      ///< normal
   double sigma_r;      ///< radial

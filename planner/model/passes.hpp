@@ -29,6 +29,11 @@ void crba(RobotData& data) noexcept;
 ModelStatus solveForwardDynamics(const RobotModel& model, RobotData& data, const VecQ& q,
                                  const VecQ& qd, const VecQ& tau, const Vec3& F) noexcept;
 
+/// Derivatives of forward dynamics at the qdd already in data (solved for force F): fills
+/// dtau_dq, dtau_dqd, dqdd_dq, dqdd_dqd, dqdd_dtau, dqdd_dF; leaves the motion pass at qdd.
+void derivativesAtSolution(const RobotModel& model, RobotData& data, const VecQ& qd,
+                           const Vec3& F) noexcept;
+
 /// Base spatial acceleration that stands for gravity, [0; -g].
 inline Vec6 gravityAcceleration(const RobotModel& model) {
   Vec6 a0 = Vec6::Zero();

@@ -36,7 +36,8 @@ RobotModel RobotModel::fromConfig(const Vec3& surface_normal) {
     const config::LinkSpec& l = cr::kLinks[static_cast<std::size_t>(i)];
     m.R_parent[static_cast<std::size_t>(i)] = rotation(l.quat);
     m.p_parent[static_cast<std::size_t>(i)] = toEigen(l.pos);
-    m.body[static_cast<std::size_t>(i)] = bodyInertia(l.mass, l.com, l.inertia_diag, l.inertia_quat);
+    m.body[static_cast<std::size_t>(i)] =
+        bodyInertia(l.mass, l.com, l.inertia_diag, l.inertia_quat);
     m.q_min[i] = l.q_min;
     m.q_max[i] = l.q_max;
     m.qd_max[i] = l.qd_max;

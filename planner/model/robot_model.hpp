@@ -26,16 +26,16 @@ struct BodyInertia {
 };
 
 struct RobotModel {
-  std::array<Mat3, kNq> R_parent;      ///< link i orientation in link i-1 (i = 0: the base)
-  std::array<Vec3, kNq> p_parent;      ///< [m] link i origin in link i-1
-  std::array<BodyInertia, kNq> body;   ///< link inertias; the last includes the tool
-  Vec3 gravity;                        ///< [m/s^2] world
-  VecQ q_min, q_max;                   ///< [rad]
-  VecQ qd_max;                         ///< [rad/s]
-  VecQ tau_max;                        ///< [N m]
-  VecQ viscous;                        ///< [N m s/rad] joint viscous friction (0 = off)
-  Vec3 tip_center;                     ///< [m] tip sphere centre in the last link frame
-  double tip_radius;                   ///< [m]
+  std::array<Mat3, kNq> R_parent;     ///< link i orientation in link i-1 (i = 0: the base)
+  std::array<Vec3, kNq> p_parent;     ///< [m] link i origin in link i-1
+  std::array<BodyInertia, kNq> body;  ///< link inertias; the last includes the tool
+  Vec3 gravity;                       ///< [m/s^2] world
+  VecQ q_min, q_max;                  ///< [rad]
+  VecQ qd_max;                        ///< [rad/s]
+  VecQ tau_max;                       ///< [N m]
+  VecQ viscous;                       ///< [N m s/rad] joint viscous friction (0 = off)
+  Vec3 tip_center;                    ///< [m] tip sphere centre in the last link frame
+  double tip_radius;                  ///< [m]
   /// [m] world offset from the tip centre to the contact point, -R n for a surface with
   /// normal n. The contact point p_c = tip centre + contact_offset.
   Vec3 contact_offset;
@@ -57,30 +57,30 @@ struct RobotData {
   Vec3 contact_pos;         ///< [m] contact point p_c
 
   // Velocity/acceleration passes (world, Plücker at the origin), per link.
-  Jac6 V;      ///< link twists
-  Jac6 A;      ///< link spatial accelerations (gravity included as a base acceleration -g)
-  Jac6 Sdot;   ///< d/dt of the joint screws, V_i x S_i
-  Jac6 f;      ///< net spatial force of each body, I a + v x* I v
+  Jac6 V;     ///< link twists
+  Jac6 A;     ///< link spatial accelerations (gravity included as a base acceleration -g)
+  Jac6 Sdot;  ///< d/dt of the joint screws, V_i x S_i
+  Jac6 f;     ///< net spatial force of each body, I a + v x* I v
 
   // World inertias per body and composites of the subtrees i..n (10-parameter form).
   std::array<spatial::Inertia, kNq> I_w;
   std::array<spatial::Inertia, kNq> I_c;
 
   // Results.
-  VecQ tau;      ///< inverse dynamics
-  VecQ g;        ///< gravity torque
-  VecQ cqd;      ///< Coriolis/centrifugal torque C(q, qd) qd
-  MatQ M;        ///< joint-space mass matrix
-  VecQ qdd;      ///< forward dynamics
-  Jac6 J;        ///< geometric Jacobian of the contact point, rows [linear; angular]
-  Vec6 Jdot_qd;  ///< Jdot qd of the contact point, [linear; angular]
+  VecQ tau;              ///< inverse dynamics
+  VecQ g;                ///< gravity torque
+  VecQ cqd;              ///< Coriolis/centrifugal torque C(q, qd) qd
+  MatQ M;                ///< joint-space mass matrix
+  VecQ qdd;              ///< forward dynamics
+  Jac6 J;                ///< geometric Jacobian of the contact point, rows [linear; angular]
+  Vec6 Jdot_qd;          ///< Jdot qd of the contact point, [linear; angular]
   Eigen::LLT<MatQ> llt;  ///< Cholesky of M (fixed size, in place)
 
   // Derivatives of forward dynamics (forwardDynamicsDerivatives).
   MatQ dtau_dq, dtau_dqd;  ///< of the inverse dynamics at (q, qd, qdd) with the contact force
   MatQ dqdd_dq, dqdd_dqd, dqdd_dtau;
   MatQ3 dqdd_dF;
-  std::array<Mat6, kNq> Bc;              ///< composite Coriolis-derivative matrices per link
+  std::array<Mat6, kNq> Bc;  ///< composite Coriolis-derivative matrices per link
 };
 
 }  // namespace planner::model

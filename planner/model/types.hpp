@@ -32,8 +32,9 @@ inline Vec3 toEigen(config::Vec3 v) { return {v.x, v.y, v.z}; }
 /// Result of a model evaluation at the API edge (not an error code: outputs stay defined).
 enum class ModelStatus : std::uint8_t {
   kOk,
-  kNonFinite,          ///< an input was NaN/inf; outputs were not computed (left unchanged)
-  kNotPositiveDefinite ///< the mass matrix failed its Cholesky factorisation
+  kNonFinite,            ///< an input was NaN/inf; outputs were not computed (left unchanged)
+  kNotPositiveDefinite,  ///< the mass matrix failed its Cholesky factorisation
+  kNotConverged          ///< the implicit contact solve of a step hit its iteration cap
 };
 
 }  // namespace planner::model

@@ -2,33 +2,45 @@
 
 #include <gtest/gtest.h>
 
-#include <memory>
 #include <thread>
 
 namespace {
 
+// Escapes a pointer so that the compiler cannot elide the allocation (allowed since C++14).
+void* volatile g_sink = nullptr;
+
+void allocateOnce() {
+  int* p = new int(42);
+  g_sink = p;
+  delete static_cast<int*>(g_sink);
+}
+
 TEST(AllocationCounter, CountsADeliberateAllocationOnTheCallingThread) {
   rt::AllocationScope scope;
-  auto p = std::make_unique<int>(42);
-  EXPECT_EQ(*p, 42);
+  allocateOnce();
   EXPECT_EQ(scope.count(), 1u);
 }
 
 TEST(AllocationCounter, IgnoresAllocationsOfOtherThreads) {
-  rt::AllocationScope scope;
-  const std::uint64_t total_before = rt::totalAllocations();
   std::uint64_t other = 0;
-  std::thread worker([&other] {
-    rt::AllocationScope inner;
-    auto p = std::make_unique<double[]>(16);
-    p[0] = 1.0;
-    other = inner.count();
-  });
-  const std::uint64_t after_spawn = scope.count();  // std::thread itself may allocate here
-  worker.join();
-  EXPECT_EQ(other, 1u);
-  EXPECT_EQ(scope.count(), after_spawn);
-  EXPECT_GE(rt::totalAllocations() - total_before, 1u);
+  std::uint64_t total_during = 0;
+  std::thread worker;
+  {
+    rt::AllocationScope scope;
+    const std::uint64_t total_before = rt::totalAllocations();
+    worker = std::thread([&other] {
+      rt::AllocationScope inner;
+      allocateOnce();
+      allocateOnce();
+      other = inner.count();
+    });
+    const std::uint64_t after_spawn = scope.count();  // std::thread itself allocates here
+    worker.join();
+    EXPECT_EQ(scope.count(), after_spawn);
+    total_during = rt::totalAllocations() - total_before;
+  }
+  EXPECT_EQ(other, 2u);
+  EXPECT_GE(total_during, 2u);
 }
 
 }  // namespace

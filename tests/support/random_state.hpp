@@ -30,7 +30,9 @@ class RandomStates {
   planner::model::Vec3 vec3(double lo, double hi) {
     return {uniform(lo, hi), uniform(lo, hi), uniform(lo, hi)};
   }
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(gen_);
+  }
 
  private:
   const planner::model::RobotModel& model_;

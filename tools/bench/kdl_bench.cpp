@@ -1,6 +1,6 @@
 // The same quantities computed by Orocos KDL on the same chain, as a yardstick for the model's
-// timings (KDL's solvers preallocate in their constructors; the calls below do not allocate
-// the outputs).
+// timings. KDL's solvers preallocate in their constructors; KDL objects are only touched through
+// KDL's own functions (see the alignment note in kdl_chain.hpp).
 
 #include <benchmark/benchmark.h>
 
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "config/config.hpp"
+#include "tools/bench/per_call.hpp"
 #include "tools/reference/kdl_chain.hpp"
 
 namespace bench {
@@ -54,13 +55,13 @@ void kdlRnea(benchmark::State& state) {
   KDL::JntArray tau(chain.getNrOfJoints());
   const auto& table = states();
   std::size_t k = 0;
-  for ([[maybe_unused]] auto _ : state) {
+  bench::perCall(state, [&] {
     const State& s = table[k++ & (kStates - 1)];
     int rc = solver.CartToJnt(s.q, s.qd, s.qdd, f_ext, tau);
     benchmark::DoNotOptimize(rc);
-    benchmark::DoNotOptimize(tau.data.data());
+    benchmark::DoNotOptimize(tau);
     benchmark::ClobberMemory();
-  }
+  });
 }
 
 void kdlMassMatrix(benchmark::State& state) {
@@ -69,13 +70,13 @@ void kdlMassMatrix(benchmark::State& state) {
   KDL::JntSpaceInertiaMatrix M(chain.getNrOfJoints());
   const auto& table = states();
   std::size_t k = 0;
-  for ([[maybe_unused]] auto _ : state) {
+  bench::perCall(state, [&] {
     const State& s = table[k++ & (kStates - 1)];
     int rc = solver.JntToMass(s.q, M);
     benchmark::DoNotOptimize(rc);
-    benchmark::DoNotOptimize(M.data.data());
+    benchmark::DoNotOptimize(M);
     benchmark::ClobberMemory();
-  }
+  });
 }
 
 BENCHMARK(kdlRnea)->Name("kdl/rnea")->Apply(bench::reportWorstCase);

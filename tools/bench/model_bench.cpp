@@ -8,7 +8,9 @@
 #include <random>
 
 #include "config/config.hpp"
+#include "planner/model/coupled_dynamics.hpp"
 #include "planner/model/dynamics.hpp"
+#include "tools/bench/per_call.hpp"
 
 namespace bench {
 void reportWorstCase(benchmark::internal::Benchmark* b);  // main.cpp: adds the "max" statistic
@@ -56,12 +58,12 @@ void modelRnea(benchmark::State& state) {
   pm::RobotData data{model};
   const auto& table = states();
   std::size_t k = 0;
-  for ([[maybe_unused]] auto _ : state) {
+  bench::perCall(state, [&] {
     const State& s = table[k++ & (kStates - 1)];
     const pm::VecQ& tau = pm::rnea(model, data, s.q, s.qd, s.qdd);
     benchmark::DoNotOptimize(tau.data());
     benchmark::ClobberMemory();
-  }
+  });
 }
 
 void modelMassMatrix(benchmark::State& state) {
@@ -69,12 +71,12 @@ void modelMassMatrix(benchmark::State& state) {
   pm::RobotData data{model};
   const auto& table = states();
   std::size_t k = 0;
-  for ([[maybe_unused]] auto _ : state) {
+  bench::perCall(state, [&] {
     const State& s = table[k++ & (kStates - 1)];
     const pm::MatQ& M = pm::massMatrix(model, data, s.q);
     benchmark::DoNotOptimize(M.data());
     benchmark::ClobberMemory();
-  }
+  });
 }
 
 void modelForwardDynamics(benchmark::State& state) {
@@ -82,13 +84,13 @@ void modelForwardDynamics(benchmark::State& state) {
   pm::RobotData data{model};
   const auto& table = states();
   std::size_t k = 0;
-  for ([[maybe_unused]] auto _ : state) {
+  bench::perCall(state, [&] {
     const State& s = table[k++ & (kStates - 1)];
     pm::ModelStatus status = pm::forwardDynamics(model, data, s.q, s.qd, s.tau, s.F);
     benchmark::DoNotOptimize(status);
     benchmark::DoNotOptimize(data.qdd.data());
     benchmark::ClobberMemory();
-  }
+  });
 }
 
 void modelForwardDynamicsDerivatives(benchmark::State& state) {
@@ -96,13 +98,13 @@ void modelForwardDynamicsDerivatives(benchmark::State& state) {
   pm::RobotData data{model};
   const auto& table = states();
   std::size_t k = 0;
-  for ([[maybe_unused]] auto _ : state) {
+  bench::perCall(state, [&] {
     const State& s = table[k++ & (kStates - 1)];
     pm::ModelStatus status = pm::forwardDynamicsDerivatives(model, data, s.q, s.qd, s.tau, s.F);
     benchmark::DoNotOptimize(status);
     benchmark::DoNotOptimize(data.dqdd_dq.data());
     benchmark::ClobberMemory();
-  }
+  });
 }
 
 BENCHMARK(modelRnea)->Name("model/rnea")->Apply(bench::reportWorstCase);
@@ -112,10 +114,41 @@ BENCHMARK(modelForwardDynamicsDerivatives)
     ->Name("model/forward_dynamics_derivatives")
     ->Apply(bench::reportWorstCase);
 
-// ---------------------------------------------------------------------------------------------
-// TODO(step_linearization): `model/step_linearization` goes here (added by the model owner
-// together with the discrete step and its Jacobians). Register it like the others, with
-// ->Name("model/step_linearization")->Apply(bench::reportWorstCase), iterating over states().
-// ---------------------------------------------------------------------------------------------
+/// One knot of the planner: A and B of the coupled 17-state step in contact, sliding.
+void modelStepLinearization(benchmark::State& state) {
+  const pm::CoupledModel model = pm::CoupledModel::fromConfig();
+  pm::CoupledData data{model};
+  const auto& table = states();
+  std::array<pm::VecX, kStates> x{};
+  std::array<pm::VecU, kStates> u{};
+  pm::RobotData rd{model.robot};
+  for (std::size_t i = 0; i < kStates; ++i) {
+    // Moderate joint speeds and a pressing force with a friction part, torques near gravity.
+    pm::positions(x[i]) = 0.5 * table[i].q;
+    pm::velocities(x[i]) = 0.1 * table[i].qd;
+    pm::force(x[i]) =
+        pm::Vec3(0.3 * table[i].F.x() / 10, 0.3 * table[i].F.y() / 10, 1.0 + table[i].F.z() / 6);
+    u[i] = pm::gravityTorque(model.robot, rd, pm::positions(x[i])) + 0.1 * table[i].tau;
+  }
+  pm::VecX xn;
+  pm::MatXX A;
+  pm::MatXU B;
+  std::size_t k = 0;
+  bench::perCall(state, [&] {
+    const std::size_t i = k++ & (kStates - 1);
+    pm::ModelStatus status = pm::stepLinearization(model, data, x[i], u[i], xn, A, B);
+    benchmark::DoNotOptimize(status);
+    benchmark::DoNotOptimize(A.data());
+    benchmark::DoNotOptimize(B.data());
+    benchmark::ClobberMemory();
+  });
+}
 
+/// The clock read that every per-call sample includes.
+void clockOverhead(benchmark::State& state) {
+  bench::perCall(state, [] { benchmark::ClobberMemory(); });
+}
+
+BENCHMARK(modelStepLinearization)->Name("model/step_linearization")->Apply(bench::reportWorstCase);
+BENCHMARK(clockOverhead)->Name("clock/overhead")->Apply(bench::reportWorstCase);
 }  // namespace

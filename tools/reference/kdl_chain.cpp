@@ -1,6 +1,8 @@
 #include "tools/reference/kdl_chain.hpp"
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <string>
 
 #include "config/config.hpp"
@@ -30,26 +32,38 @@ KDL::RotationalInertia rotatedInertia(config::Vec3 d, const KDL::Rotation& axes)
 }  // namespace
 
 KDL::Chain makeKdlChain() {
-  KDL::Chain chain;
-  int i = 1;
-  for (const config::LinkSpec& l : config::robot::kLinks) {
-    const std::string n = std::to_string(i);
-    chain.addSegment(KDL::Segment("mount" + n, KDL::Joint("fixed_mount" + n, KDL::Joint::Fixed),
-                                  KDL::Frame(rot(l.quat), vec(l.pos))));
-    const KDL::RigidBodyInertia inertia(l.mass, vec(l.com),
-                                        rotatedInertia(l.inertia_diag, rot(l.inertia_quat)));
-    chain.addSegment(KDL::Segment("link" + n, KDL::Joint("joint" + n, KDL::Joint::RotZ),
-                                  KDL::Frame::Identity(), inertia));
-    ++i;
-  }
+  const auto& links = config::robot::kLinks;
   const config::ToolSpec& t = config::robot::kTool;
-  chain.addSegment(KDL::Segment(
-      "tool", KDL::Joint("fixed_tool", KDL::Joint::Fixed), KDL::Frame(vec(t.flange_pos)),
-      KDL::RigidBodyInertia(
-          t.mass, vec(t.com),
-          KDL::RotationalInertia(t.inertia_diag.x, t.inertia_diag.y, t.inertia_diag.z, 0, 0, 0))));
-  chain.addSegment(KDL::Segment("tip", KDL::Joint("fixed_tip", KDL::Joint::Fixed),
-                                KDL::Frame(vec(t.tip_center))));
+  constexpr std::size_t n = links.size();
+
+  // placement[k]: link k's frame in link k-1's (k = 0: in the base); placement[n]: the tip
+  // sphere centre in link n (flange axes = link n axes).
+  std::array<KDL::Frame, n + 1> placement;
+  for (std::size_t k = 0; k < n; ++k) {
+    placement[k] = KDL::Frame(rot(links[k].quat), vec(links[k].pos));
+  }
+  placement[n] = KDL::Frame(vec(t.flange_pos) + vec(t.tip_center));
+
+  KDL::Chain chain;
+  chain.addSegment(KDL::Segment("base", KDL::Joint("base_fixed", KDL::Joint::Fixed), placement[0]));
+  for (std::size_t k = 0; k < n; ++k) {
+    const config::LinkSpec& l = links[k];
+    // In link k's frame (the segment's root after the joint rotation).
+    KDL::RigidBodyInertia inertia(l.mass, vec(l.com),
+                                  rotatedInertia(l.inertia_diag, rot(l.inertia_quat)));
+    if (k + 1 == n) {
+      // The tool is rigidly attached to the last link, at the flange (link axes).
+      inertia = inertia +
+                KDL::Frame(vec(t.flange_pos)) *
+                    KDL::RigidBodyInertia(t.mass, vec(t.com),
+                                          KDL::RotationalInertia(t.inertia_diag.x, t.inertia_diag.y,
+                                                                 t.inertia_diag.z, 0, 0, 0));
+    }
+    // Ia = T_a_b * Ib: into the tip frame, T_tip_link = placement[k + 1]^-1.
+    const std::string i = std::to_string(k + 1);
+    chain.addSegment(KDL::Segment("link" + i, KDL::Joint("joint" + i, KDL::Joint::RotZ),
+                                  placement[k + 1], placement[k + 1].Inverse() * inertia));
+  }
   return chain;
 }
 

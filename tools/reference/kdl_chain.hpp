@@ -11,16 +11,21 @@
 //   segment i, in segment i's tip frame at its origin: tau = ID(q, qd, qdd) - J_i^T f_ext[i].
 // - Rotation::Quaternion takes (x, y, z, w).
 //
-// The chain interleaves fixed "mount" segments (parent -> link frame at `pos`, `quat`) with
-// revolute segments (RotZ, identity tip, link inertia), so that every revolute segment's tip
-// frame is exactly the link frame. After link 7: a fixed tool segment (tip = flange, tool
-// inertia) and a fixed segment whose tip is the tip sphere centre (the chain's end).
+// Compact layout, as a KDL user would write it (8 segments, 7 joints): segment 0 is fixed with
+// tip = link 1's placement in the base; segment i (1..7) is Joint(RotZ) followed by the NEXT
+// placement (link i+1 in link i; for i = 7 the tip sphere centre in link 7 = flange_pos +
+// tip_center, link 7 axes). Its inertia (link i, plus the tool for i = 7) is expressed in that
+// tip frame. Hence link i's frame is the tip of segment i-1 times RotZ(q_i), not a segment tip,
+// and the chain's end (last segment's tip) is the tip sphere centre.
 
 #include <Eigen/Core>
 #include <kdl/chain.hpp>
 #include <kdl/frames.hpp>
 #include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
+#include <kdl/jntspaceinertiamatrix.hpp>
+
+#include "config/config.hpp"
 
 namespace reference {
 
@@ -31,14 +36,48 @@ KDL::Chain makeKdlChain();
 /// [m/s^2] config::robot::kGravity as a KDL vector.
 KDL::Vector kdlGravity();
 
+// Conversions. KDL's JntArray, Jacobian and JntSpaceInertiaMatrix hold dynamic Eigen members
+// that the KDL library allocated with its own Eigen settings (16-byte alignment, plain malloc).
+// Project code is built with -march=native (AVX: 32-byte alignment assumed, Eigen's own aligned
+// malloc), so it must never touch those `.data` members directly (aligned loads fault, frees
+// corrupt the heap): the helpers below copy element by element through KDL's out-of-line
+// operator(). For the same reason, never destroy a KDL object with an inline destructor and
+// Eigen members (ChainFdSolver_RNE) in project code.
+
+inline constexpr int kDof = config::robot::kNq;
+using JointVector = Eigen::Matrix<double, kDof, 1>;
+using JointMatrix = Eigen::Matrix<double, kDof, kDof>;
+using Jacobian6 = Eigen::Matrix<double, 6, kDof>;  ///< rows [linear; angular]
+
 template <class Derived>
 KDL::JntArray toJntArray(const Eigen::MatrixBase<Derived>& v) {
   KDL::JntArray a(static_cast<unsigned int>(v.size()));
-  a.data = v;
+  for (unsigned int i = 0; i < a.rows(); ++i) a(i) = v(i);
   return a;
 }
 
-inline Eigen::VectorXd toEigen(const KDL::JntArray& a) { return a.data; }
+inline JointVector toEigen(const KDL::JntArray& a) {
+  JointVector v;
+  for (unsigned int i = 0; i < kDof; ++i) v(i) = a(i);
+  return v;
+}
+
+inline JointMatrix toEigen(const KDL::JntSpaceInertiaMatrix& m) {
+  JointMatrix e;
+  for (unsigned int i = 0; i < kDof; ++i) {
+    for (unsigned int j = 0; j < kDof; ++j) e(i, j) = m(i, j);
+  }
+  return e;
+}
+
+/// Jacobian rows [linear; angular].
+inline Jacobian6 toEigen(const KDL::Jacobian& jac) {
+  Jacobian6 e;
+  for (unsigned int i = 0; i < 6; ++i) {
+    for (unsigned int j = 0; j < kDof; ++j) e(i, j) = jac(i, j);
+  }
+  return e;
+}
 
 inline Eigen::Vector3d toEigen(const KDL::Vector& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -56,9 +95,6 @@ inline Eigen::Matrix<double, 6, 1> toEigen(const KDL::Twist& t) {
   v << t.vel.x(), t.vel.y(), t.vel.z(), t.rot.x(), t.rot.y(), t.rot.z();
   return v;
 }
-
-/// Jacobian rows [linear; angular].
-inline Eigen::Matrix<double, 6, Eigen::Dynamic> toEigen(const KDL::Jacobian& j) { return j.data; }
 
 inline KDL::Vector toKdl(const Eigen::Vector3d& v) { return KDL::Vector(v.x(), v.y(), v.z()); }
 

@@ -155,12 +155,15 @@ TEST(Friction, ExactLawKeepsOnlyDampingWithoutPressure) {
 
 TEST(Smoothing, SmoothPositiveApproachesMaxOfForceAndZero) {
   const double eps = 0.05;
-  EXPECT_NEAR(planner::model::smoothPositive(0.0, eps).value, eps, 1e-15);
-  EXPECT_NEAR(planner::model::smoothPositive(5.0, eps).value, 5.0, 1e-3);
-  EXPECT_GT(planner::model::smoothPositive(-5.0, eps).value, 0.0);
-  EXPECT_NEAR(planner::model::smoothPositive(-5.0, eps).value, 0.0, 1e-3);
-  // Far on the negative side the value stays accurate (no cancellation): eps^2 / |F|.
-  EXPECT_NEAR(planner::model::smoothPositive(-1e6, eps).value, eps * eps / 1e6, 1e-20);
+  // Softplus: eps ln 2 at zero, F + eps e^(-F/eps) above, eps e^(F/eps) below.
+  EXPECT_NEAR(planner::model::smoothPositive(0.0, eps).value, eps * std::log(2.0), 1e-15);
+  EXPECT_NEAR(planner::model::smoothPositive(5.0, eps).value, 5.0, 1e-12);
+  EXPECT_NEAR(planner::model::smoothPositive(1.0, eps).value, 1.0 + eps * std::exp(-20.0), 1e-15);
+  EXPECT_GT(planner::model::smoothPositive(-1.0, eps).value, 0.0);
+  EXPECT_NEAR(planner::model::smoothPositive(-1.0, eps).value, eps * std::exp(-20.0), 1e-16);
+  // No overflow or NaN far out on either side.
+  EXPECT_EQ(planner::model::smoothPositive(-1e6, eps).value, 0.0);
+  EXPECT_EQ(planner::model::smoothPositive(1e6, eps).value, 1e6);
 }
 
 TEST(Smoothing, SmoothedLawIsWithinOnePercentOfExactInTheWorkingRange) {
@@ -284,6 +287,25 @@ TEST(Derivatives, ForceRateJacobiansMatchFiniteDifferencesAtSlowSliding) {
     return r.Fdot;
   };
   EXPECT_TRUE(matricesClose(out.dFdot_dv, numericalJacobian(rate, v, 1e-3), 1e-6));
+}
+
+TEST(Derivatives, FrictionLawJacobiansMatchFiniteDifferences) {
+  for (const ContactModel& m : {ContactModel::fromConfig(), tiltedModel()}) {
+    std::mt19937 rng(4u);
+    for (int trial = 0; trial < 200; ++trial) {
+      const State s = randomState(m, rng);
+      const double F_n = m.n.dot(s.F);
+      const planner::model::FrictionLaw law = planner::model::frictionLaw(m, F_n, s.v);
+      const Mat3 Jv = numericalJacobian(
+          [&](const Vec3& v) { return planner::model::frictionLaw(m, F_n, v).Phi; }, s.v, 1e-3);
+      EXPECT_TRUE(matricesClose(law.dPhi_dv, Jv, 1e-6)) << "trial " << trial;
+      const double h = 1e-6 * std::max(std::abs(F_n), 0.1);
+      const Vec3 dFn = (planner::model::frictionLaw(m, F_n + h, s.v).Phi -
+                        planner::model::frictionLaw(m, F_n - h, s.v).Phi) /
+                       (2.0 * h);
+      EXPECT_LT((law.dPhi_dFn - dFn).norm(), 1e-6 * (dFn.norm() + 1.0)) << "trial " << trial;
+    }
+  }
 }
 
 TEST(Derivatives, CentripetalConstraintPartialsMatchFiniteDifferences) {

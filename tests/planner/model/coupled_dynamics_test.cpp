@@ -1,0 +1,332 @@
+// The coupled arm + contact system: exact step Jacobians against finite differences, the
+// continuous dynamics against the small-step limit of the discrete step, energy behaviour of a
+// pressed arm (the step's stability at the planner's dt), and the API edge.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <limits>
+
+#include "planner/model/coupled_dynamics.hpp"
+#include "planner/model/dynamics.hpp"
+#include "planner/model/hertz.hpp"
+#include "planner/model/kinematics.hpp"
+#include "tests/support/no_alloc.hpp"
+#include "tests/support/random_state.hpp"
+
+namespace {
+
+using namespace planner::model;
+using test_support::relativeError;
+
+VecX stepOf(const CoupledModel& m, const VecX& x, const VecU& u) {
+  CoupledData d(m);
+  VecX xn;
+  EXPECT_EQ(step(m, d, x, u, xn), ModelStatus::kOk);
+  return xn;
+}
+
+/// Five-point central differences of the step (error O(h^4)).
+void numericJacobians(const CoupledModel& m, const VecX& x, const VecU& u, MatXX& A, MatXU& B) {
+  const double h = 1e-5;
+  for (int j = 0; j < kNx; ++j) {
+    const VecX e = VecX::Unit(j) * h;
+    A.col(j) = (8.0 * (stepOf(m, x + e, u) - stepOf(m, x - e, u)) -
+                (stepOf(m, x + 2 * e, u) - stepOf(m, x - 2 * e, u))) /
+               (12.0 * h);
+  }
+  for (int j = 0; j < kNu; ++j) {
+    const VecU e = VecU::Unit(j) * h;
+    B.col(j) = (8.0 * (stepOf(m, x, u + e) - stepOf(m, x, u - e)) -
+                (stepOf(m, x, u + 2 * e) - stepOf(m, x, u - 2 * e))) /
+               (12.0 * h);
+  }
+}
+
+CoupledModel testModel() {
+  CoupledModel m = CoupledModel::fromConfig();
+  m.newton_tolerance = 1e-13;  // so that finite differences see a smooth map
+  return m;
+}
+
+VecX randomContactState(test_support::RandomStates& rnd, const CoupledModel& m, double speed) {
+  VecX x;
+  positions(x) = 0.5 * rnd.q();
+  velocities(x) = speed * rnd.uniformVec(-1, 1);
+  const Vec3 t = rnd.vec3(-1, 1);
+  force(x) = rnd.uniform(1.0, 6.0) * m.contact.n + (t - t.dot(m.contact.n) * m.contact.n);
+  return x;
+}
+
+VecU gravityCompensation(const CoupledModel& m, const VecX& x) {
+  RobotData d(m.robot);
+  return gravityTorque(m.robot, d, positions(x));
+}
+
+void expectJacobiansMatch(const CoupledModel& m, unsigned seed, int samples, double speed) {
+  test_support::RandomStates rnd(m.robot, seed);
+  CoupledData d(m);
+  for (int s = 0; s < samples; ++s) {
+    const VecX x = randomContactState(rnd, m, speed);
+    const VecU u = gravityCompensation(m, x) + rnd.uniformVec(-5, 5);
+    VecX xn;
+    MatXX A;
+    MatXU B;
+    ASSERT_EQ(stepLinearization(m, d, x, u, xn, A, B), ModelStatus::kOk);
+    EXPECT_LT(relativeError(xn, stepOf(m, x, u)), 1e-14);
+    MatXX An;
+    MatXU Bn;
+    numericJacobians(m, x, u, An, Bn);
+    EXPECT_LT(relativeError(A, An), 1e-6) << "sample " << s;
+    EXPECT_LT(relativeError(B, Bn), 1e-6) << "sample " << s;
+    // Block by block, so that a small block cannot hide behind a large one.
+    EXPECT_LT(relativeError(A.bottomRows<kNf>(), An.bottomRows<kNf>()), 1e-6) << "sample " << s;
+    EXPECT_LT(relativeError(B.bottomRows<kNf>(), Bn.bottomRows<kNf>()), 1e-6) << "sample " << s;
+  }
+}
+
+TEST(StepLinearization, MatchesFiniteDifferencesWhileSliding) {
+  expectJacobiansMatch(testModel(), 21, 12, 0.3);
+}
+
+TEST(StepLinearization, MatchesFiniteDifferencesNearSticking) {
+  // Joint speeds of 1e-3 rad/s give contact speeds near eps_v, where the friction is stiffest.
+  expectJacobiansMatch(testModel(), 22, 8, 1e-3);
+}
+
+TEST(StepLinearization, MatchesFiniteDifferencesOnATiltedSurface) {
+  CoupledModel m = testModel();
+  m.contact.n = Vec3(0.2, -0.3, 0.93).normalized();
+  m.robot = RobotModel::fromConfig(m.contact.n);
+  expectJacobiansMatch(m, 23, 6, 0.3);
+}
+
+TEST(CoupledDynamics, StepTendsToTheContinuousDynamicsAsDtShrinks) {
+  CoupledModel m = testModel();
+  test_support::RandomStates rnd(m.robot, 24);
+  CoupledData d(m);
+  for (int s = 0; s < 10; ++s) {
+    const VecX x = randomContactState(rnd, m, 0.3);
+    const VecU u = gravityCompensation(m, x) + rnd.uniformVec(-5, 5);
+    VecX xdot;
+    ASSERT_EQ(continuousDynamics(m, d, x, u, xdot), ModelStatus::kOk);
+    double previous = std::numeric_limits<double>::infinity();
+    for (double dt : {1e-4, 1e-5, 1e-6}) {
+      m.dt = dt;
+      const double err = relativeError(VecX((stepOf(m, x, u) - x) / dt), xdot);
+      EXPECT_LT(err, previous * 0.2) << "first order: the error shrinks with dt";
+      previous = err;
+    }
+    EXPECT_LT(previous, 1e-3);
+    m.dt = config::horizon::kDt;
+  }
+}
+
+// ---- energy behaviour of a pressed arm -----------------------------------------------------
+
+/// Damped least-squares IK on the contact point position and the tool axis (tool z along -n).
+VecQ pressedConfiguration(const CoupledModel& m, double depth) {
+  RobotData d(m.robot);
+  VecQ q;
+  q << 0.0, 0.6, 0.0, -1.5, 0.0, 1.0, 0.0;
+  const Vec3 target = m.contact.p_s - depth * m.contact.n;
+  for (int it = 0; it < 200; ++it) {
+    forwardKinematics(m.robot, d, q);
+    contactJacobian(m.robot, d);
+    Vec6 err;
+    err.head<3>() = target - d.contact_pos;
+    err.tail<3>() = toolRotation(d).col(2).cross(-m.contact.n);
+    const Eigen::Matrix<double, 6, 6> JJt =
+        d.J * d.J.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
+    q += d.J.transpose() * JJt.ldlt().solve(err);
+    if (err.norm() < 1e-13) break;
+  }
+  forwardKinematics(m.robot, d, q);
+  EXPECT_LT((d.contact_pos - target).norm(), 1e-10);
+  return q;
+}
+
+struct EnergyRun {
+  std::vector<double> H;  // total energy per step
+  bool finite = true;
+};
+
+enum class Integrator { kModelStep, kExplicitEuler };
+
+/// Runs 5 s of steps from x0 with the arm gravity-compensated, u = G(q) + J_p(q)^T f_press:
+/// a constant force f_press pushes the tip into the pad, like a weight on the tool (zero for
+/// the released arm). Records H = T + V_contact(F_n) - f_press . (p_c - p_c0), conserved by
+/// the continuous frictionless model.
+EnergyRun runPressed(const CoupledModel& m, const VecX& x0, const Vec3& f_press,
+                     Integrator integrator) {
+  CoupledData d(m);
+  RobotData rd(m.robot);
+  EnergyRun run;
+  VecX x = x0;
+  forwardKinematics(m.robot, rd, positions(x0));
+  const Vec3 p_c0 = rd.contact_pos;
+  const int steps = static_cast<int>(5.0 / m.dt);
+  for (int k = 0; k <= steps; ++k) {
+    const double F_n = m.contact.n.dot(force(x));
+    const double T = kineticEnergy(m.robot, rd, positions(x), velocities(x));
+    forwardKinematics(m.robot, rd, positions(x));
+    run.H.push_back(T + contactElasticEnergy(m.contact, F_n) - f_press.dot(rd.contact_pos - p_c0));
+    const Jac3 Jp = contactJacobian(m.robot, rd).topRows<3>();
+    const VecU u = gravityTorque(m.robot, rd, positions(x)) + Jp.transpose() * f_press;
+    VecX xn;
+    ModelStatus st = ModelStatus::kOk;
+    if (integrator == Integrator::kModelStep) {
+      st = step(m, d, x, u, xn);
+    } else {
+      VecX xdot;
+      st = continuousDynamics(m, d, x, u, xdot);
+      xn = x + m.dt * xdot;
+    }
+    if (st != ModelStatus::kOk || !xn.allFinite()) {
+      run.finite = false;
+      break;
+    }
+    x = xn;
+  }
+  return run;
+}
+
+double maxOver(const std::vector<double>& v, std::size_t from, std::size_t to) {
+  return *std::max_element(v.begin() + static_cast<std::ptrdiff_t>(from),
+                           v.begin() + static_cast<std::ptrdiff_t>(to));
+}
+
+struct PressedSetup {
+  CoupledModel m;
+  VecX x0;
+  Vec3 f_press;
+};
+
+/// The arm pressed 3 N into the pad (tool normal to it) by a 3 N force on its tip, then
+/// pushed into the pad at 1 cm/s: it oscillates on the contact spring between about 2 and
+/// 4 N (omega dt ~ 0.25 at the planner's 0.02 s).
+PressedSetup pressedSetup(bool friction) {
+  PressedSetup s{testModel(), VecX::Zero(), Vec3::Zero()};
+  if (!friction) {
+    s.m.contact.mu = 0;
+    s.m.contact.k_d = 0;
+  }
+  const double F0 = 3.0;
+  const VecQ q0 = pressedConfiguration(
+      s.m, planner::model::hertz::indentation(F0, s.m.contact.E_star, s.m.contact.R));
+  RobotData rd(s.m.robot);
+  forwardKinematics(s.m.robot, rd, q0);
+  const Jac3 Jp = contactJacobian(s.m.robot, rd).topRows<3>();
+  s.f_press = -F0 * s.m.contact.n;
+  positions(s.x0) = q0;
+  velocities(s.x0) = Jp.transpose() * (Jp * Jp.transpose()).ldlt().solve(-0.01 * s.m.contact.n);
+  force(s.x0) = F0 * s.m.contact.n;
+  return s;
+}
+
+TEST(CoupledStepEnergy, PressedFrictionlessArmOscillatesWithoutGainingEnergyOver5s) {
+  const PressedSetup s = pressedSetup(false);
+  const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kModelStep);
+  ASSERT_TRUE(run.finite);
+  const std::size_t n = run.H.size();
+  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
+  // Symplectic: the energy oscillates within the step but has no trend.
+  EXPECT_LE(maxOver(run.H, n - second, n), 1.01 * maxOver(run.H, 0, second));
+  EXPECT_LE(maxOver(run.H, 0, n), 1.5 * run.H.front());
+}
+
+TEST(CoupledStepEnergy, ExplicitEulerOfTheSameModelGainsEnergy) {
+  // The reason for the step's design, and proof that the test above can fail.
+  const PressedSetup s = pressedSetup(false);
+  const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kExplicitEuler);
+  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
+  EXPECT_TRUE(!run.finite || maxOver(run.H, run.H.size() - second, run.H.size()) >
+                                 2.0 * maxOver(run.H, 0, second));
+}
+
+TEST(CoupledStepEnergy, PressedArmWithFrictionLosesEnergyAndStaysFinite) {
+  const PressedSetup s = pressedSetup(true);
+  const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kModelStep);
+  ASSERT_TRUE(run.finite);
+  const std::size_t n = run.H.size();
+  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
+  EXPECT_LE(maxOver(run.H, 0, n), 1.01 * run.H.front());
+  EXPECT_LT(maxOver(run.H, n - second, n), run.H.front());
+}
+
+TEST(CoupledStepEnergy, ExplicitEulerWithStickingFrictionIsUnstable) {
+  const PressedSetup s = pressedSetup(true);
+  const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kExplicitEuler);
+  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
+  EXPECT_TRUE(!run.finite ||
+              maxOver(run.H, run.H.size() - second, run.H.size()) > 10.0 * run.H.front());
+}
+
+TEST(CoupledStepEnergy, ReleasedGravityCompensatedArmDoesNotGainEnergy) {
+  // Unactuated but gravity-compensated (u = G(q)): the pad pushes the arm away; the energy
+  // stored in the pad becomes kinetic energy and must not grow.
+  PressedSetup s = pressedSetup(false);
+  velocities(s.x0).setZero();
+  const EnergyRun run = runPressed(s.m, s.x0, Vec3::Zero(), Integrator::kModelStep);
+  ASSERT_TRUE(run.finite);
+  EXPECT_GT(run.H.front(), 0.0);
+  EXPECT_LE(maxOver(run.H, 0, run.H.size()), 1.01 * run.H.front());
+}
+
+// ---- API edge -----------------------------------------------------------------------------
+
+TEST(CoupledDynamics, StepAndLinearizationAllocateNothing) {
+  const CoupledModel m = CoupledModel::fromConfig();
+  CoupledData d(m);
+  test_support::RandomStates rnd(m.robot, 25);
+  const VecX x = randomContactState(rnd, m, 0.3);
+  const VecU u = gravityCompensation(m, x);
+  VecX xn, xdot;
+  MatXX A;
+  MatXU B;
+  ModelStatus s1 = ModelStatus::kNonFinite, s2 = s1, s3 = s1;
+  EXPECT_EQ(test_support::allocationsDuring([&] {
+              s1 = step(m, d, x, u, xn);
+              s2 = stepLinearization(m, d, x, u, xn, A, B);
+              s3 = continuousDynamics(m, d, x, u, xdot);
+            }),
+            0u);
+  EXPECT_EQ(s1, ModelStatus::kOk);
+  EXPECT_EQ(s2, ModelStatus::kOk);
+  EXPECT_EQ(s3, ModelStatus::kOk);
+}
+
+TEST(CoupledDynamics, NonFiniteStateOrControlIsReportedAndOutputsUntouched) {
+  const CoupledModel m = CoupledModel::fromConfig();
+  CoupledData d(m);
+  VecX x = VecX::Zero();
+  VecU u = VecU::Zero();
+  VecX xn = VecX::Constant(7.0);
+  MatXX A = MatXX::Constant(7.0);
+  MatXU B = MatXU::Constant(7.0);
+  for (int i = 0; i < kNx; ++i) {
+    x.setZero();
+    x[i] = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_EQ(step(m, d, x, u, xn), ModelStatus::kNonFinite);
+    EXPECT_EQ(stepLinearization(m, d, x, u, xn, A, B), ModelStatus::kNonFinite);
+  }
+  x.setZero();
+  u[2] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(step(m, d, x, u, xn), ModelStatus::kNonFinite);
+  EXPECT_TRUE((xn.array() == 7.0).all());
+  EXPECT_TRUE((A.array() == 7.0).all());
+}
+
+TEST(CoupledDynamics, ReportsAFrictionSolveThatDoesNotConverge) {
+  CoupledModel m = testModel();
+  m.newton_iterations = 1;
+  m.newton_tolerance = 1e-300;
+  CoupledData d(m);
+  test_support::RandomStates rnd(m.robot, 26);
+  const VecX x = randomContactState(rnd, m, 1e-3);
+  VecX xn;
+  EXPECT_EQ(step(m, d, x, gravityCompensation(m, x), xn), ModelStatus::kNotConverged);
+}
+
+}  // namespace

@@ -87,14 +87,24 @@ double relError(const A& a, const B& b, double floor = 1e-3) {
   return (a - b).norm() / std::max(b.norm(), floor);
 }
 
+/// KDL's forward dynamics on the reference chain. Never destroyed: ChainFdSolver_RNE has an
+/// inline destructor over Eigen members that the KDL library allocated with its own alignment
+/// settings, which code built with -march=native must not free (see kdl_chain.hpp). It also
+/// keeps a reference to its chain, hence the static chain.
+KDL::ChainFdSolver_RNE& kdlFdSolver() {
+  static const KDL::Chain* const chain = new KDL::Chain(reference::makeKdlChain());
+  static KDL::ChainFdSolver_RNE* const solver =
+      new KDL::ChainFdSolver_RNE(*chain, reference::kdlGravity());
+  return *solver;
+}
+
 class DynamicsTest : public ::testing::Test {
  protected:
   RobotModel model = RobotModel::fromConfig();
   RobotData data{model};
-  KDL::Chain chain = reference::makeKdlChain();  // outlives the solvers (FdSolver keeps a ref)
+  KDL::Chain chain = reference::makeKdlChain();
   KDL::ChainIdSolver_RNE kdl_id{chain, reference::kdlGravity()};
   KDL::ChainDynParam kdl_dyn{chain, reference::kdlGravity()};
-  KDL::ChainFdSolver_RNE kdl_fd{chain, reference::kdlGravity()};
   KDL::Wrenches no_wrench = KDL::Wrenches(chain.getNrOfSegments(), KDL::Wrench::Zero());
   StateSampler sampler{kSeed};
 
@@ -103,13 +113,13 @@ class DynamicsTest : public ::testing::Test {
     EXPECT_EQ(kdl_id.CartToJnt(reference::toJntArray(q), reference::toJntArray(qd),
                                reference::toJntArray(qdd), no_wrench, tau),
               0);
-    return tau.data;
+    return reference::toEigen(tau);
   }
 
   MatQ kdlMass(const VecQ& q) {
     KDL::JntSpaceInertiaMatrix H(kNq);
     EXPECT_EQ(kdl_dyn.JntToMass(reference::toJntArray(q), H), 0);
-    return H.data;
+    return reference::toEigen(H);
   }
 
   /// Wrench of a world force F at the contact point p_c on the chain's last (tip) segment:
@@ -162,7 +172,8 @@ TEST_F(DynamicsTest, GravityTorqueMatchesKdlAt200RandomConfigurations) {
     const VecQ q = sampler.position();
     KDL::JntArray g(kNq);
     ASSERT_EQ(kdl_dyn.JntToGravity(reference::toJntArray(q), g), 0);
-    worst = std::max(worst, relError(planner::model::gravityTorque(model, data, q), g.data));
+    worst = std::max(
+        worst, relError(planner::model::gravityTorque(model, data, q), reference::toEigen(g)));
   }
   EXPECT_LE(worst, kKdlTol);
 }
@@ -174,7 +185,8 @@ TEST_F(DynamicsTest, CoriolisTorqueMatchesKdlAt200RandomStates) {
     const VecQ qd = sampler.velocity();
     KDL::JntArray c(kNq);
     ASSERT_EQ(kdl_dyn.JntToCoriolis(reference::toJntArray(q), reference::toJntArray(qd), c), 0);
-    worst = std::max(worst, relError(planner::model::coriolisTorque(model, data, q, qd), c.data));
+    worst = std::max(
+        worst, relError(planner::model::coriolisTorque(model, data, q, qd), reference::toEigen(c)));
   }
   EXPECT_LE(worst, kKdlTol);
 }
@@ -187,11 +199,11 @@ TEST_F(DynamicsTest, ForwardDynamicsWithContactForceMatchesKdlFdSolver) {
     const VecQ tau = kdlRnea(q, qd, sampler.acceleration());
     const Vec3 F = sampler.force();
     KDL::JntArray qdd_kdl(kNq);
-    ASSERT_EQ(kdl_fd.CartToJnt(reference::toJntArray(q), reference::toJntArray(qd),
-                               reference::toJntArray(tau), contactWrench(q, F), qdd_kdl),
+    ASSERT_EQ(kdlFdSolver().CartToJnt(reference::toJntArray(q), reference::toJntArray(qd),
+                                      reference::toJntArray(tau), contactWrench(q, F), qdd_kdl),
               0);
     ASSERT_EQ(planner::model::forwardDynamics(model, data, q, qd, tau, F), ModelStatus::kOk);
-    worst = std::max(worst, relError(data.qdd, qdd_kdl.data));
+    worst = std::max(worst, relError(data.qdd, reference::toEigen(qdd_kdl)));
   }
   EXPECT_LE(worst, kKdlTol);
 }
@@ -281,17 +293,17 @@ TEST_F(DynamicsTest, ContactForceEntersThroughTheTransposedContactJacobian) {
   EXPECT_LE(worst, 1e-9);
 }
 
-// qd^T (Mdot - 2 C) qd = 0 with Mdot = dM/dq qd (central differences) and C qd from
-// coriolisTorque: the power identity of a passive mechanical system.
+// qd^T (Mdot - 2 C) qd = 0 with Mdot = dM/dq qd (five-point central differences, O(h^4)) and
+// C qd from coriolisTorque: the power identity of a passive mechanical system.
 TEST_F(DynamicsTest, MdotMinusTwoCoriolisIsSkewAlongTheVelocity) {
-  constexpr double h = 1e-6;
+  constexpr double h = 1e-3;
   double worst = 0;
   for (int s = 0; s < kSamples; ++s) {
     const VecQ q = sampler.position();
     const VecQ qd = sampler.velocity();
-    const MatQ M_plus = planner::model::massMatrix(model, data, q + h * qd);
-    const MatQ M_minus = planner::model::massMatrix(model, data, q - h * qd);
-    const double qMdq = qd.dot((M_plus - M_minus) / (2 * h) * qd);
+    auto M = [&](double t) { return MatQ(planner::model::massMatrix(model, data, q + t * qd)); };
+    const MatQ Mdot = (M(-2 * h) - 8 * M(-h) + 8 * M(h) - M(2 * h)) / (12 * h);
+    const double qMdq = qd.dot(Mdot * qd);
     const double qCq = qd.dot(planner::model::coriolisTorque(model, data, q, qd));
     worst = std::max(worst, std::abs(qMdq - 2 * qCq) / std::max(std::abs(qMdq), 1e-3));
   }

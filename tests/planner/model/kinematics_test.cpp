@@ -119,15 +119,17 @@ TEST_F(KinematicsTest, TipAndToolOrientationMatchKdlAt200RandomConfigurations) {
   EXPECT_LT(worst_R, 1e-12);
 }
 
-TEST_F(KinematicsTest, LinkFramesMatchKdlSegmentFrames) {
+TEST_F(KinematicsTest, LinkFramesMatchKdlJointFrames) {
   KDL::ChainFkSolverPos_recursive fk(chain);
   for (int s = 0; s < kSamples; ++s) {
     const VecQ q = sampler.position();
     planner::model::forwardKinematics(model, data, q);
     for (int i = 0; i < kNq; ++i) {
-      // Segments alternate mount, link: link i's frame is the tip of segment 2 i + 1.
+      // Compact chain: segment i (0-based) ends at joint i's placement, before its rotation, so
+      // link i's frame is the tip of segment i composed with RotZ(q_i).
       KDL::Frame f;
-      ASSERT_EQ(fk.JntToCart(reference::toJntArray(q), f, 2 * (i + 1)), 0);
+      ASSERT_EQ(fk.JntToCart(reference::toJntArray(q), f, i + 1), 0);
+      f = f * KDL::Frame(KDL::Rotation::RotZ(q(i)));
       const auto k = static_cast<std::size_t>(i);
       EXPECT_LT((data.R[k] - reference::toEigen(f.M)).cwiseAbs().maxCoeff(), 1e-12) << i;
       EXPECT_LT((data.p[k] - reference::toEigen(f.p)).cwiseAbs().maxCoeff(), 1e-12) << i;
