@@ -29,3 +29,11 @@ if(SOFTMPC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Style gates (STYLE.md): `cmake --build --preset release --target check-format|check-tidy`.
+add_custom_target(check-format COMMAND ${PROJECT_SOURCE_DIR}/tools/scripts/check_format.sh
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL)
+add_custom_target(check-tidy COMMAND ${PROJECT_SOURCE_DIR}/tools/scripts/check_tidy.sh
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL)
+add_custom_target(check-layering COMMAND ${PROJECT_SOURCE_DIR}/tools/scripts/check_layering.sh
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL)

@@ -4,6 +4,7 @@
 // Groups: robot | contact | task | horizon | integration. (Later groups: cost weights, ADMM
 // penalties, joint impedance, admittance compliance, safety limits, rates, network addresses.)
 
+#include "config/checks.hpp"
 #include "config/types.hpp"
 
 namespace config {
@@ -44,8 +45,7 @@ inline constexpr ToolSpec kTool{
 
 static_assert(kNq == 7, "the iiwa has seven joints; the model is sized from kNq");
 static_assert(validChain(kLinks), "robot: masses, inertias and limits must be physical/ordered");
-static_assert(kTool.mass >= 0 && physicalInertia(kTool.inertia_diag), "robot: tool inertia");
-static_assert(kTool.tip_radius > 0, "robot: tool tip radius must be positive");
+static_assert(validTool(kTool), "robot: tool mass/inertia physical and tip radius positive");
 static_assert(norm2(kGravity) > 0, "robot: gravity vector");
 
 }  // namespace robot
@@ -73,11 +73,9 @@ inline constexpr Vec3 kPoint{0.55, 0.0, 0.11};  ///< [m] top of the pad in the s
 inline constexpr double kVelocityEps = 1e-3;  ///< [m/s]
 inline constexpr double kForceEps = 0.05;     ///< [N]
 
-static_assert(kYoungModulus > 0, "contact: E must be positive");
-static_assert(kPoisson >= 0 && kPoisson < 0.5, "contact: 0 <= nu < 0.5");
-static_assert(kFriction >= 0 && kDamping >= 0, "contact: mu and k_d are non-negative");
-static_assert(norm2(kNormal) > 0.999999 && norm2(kNormal) < 1.000001, "contact: |n| = 1");
-static_assert(kVelocityEps > 0 && kForceEps > 0, "contact: smoothing constants positive");
+static_assert(validContact(kYoungModulus, kPoisson, kFriction, kDamping, kNormal, kVelocityEps,
+                           kForceEps),
+              "contact: E > 0, 0 <= nu < 0.5, mu >= 0, k_d >= 0, |n| = 1, eps > 0");
 
 }  // namespace contact
 
@@ -102,7 +100,7 @@ namespace horizon {
 inline constexpr double kDt = 0.02;  ///< [s] planner knot spacing (paper: 0.02 s)
 inline constexpr int kKnots = 50;    ///< [-] N, knots over the horizon (paper: 1 s)
 
-static_assert(kDt > 0 && kKnots > 0, "horizon: dt and N positive");
+static_assert(validHorizon(kDt, kKnots), "horizon: dt and N positive");
 
 }  // namespace horizon
 

@@ -1,6 +1,6 @@
 #pragma once
 // Plain literal types for the configuration header: no Eigen here, so that every value can be
-// a constexpr and checked by static_assert.
+// a constexpr and checked by static_assert (checks.hpp).
 
 #include <array>
 #include <cstddef>
@@ -42,23 +42,5 @@ struct ToolSpec {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double deg(double d) { return d * kPi / 180.0; }
-
-constexpr double norm2(Vec3 v) { return v.x * v.x + v.y * v.y + v.z * v.z; }
-constexpr double norm2(Quat q) { return q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z; }
-
-/// Triangle inequality of a physical inertia: each principal moment <= sum of the other two.
-constexpr bool physicalInertia(Vec3 i) {
-  return i.x > 0 && i.y > 0 && i.z > 0 && i.x <= i.y + i.z && i.y <= i.x + i.z && i.z <= i.x + i.y;
-}
-
-template <std::size_t N>
-constexpr bool validChain(const std::array<LinkSpec, N>& links) {
-  for (const LinkSpec& l : links) {
-    if (!(l.mass > 0) || !physicalInertia(l.inertia_diag)) return false;
-    if (!(norm2(l.quat) > 0) || !(norm2(l.inertia_quat) > 0)) return false;
-    if (!(l.q_min < l.q_max) || !(l.qd_max > 0) || !(l.tau_max > 0) || l.viscous < 0) return false;
-  }
-  return true;
-}
 
 }  // namespace config

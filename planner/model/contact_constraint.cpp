@@ -76,10 +76,10 @@ ModelStatus contactConstraint(const CoupledModel& model, CoupledData& data, cons
   const Eigen::RowVector3d dg_dv = c.dg_dv.transpose();
   out.g = c.g;
   out.m_eff = m_eff;
-  out.dg_dx.segment<kNq>(0).noalias() = dg_dv * dv_dq;
-  out.dg_dx.segment<kNq>(0) -= (c.dg_dmeff * m_eff * m_eff) * ds_dq;
-  out.dg_dx.segment<kNq>(kNq).noalias() = dg_dv * Jp;
-  out.dg_dx.segment<kNf>(2 * kNq) = c.dg_dF.transpose();
+  out.dg_dx.segment<kNq>(kStateQ).noalias() = dg_dv * dv_dq;
+  out.dg_dx.segment<kNq>(kStateQ) -= (c.dg_dmeff * m_eff * m_eff) * ds_dq;
+  out.dg_dx.segment<kNq>(kStateQd).noalias() = dg_dv * Jp;
+  out.dg_dx.segment<kNf>(kStateF) = c.dg_dF.transpose();
   return ModelStatus::kOk;
 }
 

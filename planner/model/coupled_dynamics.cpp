@@ -81,7 +81,7 @@ ModelStatus solveFree(const CoupledModel& model, CoupledData& data, const VecX& 
 /// F_arm = n s(F_n) + y): a_c, v_c+, F_n+ = F_n - dt K_s(F_n) n.v_c+, Phi(F_n+, v_c+).
 struct EndOfStep {
   Vec3 a, v;
-  double F_n;
+  double F_n = 0;
   FrictionLaw law;
 };
 
@@ -161,9 +161,9 @@ void writeNextState(const CoupledModel& model, CoupledData& data, const VecX& x,
                     VecX& x_next) noexcept {
   const double dt = model.dt;
   const VecQ qd_next = velocities(x) + dt * data.robot.qdd;
-  x_next.segment<kNq>(0) = positions(x) + dt * qd_next;
-  x_next.segment<kNq>(kNq) = qd_next;
-  x_next.segment<kNf>(2 * kNq) = model.contact.n * data.F_n_next + data.y;
+  x_next.segment<kNq>(kStateQ) = positions(x) + dt * qd_next;
+  x_next.segment<kNq>(kStateQd) = qd_next;
+  x_next.segment<kNf>(kStateF) = model.contact.n * data.F_n_next + data.y;
 }
 
 }  // namespace
@@ -205,9 +205,9 @@ ModelStatus continuousDynamics(const CoupledModel& model, CoupledData& data, con
   passes::motionPass(model.robot, rd, velocities(x), rd.qdd, true);
   contactPointMotion(model, data);
   forceRate(model.contact, data.v_c, data.a_c, F, data.rate);
-  xdot.segment<kNq>(0) = velocities(x);
-  xdot.segment<kNq>(kNq) = rd.qdd;
-  xdot.segment<kNf>(2 * kNq) = data.rate.Fdot;
+  xdot.segment<kNq>(kStateQ) = velocities(x);
+  xdot.segment<kNq>(kStateQd) = rd.qdd;
+  xdot.segment<kNf>(kStateF) = data.rate.Fdot;
   return ModelStatus::kOk;
 }
 
@@ -243,7 +243,6 @@ ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, cons
 
   const double dt = model.dt;
   const Jac3 Jp = rd.J.topRows<3>();
-  constexpr int q0 = 0, v0 = kNq, f0 = 2 * kNq;
   const Eigen::RowVector3d nT = n.transpose();
   const Mat3 Ns = s_n.d1 * (n * nT);  // d F_arm / d F at fixed y
   const Stiffness K = smoothedStiffness(cm, F_n);
@@ -254,28 +253,28 @@ ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, cons
   // Partials at fixed y (written _x, _u), and with respect to y (_y).
   // qdd and a_c:
   Eigen::Matrix<double, kNq, kNx> qdd_x;
-  qdd_x.middleCols<kNq>(q0) = rd.dqdd_dq;
-  qdd_x.middleCols<kNq>(v0) = rd.dqdd_dqd;
-  qdd_x.middleCols<kNf>(f0).noalias() = rd.dqdd_dF * Ns;
+  qdd_x.middleCols<kNq>(kStateQ) = rd.dqdd_dq;
+  qdd_x.middleCols<kNq>(kStateQd) = rd.dqdd_dqd;
+  qdd_x.middleCols<kNf>(kStateF).noalias() = rd.dqdd_dF * Ns;
   data.Ga_x.noalias() = Jp * qdd_x;
-  data.Ga_x.middleCols<kNq>(q0) += data.da_dq;
-  data.Ga_x.middleCols<kNq>(v0) += data.da_dqd;
+  data.Ga_x.middleCols<kNq>(kStateQ) += data.da_dq;
+  data.Ga_x.middleCols<kNq>(kStateQd) += data.da_dqd;
   data.Ga_u.noalias() = Jp * rd.dqdd_dtau;
   // v_c+ = v_c + dt a_c:
   data.Gv_x = dt * data.Ga_x;
-  data.Gv_x.middleCols<kNq>(q0) += data.dv_dq;
-  data.Gv_x.middleCols<kNq>(v0) += data.dv_dqd;
+  data.Gv_x.middleCols<kNq>(kStateQ) += data.dv_dq;
+  data.Gv_x.middleCols<kNq>(kStateQd) += data.dv_dqd;
   const Mat3 v_y = dt * data.Lambda_inv;
   // F_n+ = F_n - dt K(F_n) n.v_c+:
   Eigen::Matrix<double, 1, kNx> Fn_x = -dt * K.K * nT * data.Gv_x;
-  Fn_x.middleCols<kNf>(f0) += (1.0 - dt * K.dK_dFn * n.dot(v_next)) * nT;
+  Fn_x.middleCols<kNf>(kStateF) += (1.0 - dt * K.dK_dFn * n.dot(v_next)) * nT;
   const Eigen::Matrix<double, 1, kNu> Fn_u = -dt * K.K * nT * (dt * data.Ga_u);
   const Eigen::RowVector3d Fn_y = -dt * K.K * nT * v_y;
   // r = y - P F - Phi(F_n+, v_c+) + Phi(F_n, v_c):
   Eigen::Matrix<double, 3, kNx> r_x = -(end.dPhi_dFn * Fn_x + end.dPhi_dv * data.Gv_x);
-  r_x.middleCols<kNq>(q0).noalias() += start.dPhi_dv * data.dv_dq;
-  r_x.middleCols<kNq>(v0).noalias() += start.dPhi_dv * data.dv_dqd;
-  r_x.middleCols<kNf>(f0).noalias() += start.dPhi_dFn * nT - P;
+  r_x.middleCols<kNq>(kStateQ).noalias() += start.dPhi_dv * data.dv_dq;
+  r_x.middleCols<kNq>(kStateQd).noalias() += start.dPhi_dv * data.dv_dqd;
+  r_x.middleCols<kNf>(kStateF).noalias() += start.dPhi_dFn * nT - P;
   const Eigen::Matrix<double, 3, kNu> r_u = -(end.dPhi_dFn * Fn_u + end.dPhi_dv * (dt * data.Ga_u));
   const Mat3 r_y = Mat3::Identity() - end.dPhi_dFn * Fn_y - end.dPhi_dv * v_y;
   // Implicit function theorem: dy = -r_y^-1 (r_x dx + r_u du).
@@ -293,15 +292,15 @@ ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, cons
   Eigen::Matrix<double, 1, kNu> DFn_u = Fn_u;
   DFn_u.noalias() += Fn_y * data.dy_du;
 
-  A.middleRows<kNq>(v0) = dt * Dqdd_x;
-  A.middleRows<kNq>(v0).middleCols<kNq>(v0).diagonal().array() += 1.0;
-  A.middleRows<kNq>(q0) = dt * A.middleRows<kNq>(v0);
-  A.middleRows<kNq>(q0).middleCols<kNq>(q0).diagonal().array() += 1.0;
-  A.middleRows<kNf>(f0).noalias() = n * DFn_x + data.dy_dx;
+  A.middleRows<kNq>(kStateQd) = dt * Dqdd_x;
+  A.middleRows<kNq>(kStateQd).middleCols<kNq>(kStateQd).diagonal().array() += 1.0;
+  A.middleRows<kNq>(kStateQ) = dt * A.middleRows<kNq>(kStateQd);
+  A.middleRows<kNq>(kStateQ).middleCols<kNq>(kStateQ).diagonal().array() += 1.0;
+  A.middleRows<kNf>(kStateF).noalias() = n * DFn_x + data.dy_dx;
 
-  B.middleRows<kNq>(v0) = dt * Dqdd_u;
-  B.middleRows<kNq>(q0) = dt * B.middleRows<kNq>(v0);
-  B.middleRows<kNf>(f0).noalias() = n * DFn_u + data.dy_du;
+  B.middleRows<kNq>(kStateQd) = dt * Dqdd_u;
+  B.middleRows<kNq>(kStateQ) = dt * B.middleRows<kNq>(kStateQd);
+  B.middleRows<kNf>(kStateF).noalias() = n * DFn_u + data.dy_du;
   return ModelStatus::kOk;
 }
 

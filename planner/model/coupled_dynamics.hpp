@@ -31,7 +31,7 @@ namespace planner::model {
 struct CoupledModel {
   RobotModel robot;
   ContactModel contact;
-  double dt;  ///< [s] step of the discrete dynamics
+  double dt = config::horizon::kDt;  ///< [s] step of the discrete dynamics
   int newton_iterations = config::integration::kFrictionNewtonIterations;
   double newton_tolerance = config::integration::kFrictionNewtonTolerance;  ///< [N]
   int line_search_halvings = config::integration::kFrictionLineSearchHalvings;
@@ -61,15 +61,15 @@ struct CoupledData {
 /// Views of the state's parts (writable for a non-const state).
 template <class X>
 auto positions(X&& x) {
-  return x.template segment<kNq>(0);
+  return x.template segment<kNq>(kStateQ);
 }
 template <class X>
 auto velocities(X&& x) {
-  return x.template segment<kNq>(kNq);
+  return x.template segment<kNq>(kStateQd);
 }
 template <class X>
 auto force(X&& x) {
-  return x.template segment<kNf>(2 * kNq);
+  return x.template segment<kNf>(kStateF);
 }
 
 /// x-dot = f_c(x, u) of the continuous coupled system.

@@ -35,7 +35,7 @@ struct RobotModel {
   VecQ tau_max;                       ///< [N m]
   VecQ viscous;                       ///< [N m s/rad] joint viscous friction (0 = off)
   Vec3 tip_center;                    ///< [m] tip sphere centre in the last link frame
-  double tip_radius;                  ///< [m]
+  double tip_radius = 0;              ///< [m]
   /// [m] world offset from the tip centre to the contact point, -R n for a surface with
   /// normal n. The contact point p_c = tip centre + contact_offset.
   Vec3 contact_offset;

@@ -51,9 +51,9 @@ inline Mat6 barForceMatrix(const Vec6& h) {
 /// Spatial inertia about the world origin: mass m, first moment h = m c, rotational inertia
 /// Io about the origin.
 struct Inertia {
-  double m;
-  Vec3 h;
-  Mat3 Io;
+  double m = 0;
+  Vec3 h = Vec3::Zero();
+  Mat3 Io = Mat3::Zero();
 
   Vec6 apply(const Vec6& v) const {
     Vec6 r;

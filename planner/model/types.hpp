@@ -13,6 +13,11 @@ inline constexpr int kNf = 3;                   ///< contact force components (w
 inline constexpr int kNx = 2 * kNq + kNf;       ///< coupled state [q, qd, F]
 inline constexpr int kNu = kNq;                 ///< control: joint torques
 
+/// Offsets of q, qd and F in the state x (Eigen::Index, as Eigen's block functions take).
+inline constexpr Eigen::Index kStateQ = 0;
+inline constexpr Eigen::Index kStateQd = kNq;
+inline constexpr Eigen::Index kStateF = Eigen::Index{2} * kNq;
+
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using Vec6 = Eigen::Matrix<double, 6, 1>;

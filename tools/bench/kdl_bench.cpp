@@ -29,14 +29,14 @@ struct State {
 
 const std::vector<State>& states() {
   static const std::vector<State> table = [] {
-    constexpr unsigned n = config::robot::kNq;
-    std::vector<State> t(kStates, State{KDL::JntArray(n), KDL::JntArray(n), KDL::JntArray(n)});
+    constexpr unsigned kN = config::robot::kNq;
+    std::vector<State> t(kStates, State{KDL::JntArray(kN), KDL::JntArray(kN), KDL::JntArray(kN)});
     std::mt19937_64 rng(7);
     auto uniform = [&rng](double lo, double hi) {
       return std::uniform_real_distribution<>(lo, hi)(rng);
     };
     for (State& s : t) {
-      for (unsigned i = 0; i < n; ++i) {
+      for (unsigned i = 0; i < kN; ++i) {
         const config::LinkSpec& l = config::robot::kLinks[i];
         s.q(i) = uniform(l.q_min, l.q_max);
         s.qd(i) = uniform(-l.qd_max, l.qd_max);

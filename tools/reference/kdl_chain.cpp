@@ -34,24 +34,24 @@ KDL::RotationalInertia rotatedInertia(config::Vec3 d, const KDL::Rotation& axes)
 KDL::Chain makeKdlChain() {
   const auto& links = config::robot::kLinks;
   const config::ToolSpec& t = config::robot::kTool;
-  constexpr std::size_t n = links.size();
+  constexpr std::size_t kLinkCount = links.size();
 
-  // placement[k]: link k's frame in link k-1's (k = 0: in the base); placement[n]: the tip
-  // sphere centre in link n (flange axes = link n axes).
-  std::array<KDL::Frame, n + 1> placement;
-  for (std::size_t k = 0; k < n; ++k) {
+  // placement[k]: link k's frame in link k-1's (k = 0: in the base); placement[kLinkCount]: the tip
+  // sphere centre in link kLinkCount (flange axes = link kLinkCount axes).
+  std::array<KDL::Frame, kLinkCount + 1> placement;
+  for (std::size_t k = 0; k < kLinkCount; ++k) {
     placement[k] = KDL::Frame(rot(links[k].quat), vec(links[k].pos));
   }
-  placement[n] = KDL::Frame(vec(t.flange_pos) + vec(t.tip_center));
+  placement[kLinkCount] = KDL::Frame(vec(t.flange_pos) + vec(t.tip_center));
 
   KDL::Chain chain;
   chain.addSegment(KDL::Segment("base", KDL::Joint("base_fixed", KDL::Joint::Fixed), placement[0]));
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k = 0; k < kLinkCount; ++k) {
     const config::LinkSpec& l = links[k];
     // In link k's frame (the segment's root after the joint rotation).
     KDL::RigidBodyInertia inertia(l.mass, vec(l.com),
                                   rotatedInertia(l.inertia_diag, rot(l.inertia_quat)));
-    if (k + 1 == n) {
+    if (k + 1 == kLinkCount) {
       // The tool is rigidly attached to the last link, at the flange (link axes).
       inertia = inertia +
                 KDL::Frame(vec(t.flange_pos)) *
