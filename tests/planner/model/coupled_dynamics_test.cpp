@@ -123,6 +123,50 @@ TEST(CoupledDynamics, StepTendsToTheContinuousDynamicsAsDtShrinks) {
   }
 }
 
+VecQ pressedConfiguration(const CoupledModel& m, double depth);
+
+TEST(CoupledDynamics, ASteadyPushSlidesTheToolAtTheSpeedWhereFrictionBalancesIt) {
+  // Gravity compensated, pressed 3 N into the pad and pushed 2 N along y at the contact point:
+  // the tool must slide at the speed v* where the friction law balances the push,
+  // mu F_n [1 + ...] v/sqrt(v^2 + eps^2) + k_d v = 2 N (about 5 cm/s), with the friction state
+  // on the friction law at the contact velocity all along.
+  const CoupledModel m = testModel();
+  const double F0 = 3.0, push = 2.0;
+  const Vec3 e_y = Vec3::UnitY();
+  double lo = 0, hi = 1;  // bisection for v*
+  for (int i = 0; i < 60; ++i) {
+    const double v = 0.5 * (lo + hi);
+    (frictionForce(m.contact, F0, v * e_y).norm() < push ? lo : hi) = v;
+  }
+  const double v_star = 0.5 * (lo + hi);
+  VecX x = VecX::Zero();
+  positions(x) = pressedConfiguration(
+      m, planner::model::hertz::indentation(F0, m.contact.E_star, m.contact.R));
+  force(x) = F0 * m.contact.n;
+  const Vec3 f_push = push * e_y - F0 * m.contact.n;
+  CoupledData d(m);
+  RobotData rd(m.robot);
+  double speed_sum = 0;
+  int samples = 0;
+  for (int k = 0; k < static_cast<int>(1.5 / m.dt); ++k) {
+    forwardKinematics(m.robot, rd, positions(x));
+    const Jac3 Jp = contactJacobian(m.robot, rd).topRows<3>();
+    const Vec3 v = Jp * velocities(x);
+    const double F_n = m.contact.n.dot(force(x));
+    const Vec3 F_t = force(x) - F_n * m.contact.n;
+    EXPECT_LT((F_t - frictionForce(m.contact, F_n, v)).norm(), 0.02 * push) << "step " << k;
+    if (k * m.dt >= 0.2) {
+      speed_sum += v.dot(e_y);
+      ++samples;
+    }
+    VecX xn;
+    ASSERT_EQ(step(m, d, x, gravityCompensation(m, x) + Jp.transpose() * f_push, xn),
+              ModelStatus::kOk);
+    x = xn;
+  }
+  EXPECT_NEAR(speed_sum / samples, v_star, 0.05 * v_star);
+}
+
 // ---- energy behaviour of a pressed arm -----------------------------------------------------
 
 /// Damped least-squares IK on the contact point position and the tool axis (tool z along -n).

@@ -22,6 +22,7 @@
 #include "config/config.hpp"
 #include "planner/model/kinematics.hpp"
 #include "tests/support/no_alloc.hpp"
+#include "tests/support/state_sampler.hpp"
 #include "tools/reference/kdl_chain.hpp"
 
 namespace {
@@ -40,41 +41,7 @@ constexpr int kSamples = 200;
 constexpr unsigned kSeed = 20240612u;
 constexpr double kKdlTol = 1e-9;  ///< relative to the KDL value
 
-/// Joint states drawn uniformly inside the configured limits (not the model's copy of them).
-class StateSampler {
- public:
-  explicit StateSampler(unsigned seed) : rng_(seed) {}
-
-  VecQ position() {
-    VecQ q;
-    for (int i = 0; i < kNq; ++i) {
-      const config::LinkSpec& l = config::robot::kLinks[static_cast<std::size_t>(i)];
-      q[i] = uniform(l.q_min, l.q_max);
-    }
-    return q;
-  }
-
-  VecQ velocity() {
-    VecQ qd;
-    for (int i = 0; i < kNq; ++i) {
-      const double v = config::robot::kLinks[static_cast<std::size_t>(i)].qd_max;
-      qd[i] = uniform(-v, v);
-    }
-    return qd;
-  }
-
-  VecQ acceleration() {
-    VecQ qdd;
-    for (int i = 0; i < kNq; ++i) qdd[i] = uniform(-5.0, 5.0);
-    return qdd;
-  }
-
-  Vec3 force() { return {uniform(-20, 20), uniform(-20, 20), uniform(0, 40)}; }
-
- private:
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng_); }
-  std::mt19937_64 rng_;
-};
+using test_support::StateSampler;
 
 /// [m] p_c - tip centre in the world: one tip radius against the configured surface normal.
 Vec3 contactOffset() {
