@@ -1,7 +1,7 @@
 #pragma once
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
-// Groups: robot | contact | task | horizon | integration. (Later groups: cost weights, ADMM
+// Groups: robot | contact | task | ik | horizon | integration. (Later groups: cost weights, ADMM
 // penalties, joint impedance, admittance compliance, safety limits, rates, network addresses.)
 
 #include "config/checks.hpp"
@@ -91,6 +91,19 @@ inline constexpr std::array<double, robot::kNq> kNominalPosture{0.0, 0.6, 0.0, -
 static_assert(kNormalForce > 0, "task: the desired normal force presses (F_n > 0)");
 
 }  // namespace task
+
+// ---------------------------------------------------------------------------------------------
+// ik: damped least-squares inverse kinematics (posture search of the demo; later the IK block).
+// ---------------------------------------------------------------------------------------------
+namespace ik {
+
+inline constexpr int kIterations = 200;      ///< [-] cap
+inline constexpr double kDamping = 1e-6;     ///< [m^2] Levenberg damping of J J^T
+inline constexpr double kTolerance = 1e-12;  ///< [m], [rad] on the pose error
+
+static_assert(kIterations > 0 && kDamping >= 0 && kTolerance > 0, "ik: cap, damping, tolerance");
+
+}  // namespace ik
 
 // ---------------------------------------------------------------------------------------------
 // horizon: the planner's time grid.

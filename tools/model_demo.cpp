@@ -20,19 +20,16 @@ using namespace planner::model;
 
 /// Damped least-squares IK on the contact point and the tool axis (tool z against n).
 VecQ pressedPosture(const CoupledModel& m, RobotData& d, double depth) {
-  constexpr int kIterations = 200;
-  constexpr double kDamping = 1e-6;     // [m^2] of the least squares
-  constexpr double kTolerance = 1e-12;  // [m], [rad]
   VecQ q = Eigen::Map<const VecQ>(config::task::kNominalPosture.data());
   const Vec3 target = m.contact.p_s - depth * m.contact.n;
-  for (int it = 0; it < kIterations; ++it) {
+  for (int it = 0; it < config::ik::kIterations; ++it) {
     forwardKinematics(m.robot, d, q);
     contactJacobian(m.robot, d);
     Vec6 err;
     err.head<3>() = target - d.contact_pos;
     err.tail<3>() = toolRotation(d).col(2).cross(-m.contact.n);
-    if (err.norm() < kTolerance) break;
-    const Mat6 JJt = d.J * d.J.transpose() + kDamping * Mat6::Identity();
+    if (err.norm() < config::ik::kTolerance) break;
+    const Mat6 JJt = d.J * d.J.transpose() + config::ik::kDamping * Mat6::Identity();
     q += d.J.transpose() * JJt.ldlt().solve(err);
   }
   return q;
