@@ -36,24 +36,48 @@ void derivativesAtSolution(const RobotModel& model, RobotData& data, const VecQ&
   forcePass(data, F, tau_id);
 
   // Composite Coriolis-derivative matrices, subtree sums of body forces, and per-joint rows.
+  // B_k has the block structure [[B11, 0], [-2 [f_k x], 0]] (its right half cancels, by the
+  // Jacobi identity and f = m u - h x w): only the angular part of its argument enters, with
+  //   B11 = [w x] Io - Io [w x] - (u h^T + h u^T - 2 (h.u) I) - [n x]
+  // for the twist V_k = [w; u] and the momentum I_k V_k = [n; f].
   Jac6 rowI;  // Ic_i S_i
-  Jac6 rowB;  // Bc_i^T S_i
+  Jac6 rowB;  // Bc_i^T S_i (its lower half is zero)
   Jac6 Fnet;  // sum_{k>=i} f_k
-  Mat6 Bsum = Mat6::Zero();
+  Mat3 B11_sum = Mat3::Zero();
+  Vec3 momentum_sum = Vec3::Zero();  // sum of linear momenta f_k of the subtree
   Vec6 fsum = Vec6::Zero();
   for (int i = kNq - 1; i >= 0; --i) {
     const auto k = static_cast<std::size_t>(i);
     const spatial::Inertia& I = data.I_w[k];
     const Vec6 v = data.V.col(i);
-    Mat6 X;
-    X.noalias() = I.matrix() * spatial::crossMotionMatrix(v);
-    Bsum -= X + X.transpose() + spatial::barForceMatrix(I.apply(v));
-    data.Bc[k] = Bsum;
+    const Vec3 w = v.head<3>();
+    const Vec3 u = v.tail<3>();
+    const Vec6 hv = I.apply(v);
+    const Mat3 wx = spatial::skew(w);
+    Mat3 B11;
+    B11.noalias() = wx * I.Io;
+    B11.noalias() -= I.Io * wx;
+    B11 -= u * I.h.transpose() + I.h * u.transpose() + spatial::skew(hv.head<3>());
+    B11.diagonal().array() += 2.0 * I.h.dot(u);
+    B11_sum += B11;
+    momentum_sum += hv.tail<3>();
+    data.Bc11[k] = B11_sum;
+    data.Bc_momentum[k] = momentum_sum;
     fsum += data.f.col(i);
     Fnet.col(i) = fsum;
     rowI.col(i) = data.I_c[k].apply(data.S.col(i));
-    rowB.col(i).noalias() = Bsum.transpose() * data.S.col(i);
+    const Vec6 Si = data.S.col(i);
+    rowB.col(i).head<3>().noalias() = B11_sum.transpose() * Si.head<3>();
+    rowB.col(i).head<3>() += 2.0 * momentum_sum.cross(Si.tail<3>());
+    rowB.col(i).tail<3>().setZero();
   }
+  // Bc_j x for a motion x: [Bc11_j x_w; -2 f_j x x_w].
+  auto compositeB = [&data](std::size_t k, const Vec6& x) {
+    Vec6 y;
+    y.head<3>().noalias() = data.Bc11[k] * x.head<3>();
+    y.tail<3>() = -2.0 * data.Bc_momentum[k].cross(x.head<3>());
+    return y;
+  };
 
   const Vec3& p_c = data.contact_pos;
   const Vec3& r = model.contact_offset;
@@ -78,8 +102,8 @@ void derivativesAtSolution(const RobotModel& model, RobotData& data, const VecQ&
       dFext.head<3>() = dp.cross(F);
       // Derivative of the whole subtree's force F_j, seen by every joint below j.
       const Vec6 Gq =
-          crossForce(S, Fnet.col(j)) - data.I_c[kj].apply(w1) + data.Bc[kj] * Sd - dFext;
-      const Vec6 Gqd = 2.0 * data.I_c[kj].apply(Sd) + data.Bc[kj] * S;
+          crossForce(S, Fnet.col(j)) - data.I_c[kj].apply(w1) + compositeB(kj, Sd) - dFext;
+      const Vec6 Gqd = 2.0 * data.I_c[kj].apply(Sd) + compositeB(kj, S);
       for (int i = 0; i < j; ++i) {
         data.dtau_dq(i, j) = data.S.col(i).dot(Gq);
         data.dtau_dqd(i, j) = data.S.col(i).dot(Gqd);

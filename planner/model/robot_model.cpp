@@ -84,7 +84,8 @@ RobotData::RobotData(const RobotModel& /*model*/) {
   dqdd_dqd.setZero();
   dqdd_dtau.setZero();
   dqdd_dF.setZero();
-  for (auto& b : Bc) b.setZero();
+  for (auto& b : Bc11) b.setZero();
+  for (auto& m : Bc_momentum) m.setZero();
 }
 
 }  // namespace planner::model

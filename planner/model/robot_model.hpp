@@ -80,7 +80,10 @@ struct RobotData {
   MatQ dtau_dq, dtau_dqd;  ///< of the inverse dynamics at (q, qd, qdd) with the contact force
   MatQ dqdd_dq, dqdd_dqd, dqdd_dtau;
   MatQ3 dqdd_dF;
-  std::array<Mat6, kNq> Bc;  ///< composite Coriolis-derivative matrices per link
+  // Composite Coriolis-derivative matrices per link, by their non-zero blocks
+  // (dynamics_derivatives.cpp): [[Bc11, 0], [-2 [Bc_momentum x], 0]].
+  std::array<Mat3, kNq> Bc11;
+  std::array<Vec3, kNq> Bc_momentum;
 };
 
 }  // namespace planner::model

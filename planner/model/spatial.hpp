@@ -30,24 +30,6 @@ inline Vec6 crossForce(const Vec6& a, const Vec6& f) {
   return r;
 }
 
-/// Matrix of m -> a x m.
-inline Mat6 crossMotionMatrix(const Vec6& a) {
-  Mat6 X = Mat6::Zero();
-  X.topLeftCorner<3, 3>() = skew(a.head<3>());
-  X.bottomRightCorner<3, 3>() = X.topLeftCorner<3, 3>();
-  X.bottomLeftCorner<3, 3>() = skew(a.tail<3>());
-  return X;
-}
-
-/// Matrix of w -> -(w x* h), i.e. w x* h = -bar(h) w for a force h = [n; f].
-inline Mat6 barForceMatrix(const Vec6& h) {
-  Mat6 X = Mat6::Zero();
-  X.topLeftCorner<3, 3>() = skew(h.head<3>());
-  X.topRightCorner<3, 3>() = skew(h.tail<3>());
-  X.bottomLeftCorner<3, 3>() = X.topRightCorner<3, 3>();
-  return X;
-}
-
 /// Spatial inertia about the world origin: mass m, first moment h = m c, rotational inertia
 /// Io about the origin.
 struct Inertia {
@@ -60,15 +42,6 @@ struct Inertia {
     r.head<3>() = Io * v.head<3>() + h.cross(v.tail<3>());
     r.tail<3>() = m * v.tail<3>() - h.cross(v.head<3>());
     return r;
-  }
-  Mat6 matrix() const {
-    Mat6 X;
-    const Mat3 hx = skew(h);
-    X.topLeftCorner<3, 3>() = Io;
-    X.topRightCorner<3, 3>() = hx;
-    X.bottomLeftCorner<3, 3>() = -hx;
-    X.bottomRightCorner<3, 3>() = m * Mat3::Identity();
-    return X;
   }
 };
 
