@@ -10,7 +10,10 @@ namespace planner::model {
 void forwardKinematics(const RobotModel& model, RobotData& data, const VecQ& q) noexcept;
 
 /// Geometric 6x7 Jacobian of the contact point (rows [linear; angular]) after
-/// forwardKinematics. The linear rows are J_p: the velocity of p_c(q) = tip(q) + offset.
+/// forwardKinematics. The linear rows are J_p: the velocity of the tool's material point that is
+/// at p_c = tip centre + offset right now (the bottom of the sphere, which slides over the tool
+/// as it turns), so J_p^T F is the torque of a force F applied there and J_p qd the slip
+/// velocity. Jdot below is the time derivative of this J_p(q).
 const Jac6& contactJacobian(const RobotModel& model, RobotData& data) noexcept;
 
 /// Jdot qd of the contact point ([linear; angular]) for (q, qd); runs forwardKinematics.

@@ -362,6 +362,36 @@ TEST(CoupledDynamics, NonFiniteStateOrControlIsReportedAndOutputsUntouched) {
   EXPECT_TRUE((A.array() == 7.0).all());
 }
 
+TEST(CoupledDynamics, StepConvergesAndStaysFiniteOverTheWholeOperatingRange) {
+  // Joint positions and speeds anywhere inside the limits (half the samples near rest, where
+  // the friction is stiffest), normal forces from -2 N (tip just off the pad) to 18 N,
+  // tangential forces off the friction law, torques up to 30 % of the limits about gravity.
+  const CoupledModel m = CoupledModel::fromConfig();
+  CoupledData d(m);
+  RobotData rd(m.robot);
+  test_support::RandomStates rnd(m.robot, 28);
+  int worst_iterations = 0;
+  for (int s = 0; s < 20000; ++s) {
+    VecX x;
+    positions(x) = rnd.q();
+    velocities(x) = (s % 2 ? 1.0 : 0.01) * rnd.qd();
+    force(x) = Vec3(rnd.uniform(-5, 5), rnd.uniform(-5, 5), rnd.uniform(-2, 18));
+    VecU u = gravityTorque(m.robot, rd, positions(x));
+    u += 0.3 * m.robot.tau_max.cwiseProduct(rnd.uniformVec(-1, 1));
+    VecX xn;
+    ASSERT_EQ(step(m, d, x, u, xn), ModelStatus::kOk) << "sample " << s;
+    ASSERT_TRUE(xn.allFinite()) << "sample " << s;
+    worst_iterations = std::max(worst_iterations, d.newton_iterations);
+    if (s % 10 == 0) {
+      MatXX A;
+      MatXU B;
+      ASSERT_EQ(stepLinearization(m, d, x, u, xn, A, B), ModelStatus::kOk) << "sample " << s;
+      ASSERT_TRUE(A.allFinite() && B.allFinite()) << "sample " << s;
+    }
+  }
+  EXPECT_LT(worst_iterations, m.newton_iterations);
+}
+
 TEST(CoupledDynamics, ReportsAFrictionSolveThatDoesNotConverge) {
   CoupledModel m = testModel();
   m.newton_iterations = 1;
