@@ -194,6 +194,15 @@ VecQ pressedConfiguration(const CoupledModel& m, double depth) {
 struct EnergyRun {
   std::vector<double> H;  // total energy per step
   bool finite = true;
+  std::size_t per_second = 0;
+
+  double maxOver(std::size_t from, std::size_t to) const {
+    return *std::max_element(H.begin() + static_cast<std::ptrdiff_t>(from),
+                             H.begin() + static_cast<std::ptrdiff_t>(to));
+  }
+  double maxFirstSecond() const { return maxOver(0, per_second); }
+  double maxLastSecond() const { return maxOver(H.size() - per_second, H.size()); }
+  double maxAll() const { return maxOver(0, H.size()); }
 };
 
 enum class Integrator { kModelStep, kExplicitEuler };
@@ -207,6 +216,7 @@ EnergyRun runPressed(const CoupledModel& m, const VecX& x0, const Vec3& f_press,
   CoupledData d(m);
   RobotData rd(m.robot);
   EnergyRun run;
+  run.per_second = static_cast<std::size_t>(1.0 / m.dt);
   VecX x = x0;
   forwardKinematics(m.robot, rd, positions(x0));
   const Vec3 p_c0 = rd.contact_pos;
@@ -234,11 +244,6 @@ EnergyRun runPressed(const CoupledModel& m, const VecX& x0, const Vec3& f_press,
     x = xn;
   }
   return run;
-}
-
-double maxOver(const std::vector<double>& v, std::size_t from, std::size_t to) {
-  return *std::max_element(v.begin() + static_cast<std::ptrdiff_t>(from),
-                           v.begin() + static_cast<std::ptrdiff_t>(to));
 }
 
 struct PressedSetup {
@@ -273,38 +278,30 @@ TEST(CoupledStepEnergy, PressedFrictionlessArmOscillatesWithoutGainingEnergyOver
   const PressedSetup s = pressedSetup(false);
   const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kModelStep);
   ASSERT_TRUE(run.finite);
-  const std::size_t n = run.H.size();
-  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
   // Symplectic: the energy oscillates within the step but has no trend.
-  EXPECT_LE(maxOver(run.H, n - second, n), 1.01 * maxOver(run.H, 0, second));
-  EXPECT_LE(maxOver(run.H, 0, n), 1.5 * run.H.front());
+  EXPECT_LE(run.maxLastSecond(), 1.01 * run.maxFirstSecond());
+  EXPECT_LE(run.maxAll(), 1.5 * run.H.front());
 }
 
 TEST(CoupledStepEnergy, ExplicitEulerOfTheSameModelGainsEnergy) {
   // The reason for the step's design, and proof that the test above can fail.
   const PressedSetup s = pressedSetup(false);
   const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kExplicitEuler);
-  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
-  EXPECT_TRUE(!run.finite || maxOver(run.H, run.H.size() - second, run.H.size()) >
-                                 2.0 * maxOver(run.H, 0, second));
+  EXPECT_TRUE(!run.finite || run.maxLastSecond() > 2.0 * run.maxFirstSecond());
 }
 
 TEST(CoupledStepEnergy, PressedArmWithFrictionLosesEnergyAndStaysFinite) {
   const PressedSetup s = pressedSetup(true);
   const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kModelStep);
   ASSERT_TRUE(run.finite);
-  const std::size_t n = run.H.size();
-  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
-  EXPECT_LE(maxOver(run.H, 0, n), 1.01 * run.H.front());
-  EXPECT_LT(maxOver(run.H, n - second, n), run.H.front());
+  EXPECT_LE(run.maxAll(), 1.01 * run.H.front());
+  EXPECT_LT(run.maxLastSecond(), run.H.front());
 }
 
 TEST(CoupledStepEnergy, ExplicitEulerWithStickingFrictionIsUnstable) {
   const PressedSetup s = pressedSetup(true);
   const EnergyRun run = runPressed(s.m, s.x0, s.f_press, Integrator::kExplicitEuler);
-  const std::size_t second = static_cast<std::size_t>(1.0 / s.m.dt);
-  EXPECT_TRUE(!run.finite ||
-              maxOver(run.H, run.H.size() - second, run.H.size()) > 10.0 * run.H.front());
+  EXPECT_TRUE(!run.finite || run.maxLastSecond() > 10.0 * run.H.front());
 }
 
 TEST(CoupledStepEnergy, ReleasedGravityCompensatedArmDoesNotGainEnergy) {
@@ -315,7 +312,7 @@ TEST(CoupledStepEnergy, ReleasedGravityCompensatedArmDoesNotGainEnergy) {
   const EnergyRun run = runPressed(s.m, s.x0, Vec3::Zero(), Integrator::kModelStep);
   ASSERT_TRUE(run.finite);
   EXPECT_GT(run.H.front(), 0.0);
-  EXPECT_LE(maxOver(run.H, 0, run.H.size()), 1.01 * run.H.front());
+  EXPECT_LE(run.maxAll(), 1.01 * run.H.front());
 }
 
 // ---- API edge -----------------------------------------------------------------------------
