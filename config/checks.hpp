@@ -44,6 +44,14 @@ constexpr bool validContact(double E, double nu, double mu, double k_d, Vec3 nor
          eps_F > 0;
 }
 
+template <std::size_t N>
+constexpr bool allNonNegative(const std::array<double, N>& values) {
+  for (double v : values) {
+    if (!(v >= 0)) return false;
+  }
+  return true;
+}
+
 /// Planner grid: positive step and knot count.
 constexpr bool validHorizon(double dt, int knots) { return dt > 0 && knots > 0; }
 

@@ -1,8 +1,8 @@
 #pragma once
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
-// Groups: robot | contact | task | ik | horizon | integration. (Later groups: cost weights, ADMM
-// penalties, joint impedance, admittance compliance, safety limits, rates, network addresses.)
+// Groups: robot | contact | task | ik | horizon | cost | integration. (Later groups: cost weights,
+// ADMM penalties, joint impedance, admittance compliance, safety limits, rates, network addresses.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -85,10 +85,32 @@ static_assert(validContact(kYoungModulus, kPoisson, kFriction, kDamping, kNormal
 namespace task {
 
 inline constexpr double kNormalForce = 3.0;  ///< [N] desired normal force (paper: 3 N constant)
+
+// Paths on the surface plane, centred on config::contact::kPoint (the paper's and issue 6's).
+inline constexpr double kCircleRadius = 0.05;  ///< [m]
+inline constexpr double kCirclePeriod = 20.0;  ///< [s] one lap
+inline constexpr double kEightSize = 0.05;     ///< [m] lemniscate of Gerono half-width
+inline constexpr double kEightPeriod = 20.0;   ///< [s] one figure
+inline constexpr double kLineLength = 0.10;    ///< [m] there and back
+inline constexpr double kLinePeriod = 20.0;    ///< [s] there and back
+/// In-plane direction of the line and of the figure-eight's long axis (projected onto the
+/// surface plane and normalised).
+inline constexpr Vec3 kPathAxis{1.0, 0.0, 0.0};
+
+// Force profiles.
+inline constexpr double kForceRampTime = 2.0;        ///< [s] 0 -> kNormalForce for the ramp
+inline constexpr double kForceSineAmplitude = 1.0;   ///< [N]
+inline constexpr double kForceSineFrequency = 0.25;  ///< [Hz]
 /// [rad] a posture above the pad with the tool roughly normal to it: the start of IK searches.
 inline constexpr std::array<double, robot::kNq> kNominalPosture{0.0, 0.6, 0.0, -1.5, 0.0, 1.0, 0.0};
 
 static_assert(kNormalForce > 0, "task: the desired normal force presses (F_n > 0)");
+static_assert(kCircleRadius > 0 && kCirclePeriod > 0 && kEightSize > 0 && kEightPeriod > 0 &&
+                  kLineLength > 0 && kLinePeriod > 0 && norm2(kPathAxis) > 0,
+              "task: path sizes, periods and axis");
+static_assert(kForceRampTime > 0 && kForceSineAmplitude >= 0 && kForceSineFrequency >= 0 &&
+                  kForceSineAmplitude < kNormalForce,
+              "task: force profiles stay pressing");
 
 }  // namespace task
 
@@ -116,6 +138,25 @@ inline constexpr int kKnots = 50;    ///< [-] N, knots over the horizon (paper: 
 static_assert(validHorizon(kDt, kKnots), "horizon: dt and N positive");
 
 }  // namespace horizon
+
+// ---------------------------------------------------------------------------------------------
+// cost: weights of the optimal control problem (paper Formulation 1), planner/ocp/cost.hpp.
+// ---------------------------------------------------------------------------------------------
+namespace cost {
+
+inline constexpr double kForce = 10.0;        ///< [1/N^2] Q_F on (F_n - F_d)^2
+inline constexpr double kPosition = 1e4;      ///< [1/m^2] W_p on |p_c - p_d|^2
+inline constexpr double kOrientation = 10.0;  ///< [-] on |z_tool + n|^2 (tool normal to the pad)
+inline constexpr double kVelocity = 1e-2;     ///< [s^2/rad^2] on |qd|^2 (damps the null space)
+/// [1/(N m)^2] R on (u - u_nominal)^2 per joint; u_nominal is the gravity torque of the knot.
+inline constexpr std::array<double, robot::kNq> kTorque{1e-3, 1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2};
+inline constexpr double kTerminalScale = 10.0;  ///< [-] terminal weights = scale x stage
+
+static_assert(kForce >= 0 && kPosition >= 0 && kOrientation >= 0 && kVelocity >= 0 &&
+                  kTerminalScale >= 0 && allNonNegative(kTorque),
+              "cost: weights are non-negative");
+
+}  // namespace cost
 
 // ---------------------------------------------------------------------------------------------
 // integration: the planner's discrete coupled dynamics (planner/model/coupled_dynamics.hpp).

@@ -8,6 +8,10 @@ add_library(planner STATIC
   model/dynamics_derivatives.cpp
   model/coupled_dynamics.cpp
   model/contact_constraint.cpp
+  reference/path.cpp
+  reference/force_profile.cpp
+  reference/horizon.cpp
+  ocp/cost.cpp
 )
 target_link_libraries(planner PUBLIC config)
 softmpc_target(planner)

@@ -23,10 +23,14 @@ softmpc_test(coupled_tests
   planner/model/coupled_dynamics_test.cpp
   planner/model/contact_constraint_test.cpp
 )
+softmpc_test(reference_tests planner/reference/reference_test.cpp)
 softmpc_test(rt_tests
   rt/alloc_counter_test.cpp
 )
 
+softmpc_test(ocp_tests
+  planner/ocp/cost_test.cpp
+)
 softmpc_test(config_tests
   config/config_checks_test.cpp
 )
