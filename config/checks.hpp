@@ -14,6 +14,16 @@ constexpr double norm2(Vec3 v) { return v.x * v.x + v.y * v.y + v.z * v.z; }
 constexpr double norm2(Quat q) { return q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z; }
 constexpr bool unitLength(Vec3 v) { return norm2(v) > 1.0 - 1e-9 && norm2(v) < 1.0 + 1e-9; }
 
+constexpr Vec3 cross(Vec3 a, Vec3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+/// Two directions that span a plane (|a x b| well above round-off of |a| |b|).
+constexpr bool notParallel(Vec3 a, Vec3 b) {
+  constexpr double kEps = 1e-12;
+  return norm2(cross(a, b)) > kEps * kEps * norm2(a) * norm2(b);
+}
+
 /// Triangle inequality of a physical inertia: each principal moment <= sum of the other two.
 constexpr bool physicalInertia(Vec3 i) {
   return i.x > 0 && i.y > 0 && i.z > 0 && i.x <= i.y + i.z && i.y <= i.x + i.z && i.z <= i.x + i.y;

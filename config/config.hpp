@@ -1,8 +1,9 @@
 #pragma once
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
-// Groups: robot | contact | task | ik | horizon | cost | integration. (Later groups: cost weights,
-// ADMM penalties, joint impedance, admittance compliance, safety limits, rates, network addresses.)
+// Groups: robot | contact | task | ik | horizon | cost | integration | projection. (Later groups:
+// cost weights, ADMM penalties, joint impedance, admittance compliance, safety limits, rates,
+// network addresses.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -108,6 +109,8 @@ static_assert(kNormalForce > 0, "task: the desired normal force presses (F_n > 0
 static_assert(kCircleRadius > 0 && kCirclePeriod > 0 && kEightSize > 0 && kEightPeriod > 0 &&
                   kLineLength > 0 && kLinePeriod > 0 && norm2(kPathAxis) > 0,
               "task: path sizes, periods and axis");
+static_assert(notParallel(contact::kNormal, kPathAxis),
+              "task: kPathAxis must not be along the surface normal");
 static_assert(kForceRampTime > 0 && kForceSineAmplitude >= 0 && kForceSineFrequency >= 0 &&
                   kForceSineAmplitude < kNormalForce,
               "task: force profiles stay pressing");
@@ -152,6 +155,11 @@ inline constexpr double kVelocity = 1e-2;     ///< [s^2/rad^2] on |qd|^2 (damps 
 inline constexpr std::array<double, robot::kNq> kTorque{1e-3, 1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2};
 inline constexpr double kTerminalScale = 10.0;  ///< [-] terminal weights = scale x stage
 
+/// [N] bounds of the normal force in the optimal control problem (the force set of the paper).
+inline constexpr double kNormalForceMin = 0.0;
+inline constexpr double kNormalForceMax = 15.0;
+
+static_assert(kNormalForceMin >= 0 && kNormalForceMin < kNormalForceMax, "cost: force bounds");
 static_assert(kForce >= 0 && kPosition >= 0 && kOrientation >= 0 && kVelocity >= 0 &&
                   kTerminalScale >= 0 && allNonNegative(kTorque),
               "cost: weights are non-negative");
@@ -169,11 +177,24 @@ namespace integration {
 inline constexpr int kFrictionNewtonIterations = 30;       ///< [-] cap per step
 inline constexpr double kFrictionNewtonTolerance = 1e-10;  ///< [N] on the residual force
 inline constexpr int kFrictionLineSearchHalvings = 30;     ///< [-] backtracking cap per iterate
+inline constexpr double kFrictionArmijo = 1e-4;  ///< [-] sufficient decrease of |r| per step
 
 static_assert(kFrictionNewtonIterations >= 1 && kFrictionNewtonTolerance > 0 &&
-                  kFrictionLineSearchHalvings >= 0,
+                  kFrictionLineSearchHalvings >= 0 && kFrictionArmijo > 0 && kFrictionArmijo < 1,
               "integration: Newton caps and tolerance positive");
 
 }  // namespace integration
+
+// ---------------------------------------------------------------------------------------------
+// projection: the ADMM projection block (planner/ocp/projection.hpp).
+// ---------------------------------------------------------------------------------------------
+namespace projection {
+
+inline constexpr int kConeNewtonIterations = 100;  ///< [-] cap on the cone multiplier's Newton
+inline constexpr double kConeTolerance = 1e-14;    ///< [-] on phi, relative to the point's scale
+
+static_assert(kConeNewtonIterations >= 1 && kConeTolerance > 0, "projection: cap, tolerance");
+
+}  // namespace projection
 
 }  // namespace config

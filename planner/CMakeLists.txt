@@ -12,6 +12,7 @@ add_library(planner STATIC
   reference/force_profile.cpp
   reference/horizon.cpp
   ocp/cost.cpp
+  ocp/projection.cpp
 )
 target_link_libraries(planner PUBLIC config)
 softmpc_target(planner)

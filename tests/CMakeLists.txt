@@ -30,6 +30,7 @@ softmpc_test(rt_tests
 
 softmpc_test(ocp_tests
   planner/ocp/cost_test.cpp
+  planner/ocp/projection_test.cpp
 )
 softmpc_test(config_tests
   config/config_checks_test.cpp

@@ -12,7 +12,7 @@ namespace planner::model {
 namespace {
 
 constexpr int kLast = kNq - 1;
-constexpr double kArmijo = 1e-4;  ///< sufficient-decrease fraction of the line search
+constexpr double kArmijo = config::integration::kFrictionArmijo;
 
 /// v_c and a_c from the motion pass at the solved qdd (A includes the base acceleration -g).
 void contactPointMotion(const CoupledModel& model, CoupledData& data) noexcept {
