@@ -12,9 +12,9 @@
 namespace planner::model {
 
 struct ContactConstraintValue {
-  double g;                             ///< [N] constraint value, feasible when <= 0
-  Eigen::Matrix<double, 1, kNx> dg_dx;  ///< [N/rad | N s/rad | -] exact gradient
-  double m_eff;                         ///< [kg] effective mass of the contact point along e
+  double g = 0;  ///< [N] constraint value, feasible when <= 0
+  Eigen::Matrix<double, 1, kNx> dg_dx = Eigen::Matrix<double, 1, kNx>::Zero();  ///< gradient
+  double m_eff = 0;  ///< [kg] effective mass of the contact point along e
 };
 
 /// The constraint and its exact gradient at x for the path normal e (unit, world; not
