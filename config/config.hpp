@@ -1,9 +1,9 @@
 #pragma once
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
-// Groups: robot | contact | task | ik | horizon | cost | integration | projection. (Later groups:
-// cost weights, ADMM penalties, joint impedance, admittance compliance, safety limits, rates,
-// network addresses.)
+// Groups: robot | contact | task | ik | horizon | cost | integration | ilqr | projection. (Later
+// groups: cost weights, ADMM penalties, joint impedance, admittance compliance, safety limits,
+// rates, network addresses.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -184,6 +184,29 @@ static_assert(kFrictionNewtonIterations >= 1 && kFrictionNewtonTolerance > 0 &&
               "integration: Newton caps and tolerance positive");
 
 }  // namespace integration
+
+// ---------------------------------------------------------------------------------------------
+// ilqr: the DDP/iLQR solver (planner/solver/ilqr.hpp).
+// ---------------------------------------------------------------------------------------------
+namespace ilqr {
+
+inline constexpr int kMaxIterations = 50;            ///< [-]
+inline constexpr double kCostTolerance = 1e-9;       ///< [-] relative cost change to stop
+inline constexpr double kGradientTolerance = 1e-8;   ///< [-] max |k| of the feed-forward to stop
+inline constexpr double kRegularizationInit = 1e-6;  ///< [-] Levenberg-Marquardt mu on Q_uu
+inline constexpr double kRegularizationMin = 1e-9;
+inline constexpr double kRegularizationMax = 1e9;
+inline constexpr double kRegularizationFactor = 10.0;  ///< [-] raise/lower factor
+inline constexpr int kLineSearchSteps = 10;            ///< [-] halvings of the step
+inline constexpr double kLineSearchArmijo = 1e-4;      ///< [-] accepted fraction of the prediction
+
+static_assert(kMaxIterations > 0 && kCostTolerance > 0 && kGradientTolerance > 0 &&
+                  kRegularizationMin > 0 && kRegularizationMin <= kRegularizationInit &&
+                  kRegularizationInit <= kRegularizationMax && kRegularizationFactor > 1 &&
+                  kLineSearchSteps >= 1 && kLineSearchArmijo > 0 && kLineSearchArmijo < 1,
+              "ilqr: caps, tolerances and regularisation ordered");
+
+}  // namespace ilqr
 
 // ---------------------------------------------------------------------------------------------
 // projection: the ADMM projection block (planner/ocp/projection.hpp).

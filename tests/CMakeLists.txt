@@ -32,6 +32,9 @@ softmpc_test(ocp_tests
   planner/ocp/cost_test.cpp
   planner/ocp/projection_test.cpp
 )
+softmpc_test(solver_tests
+  planner/solver/ilqr_test.cpp
+)
 softmpc_test(config_tests
   config/config_checks_test.cpp
 )

@@ -1,0 +1,265 @@
+// iLQR against an independent dense solve of a linear-quadratic problem, and its behaviour on a
+// nonlinear one (monotone cost, stationarity), with regularisation, stop requests, bad input
+// and allocation checked.
+
+#include "planner/solver/ilqr.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+
+#include "tests/support/no_alloc.hpp"
+
+namespace {
+
+using planner::solver::Ilqr;
+using planner::solver::SolveInfo;
+using planner::solver::SolverStatus;
+using planner::solver::StageDerivatives;
+
+/// x+ = A x + B u + c, l = 1/2 x'Qx + q'x + 1/2 u'Ru + r'u, terminal 1/2 x'Qf x + qf'x.
+struct LqProblem {
+  static constexpr int kNx = 3, kNu = 2, kN = 6;
+  using X = Eigen::Matrix<double, kNx, 1>;
+  using U = Eigen::Matrix<double, kNu, 1>;
+  Eigen::Matrix<double, kNx, kNx> A, Q, Qf;
+  Eigen::Matrix<double, kNx, kNu> B;
+  Eigen::Matrix<double, kNu, kNu> R;
+  X c, q, qf;
+  U r;
+
+  explicit LqProblem(unsigned seed) {
+    std::mt19937 g(seed);
+    std::uniform_real_distribution<double> d(-1, 1);
+    auto fill = [&](auto& m) {
+      for (int i = 0; i < m.rows(); ++i)
+        for (int j = 0; j < m.cols(); ++j) m(i, j) = d(g);
+    };
+    fill(A);
+    A = 0.9 * A / A.norm() + Eigen::Matrix3d::Identity() * 0.5;
+    fill(B);
+    fill(c);
+    fill(q);
+    fill(qf);
+    fill(r);
+    Eigen::Matrix3d M;
+    fill(M);
+    Q = M * M.transpose() + 0.1 * Eigen::Matrix3d::Identity();
+    Qf = 2.0 * Q;
+    Eigen::Matrix2d S;
+    fill(S);
+    R = S * S.transpose() + 0.5 * Eigen::Matrix2d::Identity();
+  }
+  bool step(int, const X& x, const U& u, X& xn) const {
+    xn = A * x + B * u + c;
+    return true;
+  }
+  bool linearize(int k, const X& x, const U& u, X& xn, Eigen::Matrix<double, kNx, kNx>& Ak,
+                 Eigen::Matrix<double, kNx, kNu>& Bk) const {
+    Ak = A;
+    Bk = B;
+    return step(k, x, u, xn);
+  }
+  bool stageCost(int, const X& x, const U& u, StageDerivatives<kNx, kNu>& d, bool) const {
+    d.value = 0.5 * x.dot(Q * x) + q.dot(x) + 0.5 * u.dot(R * u) + r.dot(u);
+    d.lx = Q * x + q;
+    d.lu = R * u + r;
+    d.lxx = Q;
+    d.luu = R;
+    d.lux.setZero();
+    return std::isfinite(d.value);
+  }
+  bool terminalCost(const X& x, StageDerivatives<kNx, kNu>& d, bool) const {
+    d.value = 0.5 * x.dot(Qf * x) + qf.dot(x);
+    d.lx = Qf * x + qf;
+    d.lxx = Qf;
+    return std::isfinite(d.value);
+  }
+
+  /// The same problem as one dense QP in the stacked controls (x eliminated through the
+  /// dynamics), solved by a dense Cholesky: the KKT solution iLQR must reproduce.
+  Eigen::VectorXd denseSolution(const X& x0) const {
+    constexpr int n = kNx, m = kNu, N = kN;
+    Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(n * (N + 1), n);
+    Eigen::MatrixXd Gam = Eigen::MatrixXd::Zero(n * (N + 1), m * N);
+    Eigen::VectorXd off = Eigen::VectorXd::Zero(n * (N + 1));
+    Phi.topRows(n) = Eigen::MatrixXd::Identity(n, n);
+    for (int k = 0; k < N; ++k) {
+      Phi.middleRows((k + 1) * n, n) = A * Phi.middleRows(k * n, n);
+      Gam.middleRows((k + 1) * n, n) = A * Gam.middleRows(k * n, n);
+      Gam.block((k + 1) * n, k * m, n, m) = B;
+      off.segment((k + 1) * n, n) = A * off.segment(k * n, n) + c;
+    }
+    Eigen::MatrixXd Qbig = Eigen::MatrixXd::Zero(n * (N + 1), n * (N + 1));
+    Eigen::VectorXd qbig(n * (N + 1));
+    for (int k = 0; k <= N; ++k) {
+      Qbig.block(k * n, k * n, n, n) = k < N ? Q : Qf;
+      qbig.segment(k * n, n) = k < N ? q : qf;
+    }
+    Eigen::MatrixXd Rbig = Eigen::MatrixXd::Zero(m * N, m * N);
+    Eigen::VectorXd rbig(m * N);
+    for (int k = 0; k < N; ++k) {
+      Rbig.block(k * m, k * m, m, m) = R;
+      rbig.segment(k * m, m) = r;
+    }
+    const Eigen::VectorXd xfree = Phi * x0 + off;
+    const Eigen::MatrixXd H = Gam.transpose() * Qbig * Gam + Rbig;
+    const Eigen::VectorXd g = Gam.transpose() * (Qbig * xfree + qbig) + rbig;
+    return -H.llt().solve(g);
+  }
+};
+
+using LqSolver = Ilqr<LqProblem::kNx, LqProblem::kNu, LqProblem::kN>;
+
+auto never = [] { return false; };
+
+TEST(Ilqr, EqualsTheDenseKktSolutionOfALinearQuadraticProblem) {
+  for (unsigned seed : {1u, 2u, 3u, 4u}) {
+    const LqProblem p(seed);
+    auto solver = std::make_unique<LqSolver>();
+    LqSolver::Traj traj;
+    traj.x[0] = LqProblem::X(0.5, -1.0, 0.3);
+    for (auto& u : traj.u) u.setZero();
+    SolveInfo info;
+    EXPECT_EQ(solver->solve(p, traj, info, never), SolverStatus::kConverged);
+    const Eigen::VectorXd u_star = p.denseSolution(traj.x[0]);
+    for (int k = 0; k < LqProblem::kN; ++k) {
+      EXPECT_LT((traj.u[static_cast<std::size_t>(k)] - u_star.segment<2>(2 * k)).norm(), 1e-8)
+          << "seed " << seed << " knot " << k;
+    }
+    EXPECT_LE(info.iterations, 3) << "an LQ problem is solved by one full Newton step";
+  }
+}
+
+/// A damped pendulum driven to upright: x = (angle, rate), x+ = x + dt f(x, u).
+struct Pendulum {
+  static constexpr int kNx = 2, kNu = 1, kN = 40;
+  using X = Eigen::Matrix<double, kNx, 1>;
+  using U = Eigen::Matrix<double, kNu, 1>;
+  static constexpr double kDt = 0.05;
+  bool step(int, const X& x, const U& u, X& xn) const {
+    xn << x[0] + kDt * x[1], x[1] + kDt * (-9.81 * std::sin(x[0]) - 0.1 * x[1] + u[0]);
+    return xn.allFinite();
+  }
+  bool linearize(int k, const X& x, const U& u, X& xn, Eigen::Matrix2d& A,
+                 Eigen::Matrix<double, 2, 1>& B) const {
+    A << 1, kDt, -kDt * 9.81 * std::cos(x[0]), 1 - 0.1 * kDt;
+    B << 0, kDt;
+    return step(k, x, u, xn);
+  }
+  bool stageCost(int, const X& x, const U& u, StageDerivatives<2, 1>& d, bool) const {
+    const X e(x[0] - M_PI, x[1]);
+    d.value = 0.5 * (e.squaredNorm() * 0.1 + 0.01 * u.squaredNorm());
+    d.lx = 0.1 * e;
+    d.lu = 0.01 * u;
+    d.lxx = 0.1 * Eigen::Matrix2d::Identity();
+    d.luu.setConstant(0.01);
+    d.lux.setZero();
+    return std::isfinite(d.value);
+  }
+  bool terminalCost(const X& x, StageDerivatives<2, 1>& d, bool) const {
+    const X e(x[0] - M_PI, x[1]);
+    d.value = 50.0 * e.squaredNorm();
+    d.lx = 100.0 * e;
+    d.lxx = 100.0 * Eigen::Matrix2d::Identity();
+    return std::isfinite(d.value);
+  }
+};
+
+using PendulumSolver = Ilqr<2, 1, Pendulum::kN>;
+
+PendulumSolver::Traj pendulumGuess() {
+  PendulumSolver::Traj t;
+  t.x[0] = Pendulum::X(0.0, 0.0);
+  for (auto& u : t.u) u.setConstant(1.0);
+  return t;
+}
+
+TEST(Ilqr, DecreasesTheCostMonotonicallyAndReachesAStationaryPointOnANonlinearProblem) {
+  const Pendulum p;
+  double previous = std::numeric_limits<double>::infinity();
+  for (int cap = 1; cap <= 30; ++cap) {
+    planner::solver::IlqrSettings s;
+    s.max_iterations = cap;
+    auto solver = std::make_unique<PendulumSolver>(s);
+    auto traj = pendulumGuess();
+    SolveInfo info;
+    const SolverStatus st = solver->solve(p, traj, info, never);
+    EXPECT_LE(info.cost, previous + 1e-12) << "cap " << cap;
+    previous = info.cost;
+    if (st == SolverStatus::kConverged) break;
+  }
+  auto solver = std::make_unique<PendulumSolver>();
+  auto traj = pendulumGuess();
+  SolveInfo info;
+  EXPECT_EQ(solver->solve(p, traj, info, never), SolverStatus::kConverged);
+  EXPECT_NEAR(traj.x.back()[0], M_PI, 0.05);  // swung up
+  // Stationary: the gradient of the total cost in the controls (adjoint recursion) vanishes.
+  Eigen::Matrix<double, 2, 1> lambda;
+  StageDerivatives<2, 1> d;
+  p.terminalCost(traj.x.back(), d, true);
+  lambda = d.lx;
+  double worst = 0;
+  for (int k = Pendulum::kN - 1; k >= 0; --k) {
+    const auto i = static_cast<std::size_t>(k);
+    Eigen::Matrix2d A;
+    Eigen::Matrix<double, 2, 1> B;
+    Pendulum::X xn;
+    p.linearize(k, traj.x[i], traj.u[i], xn, A, B);
+    p.stageCost(k, traj.x[i], traj.u[i], d, true);
+    worst = std::max(worst, std::abs(d.lu[0] + B.dot(lambda)));
+    lambda = d.lx + A.transpose() * lambda;
+  }
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Ilqr, RaisesTheRegularisationWhenTheControlHessianIsIndefinite) {
+  struct Indefinite : LqProblem {
+    using LqProblem::LqProblem;
+    bool stageCost(int k, const X& x, const U& u, StageDerivatives<kNx, kNu>& d,
+                   bool derivs) const {
+      LqProblem::stageCost(k, x, u, d, derivs);
+      d.luu = -Eigen::Matrix2d::Identity();  // a wrong model of curvature: Cholesky fails
+      return true;
+    }
+  };
+  const Indefinite p(5);
+  auto solver = std::make_unique<LqSolver>();
+  LqSolver::Traj traj;
+  traj.x[0] = LqProblem::X(1, 1, 1);
+  for (auto& u : traj.u) u.setZero();
+  SolveInfo info;
+  const SolverStatus st = solver->solve(p, traj, info, never);
+  EXPECT_NE(st, SolverStatus::kNonFinite);
+  EXPECT_GT(info.regularization, planner::solver::IlqrSettings{}.reg_init);
+}
+
+TEST(Ilqr, StopsWhenAskedAndReportsNonFiniteInitialGuesses) {
+  const LqProblem p(6);
+  auto solver = std::make_unique<LqSolver>();
+  LqSolver::Traj traj;
+  traj.x[0] = LqProblem::X(1, 0, 0);
+  for (auto& u : traj.u) u.setConstant(0.25);
+  const auto u_before = traj.u;
+  SolveInfo info;
+  EXPECT_EQ(solver->solve(p, traj, info, [] { return true; }), SolverStatus::kStopped);
+  EXPECT_EQ(traj.u, u_before);
+  traj.x[0][1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(solver->solve(p, traj, info, never), SolverStatus::kNonFinite);
+}
+
+TEST(Ilqr, SolveAllocatesNothing) {
+  const Pendulum p;
+  auto solver = std::make_unique<PendulumSolver>();
+  auto traj = pendulumGuess();
+  SolveInfo info;
+  SolverStatus st = SolverStatus::kNonFinite;
+  EXPECT_EQ(test_support::allocationsDuring([&] { st = solver->solve(p, traj, info, never); }), 0u);
+  EXPECT_EQ(st, SolverStatus::kConverged);
+}
+
+}  // namespace
