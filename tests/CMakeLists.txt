@@ -31,6 +31,7 @@ softmpc_test(rt_tests
 softmpc_test(ocp_tests
   planner/ocp/cost_test.cpp
   planner/ocp/projection_test.cpp
+  planner/ocp/arm_problem_test.cpp
 )
 softmpc_test(solver_tests
   planner/solver/ilqr_test.cpp

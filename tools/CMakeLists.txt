@@ -11,7 +11,8 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
 endif()
 
 if(SOFTMPC_BUILD_BENCH)
-  add_executable(bench bench/main.cpp bench/model_bench.cpp bench/kdl_bench.cpp)
+  add_executable(bench bench/main.cpp bench/model_bench.cpp bench/kdl_bench.cpp
+                       bench/solver_bench.cpp)
   target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark)
   softmpc_target(bench)
 endif()

@@ -13,23 +13,25 @@
 
 namespace bench {
 
-inline constexpr std::size_t kTimedCalls = 20000;
+inline constexpr std::size_t kTimedCalls = 20000;  ///< for microsecond functions
 
+/// `calls` individually timed calls (at most kTimedCalls; fewer for slow functions).
 template <class F>
-void perCall(benchmark::State& state, F&& f) {
+void perCall(benchmark::State& state, F&& f, std::size_t calls = kTimedCalls) {
   for ([[maybe_unused]] auto _ : state) f();
   using Clock = std::chrono::steady_clock;
   static std::array<float, kTimedCalls> samples;  // bench only; reused by every benchmark
-  for (float& s : samples) {
+  calls = std::min(std::max<std::size_t>(calls, 1), kTimedCalls);
+  for (std::size_t i = 0; i < calls; ++i) {
     const auto t0 = Clock::now();
     f();
     const auto t1 = Clock::now();
-    s = std::chrono::duration<float, std::nano>(t1 - t0).count();
+    samples[i] = std::chrono::duration<float, std::nano>(t1 - t0).count();
   }
-  std::sort(samples.begin(), samples.end());
-  state.counters["p50_ns"] = static_cast<double>(samples[kTimedCalls / 2]);
-  state.counters["p99_ns"] = static_cast<double>(samples[kTimedCalls * 99 / 100]);
-  state.counters["max_ns"] = static_cast<double>(samples.back());
+  std::sort(samples.begin(), samples.begin() + static_cast<std::ptrdiff_t>(calls));
+  state.counters["p50_ns"] = static_cast<double>(samples[calls / 2]);
+  state.counters["p99_ns"] = static_cast<double>(samples[calls * 99 / 100]);
+  state.counters["max_ns"] = static_cast<double>(samples[calls - 1]);
 }
 
 }  // namespace bench

@@ -1,0 +1,67 @@
+#pragma once
+// A ready arm task for tests and benchmarks: the arm pressed 3 N into the pad at the start of the
+// configured circle (damped least-squares IK, tool normal to the pad), the torques that hold it
+// there as the initial guess of every knot, and the circle's knots as the targets.
+
+#include <Eigen/Dense>
+#include <memory>
+
+#include "planner/model/dynamics.hpp"
+#include "planner/model/hertz.hpp"
+#include "planner/model/kinematics.hpp"
+#include "planner/ocp/arm_problem.hpp"
+#include "planner/reference/horizon.hpp"
+
+namespace reference_task {
+
+using namespace planner;
+constexpr int kN = config::horizon::kKnots;
+using Problem = ocp::ArmProblem<kN>;
+using Solver = solver::Ilqr<model::kNx, model::kNu, kN>;
+
+/// The arm pressed 3 N into the pad at the circle's start, the torques that hold it there as
+/// the initial guess, and the circle's knots as targets.
+struct ArmTask {
+  model::CoupledModel m = model::CoupledModel::fromConfig();
+  std::unique_ptr<Problem> problem = std::make_unique<Problem>(m, ocp::CostWeights::fromConfig());
+  std::unique_ptr<Solver> solver = std::make_unique<Solver>();
+  Solver::Traj guess;
+  bool ok = false;  ///< the reference sampled
+
+  ArmTask() {
+    const reference::Path path = reference::Path::fromConfig(reference::PathKind::kCircle);
+    const reference::ForceProfile force =
+        reference::ForceProfile::fromConfig(reference::ForceProfileKind::kConstant);
+    model::RobotData d(m.robot);
+    const double F0 = config::task::kNormalForce;
+    const double depth = model::hertz::indentation(F0, m.contact.E_star, m.contact.R);
+    // Damped least-squares IK onto the circle's first point, tool normal to the pad.
+    model::VecQ q = Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data());
+    const model::Vec3 target = path.sample(0).p - depth * m.contact.n;
+    for (int it = 0; it < config::ik::kIterations; ++it) {
+      model::forwardKinematics(m.robot, d, q);
+      model::contactJacobian(m.robot, d);
+      model::Vec6 err;
+      err.head<3>() = target - d.contact_pos;
+      err.tail<3>() = model::toolRotation(d).col(2).cross(-m.contact.n);
+      const model::Mat6 JJt =
+          d.J * d.J.transpose() + config::ik::kDamping * model::Mat6::Identity();
+      q += d.J.transpose() * JJt.ldlt().solve(err);
+    }
+    model::forwardKinematics(m.robot, d, q);
+    const model::Jac3 Jp = model::contactJacobian(m.robot, d).topRows<3>();
+    const model::VecU hold =
+        model::gravityTorque(m.robot, d, q) - Jp.transpose() * (F0 * m.contact.n);
+    guess.x[0].setZero();
+    model::positions(guess.x[0]) = q;
+    model::force(guess.x[0]) = F0 * m.contact.n;
+    for (auto& u : guess.u) u = hold;
+    reference::ReferenceHorizon<kN> ref;
+    ok = reference::sampleHorizon(path, force, 0.0, m.dt, ref) == reference::ReferenceStatus::kOk;
+    for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
+      problem->targets[k] = {ref[k].path.p, ref[k].F_d, hold};
+    }
+  }
+};
+
+}  // namespace reference_task
