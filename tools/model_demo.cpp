@@ -13,27 +13,11 @@
 #include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/model/kinematics.hpp"
+#include "tools/reference/arm_task.hpp"
 
 namespace {
 
 using namespace planner::model;
-
-/// Damped least-squares IK on the contact point and the tool axis (tool z against n).
-VecQ pressedPosture(const CoupledModel& m, RobotData& d, double depth) {
-  VecQ q = Eigen::Map<const VecQ>(config::task::kNominalPosture.data());
-  const Vec3 target = m.contact.p_s - depth * m.contact.n;
-  for (int it = 0; it < config::ik::kIterations; ++it) {
-    forwardKinematics(m.robot, d, q);
-    contactJacobian(m.robot, d);
-    Vec6 err;
-    err.head<3>() = target - d.contact_pos;
-    err.tail<3>() = toolRotation(d).col(2).cross(-m.contact.n);
-    if (err.norm() < config::ik::kTolerance) break;
-    const Mat6 JJt = d.J * d.J.transpose() + config::ik::kDamping * Mat6::Identity();
-    q += d.J.transpose() * JJt.ldlt().solve(err);
-  }
-  return q;
-}
 
 void printVec(const char* name, const auto& v, const char* unit) {
   std::printf("  %-22s", name);
@@ -67,7 +51,7 @@ int main(int argc, char** argv) {
               hertz::surfaceStress(0.0, c.nu).sigma_z * hertz::meanPressure(F_d, a),
               hertz::frictionFactor(a, c.R, c.nu));
 
-  const VecQ q = pressedPosture(m, d, depth);
+  const VecQ q = reference_task::pressedPosture(m, c.p_s - depth * c.n);
   forwardKinematics(m.robot, d, q);
   std::printf("\nArm held pressed at the pad point (%.3f, %.3f, %.3f) m:\n", c.p_s.x(), c.p_s.y(),
               c.p_s.z());

@@ -19,6 +19,24 @@ constexpr int kN = config::horizon::kKnots;
 using Problem = ocp::ArmProblem<kN>;
 using Solver = solver::Ilqr<model::kNx, model::kNu, kN>;
 
+/// Damped least-squares IK from the nominal posture: the contact point at `target`, the tool
+/// axis against the surface normal (config::ik caps, damping and tolerance).
+inline model::VecQ pressedPosture(const model::CoupledModel& m, const model::Vec3& target) {
+  model::RobotData d(m.robot);
+  model::VecQ q = Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data());
+  for (int it = 0; it < config::ik::kIterations; ++it) {
+    model::forwardKinematics(m.robot, d, q);
+    model::contactJacobian(m.robot, d);
+    model::Vec6 err;
+    err.head<3>() = target - d.contact_pos;
+    err.tail<3>() = model::toolRotation(d).col(2).cross(-m.contact.n);
+    if (err.norm() < config::ik::kTolerance) break;
+    const model::Mat6 JJt = d.J * d.J.transpose() + config::ik::kDamping * model::Mat6::Identity();
+    q += d.J.transpose() * JJt.ldlt().solve(err);
+  }
+  return q;
+}
+
 /// The arm pressed 3 N into the pad at the circle's start, the torques that hold it there as
 /// the initial guess, and the circle's knots as targets.
 struct ArmTask {
@@ -35,19 +53,7 @@ struct ArmTask {
     model::RobotData d(m.robot);
     const double F0 = config::task::kNormalForce;
     const double depth = model::hertz::indentation(F0, m.contact.E_star, m.contact.R);
-    // Damped least-squares IK onto the circle's first point, tool normal to the pad.
-    model::VecQ q = Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data());
-    const model::Vec3 target = path.sample(0).p - depth * m.contact.n;
-    for (int it = 0; it < config::ik::kIterations; ++it) {
-      model::forwardKinematics(m.robot, d, q);
-      model::contactJacobian(m.robot, d);
-      model::Vec6 err;
-      err.head<3>() = target - d.contact_pos;
-      err.tail<3>() = model::toolRotation(d).col(2).cross(-m.contact.n);
-      const model::Mat6 JJt =
-          d.J * d.J.transpose() + config::ik::kDamping * model::Mat6::Identity();
-      q += d.J.transpose() * JJt.ldlt().solve(err);
-    }
+    const model::VecQ q = pressedPosture(m, path.sample(0).p - depth * m.contact.n);
     model::forwardKinematics(m.robot, d, q);
     const model::Jac3 Jp = model::contactJacobian(m.robot, d).topRows<3>();
     const model::VecU hold =

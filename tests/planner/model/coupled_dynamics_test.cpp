@@ -14,6 +14,7 @@
 #include "planner/model/kinematics.hpp"
 #include "tests/support/no_alloc.hpp"
 #include "tests/support/random_state.hpp"
+#include "tools/reference/arm_task.hpp"
 
 namespace {
 
@@ -169,23 +170,10 @@ TEST(CoupledDynamics, ASteadyPushSlidesTheToolAtTheSpeedWhereFrictionBalancesIt)
 
 // ---- energy behaviour of a pressed arm -----------------------------------------------------
 
-/// Damped least-squares IK on the contact point position and the tool axis (tool z along -n).
 VecQ pressedConfiguration(const CoupledModel& m, double depth) {
-  RobotData d(m.robot);
-  VecQ q;
-  q << 0.0, 0.6, 0.0, -1.5, 0.0, 1.0, 0.0;
   const Vec3 target = m.contact.p_s - depth * m.contact.n;
-  for (int it = 0; it < 200; ++it) {
-    forwardKinematics(m.robot, d, q);
-    contactJacobian(m.robot, d);
-    Vec6 err;
-    err.head<3>() = target - d.contact_pos;
-    err.tail<3>() = toolRotation(d).col(2).cross(-m.contact.n);
-    const Eigen::Matrix<double, 6, 6> JJt =
-        d.J * d.J.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
-    q += d.J.transpose() * JJt.ldlt().solve(err);
-    if (err.norm() < 1e-13) break;
-  }
+  const VecQ q = reference_task::pressedPosture(m, target);
+  RobotData d(m.robot);
   forwardKinematics(m.robot, d, q);
   EXPECT_LT((d.contact_pos - target).norm(), 1e-10);
   return q;
