@@ -142,6 +142,9 @@ class Ilqr {
   const std::array<MatUX, N>& feedbackGains() const noexcept { return K_; }
   const std::array<U, N>& feedforwardSteps() const noexcept { return k_; }
 
+  /// Caps and tolerances, adjustable between solves (the ADMM sets its per-block caps).
+  IlqrSettings& settings() noexcept { return settings_; }
+
  private:
   SolverStatus finish(SolveInfo& info, SolverStatus s, double mu) const noexcept {
     info.status = s;
