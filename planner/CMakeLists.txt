@@ -13,6 +13,8 @@ add_library(planner STATIC
   reference/horizon.cpp
   ocp/cost.cpp
   ocp/projection.cpp
+  ocp/knot_projection.cpp
+  ocp/pose_residual.cpp
 )
 target_link_libraries(planner PUBLIC config)
 softmpc_target(planner)

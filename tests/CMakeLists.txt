@@ -32,9 +32,13 @@ softmpc_test(ocp_tests
   planner/ocp/cost_test.cpp
   planner/ocp/projection_test.cpp
   planner/ocp/arm_problem_test.cpp
+  planner/ocp/knot_projection_test.cpp
+  planner/ocp/arm_admm_test.cpp
 )
 softmpc_test(solver_tests
   planner/solver/ilqr_test.cpp
+  planner/solver/differential_ik_test.cpp
+  planner/solver/admm_convex_test.cpp
 )
 softmpc_test(config_tests
   config/config_checks_test.cpp

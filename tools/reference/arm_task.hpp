@@ -9,7 +9,7 @@
 #include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/model/kinematics.hpp"
-#include "planner/ocp/arm_problem.hpp"
+#include "planner/ocp/arm_admm.hpp"
 #include "planner/reference/horizon.hpp"
 
 namespace reference_task {
@@ -44,10 +44,15 @@ struct ArmTask {
   std::unique_ptr<Problem> problem = std::make_unique<Problem>(m, ocp::CostWeights::fromConfig());
   std::unique_ptr<Solver> solver = std::make_unique<Solver>();
   Solver::Traj guess;
-  bool ok = false;  ///< the reference sampled
+  reference::ReferenceHorizon<kN> ref;  ///< the circle's knots
+  model::VecU hold;                     ///< the torques holding the start pose
+  bool ok = false;                      ///< the reference sampled
 
-  ArmTask() {
-    const reference::Path path = reference::Path::fromConfig(reference::PathKind::kCircle);
+  ArmTask() : ArmTask(reference::Path::fromConfig(reference::PathKind::kCircle)) {}
+
+  /// The same start and guess on another path (e.g. a faster circle, where the contact
+  /// constraint binds).
+  explicit ArmTask(const reference::Path& path) {
     const reference::ForceProfile force =
         reference::ForceProfile::fromConfig(reference::ForceProfileKind::kConstant);
     model::RobotData d(m.robot);
@@ -56,16 +61,14 @@ struct ArmTask {
     const model::VecQ q = pressedPosture(m, path.sample(0).p - depth * m.contact.n);
     model::forwardKinematics(m.robot, d, q);
     const model::Jac3 Jp = model::contactJacobian(m.robot, d).topRows<3>();
-    const model::VecU hold =
-        model::gravityTorque(m.robot, d, q) - Jp.transpose() * (F0 * m.contact.n);
+    hold = model::gravityTorque(m.robot, d, q) - Jp.transpose() * (F0 * m.contact.n);
     guess.x[0].setZero();
     model::positions(guess.x[0]) = q;
     model::force(guess.x[0]) = F0 * m.contact.n;
     for (auto& u : guess.u) u = hold;
-    reference::ReferenceHorizon<kN> ref;
     ok = reference::sampleHorizon(path, force, 0.0, m.dt, ref) == reference::ReferenceStatus::kOk;
     for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
-      problem->targets[k] = {ref[k].path.p, ref[k].F_d, hold};
+      problem->targets[k] = ocp::pressedTarget(m, ref[k], hold);
     }
   }
 };
