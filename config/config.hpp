@@ -280,4 +280,22 @@ static_assert(kBalanceRatio > 1 && kBalanceFactor > 1, "admm: residual balancing
 
 }  // namespace admm
 
+// ---------------------------------------------------------------------------------------------
+// penalty: the "vanilla DDP" baseline, every constraint as a quadratic penalty on its violation
+// (planner/ocp/penalty_problem.hpp). Large enough that a violation of 1e-2 costs more than the
+// tracking terms gain from it.
+// ---------------------------------------------------------------------------------------------
+namespace penalty {
+
+inline constexpr double kJoint = 1e6;     ///< [1/rad^2]
+inline constexpr double kVelocity = 1e5;  ///< [s^2/rad^2]
+inline constexpr double kTorque = 1e3;    ///< [1/(N m)^2]
+inline constexpr double kForce = 1e4;     ///< [1/N^2]
+inline constexpr double kContact = 1e4;   ///< [1/N^2]
+
+static_assert(kJoint > 0 && kVelocity > 0 && kTorque > 0 && kForce > 0 && kContact > 0,
+              "penalty: weights positive");
+
+}  // namespace penalty
+
 }  // namespace config

@@ -34,6 +34,7 @@ softmpc_test(ocp_tests
   planner/ocp/arm_problem_test.cpp
   planner/ocp/knot_projection_test.cpp
   planner/ocp/arm_admm_test.cpp
+  planner/ocp/penalty_problem_test.cpp
 )
 softmpc_test(solver_tests
   planner/solver/ilqr_test.cpp
