@@ -12,7 +12,7 @@ endif()
 
 if(SOFTMPC_BUILD_BENCH)
   add_executable(bench bench/main.cpp bench/model_bench.cpp bench/kdl_bench.cpp
-                       bench/solver_bench.cpp)
+                       bench/solver_bench.cpp bench/admm_bench.cpp)
   target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark)
   softmpc_target(bench)
 endif()

@@ -3,7 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "planner/model/contact_constraint.hpp"
+#include "planner/model/dynamics.hpp"
 #include "planner/model/kinematics.hpp"
 
 namespace planner::ocp {
@@ -44,15 +44,22 @@ Vec3 projectForce(const Bounds& b, const Vec3& n, const Vec3& F) noexcept {
 model::ModelStatus ContactCone::at(const model::CoupledModel& model, model::CoupledData& data,
                                    const VecQ& q, const Vec3& path_normal, double kappa,
                                    ContactCone& out) noexcept {
-  model::VecX x = model::VecX::Zero();
-  model::positions(x) = q;
-  model::ContactConstraintValue c;  // for m_eff (its gradient is not needed here)
-  const model::ModelStatus st = model::contactConstraint(model, data, x, path_normal, kappa, c);
-  if (st != model::ModelStatus::kOk) return st;
-  if (!(kappa >= 0)) return model::ModelStatus::kNonFinite;
+  if (!(q.allFinite() && path_normal.allFinite() && std::isfinite(kappa) && kappa >= 0)) {
+    return model::ModelStatus::kNonFinite;
+  }
+  // m_eff = 1 / (e^T J_p M^-1 J_p^T e) (contact_constraint.hpp) without its gradient: one
+  // CRBA, one Cholesky and one solve.
+  model::RobotData& rd = data.robot;
+  model::massMatrix(model.robot, rd, q);
+  const model::Jac3 Jp = model::contactJacobian(model.robot, rd).topRows<3>();
+  rd.llt.compute(rd.M);
+  if (rd.llt.info() != Eigen::Success) return model::ModelStatus::kNotPositiveDefinite;
+  VecQ w = Jp.transpose() * path_normal;
+  rd.llt.solveInPlace(w);
+  const double inv_m = path_normal.dot(Jp * w);
+  if (!(inv_m > 0)) return model::ModelStatus::kNotPositiveDefinite;
   const Vec3& n = model.contact.n;
-  const model::Jac3 Jp = data.robot.J.topRows<3>();  // contactConstraint left J at q
-  out.B.noalias() = std::sqrt(c.m_eff * kappa) * (model::Mat3::Identity() - n * n.transpose()) * Jp;
+  out.B.noalias() = std::sqrt(kappa / inv_m) * (model::Mat3::Identity() - n * n.transpose()) * Jp;
   out.n = n;
   out.mu = model.contact.mu;
   return model::ModelStatus::kOk;
