@@ -14,4 +14,11 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   add_library(softmpc_kdl INTERFACE)
   target_include_directories(softmpc_kdl SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
   target_link_libraries(softmpc_kdl INTERFACE ${orocos_kdl_LIBRARIES})
+  # Ipopt (Debian's coinor-libipopt-dev, 3.11.9 with MUMPS): the direct-collocation baseline of
+  # the solver comparison (tools/baselines). An imported target, so its headers are system
+  # includes and its own warnings never hide ours.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+  add_library(softmpc_ipopt INTERFACE)
+  target_link_libraries(softmpc_ipopt INTERFACE PkgConfig::IPOPT)
 endif()

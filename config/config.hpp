@@ -1,9 +1,9 @@
 #pragma once
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
-// Groups: robot | contact | task | ik | horizon | cost | integration | ilqr | projection. (Later
-// groups: cost weights, ADMM penalties, joint impedance, admittance compliance, safety limits,
-// rates, network addresses.)
+// Groups: robot | contact | task | ik | horizon | cost | integration | ilqr | projection | admm |
+// penalty | ipopt. (Later groups: joint impedance, admittance compliance, safety limits, rates,
+// network addresses.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -127,9 +127,9 @@ inline constexpr double kDamping = 1e-6;     ///< [m^2] Levenberg damping of J J
 inline constexpr double kTolerance = 1e-12;  ///< [m], [rad] on the pose error
 
 // The ADMM's IK block (planner/solver/differential_ik.hpp), per knot and call.
-inline constexpr int kBlockIterations = 20;       ///< [-] damped least-squares steps per knot
-inline constexpr double kStepTolerance = 1e-9;    ///< [rad] on |dq|_inf to stop
-inline constexpr int kLineSearchSteps = 20;       ///< [-] halvings of a step
+inline constexpr int kBlockIterations = 20;     ///< [-] damped least-squares steps per knot
+inline constexpr double kStepTolerance = 1e-9;  ///< [rad] on |dq|_inf to stop
+inline constexpr int kLineSearchSteps = 20;     ///< [-] halvings of a step
 
 static_assert(kIterations > 0 && kDamping >= 0 && kTolerance > 0, "ik: cap, damping, tolerance");
 static_assert(kBlockIterations > 0 && kStepTolerance > 0 && kLineSearchSteps > 0,
@@ -244,7 +244,7 @@ namespace admm {
 /// rho_j near the pose weight seen in joint space (W_p x lever^2 ~ 1e4 x 0.5^2): smaller and
 /// the IK block's pose reaches the DDP block only slowly; rho_f small, or the copy of a
 /// still start pins the velocities.
-inline constexpr double kRhoJoint = 3e3;   ///< [1/rad^2] q = q_bar, q_hat = q_bar
+inline constexpr double kRhoJoint = 3e3;    ///< [1/rad^2] q = q_bar, q_hat = q_bar
 inline constexpr double kRhoTorque = 1e-2;  ///< [1/(N m)^2] u = u_bar
 inline constexpr double kRhoLambda = 1e-1;  ///< [-] (qd, F) = lambda_bar (rad/s and N mixed)
 
@@ -258,8 +258,8 @@ inline constexpr double kDualTolerance = 1e-2;
 inline constexpr double kRelativeTolerance = 0.0;
 
 /// Caps of an offline solve (the solver comparison) ...
-inline constexpr int kMaxIterations = 100;    ///< [-] ADMM iterations
-inline constexpr int kDdpIterations = 10;     ///< [-] DDP iterations per ADMM iteration (paper)
+inline constexpr int kMaxIterations = 100;  ///< [-] ADMM iterations
+inline constexpr int kDdpIterations = 10;   ///< [-] DDP iterations per ADMM iteration (paper)
 /// ... and of one MPC solve (warm started; paper: 5 ADMM x 10 DDP).
 inline constexpr int kMpcIterations = 5;
 inline constexpr int kMpcDdpIterations = 1;
@@ -297,5 +297,38 @@ static_assert(kJoint > 0 && kVelocity > 0 && kTorque > 0 && kForce > 0 && kConta
               "penalty: weights positive");
 
 }  // namespace penalty
+
+// ---------------------------------------------------------------------------------------------
+// ipopt: the direct-collocation baseline (tools/baselines/ipopt_collocation.hpp), an offline
+// comparison solved by Debian's Ipopt 3.11.9 with a limited-memory (L-BFGS) Hessian.
+// ---------------------------------------------------------------------------------------------
+namespace ipopt {
+
+inline constexpr double kTolerance = 1e-6;  ///< [-] tol: scaled overall KKT error to converge
+/// [state units: rad, rad/s, N] constr_viol_tol: the unscaled constraint violation (defects,
+/// initial state, force and contact rows) at convergence, acceptable or not.
+inline constexpr double kConstraintTolerance = 1e-8;
+inline constexpr double kAcceptableTolerance = 1e-4;  ///< [-] acceptable_tol
+inline constexpr int kAcceptableIterations = 15;      ///< [-] acceptable_iter in a row to stop
+inline constexpr int kMaxIterations = 5000;           ///< [-] max_iter (N = 50: ~2200 needed)
+inline constexpr double kMaxCpuTime = 600.0;          ///< [s] max_cpu_time
+inline constexpr int kLimitedMemoryHistory = 6;       ///< [-] L-BFGS pairs kept
+inline constexpr int kPrintLevel = 0;                 ///< [-] 0 (silent) .. 12
+/// mu_strategy adaptive (else monotone): on the arm task the monotone barrier stalls.
+inline constexpr bool kAdaptiveBarrier = true;
+/// [-] floor of the variable scaling by sqrt(diag of the cost's Gauss-Newton Hessian) at the
+/// guess (0: Ipopt's gradient-based scaling). Without it L-BFGS does not converge in 3000
+/// iterations on the arm task; with it in about 1000-2500.
+inline constexpr double kScalingFloor = 0.1;
+/// The only sparse solver of Debian's build (HSL's ma27/ma57 are not packaged).
+inline constexpr char kLinearSolver[] = "mumps";
+
+static_assert(kTolerance > 0 && kConstraintTolerance > 0 && kAcceptableTolerance >= kTolerance &&
+                  kAcceptableIterations >= 0 && kMaxIterations > 0 && kMaxCpuTime > 0 &&
+                  kLimitedMemoryHistory >= 1 && kPrintLevel >= 0 && kPrintLevel <= 12 &&
+                  kScalingFloor >= 0 && sizeof(kLinearSolver) > 1,
+              "ipopt: tolerances and caps positive, print level 0..12, a linear solver named");
+
+}  // namespace ipopt
 
 }  // namespace config

@@ -7,6 +7,7 @@ add_library(planner STATIC
   model/dynamics.cpp
   model/dynamics_derivatives.cpp
   model/coupled_dynamics.cpp
+  model/continuous_linearization.cpp
   model/contact_constraint.cpp
   reference/path.cpp
   reference/force_profile.cpp

@@ -22,6 +22,7 @@ target_link_libraries(robot_tests PRIVATE kdl_reference)
 softmpc_test(coupled_tests
   planner/model/coupled_dynamics_test.cpp
   planner/model/contact_constraint_test.cpp
+  planner/model/continuous_linearization_test.cpp
 )
 softmpc_test(reference_tests planner/reference/reference_test.cpp)
 softmpc_test(rt_tests
@@ -41,6 +42,10 @@ softmpc_test(solver_tests
   planner/solver/differential_ik_test.cpp
   planner/solver/admm_convex_test.cpp
 )
+softmpc_test(baseline_tests
+  tools/ipopt_collocation_test.cpp
+)
+target_link_libraries(baseline_tests PRIVATE ipopt_baseline)
 softmpc_test(config_tests
   config/config_checks_test.cpp
 )

@@ -8,6 +8,17 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   add_library(kdl_reference STATIC reference/kdl_chain.cpp)
   target_link_libraries(kdl_reference PUBLIC config softmpc_kdl)
   softmpc_target(kdl_reference)
+
+  # The direct-collocation NLP of Formulation 1 solved by Ipopt (offline baseline, allocates).
+  add_library(ipopt_baseline STATIC baselines/ipopt_collocation.cpp)
+  target_link_libraries(ipopt_baseline PUBLIC planner softmpc_ipopt)
+  softmpc_target(ipopt_baseline)
+
+  # The paper's solver comparison (all five methods) and the MPC solve times.
+  add_executable(to_benchmark to_benchmark/main.cpp)
+  target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline)
+  target_compile_definitions(to_benchmark PRIVATE SOFTMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  softmpc_target(to_benchmark)
 endif()
 
 if(SOFTMPC_BUILD_BENCH)

@@ -14,11 +14,12 @@ namespace {
 constexpr int kLast = kNq - 1;
 constexpr double kArmijo = config::integration::kFrictionArmijo;
 
-/// v_c and a_c from the motion pass at the solved qdd (A includes the base acceleration -g).
-void contactPointMotion(const CoupledModel& model, CoupledData& data) noexcept {
+/// v_c and a_c from the last link's twist in the motion pass and its acceleration A_n (with
+/// the base acceleration -g).
+void contactPointMotion(const CoupledModel& model, CoupledData& data, const Vec6& A_n) noexcept {
   const RobotData& rd = data.robot;
   const Vec6 V = rd.V.col(kLast);
-  const Vec6 A = rd.A.col(kLast) - passes::gravityAcceleration(model.robot);
+  const Vec6 A = A_n - passes::gravityAcceleration(model.robot);
   const Vec3 v_tip = spatial::pointVelocity(V, rd.tip_pos);
   data.v_c = spatial::pointVelocity(V, rd.contact_pos);
   // p_c = tip + r with r fixed in the world, so a_c = a_tip + alpha x r.
@@ -71,8 +72,9 @@ ModelStatus solveFree(const CoupledModel& model, CoupledData& data, const VecX& 
   const ModelStatus st =
       passes::solveForwardDynamics(model.robot, rd, positions(x), velocities(x), u, Vec3::Zero());
   if (st != ModelStatus::kOk) return st;
-  data.Minv_Jt = rd.J.topRows<3>().transpose();
-  rd.llt.solveInPlace(data.Minv_Jt);
+  Eigen::Matrix<double, kNq, 3, Eigen::RowMajor> Minv_Jt = rd.J.topRows<3>().transpose();
+  passes::solveMassInPlace(rd, Minv_Jt);
+  data.Minv_Jt = Minv_Jt;
   data.Lambda_inv.noalias() = rd.J.topRows<3>() * data.Minv_Jt;
   return ModelStatus::kOk;
 }
@@ -105,25 +107,39 @@ Mat3 residualJacobian(const CoupledModel& model, const CoupledData& data, const 
   return Mat3::Identity() - e.law.dPhi_dFn * dFn_dy - e.law.dPhi_dv * dv_dy;
 }
 
+/// The contact laws of a solved step.
+struct FrictionSolution {
+  Smoothed s_n{};  ///< s(F_n) at the start
+  Stiffness K{};   ///< K_s(F_n) at the start
+  FrictionLaw start, end;
+};
+
 /// The friction channel integrated exactly over the step: F_t+ = F_t + Phi(end) - Phi(start),
 /// the integral of d Phi / dt. Its end point depends on the friction the arm feels, so y = F_t+
 /// is found by Newton's method on r(y) = y - P F - Phi(F_n+(y), v_c+(y)) + Phi(F_n, v_c),
 /// globalised by backtracking on |r|. d r / d y = I + (positive semi-definite) (positive
-/// definite) is never singular. On return data.robot.qdd, data.a_c belong to the solution.
-ModelStatus solveFriction(const CoupledModel& model, CoupledData& data, const VecX& x) noexcept {
+/// definite) is never singular. On return data.robot.qdd, data.a_c belong to the solution, and
+/// `sol` holds the contact laws at both ends of the step (the linearisation reuses them).
+ModelStatus solveFriction(const CoupledModel& model, CoupledData& data, const VecX& x,
+                          FrictionSolution& sol) noexcept {
   RobotData& rd = data.robot;
   const Vec3& n = model.contact.n;
   const Mat3 P = tangentProjector(n);
   const Vec3 F = force(x);
   const double F_n = n.dot(F);
-  const Vec3 F_normal_arm = n * smoothPositive(F_n, model.contact.eps_F).value;
-  const Stiffness K = smoothedStiffness(model.contact, F_n);
+  sol.s_n = smoothPositive(F_n, model.contact.eps_F);
+  const Vec3 F_normal_arm = n * sol.s_n.value;
+  sol.K = smoothedStiffness(model.contact, F_n);
+  const Stiffness& K = sol.K;
   // Motion with the free acceleration; the force the arm feels enters a_c through Lambda_inv.
-  passes::motionPass(model.robot, rd, velocities(x), rd.qdd, true);
-  contactPointMotion(model, data);
+  // solveFree left the motion pass at qdd = 0, and A_n is affine in qdd: A_n(0) + S qdd.
+  Vec6 A_n = rd.A.col(kLast);
+  A_n.noalias() += rd.S * rd.qdd;
+  contactPointMotion(model, data, A_n);
   const VecQ qdd_free = rd.qdd;
   const Vec3 a_free = data.a_c;
-  const Vec3 Phi_start = frictionLaw(model.contact, F_n, data.v_c).Phi;
+  sol.start = frictionLaw(model.contact, F_n, data.v_c);
+  const Vec3& Phi_start = sol.start.Phi;
   auto residual = [&](const Vec3& y, EndOfStep& e) {
     e = endOfStep(model, data, a_free, F_normal_arm, F_n, K, y);
     return Vec3(y - P * F - e.law.Phi + Phi_start);
@@ -153,6 +169,7 @@ ModelStatus solveFriction(const CoupledModel& model, CoupledData& data, const Ve
   }
   data.a_c = e.a;
   data.F_n_next = e.F_n;
+  sol.end = e.law;
   rd.qdd = qdd_free + data.Minv_Jt * (F_normal_arm + data.y);
   return ModelStatus::kOk;
 }
@@ -203,7 +220,7 @@ ModelStatus continuousDynamics(const CoupledModel& model, CoupledData& data, con
   const ModelStatus st = forwardDynamics(model.robot, rd, positions(x), velocities(x), u, F_arm);
   if (st != ModelStatus::kOk) return st;
   passes::motionPass(model.robot, rd, velocities(x), rd.qdd, true);
-  contactPointMotion(model, data);
+  contactPointMotion(model, data, rd.A.col(kLast));
   forceRate(model.contact, data.v_c, data.a_c, F, data.rate);
   xdot.segment<kNq>(kStateQ) = velocities(x);
   xdot.segment<kNq>(kStateQd) = rd.qdd;
@@ -214,8 +231,9 @@ ModelStatus continuousDynamics(const CoupledModel& model, CoupledData& data, con
 ModelStatus step(const CoupledModel& model, CoupledData& data, const VecX& x, const VecU& u,
                  VecX& x_next) noexcept {
   if (!finite(x, u)) return ModelStatus::kNonFinite;
+  FrictionSolution sol;
   ModelStatus st = solveFree(model, data, x, u);
-  if (st == ModelStatus::kOk) st = solveFriction(model, data, x);
+  if (st == ModelStatus::kOk) st = solveFriction(model, data, x, sol);
   if (st != ModelStatus::kOk) return st;
   writeNextState(model, data, x, x_next);
   return ModelStatus::kOk;
@@ -224,8 +242,9 @@ ModelStatus step(const CoupledModel& model, CoupledData& data, const VecX& x, co
 ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, const VecX& x,
                               const VecU& u, VecX& x_next, MatXX& A, MatXU& B) noexcept {
   if (!finite(x, u)) return ModelStatus::kNonFinite;
+  FrictionSolution sol;
   ModelStatus st = solveFree(model, data, x, u);
-  if (st == ModelStatus::kOk) st = solveFriction(model, data, x);
+  if (st == ModelStatus::kOk) st = solveFriction(model, data, x, sol);
   if (st != ModelStatus::kOk) return st;
   writeNextState(model, data, x, x_next);
 
@@ -234,9 +253,7 @@ ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, cons
   const ContactModel& cm = model.contact;
   const Vec3& n = cm.n;
   const Mat3 P = tangentProjector(n);
-  const Vec3 F = force(x);
-  const double F_n = n.dot(F);
-  const Smoothed s_n = smoothPositive(F_n, cm.eps_F);
+  const Smoothed& s_n = sol.s_n;
   const Vec3 F_arm = n * s_n.value + data.y;
   passes::derivativesAtSolution(model.robot, rd, velocities(x), F_arm);
   contactPointMotionPartials(model, data);
@@ -245,10 +262,10 @@ ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, cons
   const Jac3 Jp = rd.J.topRows<3>();
   const Eigen::RowVector3d nT = n.transpose();
   const Mat3 Ns = s_n.d1 * (n * nT);  // d F_arm / d F at fixed y
-  const Stiffness K = smoothedStiffness(cm, F_n);
+  const Stiffness& K = sol.K;
   const Vec3 v_next = data.v_c + dt * data.a_c;
-  const FrictionLaw end = frictionLaw(cm, data.F_n_next, v_next);
-  const FrictionLaw start = frictionLaw(cm, F_n, data.v_c);
+  const FrictionLaw& end = sol.end;
+  const FrictionLaw& start = sol.start;
 
   // Partials at fixed y (written _x, _u), and with respect to y (_y).
   // qdd and a_c:
@@ -277,10 +294,12 @@ ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, cons
   r_x.middleCols<kNf>(kStateF).noalias() += start.dPhi_dFn * nT - P;
   const Eigen::Matrix<double, 3, kNu> r_u = -(end.dPhi_dFn * Fn_u + end.dPhi_dv * (dt * data.Ga_u));
   const Mat3 r_y = Mat3::Identity() - end.dPhi_dFn * Fn_y - end.dPhi_dv * v_y;
-  // Implicit function theorem: dy = -r_y^-1 (r_x dx + r_u du).
-  const Eigen::PartialPivLU<Mat3> lu(r_y);
-  data.dy_dx = -lu.solve(r_x);
-  data.dy_du = -lu.solve(r_u);
+  // Implicit function theorem: dy = -r_y^-1 (r_x dx + r_u du). r_y is the Newton matrix of
+  // solveFriction (never singular); its closed-form 3x3 inverse costs far less than LU solves
+  // with matrix right-hand sides.
+  const Mat3 minus_r_y_inv = -r_y.inverse();
+  data.dy_dx.noalias() = minus_r_y_inv * r_x;
+  data.dy_du.noalias() = minus_r_y_inv * r_u;
 
   // Total derivatives.
   Eigen::Matrix<double, kNq, kNx> Dqdd_x = qdd_x;

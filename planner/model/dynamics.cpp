@@ -163,7 +163,7 @@ ModelStatus solveForwardDynamics(const RobotModel& model, RobotData& data, const
   data.llt.compute(data.M);
   if (data.llt.info() != Eigen::Success) return ModelStatus::kNotPositiveDefinite;
   data.qdd = tau - data.tau - model.viscous.cwiseProduct(qd);
-  data.llt.solveInPlace(data.qdd);
+  passes::solveMassInPlace(data, data.qdd);
   return ModelStatus::kOk;
 }
 

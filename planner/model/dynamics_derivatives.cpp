@@ -112,11 +112,18 @@ void derivativesAtSolution(const RobotModel& model, RobotData& data, const VecQ&
   }
   data.dtau_dqd.diagonal() += model.viscous;
 
-  data.dqdd_dtau.setIdentity();
-  data.llt.solveInPlace(data.dqdd_dtau);
-  data.dqdd_dq.noalias() = -data.dqdd_dtau * data.dtau_dq;
-  data.dqdd_dqd.noalias() = -data.dqdd_dtau * data.dtau_dqd;
-  data.dqdd_dF.noalias() = data.dqdd_dtau * data.J.topRows<3>().transpose();
+  // One solve with M for [I, dtau_dq, dtau_dqd, J_p^T].
+  constexpr Eigen::Index kAtQ = kNq, kAtQd = Eigen::Index{2} * kNq;
+  Eigen::Matrix<double, kNq, 3 * kNq + 3, Eigen::RowMajor> rhs;
+  rhs.leftCols<kNq>().setIdentity();
+  rhs.middleCols<kNq>(kAtQ) = data.dtau_dq;
+  rhs.middleCols<kNq>(kAtQd) = data.dtau_dqd;
+  rhs.rightCols<3>() = data.J.topRows<3>().transpose();
+  solveMassInPlace(data, rhs);
+  data.dqdd_dtau = rhs.leftCols<kNq>();
+  data.dqdd_dq = -rhs.middleCols<kNq>(kAtQ);
+  data.dqdd_dqd = -rhs.middleCols<kNq>(kAtQd);
+  data.dqdd_dF = rhs.rightCols<3>();
 }
 
 }  // namespace passes

@@ -34,6 +34,27 @@ ModelStatus solveForwardDynamics(const RobotModel& model, RobotData& data, const
 void derivativesAtSolution(const RobotModel& model, RobotData& data, const VecQ& qd,
                            const Vec3& F) noexcept;
 
+/// b <- M^-1 b from the Cholesky factor of M in data.llt, by substitution on whole rows of b.
+/// Eigen's triangular solves take a blocked, runtime-sized path that costs several times more
+/// for a few right-hand sides of this size; a row-major b keeps the rows contiguous.
+template <class Rhs>
+void solveMassInPlace(const RobotData& data, Eigen::MatrixBase<Rhs>& b) noexcept {
+  const MatQ& L = data.llt.matrixLLT();  // lower triangle
+  const VecQ inv = L.diagonal().cwiseInverse();
+#pragma GCC unroll kNq
+  for (int i = 0; i < kNq; ++i) {
+#pragma GCC unroll kNq
+    for (int p = 0; p < i; ++p) b.row(i) -= L(i, p) * b.row(p);
+    b.row(i) *= inv[i];
+  }
+#pragma GCC unroll kNq
+  for (int i = kNq - 1; i >= 0; --i) {
+#pragma GCC unroll kNq
+    for (int p = i + 1; p < kNq; ++p) b.row(i) -= L(p, i) * b.row(p);
+    b.row(i) *= inv[i];
+  }
+}
+
 /// Base spatial acceleration that stands for gravity, [0; -g].
 inline Vec6 gravityAcceleration(const RobotModel& model) {
   Vec6 a0 = Vec6::Zero();

@@ -51,14 +51,23 @@ struct CostDerivatives {
 
 enum class CostStatus : std::uint8_t { kOk, kNonFinite };
 
+/// What an evaluation may skip: the derivatives (then only out.value is written), and the
+/// forward kinematics of q when data.robot already holds them (after a model::step or
+/// model::stepLinearization at the same x).
+struct CostOptions {
+  bool derivatives = true;
+  bool kinematics_ready = false;
+};
+
 /// Stage cost at (x, u). Uses data.robot as scratch (kinematics of q).
 [[nodiscard]] CostStatus stageCost(const model::CoupledModel& model, model::CoupledData& data,
                                    const CostWeights& w, const VecX& x, const VecU& u,
-                                   const KnotTarget& target, CostDerivatives& out) noexcept;
+                                   const KnotTarget& target, CostDerivatives& out,
+                                   CostOptions options = {}) noexcept;
 
 /// Terminal cost at x (no control term), weights scaled by w.terminal_scale.
 [[nodiscard]] CostStatus terminalCost(const model::CoupledModel& model, model::CoupledData& data,
                                       const CostWeights& w, const VecX& x, const KnotTarget& target,
-                                      CostDerivatives& out) noexcept;
+                                      CostDerivatives& out, CostOptions options = {}) noexcept;
 
 }  // namespace planner::ocp

@@ -63,6 +63,12 @@ class PenaltyProblem {
   std::array<Vec3, N + 1> path_normal{};
   std::array<double, N + 1> kappa{};
 
+  /// The penalties are squares with positive weights: bounded below if the base is.
+  bool nonNegativeCost() const noexcept requires requires(const ArmProblem<N>& b) {
+    b.nonNegativeCost();
+  }
+  { return base_.nonNegativeCost(); }
+
   bool step(int k, const VecX& x, const VecU& u, VecX& x_next) noexcept {
     return base_.step(k, x, u, x_next);
   }
@@ -71,13 +77,16 @@ class PenaltyProblem {
   }
   bool stageCost(int k, const VecX& x, const VecU& u, Derivs& d, bool derivatives) noexcept {
     if (!base_.stageCost(k, x, u, d, derivatives)) return false;
+    // Without derivatives the base writes only the value: the rest goes to scratch.
+    Derivs& g = derivatives ? d : scratch_;
     for (int i = 0; i < kNu; ++i) {  // torque box
-      box(u[i], -bounds_.tau_max[i], bounds_.tau_max[i], w_.torque, d.value, d.lu[i], d.luu(i, i));
+      box(u[i], -bounds_.tau_max[i], bounds_.tau_max[i], w_.torque, d.value, g.lu[i], g.luu(i, i));
     }
-    return k == 0 || statePenalties(k, x, d);  // x_0 is given: nothing to penalise
+    return k == 0 || statePenalties(k, x, d, g);  // x_0 is given: nothing to penalise
   }
   bool terminalCost(const VecX& x, Derivs& d, bool derivatives) noexcept {
-    return base_.terminalCost(x, d, derivatives) && statePenalties(N, x, d);
+    return base_.terminalCost(x, d, derivatives) &&
+           statePenalties(N, x, d, derivatives ? d : scratch_);
   }
 
  private:
@@ -91,21 +100,22 @@ class PenaltyProblem {
     h += w;
   }
 
-  bool statePenalties(int k, const VecX& x, Derivs& d) noexcept {
+  /// Values onto d, gradients and Hessians onto g (d itself, or scratch).
+  bool statePenalties(int k, const VecX& x, Derivs& d, Derivs& g) noexcept {
     for (int i = 0; i < model::kNq; ++i) {
       const int iq = model::kStateQ + i, iv = model::kStateQd + i;
-      box(x[iq], bounds_.q_min[i], bounds_.q_max[i], w_.joint, d.value, d.lx[iq], d.lxx(iq, iq));
-      box(x[iv], -bounds_.qd_max[i], bounds_.qd_max[i], w_.velocity, d.value, d.lx[iv],
-          d.lxx(iv, iv));
+      box(x[iq], bounds_.q_min[i], bounds_.q_max[i], w_.joint, d.value, g.lx[iq], g.lxx(iq, iq));
+      box(x[iv], -bounds_.qd_max[i], bounds_.qd_max[i], w_.velocity, d.value, g.lx[iv],
+          g.lxx(iv, iv));
     }
     // The normal-force band on n.F: gradient along n.
     const Vec3& n = model_.contact.n;
-    double value = 0, g = 0, h = 0;
-    box(n.dot(model::force(x)), bounds_.F_n_min, bounds_.F_n_max, w_.force, value, g, h);
-    if (h > 0) {
+    double value = 0, gn = 0, hn = 0;
+    box(n.dot(model::force(x)), bounds_.F_n_min, bounds_.F_n_max, w_.force, value, gn, hn);
+    if (hn > 0) {
       d.value += value;
-      d.lx.segment<model::kNf>(model::kStateF) += g * n;
-      d.lxx.block<model::kNf, model::kNf>(model::kStateF, model::kStateF) += h * n * n.transpose();
+      g.lx.segment<model::kNf>(model::kStateF) += gn * n;
+      g.lxx.block<model::kNf, model::kNf>(model::kStateF, model::kStateF) += hn * n * n.transpose();
     }
     const auto i = static_cast<std::size_t>(k);
     if (model::contactConstraint(model_, data_, x, path_normal[i], kappa[i], c_) !=
@@ -114,8 +124,8 @@ class PenaltyProblem {
     }
     if (c_.g > 0) {
       d.value += 0.5 * w_.contact * c_.g * c_.g;
-      d.lx += w_.contact * c_.g * c_.dg_dx.transpose();
-      d.lxx.noalias() += w_.contact * c_.dg_dx.transpose() * c_.dg_dx;
+      g.lx += w_.contact * c_.g * c_.dg_dx.transpose();
+      g.lxx.noalias() += w_.contact * c_.dg_dx.transpose() * c_.dg_dx;
     }
     return std::isfinite(d.value);
   }
@@ -126,6 +136,7 @@ class PenaltyProblem {
   Bounds bounds_;
   PenaltyWeights w_;
   model::ContactConstraintValue c_;
+  Derivs scratch_;  ///< sink of the derivatives nobody asked for
 };
 
 }  // namespace planner::ocp

@@ -99,8 +99,8 @@ struct Sequential {
 };
 
 struct NoObserver {
-  template <class A>
-  void operator()(const A&) const noexcept {}
+  template <class A, class I>
+  void operator()(const A&, const I&) const noexcept {}
 };
 
 template <int Nq, int Nl, int Nu, int Nr, int N>
@@ -191,7 +191,7 @@ class Admm {
   }
 
   /// Solves from x0 with the committed state as warm start. `stop()` is asked before every
-  /// ADMM iteration; `observe(*this)` after every one.
+  /// ADMM iteration; `observe(*this, info)` after every one.
   template <class Dynamics, class Kinematics, class Projector, class Stop,
             class Parallel = Sequential, class Observer = NoObserver>
   AdmmStatus solve(Dynamics& dynamics, Kinematics& kin, Projector& proj, AdmmVariant variant,
@@ -244,7 +244,7 @@ class Admm {
       if (ik_status == IkStatus::kNonFinite) return fail(info, AdmmStatus::kNonFinite);
       if (ik_status == IkStatus::kUnreachable) return fail(info, AdmmStatus::kUnreachable);
       if (!projectAndUpdate(proj, variant, info)) return fail(info, AdmmStatus::kNonFinite);
-      observe(*this);
+      observe(*this, info);
       if (info.primal <= primal_threshold_ && info.dual <= dual_threshold_) {
         ++info.iterations;
         status = AdmmStatus::kConverged;
@@ -330,25 +330,25 @@ class Admm {
         // Duals and primal residuals.
         const VecQ r_j = qk - qb;
         w.v_j[i] += r_j;
-        r.add(r.joint, r_j);
+        r.add(r.kJoint, r_j);
         const VecL r_f = lk - lb;
         w.v_f[i] += r_f;
-        r.add(r.lambda, r_f);
+        r.add(r.kLambda, r_f);
         if (has_ik) {
           const VecQ r_ik = consensus ? VecQ(w.q_hat[i] - qb) : VecQ(qk - w.q_hat[i]);
           w.v_ik[i] += r_ik;
-          r.add(r.joint, r_ik);
+          r.add(r.kJoint, r_ik);
         }
         // Dual residuals: rho A^T B (z+ - z).
         const VecQ dq_bar = qb - q_bar_old;
         if (consensus) {
-          r.addDual(r.joint, w.rho_joint * dq_bar, 2);
+          r.addDual(r.kJoint, w.rho_joint * dq_bar, 2);
         } else if (has_ik) {
-          r.addDual(r.joint, w.rho_joint * (dq_bar + (w.q_hat[i] - q_hat_old)), 1);
+          r.addDual(r.kJoint, w.rho_joint * (dq_bar + (w.q_hat[i] - q_hat_old)), 1);
         } else {
-          r.addDual(r.joint, w.rho_joint * dq_bar, 1);
+          r.addDual(r.kJoint, w.rho_joint * dq_bar, 1);
         }
-        r.addDual(r.lambda, w.rho_lambda * (lb - l_bar_old), 1);
+        r.addDual(r.kLambda, w.rho_lambda * (lb - l_bar_old), 1);
         // |Ax|^2 and |Bz|^2 of the relative tolerance: the two sides of every constraint.
         r.ax += qk.squaredNorm() + lk.squaredNorm();
         r.bz += qb.squaredNorm() + lb.squaredNorm();
@@ -369,8 +369,8 @@ class Admm {
         w.u_bar[i] = ub;
         const U r_u = uk - ub;
         w.v_u[i] += r_u;
-        r.add(r.torque, r_u);
-        r.addDual(r.torque, w.rho_torque * (ub - u_bar_old), 1);
+        r.add(r.kTorque, r_u);
+        r.addDual(r.kTorque, w.rho_torque * (ub - u_bar_old), 1);
         r.ax += uk.squaredNorm();
         r.bz += ub.squaredNorm();
       }
@@ -388,7 +388,7 @@ class Admm {
 
   /// Per-block sums of squares of the primal and dual residuals.
   struct Residuals {
-    enum Block { joint = 0, torque = 1, lambda = 2 };
+    enum Block { kJoint = 0, kTorque = 1, kLambda = 2 };
     std::array<double, 3> primal{}, dual{};
     std::array<int, 3> primal_count{}, dual_count{};
     int count = 0;
@@ -429,9 +429,9 @@ class Admm {
       rho *= f;
       (scaleAll(duals, 1.0 / f), ...);
     };
-    adjust(Residuals::joint, w.rho_joint, w.v_j, w.v_ik);
-    adjust(Residuals::torque, w.rho_torque, w.v_u);
-    adjust(Residuals::lambda, w.rho_lambda, w.v_f);
+    adjust(Residuals::kJoint, w.rho_joint, w.v_j, w.v_ik);
+    adjust(Residuals::kTorque, w.rho_torque, w.v_u);
+    adjust(Residuals::kLambda, w.rho_lambda, w.v_f);
   }
   template <class A>
   static void scaleAll(A& a, double f) noexcept {

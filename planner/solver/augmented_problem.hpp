@@ -31,6 +31,13 @@ class AugmentedProblem {
   std::array<X, kN + 1> x_target{};
   std::array<U, kN> u_target{};
 
+  /// The augmented terms are squares with non-negative weights: bounded below if the base is.
+  bool nonNegativeCost() const noexcept requires requires(const Base& b) { b.nonNegativeCost(); }
+  {
+    return base_->nonNegativeCost() && (x_weight.array() >= 0).all() &&
+           (u_weight.array() >= 0).all();
+  }
+
   template <class... A>
   bool step(A&&... a) noexcept {
     return base_->step(std::forward<A>(a)...);
@@ -42,23 +49,26 @@ class AugmentedProblem {
   bool stageCost(int k, const X& x, const U& u, Derivs& d, bool derivatives) noexcept {
     if (!base_->stageCost(k, x, u, d, derivatives)) return false;
     const auto i = static_cast<std::size_t>(k);
-    if (k > 0) addState(x, x_target[i], d);
+    if (k > 0) addState(x, x_target[i], d, derivatives);
     const U e = u - u_target[i];
     d.value += 0.5 * e.dot(u_weight.cwiseProduct(e));
-    d.lu += u_weight.cwiseProduct(e);
-    d.luu.diagonal() += u_weight;
+    if (derivatives) {
+      d.lu += u_weight.cwiseProduct(e);
+      d.luu.diagonal() += u_weight;
+    }
     return std::isfinite(d.value);
   }
   bool terminalCost(const X& x, Derivs& d, bool derivatives) noexcept {
     if (!base_->terminalCost(x, d, derivatives)) return false;
-    addState(x, x_target[kN], d);
+    addState(x, x_target[kN], d, derivatives);
     return std::isfinite(d.value);
   }
 
  private:
-  void addState(const X& x, const X& target, Derivs& d) const noexcept {
+  void addState(const X& x, const X& target, Derivs& d, bool derivatives) const noexcept {
     const X e = x - target;
     d.value += 0.5 * e.dot(x_weight.cwiseProduct(e));
+    if (!derivatives) return;  // the solver's scratch: only the value is asked for
     d.lx += x_weight.cwiseProduct(e);
     d.lxx.diagonal() += x_weight;
   }

@@ -115,12 +115,13 @@ class DifferentialIk {
       bool accepted = false;
       for (int ls = 0; ls < settings_.line_search_steps; ++ls, alpha *= 0.5) {
         trial_ = q + alpha * dq;
-        if (!kin.residual(k, trial_, r_trial_, J_trial_)) continue;
-        const double phi_trial = r_trial_.squaredNorm() + half_rho * (trial_ - z).squaredNorm();
+        if (!kin.residual(k, trial_, residual_trial_, jacobian_trial_)) continue;
+        const double phi_trial =
+            residual_trial_.squaredNorm() + half_rho * (trial_ - z).squaredNorm();
         if (phi_trial <= phi) {
           q = trial_;
-          r_ = r_trial_;
-          J_ = J_trial_;
+          r_ = residual_trial_;
+          J_ = jacobian_trial_;
           phi = phi_trial;
           accepted = true;
           break;
@@ -134,8 +135,8 @@ class DifferentialIk {
 
   IkSettings settings_;
   Knots work_{};
-  VecR r_, r_trial_;
-  MatRQ J_, J_trial_;
+  VecR r_, residual_trial_;
+  MatRQ J_, jacobian_trial_;
   MatQQ H_;
   VecQ trial_;
   Eigen::LLT<MatQQ> llt_;

@@ -14,13 +14,18 @@
 //   bool linearize(int k, const X& x, const U& u, X& x_next, MatXX& A, MatXU& B);
 //   bool stageCost(int k, const X& x, const U& u, StageDerivatives& d, bool derivatives);
 //   bool terminalCost(const X& x, StageDerivatives& d, bool derivatives);
-// each returning false on a non-finite or failed evaluation.
+// each returning false on a non-finite or failed evaluation; with derivatives false only
+// d.value is read. A knot's cost is evaluated right after its step or linearisation. Optional:
+//   bool nonNegativeCost() const;
+// true promises that every stage and terminal cost is >= 0: a line-search trial then stops as
+// soon as its partial cost exceeds the current cost (it would be rejected anyway), before
+// rolling into the states where a diverging trial makes the dynamics expensive or fail.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "config/config.hpp"
 
@@ -90,7 +95,8 @@ class Ilqr {
     static_assert(Problem::kNx == Nx && Problem::kNu == Nu && Problem::kN == N);
     info = SolveInfo{};
     double cost = 0;
-    if (!rollout(problem, traj.x[0], traj.u, nullptr, 0.0, traj, cost)) {
+    constexpr double kNoBound = std::numeric_limits<double>::infinity();
+    if (!rollout(problem, traj.x[0], traj.u, nullptr, 0.0, kNoBound, traj, cost)) {
       info.status = SolverStatus::kNonFinite;
       return info.status;
     }
@@ -113,7 +119,7 @@ class Ilqr {
       double new_cost = cost;
       for (int ls = 0; ls < settings_.line_search_steps; ++ls, alpha *= 0.5) {
         const double predicted = -(alpha * dV1 + 0.5 * alpha * alpha * dV2);
-        if (rollout(problem, traj.x[0], traj.u, &traj, alpha, candidate_, new_cost) &&
+        if (rollout(problem, traj.x[0], traj.u, &traj, alpha, cost, candidate_, new_cost) &&
             cost - new_cost >= settings_.armijo * predicted && new_cost <= cost) {
           accepted = true;
           break;
@@ -153,10 +159,13 @@ class Ilqr {
   }
 
   /// Rolls the dynamics from x0. With `nominal`, u_k = nominal.u_k + alpha k_k + K_k (x_k -
-  /// nominal.x_k) (a forward pass); without, u_k = u[k] as given. Writes out and its cost.
+  /// nominal.x_k) (a forward pass); without, u_k = u[k] as given. Writes out and its cost; for a
+  /// non-negative cost, gives up (false) once the partial cost exceeds `bound`.
   template <class Problem>
   bool rollout(Problem& problem, const X& x0, const std::array<U, N>& u, const Traj* nominal,
-               double alpha, Traj& out, double& cost) noexcept {
+               double alpha, double bound, Traj& out, double& cost) noexcept {
+    bool bounded = false;
+    if constexpr (requires { problem.nonNegativeCost(); }) bounded = problem.nonNegativeCost();
     out.x[0] = x0;
     cost = 0;
     for (int k = 0; k < N; ++k) {
@@ -165,9 +174,10 @@ class Ilqr {
       if (nominal != nullptr) {
         out.u[i] += alpha * k_[i] + K_[i] * (out.x[i] - nominal->x[i]);
       }
+      if (!problem.step(k, out.x[i], out.u[i], out.x[i + 1])) return false;
       if (!problem.stageCost(k, out.x[i], out.u[i], scratch_, false)) return false;
       cost += scratch_.value;
-      if (!problem.step(k, out.x[i], out.u[i], out.x[i + 1])) return false;
+      if (bounded && !(cost <= bound)) return false;
     }
     if (!problem.terminalCost(out.x[N], scratch_, false)) return false;
     cost += scratch_.value;
@@ -185,6 +195,38 @@ class Ilqr {
     return problem.terminalCost(traj.x[N], l_[N], true);
   }
 
+  /// In-place Cholesky L L^T of the lower triangle of L_ (Eigen's LLT criterion: fails on a
+  /// pivot <= 0). Fixed-size loops: Eigen's LLT goes through runtime-sized blocks.
+  bool factorize() noexcept {
+    MatUU& L = L_;
+    for (int j = 0; j < Nu; ++j) {
+      double d = L(j, j);
+      for (int p = 0; p < j; ++p) d -= L(j, p) * L(j, p);
+      if (d <= 0) return false;
+      L(j, j) = std::sqrt(d);
+      const double inv = 1.0 / L(j, j);
+      for (int i = j + 1; i < Nu; ++i) {
+        double v = L(i, j);
+        for (int p = 0; p < j; ++p) v -= L(i, p) * L(j, p);
+        L(i, j) = v * inv;
+      }
+    }
+    return true;
+  }
+
+  /// rhs_ <- (L L^T)^-1 rhs_ by substitution on whole rows (the Nx + 1 right-hand sides).
+  void solveInPlace() noexcept {
+    const MatUU& L = L_;
+    for (int i = 0; i < Nu; ++i) {
+      for (int p = 0; p < i; ++p) rhs_.row(i) -= L(i, p) * rhs_.row(p);
+      rhs_.row(i) /= L(i, i);
+    }
+    for (int i = Nu - 1; i >= 0; --i) {
+      for (int p = i + 1; p < Nu; ++p) rhs_.row(i) -= L(p, i) * rhs_.row(p);
+      rhs_.row(i) /= L(i, i);
+    }
+  }
+
   /// Riccati recursion with mu I on Q_uu; false if a Cholesky fails.
   bool backward(double mu, double& dV1, double& dV2) noexcept {
     X Vx = l_[N].lx;
@@ -194,31 +236,43 @@ class Ilqr {
     for (int k = N - 1; k >= 0; --k) {
       const auto i = static_cast<std::size_t>(k);
       const Derivs& l = l_[i];
-      const MatXX& A = A_[i];
-      const MatXU& B = B_[i];
-      VxxB_.noalias() = Vxx * B;
-      const X Qx = l.lx + A.transpose() * Vx;
-      const U Qu = l.lu + B.transpose() * Vx;
-      MatXX Qxx = l.lxx;
-      Qxx.noalias() += A.transpose() * Vxx * A;
-      MatUU Quu = l.luu;
-      Quu.noalias() += B.transpose() * VxxB_;
-      MatUX Qux = l.lux;
-      Qux.noalias() += VxxB_.transpose() * A;
-      MatUU Quu_reg = Quu;
-      Quu_reg.diagonal().array() += mu;
-      llt_.compute(Quu_reg);
-      if (llt_.info() != Eigen::Success) return false;
-      k_[i] = -llt_.solve(Qu);
-      K_[i] = -llt_.solve(Qux);
-      k_norm_ = std::max(k_norm_, k_[i].template lpNorm<Eigen::Infinity>());
-      dV1 += k_[i].dot(Qu);
-      dV2 += k_[i].dot(Quu * k_[i]);
-      Vx =
-          Qx + K_[i].transpose() * (Quu * k_[i]) + K_[i].transpose() * Qu + Qux.transpose() * k_[i];
-      Vxx =
-          Qxx + K_[i].transpose() * Quu * K_[i] + K_[i].transpose() * Qux + Qux.transpose() * K_[i];
-      Vxx = 0.5 * (Vxx + Vxx.transpose()).eval();
+      // [A B]^T Vxx [A B] holds Q_xx, Q_ux and Q_uu in two products (each product of these
+      // small sizes costs mostly its fixed overhead).
+      AB_.template leftCols<Nx>() = A_[i];
+      AB_.template rightCols<Nu>() = B_[i];
+      VxxAB_.noalias() = Vxx * AB_;
+      H_.noalias() = AB_.transpose() * VxxAB_;
+      Eigen::Matrix<double, Nx + Nu, 1> g;
+      g.noalias() = AB_.transpose() * Vx;
+      const X Qx = l.lx + g.template head<Nx>();
+      const U Qu = l.lu + g.template tail<Nu>();
+      MatUU Quu = l.luu + H_.template bottomRightCorner<Nu, Nu>();
+      const MatUX Qux = l.lux + H_.template bottomLeftCorner<Nu, Nx>();
+      L_ = Quu;
+      L_.diagonal().array() += mu;
+      if (!factorize()) return false;
+      // One solve for k and K: the columns [Qu, Qux].
+      rhs_.col(0) = Qu;
+      rhs_.template rightCols<Nx>() = Qux;
+      solveInPlace();
+      k_[i] = -rhs_.col(0);
+      K_[i] = -rhs_.template rightCols<Nx>();
+      const MatUX& K = K_[i];
+      const U& kf = k_[i];
+      k_norm_ = std::max(k_norm_, kf.template lpNorm<Eigen::Infinity>());
+      const U Quu_k = Quu * kf;
+      dV1 += kf.dot(Qu);
+      dV2 += kf.dot(Quu_k);
+      // Vx = Qx + K^T (Quu k + Qu) + Qux^T k; Vxx = Qxx + K^T Quu K + K^T Qux + Qux^T K, the
+      // symmetric part of Qxx + 2 W with W = K^T (Quu K / 2 + Qux).
+      Vx = Qx;
+      Vx.noalias() += K.transpose() * (Quu_k + Qu);
+      Vx.noalias() += Qux.transpose() * kf;
+      MatUX half = Qux;
+      half.noalias() += 0.5 * Quu * K;
+      W_ = l.lxx + H_.template topLeftCorner<Nx, Nx>();
+      W_.noalias() += 2.0 * K.transpose() * half;
+      Vxx = 0.5 * (W_ + W_.transpose());
     }
     return true;
   }
@@ -229,8 +283,12 @@ class Ilqr {
   std::array<Derivs, N + 1> l_;
   std::array<MatUX, N> K_{};
   std::array<U, N> k_{};
-  MatXU VxxB_;
-  Eigen::LLT<MatUU> llt_;
+  // Backward-pass workspace.
+  Eigen::Matrix<double, Nx, Nx + Nu> AB_, VxxAB_;           // [A B], Vxx [A B]
+  Eigen::Matrix<double, Nx + Nu, Nx + Nu> H_;               // [A B]^T Vxx [A B]
+  MatXX W_;                                                 // Qxx + 2 K^T (Quu K / 2 + Qux)
+  MatUU L_;                                                 // Quu + mu I, then its Cholesky L
+  Eigen::Matrix<double, Nu, Nx + 1, Eigen::RowMajor> rhs_;  // [Qu, Qux], then -[k, K]
   Derivs scratch_;
   Traj candidate_;
   double k_norm_ = 0;

@@ -217,6 +217,51 @@ TEST(Ilqr, DecreasesTheCostMonotonicallyAndReachesAStationaryPointOnANonlinearPr
   EXPECT_LT(worst, 1e-5);
 }
 
+/// The pendulum with B under-estimated five times (its Newton steps overshoot, so the line
+/// search rejects trials), counting its steps, optionally declaring its cost non-negative.
+struct OvershootingPendulum : Pendulum {
+  bool non_negative = false;
+  mutable int steps = 0;
+  bool nonNegativeCost() const { return non_negative; }
+  bool step(int k, const X& x, const U& u, X& xn) const {
+    ++steps;
+    return Pendulum::step(k, x, u, xn);
+  }
+  bool linearize(int k, const X& x, const U& u, X& xn, Eigen::Matrix2d& A,
+                 Eigen::Matrix<double, 2, 1>& B) const {
+    const bool ok = Pendulum::linearize(k, x, u, xn, A, B);
+    B *= 0.2;
+    return ok;
+  }
+};
+
+TEST(Ilqr, CutsRejectedTrialsShortForANonNegativeCostWithTheSameResult) {
+  OvershootingPendulum plain, bounded;
+  bounded.non_negative = true;
+  auto guess = pendulumGuess();
+  guess.x[0] = Pendulum::X(3.0, 0.0);
+  for (auto& u : guess.u) u.setConstant(2.0);
+  auto solve = [&guess](const OvershootingPendulum& p, PendulumSolver::Traj& traj,
+                        SolveInfo& info) {
+    auto solver = std::make_unique<PendulumSolver>();
+    traj = guess;
+    const SolverStatus st = solver->solve(p, traj, info, never);
+    return std::make_pair(st, solver->feedbackGains());
+  };
+  PendulumSolver::Traj traj_plain, traj_bounded;
+  SolveInfo info_plain, info_bounded;
+  const auto [st_plain, K_plain] = solve(plain, traj_plain, info_plain);
+  const auto [st_bounded, K_bounded] = solve(bounded, traj_bounded, info_bounded);
+  EXPECT_EQ(st_plain, st_bounded);
+  EXPECT_EQ(info_plain.iterations, info_bounded.iterations);
+  EXPECT_EQ(info_plain.cost, info_bounded.cost);
+  EXPECT_EQ(info_plain.regularization, info_bounded.regularization);
+  EXPECT_EQ(traj_plain.x, traj_bounded.x);
+  EXPECT_EQ(traj_plain.u, traj_bounded.u);
+  EXPECT_EQ(K_plain, K_bounded);
+  EXPECT_LT(bounded.steps, plain.steps) << "some rejected trials were cut short";
+}
+
 TEST(Ilqr, RaisesTheRegularisationWhenTheControlHessianIsIndefinite) {
   struct Indefinite : LqProblem {
     using LqProblem::LqProblem;

@@ -1,0 +1,237 @@
+// The Ipopt direct-collocation baseline: it converges on the arm task to a trajectory that
+// satisfies the trapezoidal defects, the bounds and the contact constraint (checked here with
+// the models, not with the NLP's own residuals) at a lower cost than the guess; its declared
+// Jacobian matches finite differences of its own constraints; bad input is refused.
+
+#include "tools/baselines/ipopt_collocation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <set>
+#include <utility>
+
+#include "tools/reference/arm_task.hpp"
+
+namespace {
+
+using namespace planner;
+using baselines::CollocationNlp;
+using baselines::CollocationProblem;
+using baselines::CollocationResult;
+using baselines::CollocationStatus;
+using Ipopt::Index;
+
+/// One arm task for the whole suite (its IK and rollout are not free).
+const CollocationProblem& armProblem() {
+  static const CollocationProblem p = [] {
+    const reference_task::ArmTask task;
+    EXPECT_TRUE(task.ok);
+    return baselines::armTaskProblem(task);
+  }();
+  return p;
+}
+
+/// The first N intervals of p (its knots 0..N, the last one with the terminal cost).
+CollocationProblem firstIntervals(const CollocationProblem& p, int N) {
+  CollocationProblem q = p;
+  const auto knots = static_cast<std::size_t>(N + 1);
+  q.targets.resize(knots);
+  q.path.resize(knots);
+  q.x_guess.resize(knots);
+  q.u_guess.resize(knots);
+  return q;
+}
+
+/// Largest violation of x_{k+1} - x_k - dt/2 (f_k + f_{k+1}) = 0, with f = continuousDynamics.
+double maxDefect(const CollocationProblem& p, const std::vector<model::VecX>& x,
+                 const std::vector<model::VecU>& u) {
+  model::CoupledData d(p.model);
+  double worst = 0;
+  for (std::size_t k = 0; k + 1 < x.size(); ++k) {
+    model::VecX fa, fb;
+    EXPECT_EQ(model::continuousDynamics(p.model, d, x[k], u[k], fa), model::ModelStatus::kOk);
+    EXPECT_EQ(model::continuousDynamics(p.model, d, x[k + 1], u[k + 1], fb),
+              model::ModelStatus::kOk);
+    const model::VecX r = x[k + 1] - x[k] - 0.5 * p.model.dt * (fa + fb);
+    worst = std::max(worst, r.cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
+/// Solves the first N intervals of the arm task and checks the result with the models.
+void expectConvergesToAFeasibleTrajectoryCheaperThanTheGuess(int N) {
+  const CollocationProblem p = firstIntervals(armProblem(), N);
+  const CollocationResult r = baselines::solveCollocation(p);
+  ASSERT_TRUE(r.status == CollocationStatus::kSolved || r.status == CollocationStatus::kAcceptable)
+      << r.message;
+  ASSERT_EQ(r.x.size(), p.x_guess.size());
+  ASSERT_EQ(r.u.size(), p.u_guess.size());
+
+  const double tol = 1e-6;
+  EXPECT_LT((r.x[0] - p.x0).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT(maxDefect(p, r.x, r.u), tol);
+  model::CoupledData d(p.model);
+  const ocp::Bounds& b = p.bounds;
+  for (std::size_t k = 0; k < r.x.size(); ++k) {
+    const model::VecQ q = model::positions(r.x[k]);
+    const model::VecQ qd = model::velocities(r.x[k]);
+    EXPECT_TRUE((q.array() >= b.q_min.array() - tol).all() &&
+                (q.array() <= b.q_max.array() + tol).all())
+        << "knot " << k;
+    EXPECT_TRUE((qd.cwiseAbs().array() <= b.qd_max.array() + tol).all()) << "knot " << k;
+    EXPECT_TRUE((r.u[k].cwiseAbs().array() <= b.tau_max.array() + tol).all()) << "knot " << k;
+    const double F_n = p.model.contact.n.dot(model::force(r.x[k]));
+    EXPECT_GE(F_n, b.F_n_min - tol) << "knot " << k;
+    EXPECT_LE(F_n, b.F_n_max + tol) << "knot " << k;
+    model::ContactConstraintValue g;
+    ASSERT_EQ(model::contactConstraint(p.model, d, r.x[k], p.path[k].normal, p.path[k].kappa, g),
+              model::ModelStatus::kOk);
+    EXPECT_LE(g.g, tol) << "knot " << k;
+  }
+  EXPECT_LT(r.constraint_violation, tol);
+
+  double guess_cost = 0, final_cost = 0;
+  ASSERT_TRUE(baselines::collocationObjective(p, p.x_guess, p.u_guess, guess_cost));
+  ASSERT_TRUE(baselines::collocationObjective(p, r.x, r.u, final_cost));
+  EXPECT_NEAR(final_cost, r.objective, 1e-9 * std::max(1.0, std::abs(final_cost)));
+  EXPECT_LT(final_cost, guess_cost);
+
+  ASSERT_FALSE(r.history.empty());
+  EXPECT_EQ(r.history.front().iteration, 0);
+  EXPECT_EQ(r.history.back().iteration, r.iterations);
+  std::cout << "ipopt_collocation N=" << p.horizon() << ": " << r.message << ", " << r.iterations
+            << " iterations, " << r.wall_time_s << " s (CPU " << r.cpu_time_s << " s), cost "
+            << guess_cost << " -> " << final_cost << ", constraint violation "
+            << r.constraint_violation << " (guess: inf_pr " << r.history.front().inf_pr << ")\n";
+}
+
+TEST(IpoptCollocation, ConvergesOnTheArmTaskToAFeasibleTrajectoryCheaperThanTheGuess) {
+  // The first 10 of the 50 intervals: Ipopt's L-BFGS needs about 600 iterations (3 s) there,
+  // and 1000-2500 (15-40 s) on the whole horizon (the disabled test below).
+  expectConvergesToAFeasibleTrajectoryCheaperThanTheGuess(10);
+}
+
+// The whole N = 50 task, for the solver comparison's figures (--gtest_also_run_disabled_tests).
+TEST(IpoptCollocation, DISABLED_ConvergesOnTheWholeArmTask) {
+  expectConvergesToAFeasibleTrajectoryCheaperThanTheGuess(armProblem().horizon());
+}
+
+/// The dense Jacobian assembled from the NLP's triplets at z.
+Eigen::MatrixXd declaredJacobian(CollocationNlp& nlp, const std::vector<double>& z) {
+  const Index n = nlp.variables(), m = nlp.constraints(), nnz = nlp.jacobianNonZeros();
+  std::vector<Index> rows(static_cast<std::size_t>(nnz)), cols(rows.size());
+  std::vector<double> values(rows.size());
+  EXPECT_TRUE(nlp.eval_jac_g(n, nullptr, true, m, nnz, rows.data(), cols.data(), nullptr));
+  EXPECT_TRUE(nlp.eval_jac_g(n, z.data(), true, m, nnz, nullptr, nullptr, values.data()));
+  std::set<std::pair<Index, Index>> seen;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    EXPECT_TRUE(rows[e] >= 0 && rows[e] < m && cols[e] >= 0 && cols[e] < n) << "entry " << e;
+    EXPECT_TRUE(seen.emplace(rows[e], cols[e]).second) << "duplicate entry " << e;
+    J(rows[e], cols[e]) += values[e];
+  }
+  return J;
+}
+
+Eigen::VectorXd constraintsAt(CollocationNlp& nlp, const std::vector<double>& z) {
+  Eigen::VectorXd g(nlp.constraints());
+  EXPECT_TRUE(nlp.eval_g(nlp.variables(), z.data(), true, nlp.constraints(), g.data()));
+  return g;
+}
+
+TEST(IpoptCollocation, DeclaredJacobianAndGradientMatchFiniteDifferences) {
+  const CollocationProblem p = firstIntervals(armProblem(), 10);
+  CollocationResult sink;
+  Ipopt::SmartPtr<CollocationNlp> nlp = new CollocationNlp(p, {}, {}, sink);
+  // A random point about the guess: moving, sliding, off the force law.
+  const int n = nlp->variables();
+  std::vector<double> z(static_cast<std::size_t>(n));
+  ASSERT_TRUE(
+      nlp->get_starting_point(n, true, z.data(), false, nullptr, nullptr, 0, false, nullptr));
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  constexpr int kBlock = model::kNx + model::kNu;
+  const double scale[] = {0.05, 0.3, 1.0, 5.0};  // q [rad], qd [rad/s], F [N], u [N m]
+  for (int i = 0; i < n; ++i) {
+    const int j = i % kBlock;
+    const int part = j < model::kNq ? 0 : j < 2 * model::kNq ? 1 : j < model::kNx ? 2 : 3;
+    z[static_cast<std::size_t>(i)] += scale[part] * unit(rng);
+  }
+  const Eigen::MatrixXd J = declaredJacobian(*nlp, z);
+  Eigen::VectorXd grad(n);
+  ASSERT_TRUE(nlp->eval_grad_f(n, z.data(), true, grad.data()));
+  // Every column of the first, second, a middle and the last knot (x and u).
+  const int N = p.horizon();
+  for (int k : {0, 1, N / 2, N}) {
+    for (int j = 0; j < kBlock; ++j) {
+      const int c = kBlock * k + j;
+      const double h = 1e-5;  // five-point central differences, error O(h^4)
+      auto at = [&](double t) {
+        std::vector<double> zt = z;
+        zt[static_cast<std::size_t>(c)] += t;
+        return constraintsAt(*nlp, zt);
+      };
+      const Eigen::VectorXd fd = (8.0 * (at(h) - at(-h)) - (at(2 * h) - at(-2 * h))) / (12.0 * h);
+      const double err = (J.col(c) - fd).norm() / std::max(fd.norm(), 1e-6);
+      EXPECT_LT(err, 1e-6) << "column " << c << " (knot " << k << ", variable " << j << ")";
+      auto objective = [&](double t) {
+        std::vector<double> zt = z;
+        zt[static_cast<std::size_t>(c)] += t;
+        double f = 0;
+        EXPECT_TRUE(nlp->eval_f(n, zt.data(), true, f));
+        return f;
+      };
+      const double fd_f =
+          (8.0 * (objective(h) - objective(-h)) - (objective(2 * h) - objective(-2 * h))) /
+          (12.0 * h);
+      EXPECT_NEAR(grad[c], fd_f, 1e-6 * std::max(1.0, std::abs(fd_f))) << "gradient " << c;
+    }
+  }
+}
+
+TEST(IpoptCollocation, NonFiniteInitialStateIsRefusedWithoutCallingIpopt) {
+  CollocationProblem p = armProblem();
+  p.x0[3] = std::numeric_limits<double>::quiet_NaN();
+  bool called = false;
+  const CollocationResult r = baselines::solveCollocation(p, [&](const auto&) {
+    called = true;
+    return true;
+  });
+  EXPECT_EQ(r.status, CollocationStatus::kBadInput);
+  EXPECT_EQ(r.ipopt_status, 0);
+  EXPECT_NE(r.message.find("initial state"), std::string::npos) << r.message;
+  EXPECT_FALSE(called);
+  EXPECT_TRUE(r.history.empty());
+}
+
+TEST(IpoptCollocation, NonFiniteTargetOrInconsistentSizesAreRefused) {
+  CollocationProblem p = armProblem();
+  p.targets[7].F_d = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(baselines::solveCollocation(p).status, CollocationStatus::kBadInput);
+  p = armProblem();
+  p.path[2].kappa = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(baselines::solveCollocation(p).status, CollocationStatus::kBadInput);
+  p = armProblem();
+  p.u_guess.pop_back();
+  EXPECT_EQ(baselines::solveCollocation(p).status, CollocationStatus::kBadInput);
+}
+
+TEST(IpoptCollocation, TheIterationCallbackSeesEveryIterationAndCanStopTheSolve) {
+  baselines::CollocationSettings s;
+  int calls = 0;
+  const CollocationResult r = baselines::solveCollocation(
+      armProblem(),
+      [&](const baselines::CollocationIterate& it) { return ++calls, it.iteration < 3; }, s);
+  EXPECT_EQ(r.status, CollocationStatus::kStopped) << r.message;
+  EXPECT_EQ(calls, 4);
+  ASSERT_EQ(r.history.size(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.history[static_cast<std::size_t>(i)].iteration, i);
+}
+
+}  // namespace

@@ -1,0 +1,401 @@
+// to_benchmark: the paper's solver comparison (its Fig. 7 and Table I) on our models, and with
+// --mpc the receding-horizon solve times. See tools/to_benchmark/README section in README.md.
+//
+//   to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]
+//
+// Every method solves the same problem (tools/reference/arm_task.hpp: the default circle at
+// 3 N, N = 50, dt = 0.02, from the holding-torque guess) and is recorded after every DDP
+// iteration (ADMM variants: after every ADMM iteration, at the DDP iterations used so far):
+//   cost      the Formulation-1 cost of the method's dynamic trajectory / that of the guess
+//   residual  ADMM: the RMS primal residual (Boyd 3.3); ilqr_penalty: the largest constraint
+//             violation of its trajectory; ipopt_collocation: Ipopt's inf_pr (defects, bounds)
+// `converged` / `time_s`: the first record with the residual <= 1e-2 AND the cost within 1 % of
+// the method's own final cost (settled: a residual alone is met at once by a feasible guess);
+// `time_to_residual_s`: the first record with the residual <= 1e-2, as literally in the paper.
+// Ipopt optimises its own transcription (trapezoidal, continuous dynamics), so its cost is also
+// given for its controls rolled out through the planner's discrete step (`final_cost_rollout`).
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "planner/ocp/penalty_problem.hpp"
+#include "tools/baselines/ipopt_collocation.hpp"
+#include "tools/reference/mpc_loop.hpp"
+
+namespace {
+
+using namespace planner;
+using reference_task::kN;
+using Clock = std::chrono::steady_clock;
+constexpr double kResidualThreshold = config::admm::kPrimalTolerance;
+constexpr double kCostWithin = 1.01;  // of the method's own final cost
+
+struct Record {
+  int ddp_iterations;
+  double time_s, cost, residual;
+};
+
+struct Method {
+  std::string name;
+  std::vector<Record> records;
+  double final_cost = 0, final_residual = 0;
+  double final_cost_rollout = std::nan("");  ///< Ipopt: its controls through our step
+  int ddp_iterations = 0;
+  std::string status;
+};
+
+double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+double fullCost(ocp::ArmProblem<kN>& p, const reference_task::Solver::Traj& t) {
+  solver::StageDerivatives<model::kNx, model::kNu> d;
+  double c = 0;
+  for (int k = 0; k < kN; ++k) {
+    if (!p.stageCost(k, t.x[static_cast<std::size_t>(k)], t.u[static_cast<std::size_t>(k)], d,
+                     false)) {
+      return std::nan("");
+    }
+    c += d.value;
+  }
+  if (!p.terminalCost(t.x[kN], d, false)) return std::nan("");
+  return c + d.value;
+}
+
+double maxViolation(const reference_task::ArmTask& task, const reference_task::Solver::Traj& t) {
+  const ocp::Bounds b = ocp::Bounds::fromRobot(task.m.robot);
+  model::CoupledData d(task.m);
+  double v = 0;
+  for (std::size_t k = 1; k <= static_cast<std::size_t>(kN); ++k) {
+    ocp::KnotViolation kv;
+    const model::VecU* u = k < static_cast<std::size_t>(kN) ? &t.u[k] : nullptr;
+    if (!ocp::knotViolation(task.m, d, b, t.x[k], u, task.ref[k].path.normal,
+                            task.ref[k].path.kappa, kv)) {
+      return std::nan("");
+    }
+    v = std::max(v, kv.max());
+  }
+  return v;
+}
+
+const char* admmStatus(solver::AdmmStatus s) {
+  switch (s) {
+    case solver::AdmmStatus::kConverged:
+      return "converged";
+    case solver::AdmmStatus::kMaxIterations:
+      return "max_iterations";
+    case solver::AdmmStatus::kStopped:
+      return "stopped";
+    case solver::AdmmStatus::kNonFinite:
+      return "non_finite";
+    case solver::AdmmStatus::kInfeasibleInitialState:
+      return "infeasible_initial_state";
+    case solver::AdmmStatus::kUnreachable:
+      return "unreachable";
+    case solver::AdmmStatus::kDynamicsFailed:
+      return "dynamics_failed";
+    case solver::AdmmStatus::kNotInitialized:
+      return "not_initialized";
+  }
+  return "?";
+}
+
+Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cost) {
+  reference_task::ArmTask task;
+  Method m;
+  m.name = name;
+  auto admm = std::make_unique<ocp::ArmAdmm<kN>>(task.m, ocp::CostWeights::fromConfig());
+  std::array<model::VecU, kN + 1> nominal;
+  nominal.fill(task.hold);
+  if (admm->setReference(task.ref, nominal) != reference::ReferenceStatus::kOk ||
+      !admm->initialize(task.guess)) {
+    m.status = "setup_failed";
+    return m;
+  }
+  m.records.push_back({0, 0.0, 1.0, 0.0});
+  double observer_s = 0;  // time spent recording, taken out of the solver's clock
+  const auto t0 = Clock::now();
+  auto observe = [&](const ocp::ArmAdmm<kN>::Solver& s, const solver::AdmmInfo& info) {
+    const auto a = Clock::now();
+    const double c = fullCost(admm->fullProblem(), s.iterate().traj) / initial_cost;
+    m.records.push_back({info.ddp_iterations, seconds(t0, a) - observer_s, c, info.primal});
+    observer_s += seconds(a, Clock::now());
+  };
+  solver::AdmmInfo info;
+  const solver::AdmmStatus st = admm->solve(
+      variant, task.guess.x[0], info, [] { return false; }, solver::Sequential{}, observe);
+  m.records[0].residual = m.records.size() > 1 ? m.records[1].residual : 0.0;
+  m.status = admmStatus(st);
+  m.final_cost = m.records.back().cost;
+  m.final_residual = info.primal;
+  m.ddp_iterations = info.ddp_iterations;
+  return m;
+}
+
+/// iLQR on the penalised cost; the record after k iterations is a fresh solve capped at k
+/// (deterministic, so its trajectory and wall time are those of the first k iterations).
+Method runPenalty(double initial_cost) {
+  reference_task::ArmTask task;
+  Method m;
+  m.name = "ilqr_penalty";
+  const ocp::Bounds b = ocp::Bounds::fromRobot(task.m.robot);
+  ocp::PenaltyProblem<kN> problem(*task.problem, task.m, b);
+  for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
+    problem.path_normal[k] = task.ref[k].path.normal;
+    problem.kappa[k] = task.ref[k].path.kappa;
+  }
+  auto traj = std::make_unique<reference_task::Solver::Traj>();
+  solver::SolveInfo info;
+  m.records.push_back({0, 0.0, 1.0, 0.0});
+  for (int cap = 1; cap <= config::ilqr::kMaxIterations; ++cap) {
+    *traj = task.guess;
+    task.solver->settings().max_iterations = cap;
+    const auto t0 = Clock::now();
+    const solver::SolverStatus st = task.solver->solve(problem, *traj, info, [] { return false; });
+    const double t = seconds(t0, Clock::now());
+    if (st == solver::SolverStatus::kNonFinite) {
+      m.status = "non_finite";
+      break;
+    }
+    const double c = fullCost(*task.problem, *traj) / initial_cost;
+    m.records.push_back({info.iterations, t, c, maxViolation(task, *traj)});
+    m.status = st == solver::SolverStatus::kConverged ? "converged" : "max_iterations";
+    if (st != solver::SolverStatus::kMaxIterations) break;  // converged or no descent: done
+  }
+  m.records[0].residual = maxViolation(task, task.guess);
+  m.final_cost = m.records.back().cost;
+  m.final_residual = m.records.back().residual;
+  m.ddp_iterations = m.records.back().ddp_iterations;
+  return m;
+}
+
+Method runIpopt(double initial_cost) {
+  reference_task::ArmTask task;
+  Method m;
+  m.name = "ipopt_collocation";
+  const baselines::CollocationProblem problem = baselines::armTaskProblem(task);
+  baselines::CollocationSettings settings;
+  settings.print_level = 0;
+  const baselines::CollocationResult r = baselines::solveCollocation(problem, {}, settings);
+  for (const auto& it : r.history) {
+    m.records.push_back({it.iteration, it.time_s, it.objective / initial_cost, it.inf_pr});
+  }
+  m.status = r.message;
+  m.final_cost = r.objective / initial_cost;
+  auto rolled = std::make_unique<reference_task::Solver::Traj>(task.guess);
+  bool ok = r.u.size() == static_cast<std::size_t>(kN) + 1;
+  for (int k = 0; ok && k < kN; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    rolled->u[i] = r.u[i];
+    ok = task.problem->step(k, rolled->x[i], rolled->u[i], rolled->x[i + 1]);
+  }
+  if (ok) m.final_cost_rollout = fullCost(*task.problem, *rolled) / initial_cost;
+  m.final_residual = r.constraint_violation;
+  m.ddp_iterations = r.iterations;
+  return m;
+}
+
+struct Summary {
+  bool converged = false;
+  double time_s = std::nan(""), time_to_residual_s = std::nan("");
+  int iterations = 0;
+};
+
+Summary summarise(const Method& m) {
+  const double settled = m.final_cost;
+  Summary s;
+  for (const Record& r : m.records) {
+    if (std::isnan(s.time_to_residual_s) && r.residual <= kResidualThreshold) {
+      s.time_to_residual_s = r.time_s;
+    }
+    if (!s.converged && r.residual <= kResidualThreshold && r.cost <= kCostWithin * settled) {
+      s.converged = true;
+      s.time_s = r.time_s;
+      s.iterations = r.ddp_iterations;
+    }
+  }
+  return s;
+}
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+struct MpcFigures {
+  int solves = 0, failures = 0;
+  double median_ms = 0, p99_ms = 0, max_ms = 0, primal_median = 0, primal_max = 0, dual_median = 0;
+};
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+MpcFigures runMpc(int solves) {
+  MpcFigures f;
+  reference_task::MpcLoop loop;
+  if (!loop.ok()) {
+    f.failures = solves;
+    return f;
+  }
+  std::vector<double> ms, primal, dual;
+  solver::AdmmInfo info;
+  for (int i = 0; i < solves; ++i) {
+    const auto t0 = Clock::now();
+    const solver::AdmmStatus st = loop.step(info);
+    ms.push_back(1e3 * seconds(t0, Clock::now()));
+    primal.push_back(info.primal);
+    dual.push_back(info.dual);
+    f.failures += st != solver::AdmmStatus::kConverged && st != solver::AdmmStatus::kMaxIterations;
+  }
+  f.solves = solves;
+  f.median_ms = quantile(ms, 0.5);
+  f.p99_ms = quantile(ms, 0.99);
+  f.max_ms = quantile(ms, 1.0);
+  f.primal_median = quantile(primal, 0.5);
+  f.primal_max = quantile(primal, 1.0);
+  f.dual_median = quantile(dual, 0.5);
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string csv_path = "to_benchmark.csv", png_path, json_path;
+  bool mpc = false;
+  int mpc_solves = 1000;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "to_benchmark: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--csv") {
+      csv_path = value();
+    } else if (a == "--png") {
+      png_path = value();
+    } else if (a == "--json") {
+      json_path = value();
+    } else if (a == "--mpc") {
+      mpc = true;
+    } else if (a == "--mpc-solves") {
+      mpc_solves = std::atoi(value().c_str());
+      if (mpc_solves <= 0) {
+        std::fprintf(stderr, "to_benchmark: --mpc-solves must be positive\n");
+        return 2;
+      }
+    } else {
+      std::fprintf(stderr,
+                   "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] "
+                   "[--mpc-solves N]\n");
+      return 2;
+    }
+  }
+
+  reference_task::ArmTask task;
+  if (!task.ok) {
+    std::fprintf(stderr, "to_benchmark: the reference could not be sampled\n");
+    return 1;
+  }
+  auto guess = std::make_unique<reference_task::Solver::Traj>(task.guess);
+  for (int k = 0; k < kN; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    if (!task.problem->step(k, guess->x[i], guess->u[i], guess->x[i + 1])) return 1;
+  }
+  const double initial_cost = fullCost(*task.problem, *guess);
+  std::printf("problem: circle at %.1f N, N = %d, dt = %.3f s; guess cost %.4g\n",
+              config::task::kNormalForce, kN, task.m.dt, initial_cost);
+
+  std::vector<Method> methods;
+  methods.push_back(runAdmm("admm3_consensus", solver::AdmmVariant::k3Consensus, initial_cost));
+  methods.push_back(runAdmm("admm3_sequential", solver::AdmmVariant::k3Sequential, initial_cost));
+  methods.push_back(runAdmm("admm2_sequential", solver::AdmmVariant::k2Sequential, initial_cost));
+  methods.push_back(runPenalty(initial_cost));
+  methods.push_back(runIpopt(initial_cost));
+
+  std::FILE* csv = std::fopen(csv_path.c_str(), "w");
+  if (csv == nullptr) {
+    std::fprintf(stderr, "to_benchmark: cannot write %s\n", csv_path.c_str());
+    return 1;
+  }
+  std::fprintf(csv, "method,ddp_iterations,time_s,normalised_cost,residual\n");
+  for (const Method& m : methods) {
+    for (const Record& r : m.records) {
+      std::fprintf(csv, "%s,%d,%.9g,%.9g,%.9g\n", m.name.c_str(), r.ddp_iterations, r.time_s,
+                   r.cost, r.residual);
+    }
+  }
+  std::fclose(csv);
+
+  std::printf("%-18s %-10s %10s %12s %10s %12s %12s  %s\n", "method", "converged", "time_s",
+              "t_resid_s", "ddp_its", "final_cost", "final_resid", "status");
+  std::string json = "{\"problem\": {\"N\": " + std::to_string(kN) +
+                     ", \"dt\": " + number(task.m.dt) +
+                     ", \"initial_cost\": " + number(initial_cost) + "},\n \"methods\": [";
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const Method& m = methods[i];
+    const Summary s = summarise(m);
+    std::printf("%-18s %-10s %10s %12s %10d %12.5g %12.3g  %s\n", m.name.c_str(),
+                s.converged ? "yes" : "no", number(s.time_s).c_str(),
+                number(s.time_to_residual_s).c_str(), m.ddp_iterations, m.final_cost,
+                m.final_residual, m.status.c_str());
+    json +=
+        std::string(i ? ",\n  " : "\n  ") + "{\"name\": \"" + m.name +
+        "\", \"converged\": " + (s.converged ? "true" : "false") +
+        ", \"time_s\": " + number(s.time_s) +
+        ", \"time_to_residual_s\": " + number(s.time_to_residual_s) +
+        ", \"ddp_iterations\": " + std::to_string(s.converged ? s.iterations : m.ddp_iterations) +
+        ", \"total_ddp_iterations\": " + std::to_string(m.ddp_iterations) +
+        ", \"final_cost\": " + number(m.final_cost) +
+        ", \"final_cost_rollout\": " + number(m.final_cost_rollout) +
+        ", \"final_residual\": " + number(m.final_residual) + ", \"status\": \"" + m.status + "\"}";
+  }
+  json += "]";
+  if (mpc) {
+    const MpcFigures f = runMpc(mpc_solves);
+    std::printf(
+        "mpc: %d solves, wall time median %.3f ms, p99 %.3f ms, max %.3f ms; primal residual "
+        "median %.2e, max %.2e; dual median %.2e; failures %d\n",
+        f.solves, f.median_ms, f.p99_ms, f.max_ms, f.primal_median, f.primal_max, f.dual_median,
+        f.failures);
+    json += ",\n \"mpc\": {\"solves\": " + std::to_string(f.solves) +
+            ", \"median_ms\": " + number(f.median_ms) + ", \"p99_ms\": " + number(f.p99_ms) +
+            ", \"max_ms\": " + number(f.max_ms) +
+            ", \"primal_median\": " + number(f.primal_median) +
+            ", \"primal_max\": " + number(f.primal_max) +
+            ", \"dual_median\": " + number(f.dual_median) +
+            ", \"failures\": " + std::to_string(f.failures) + "}";
+  }
+  json += "}\n";
+  if (!json_path.empty()) {
+    std::FILE* j = std::fopen(json_path.c_str(), "w");
+    if (j == nullptr) {
+      std::fprintf(stderr, "to_benchmark: cannot write %s\n", json_path.c_str());
+      return 1;
+    }
+    std::fputs(json.c_str(), j);
+    std::fclose(j);
+  }
+  if (!png_path.empty()) {
+    const std::string cmd = std::string("/usr/bin/python3 ") + SOFTMPC_SOURCE_DIR +
+                            "/tools/scripts/plot_to_benchmark.py '" + csv_path + "' '" + png_path +
+                            "'";
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr, "to_benchmark: plotting failed (%s)\n", cmd.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
