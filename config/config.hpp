@@ -128,7 +128,7 @@ inline constexpr double kTolerance = 1e-12;  ///< [m], [rad] on the pose error
 
 // The ADMM's IK block (planner/solver/differential_ik.hpp), per knot and call.
 inline constexpr int kBlockIterations = 20;     ///< [-] damped least-squares steps per knot
-inline constexpr double kStepTolerance = 1e-9;  ///< [rad] on |dq|_inf to stop
+inline constexpr double kStepTolerance = 1e-7;  ///< [rad] on |dq|_inf (0.1 um at the tip)
 inline constexpr int kLineSearchSteps = 20;     ///< [-] halvings of a step
 
 static_assert(kIterations > 0 && kDamping >= 0 && kTolerance > 0, "ik: cap, damping, tolerance");
@@ -260,8 +260,9 @@ inline constexpr double kRelativeTolerance = 0.0;
 /// Caps of an offline solve (the solver comparison) ...
 inline constexpr int kMaxIterations = 100;  ///< [-] ADMM iterations
 inline constexpr int kDdpIterations = 10;   ///< [-] DDP iterations per ADMM iteration (paper)
-/// ... and of one MPC solve (warm started; paper: 5 ADMM x 10 DDP).
-inline constexpr int kMpcIterations = 5;
+/// ... and of one MPC solve (warm started; paper: 5 ADMM x 10 DDP). Warm started, one DDP
+/// iteration per ADMM iteration suffices (primal residual ~3e-5 at every solve of the circle).
+inline constexpr int kMpcIterations = 4;
 inline constexpr int kMpcDdpIterations = 1;
 
 /// Residual balancing (Boyd et al. 2011, sec. 3.4.1): rho_b *= tau when the primal residual of

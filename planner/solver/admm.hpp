@@ -130,6 +130,7 @@ class Admm {
   explicit Admm(const AdmmSettings& settings = {}) : settings_(settings) {}
 
   AdmmSettings& settings() noexcept { return settings_; }
+  IkSettings& ikSettings() noexcept { return ik_.settings(); }
   const State& state() const noexcept { return state_; }
   /// The working iterate during a solve (for observers), equal to state() after a commit.
   const State& iterate() const noexcept { return work_; }

@@ -2,6 +2,7 @@
 // --mpc the receding-horizon solve times. See tools/to_benchmark/README section in README.md.
 //
 //   to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]
+//                [--admm-iterations N] [--ddp-iterations N]   (the offline ADMM caps)
 //
 // Every method solves the same problem (tools/reference/arm_task.hpp: the default circle at
 // 3 N, N = 50, dt = 0.02, from the holding-torque guess) and is recorded after every DDP
@@ -105,11 +106,12 @@ const char* admmStatus(solver::AdmmStatus s) {
   return "?";
 }
 
-Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cost) {
+Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cost,
+               const solver::AdmmSettings& settings) {
   reference_task::ArmTask task;
   Method m;
   m.name = name;
-  auto admm = std::make_unique<ocp::ArmAdmm<kN>>(task.m, ocp::CostWeights::fromConfig());
+  auto admm = std::make_unique<ocp::ArmAdmm<kN>>(task.m, ocp::CostWeights::fromConfig(), settings);
   std::array<model::VecU, kN + 1> nominal;
   nominal.fill(task.hold);
   if (admm->setReference(task.ref, nominal) != reference::ReferenceStatus::kOk ||
@@ -273,6 +275,7 @@ int main(int argc, char** argv) {
   std::string csv_path = "to_benchmark.csv", png_path, json_path;
   bool mpc = false;
   int mpc_solves = 1000;
+  solver::AdmmSettings admm_settings;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -290,6 +293,13 @@ int main(int argc, char** argv) {
       json_path = value();
     } else if (a == "--mpc") {
       mpc = true;
+    } else if (a == "--admm-iterations" || a == "--ddp-iterations") {
+      const int n = std::atoi(value().c_str());
+      if (n <= 0) {
+        std::fprintf(stderr, "to_benchmark: %s must be positive\n", a.c_str());
+        return 2;
+      }
+      (a == "--admm-iterations" ? admm_settings.max_iterations : admm_settings.ddp_iterations) = n;
     } else if (a == "--mpc-solves") {
       mpc_solves = std::atoi(value().c_str());
       if (mpc_solves <= 0) {
@@ -299,7 +309,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] "
-                   "[--mpc-solves N]\n");
+                   "[--mpc-solves N] [--admm-iterations N] [--ddp-iterations N]\n");
       return 2;
     }
   }
@@ -319,9 +329,12 @@ int main(int argc, char** argv) {
               config::task::kNormalForce, kN, task.m.dt, initial_cost);
 
   std::vector<Method> methods;
-  methods.push_back(runAdmm("admm3_consensus", solver::AdmmVariant::k3Consensus, initial_cost));
-  methods.push_back(runAdmm("admm3_sequential", solver::AdmmVariant::k3Sequential, initial_cost));
-  methods.push_back(runAdmm("admm2_sequential", solver::AdmmVariant::k2Sequential, initial_cost));
+  methods.push_back(
+      runAdmm("admm3_consensus", solver::AdmmVariant::k3Consensus, initial_cost, admm_settings));
+  methods.push_back(
+      runAdmm("admm3_sequential", solver::AdmmVariant::k3Sequential, initial_cost, admm_settings));
+  methods.push_back(
+      runAdmm("admm2_sequential", solver::AdmmVariant::k2Sequential, initial_cost, admm_settings));
   methods.push_back(runPenalty(initial_cost));
   methods.push_back(runIpopt(initial_cost));
 

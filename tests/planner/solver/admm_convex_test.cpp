@@ -8,6 +8,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <memory>
+#include <thread>
+#include <utility>
 
 #include "planner/solver/admm.hpp"
 #include "tests/support/no_alloc.hpp"
@@ -207,6 +209,7 @@ TEST_P(AdmmConvex, ConvergesToTheDirectSolution) {
   s.max_iterations = 20000;
   s.ddp_iterations = 5;
   auto admm = std::make_unique<Solver>(s);
+  admm->ikSettings().step_tolerance = 1e-14;  // the IK block as exact as the tolerance asks
   Solver::Traj guess;
   guess.x[0] = x0;
   for (auto& u : guess.u) u.setZero();
@@ -249,6 +252,42 @@ TEST_P(AdmmConvex, SolveDoesNotAllocate) {
             }),
             0u);
   EXPECT_NE(st, AdmmStatus::kNonFinite);
+}
+
+/// Runs the two blocks of a consensus iteration on two threads.
+struct TwoThreads {
+  template <class F, class G>
+  void operator()(F&& f, G&& g) const {
+    std::thread t(std::forward<F>(f));
+    g();
+    t.join();
+  }
+};
+
+TEST(AdmmConsensus, ParallelBlocksGiveTheSequentialResult) {
+  X x0 = X::Zero();
+  x0.head<2>() << 0.1, -0.1;
+  Integrator dyn;
+  LinearKinematics kin;
+  Boxes boxes;
+  AdmmSettings s;
+  s.max_iterations = 50;
+  auto sequential = std::make_unique<Solver>(s), parallel = std::make_unique<Solver>(s);
+  Solver::Traj guess;
+  guess.x[0] = x0;
+  for (auto& u : guess.u) u.setZero();
+  ASSERT_TRUE(sequential->initialize(dyn, guess, boxes));
+  ASSERT_TRUE(parallel->initialize(dyn, guess, boxes));
+  AdmmInfo a, b;
+  const auto never = [] { return false; };
+  (void)sequential->solve(dyn, kin, boxes, AdmmVariant::k3Consensus, x0, a, never);
+  // The DDP block uses dyn and the IK block kin: disjoint, so the threads share nothing.
+  (void)parallel->solve(dyn, kin, boxes, AdmmVariant::k3Consensus, x0, b, never, TwoThreads{});
+  EXPECT_EQ(a.iterations, b.iterations);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kN); ++k) {
+    EXPECT_EQ(sequential->state().traj.u[k], parallel->state().traj.u[k]);
+    EXPECT_EQ(sequential->state().q_hat[k], parallel->state().q_hat[k]);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Variants, AdmmConvex,
