@@ -104,7 +104,9 @@ struct LqProblem {
     Eigen::VectorXd rbig(m * N);
     for (int k = 0; k < N; ++k) {
       Rbig.block(k * m, k * m, m, m) = R;
-      rbig.segment(k * m, m) = r;
+      // Element-wise: GCC 12 (-O2 with TSan) falsely flags a vectorised copy of r as reading past
+      // the object (-Warray-bounds).
+      for (int i = 0; i < m; ++i) rbig[k * m + i] = r[i];
     }
     const Eigen::VectorXd xfree = Phi * x0 + off;
     const Eigen::MatrixXd H = Gam.transpose() * Qbig * Gam + Rbig;
