@@ -6,6 +6,7 @@ add_library(planner STATIC
   model/kinematics.cpp
   model/dynamics.cpp
   model/dynamics_derivatives.cpp
+  model/contact_point_motion.cpp
   model/coupled_dynamics.cpp
   model/continuous_linearization.cpp
   model/contact_constraint.cpp
