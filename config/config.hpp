@@ -265,6 +265,10 @@ inline constexpr int kDdpIterations = 10;   ///< [-] DDP iterations per ADMM ite
 inline constexpr int kMpcIterations = 4;
 inline constexpr int kMpcDdpIterations = 1;
 
+/// Over-relaxation (Boyd et al. 2011, sec. 3.4.3): alpha x + (1 - alpha) z_old replaces the
+/// blocks' outputs in the projection and dual updates; 1 is plain ADMM, 1.5-1.8 often faster.
+inline constexpr double kRelaxation = 1.0;
+
 /// Residual balancing (Boyd et al. 2011, sec. 3.4.1): rho_b *= tau when the primal residual of
 /// block b exceeds ratio x its dual residual, rho_b /= tau in the opposite case.
 inline constexpr bool kResidualBalancing = false;
@@ -278,6 +282,7 @@ static_assert(kMaxIterations > 0 && kDdpIterations > 0 && kMpcIterations > 0 &&
                   kMpcDdpIterations > 0,
               "admm: caps");
 static_assert(kBalanceRatio > 1 && kBalanceFactor > 1, "admm: residual balancing");
+static_assert(kRelaxation > 0 && kRelaxation < 2, "admm: over-relaxation in (0, 2)");
 
 }  // namespace admm
 

@@ -4,6 +4,7 @@
 // targets (from planner/reference) before each solve.
 
 #include <array>
+#include <limits>
 
 #include "planner/model/coupled_dynamics.hpp"
 #include "planner/ocp/cost.hpp"
@@ -46,6 +47,20 @@ class ArmProblem {
     const CostStatus st =
         ocp::terminalCost(model_, data_, weights_, x, target(N), cost_, options(x, derivatives));
     return finish(x, st, derivatives, d);
+  }
+
+  /// The whole cost of a trajectory (stages 0..N-1 and the terminal knot); NaN if a term fails.
+  template <class Traj>
+  double trajectoryCost(const Traj& t) noexcept {
+    Derivs d;
+    double c = 0;
+    for (int k = 0; k < N; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      if (!stageCost(k, t.x[i], t.u[i], d, false)) return std::numeric_limits<double>::quiet_NaN();
+      c += d.value;
+    }
+    if (!terminalCost(t.x[N], d, false)) return std::numeric_limits<double>::quiet_NaN();
+    return c + d.value;
   }
 
  private:

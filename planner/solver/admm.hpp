@@ -62,6 +62,7 @@ struct AdmmSettings {
   double relative_tolerance = config::admm::kRelativeTolerance;
   int max_iterations = config::admm::kMaxIterations;
   int ddp_iterations = config::admm::kDdpIterations;  ///< per ADMM iteration
+  double relaxation = config::admm::kRelaxation;      ///< alpha in (0, 2); 1: none
   bool residual_balancing = config::admm::kResidualBalancing;
   double balance_ratio = config::admm::kBalanceRatio;
   double balance_factor = config::admm::kBalanceFactor;
@@ -201,7 +202,8 @@ class Admm {
     info = AdmmInfo{};
     if (!initialized_) return fail(info, AdmmStatus::kNotInitialized);
     if (!x0.allFinite() ||
-        !(settings_.rho_joint > 0 && settings_.rho_torque > 0 && settings_.rho_lambda > 0)) {
+        !(settings_.rho_joint > 0 && settings_.rho_torque > 0 && settings_.rho_lambda > 0 &&
+          settings_.relaxation > 0 && settings_.relaxation < 2)) {
       return fail(info, AdmmStatus::kNonFinite);
     }
     if (!proj.initialStateFeasible(q(x0), lambda(x0))) {
@@ -310,6 +312,7 @@ class Admm {
     State& w = work_;
     const bool consensus = variant == AdmmVariant::k3Consensus;
     const bool has_ik = variant != AdmmVariant::k2Sequential;
+    const double a = settings_.relaxation;
     Residuals r{};
     for (int k = 0; k <= N; ++k) {
       const auto i = static_cast<std::size_t>(k);
@@ -319,9 +322,13 @@ class Admm {
         const VecQ q_bar_old = w.q_bar[i];
         const VecQ q_hat_old = q_hat_prev_[i];
         const VecL l_bar_old = w.l_bar[i];
+        // Over-relaxation (Boyd sec. 3.4.3): the blocks' outputs mixed with the old copies.
+        const VecQ qk_r = a * qk + (1.0 - a) * q_bar_old;
+        const VecQ qh_r = a * w.q_hat[i] + (1.0 - a) * q_bar_old;
+        const VecL lk_r = a * lk + (1.0 - a) * l_bar_old;
         VecQ qb =
-            consensus ? VecQ(0.5 * (w.q_hat[i] + w.v_ik[i] + qk + w.v_j[i])) : VecQ(qk + w.v_j[i]);
-        VecL lb = lk + w.v_f[i];
+            consensus ? VecQ(0.5 * (qh_r + w.v_ik[i] + qk_r + w.v_j[i])) : VecQ(qk_r + w.v_j[i]);
+        VecL lb = lk_r + w.v_f[i];
         const auto s = proj.project(k, qb, lb);
         using Status = decltype(s);
         if (s == Status::kNonFinite) return false;
@@ -330,14 +337,15 @@ class Admm {
         w.l_bar[i] = lb;
         // Duals and primal residuals.
         const VecQ r_j = qk - qb;
-        w.v_j[i] += r_j;
+        w.v_j[i] += qk_r - qb;
         r.add(r.kJoint, r_j);
         const VecL r_f = lk - lb;
-        w.v_f[i] += r_f;
+        w.v_f[i] += lk_r - lb;
         r.add(r.kLambda, r_f);
         if (has_ik) {
+          // Sequential: q_hat is the copy of q, so the relaxation does not apply to this pair.
           const VecQ r_ik = consensus ? VecQ(w.q_hat[i] - qb) : VecQ(qk - w.q_hat[i]);
-          w.v_ik[i] += r_ik;
+          w.v_ik[i] += consensus ? VecQ(qh_r - qb) : r_ik;
           r.add(r.kJoint, r_ik);
         }
         // Dual residuals: rho A^T B (z+ - z).
@@ -364,12 +372,13 @@ class Admm {
       if (k < N) {
         const U uk = w.traj.u[i];
         const U u_bar_old = w.u_bar[i];
-        U ub = uk + w.v_u[i];
+        const U uk_r = a * uk + (1.0 - a) * u_bar_old;
+        U ub = uk_r + w.v_u[i];
         const auto s = proj.projectControl(k, ub);
         if (s == decltype(s)::kNonFinite) return false;
         w.u_bar[i] = ub;
         const U r_u = uk - ub;
-        w.v_u[i] += r_u;
+        w.v_u[i] += uk_r - ub;
         r.add(r.kTorque, r_u);
         r.addDual(r.kTorque, w.rho_torque * (ub - u_bar_old), 1);
         r.ax += uk.squaredNorm();

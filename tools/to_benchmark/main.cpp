@@ -3,6 +3,10 @@
 //
 //   to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]
 //                [--admm-iterations N] [--ddp-iterations N]   (the offline ADMM caps)
+//                [--methods NAME,NAME]                        (a subset; default all five)
+//                [--circle-period S]    (a faster lap, where the contact constraint binds)
+//                [--rho-joint R] [--rho-torque R] [--rho-lambda R] [--relaxation A]
+//                [--residual-balancing]                       (ADMM settings to explore)
 //
 // Every method solves the same problem (tools/reference/arm_task.hpp: the default circle at
 // 3 N, N = 50, dt = 0.02, from the holding-torque guess) and is recorded after every DDP
@@ -36,6 +40,14 @@ using Clock = std::chrono::steady_clock;
 constexpr double kResidualThreshold = config::admm::kPrimalTolerance;
 constexpr double kCostWithin = 1.01;  // of the method's own final cost
 
+/// [s] lap time of the circle every method solves (default: the configured one).
+double g_circle_period = config::task::kCirclePeriod;
+
+reference::Path circle() {
+  const reference::Path c = reference::Path::fromConfig(reference::PathKind::kCircle);
+  return {c.kind(), c.centre(), c.surfaceNormal(), c.e1(), c.size(), g_circle_period};
+}
+
 struct Record {
   int ddp_iterations;
   double time_s, cost, residual;
@@ -55,17 +67,7 @@ double seconds(Clock::time_point a, Clock::time_point b) {
 }
 
 double fullCost(ocp::ArmProblem<kN>& p, const reference_task::Solver::Traj& t) {
-  solver::StageDerivatives<model::kNx, model::kNu> d;
-  double c = 0;
-  for (int k = 0; k < kN; ++k) {
-    if (!p.stageCost(k, t.x[static_cast<std::size_t>(k)], t.u[static_cast<std::size_t>(k)], d,
-                     false)) {
-      return std::nan("");
-    }
-    c += d.value;
-  }
-  if (!p.terminalCost(t.x[kN], d, false)) return std::nan("");
-  return c + d.value;
+  return p.trajectoryCost(t);
 }
 
 double maxViolation(const reference_task::ArmTask& task, const reference_task::Solver::Traj& t) {
@@ -108,7 +110,7 @@ const char* admmStatus(solver::AdmmStatus s) {
 
 Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cost,
                const solver::AdmmSettings& settings) {
-  reference_task::ArmTask task;
+  reference_task::ArmTask task(circle());
   Method m;
   m.name = name;
   auto admm = std::make_unique<ocp::ArmAdmm<kN>>(task.m, ocp::CostWeights::fromConfig(), settings);
@@ -142,7 +144,7 @@ Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cos
 /// iLQR on the penalised cost; the record after k iterations is a fresh solve capped at k
 /// (deterministic, so its trajectory and wall time are those of the first k iterations).
 Method runPenalty(double initial_cost) {
-  reference_task::ArmTask task;
+  reference_task::ArmTask task(circle());
   Method m;
   m.name = "ilqr_penalty";
   const ocp::Bounds b = ocp::Bounds::fromRobot(task.m.robot);
@@ -177,7 +179,7 @@ Method runPenalty(double initial_cost) {
 }
 
 Method runIpopt(double initial_cost) {
-  reference_task::ArmTask task;
+  reference_task::ArmTask task(circle());
   Method m;
   m.name = "ipopt_collocation";
   const baselines::CollocationProblem problem = baselines::armTaskProblem(task);
@@ -275,6 +277,7 @@ int main(int argc, char** argv) {
   std::string csv_path = "to_benchmark.csv", png_path, json_path;
   bool mpc = false;
   int mpc_solves = 1000;
+  std::string only;  // comma-separated method names; empty: all five
   solver::AdmmSettings admm_settings;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -300,6 +303,31 @@ int main(int argc, char** argv) {
         return 2;
       }
       (a == "--admm-iterations" ? admm_settings.max_iterations : admm_settings.ddp_iterations) = n;
+    } else if (a == "--rho-joint" || a == "--rho-torque" || a == "--rho-lambda") {
+      const double r = std::atof(value().c_str());
+      if (!(r > 0)) {
+        std::fprintf(stderr, "to_benchmark: %s must be positive\n", a.c_str());
+        return 2;
+      }
+      (a == "--rho-joint"    ? admm_settings.rho_joint
+       : a == "--rho-torque" ? admm_settings.rho_torque
+                             : admm_settings.rho_lambda) = r;
+    } else if (a == "--circle-period") {
+      g_circle_period = std::atof(value().c_str());
+      if (!(g_circle_period > 0)) {
+        std::fprintf(stderr, "to_benchmark: --circle-period must be positive\n");
+        return 2;
+      }
+    } else if (a == "--relaxation") {
+      admm_settings.relaxation = std::atof(value().c_str());
+      if (!(admm_settings.relaxation > 0 && admm_settings.relaxation < 2)) {
+        std::fprintf(stderr, "to_benchmark: --relaxation must be in (0, 2)\n");
+        return 2;
+      }
+    } else if (a == "--residual-balancing") {
+      admm_settings.residual_balancing = true;
+    } else if (a == "--methods") {
+      only = "," + value() + ",";
     } else if (a == "--mpc-solves") {
       mpc_solves = std::atoi(value().c_str());
       if (mpc_solves <= 0) {
@@ -309,12 +337,14 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] "
-                   "[--mpc-solves N] [--admm-iterations N] [--ddp-iterations N]\n");
+                   "[--mpc-solves N] [--admm-iterations N] [--ddp-iterations N] [--methods A,B] "
+                   "[--circle-period S] [--rho-joint R] [--rho-torque R] [--rho-lambda R] "
+                   "[--relaxation A] [--residual-balancing]\n");
       return 2;
     }
   }
 
-  reference_task::ArmTask task;
+  reference_task::ArmTask task(circle());
   if (!task.ok) {
     std::fprintf(stderr, "to_benchmark: the reference could not be sampled\n");
     return 1;
@@ -325,18 +355,27 @@ int main(int argc, char** argv) {
     if (!task.problem->step(k, guess->x[i], guess->u[i], guess->x[i + 1])) return 1;
   }
   const double initial_cost = fullCost(*task.problem, *guess);
-  std::printf("problem: circle at %.1f N, N = %d, dt = %.3f s; guess cost %.4g\n",
-              config::task::kNormalForce, kN, task.m.dt, initial_cost);
+  std::printf("problem: circle (%.1f s lap) at %.1f N, N = %d, dt = %.3f s; guess cost %.4g\n",
+              g_circle_period, config::task::kNormalForce, kN, task.m.dt, initial_cost);
 
+  auto wanted = [&](const char* name) {
+    return only.empty() || only.find("," + std::string(name) + ",") != std::string::npos;
+  };
   std::vector<Method> methods;
-  methods.push_back(
-      runAdmm("admm3_consensus", solver::AdmmVariant::k3Consensus, initial_cost, admm_settings));
-  methods.push_back(
-      runAdmm("admm3_sequential", solver::AdmmVariant::k3Sequential, initial_cost, admm_settings));
-  methods.push_back(
-      runAdmm("admm2_sequential", solver::AdmmVariant::k2Sequential, initial_cost, admm_settings));
-  methods.push_back(runPenalty(initial_cost));
-  methods.push_back(runIpopt(initial_cost));
+  if (wanted("admm3_consensus")) {
+    methods.push_back(
+        runAdmm("admm3_consensus", solver::AdmmVariant::k3Consensus, initial_cost, admm_settings));
+  }
+  if (wanted("admm3_sequential")) {
+    methods.push_back(runAdmm("admm3_sequential", solver::AdmmVariant::k3Sequential, initial_cost,
+                              admm_settings));
+  }
+  if (wanted("admm2_sequential")) {
+    methods.push_back(runAdmm("admm2_sequential", solver::AdmmVariant::k2Sequential, initial_cost,
+                              admm_settings));
+  }
+  if (wanted("ilqr_penalty")) methods.push_back(runPenalty(initial_cost));
+  if (wanted("ipopt_collocation")) methods.push_back(runIpopt(initial_cost));
 
   std::FILE* csv = std::fopen(csv_path.c_str(), "w");
   if (csv == nullptr) {

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 
 #include "planner/model/contact_constraint.hpp"
@@ -29,15 +30,9 @@ std::array<model::VecU, kN + 1> nominal(const model::VecU& hold) {
 }
 
 double fullCost(ocp::ArmProblem<kN>& p, const Admm::Traj& t) {
-  solver::StageDerivatives<model::kNx, model::kNu> d;
-  double c = 0;
-  for (int k = 0; k < kN; ++k) {
-    EXPECT_TRUE(p.stageCost(k, t.x[static_cast<std::size_t>(k)], t.u[static_cast<std::size_t>(k)],
-                            d, false));
-    c += d.value;
-  }
-  EXPECT_TRUE(p.terminalCost(t.x[kN], d, false));
-  return c + d.value;
+  const double c = p.trajectoryCost(t);
+  EXPECT_TRUE(std::isfinite(c));
+  return c;
 }
 
 double maxSpeed(const Admm::Traj& t) {

@@ -60,22 +60,22 @@ TEST_F(PenaltyTest, GradientMatchesFiniteDifferencesWithEveryPenaltyActive) {
     return t.value;
   };
   const double h = 1e-4;  // the value is ~1e6: rounding noise ~1e-16 x 1e6 / h
+  // Fourth-order central difference of s -> f(s h).
+  auto derivative = [h](auto f) { return (-f(2) + 8 * f(1) - 8 * f(-1) + f(-2)) / (12 * h); };
   for (int i = 0; i < model::kNx; ++i) {
-    auto at = [&](double s) {
+    const double fd = derivative([&](double s) {
       model::VecX y = x;
       y[i] += s * h;
       return value(y, u);
-    };
-    const double fd = (-at(2) + 8 * at(1) - 8 * at(-1) + at(-2)) / (12 * h);
+    });
     EXPECT_NEAR(dv.lx[i], fd, 1e-5 * (1 + std::abs(fd))) << "x " << i;
   }
   for (int i = 0; i < model::kNu; ++i) {
-    auto at = [&](double s) {
+    const double fd = derivative([&](double s) {
       model::VecU w = u;
       w[i] += s * h;
       return value(x, w);
-    };
-    const double fd = (-at(2) + 8 * at(1) - 8 * at(-1) + at(-2)) / (12 * h);
+    });
     EXPECT_NEAR(dv.lu[i], fd, 1e-5 * (1 + std::abs(fd))) << "u " << i;
   }
 }

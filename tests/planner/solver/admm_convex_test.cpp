@@ -193,8 +193,8 @@ using Solver = Admm<kNq, kNl, kNu, kNr, kN>;
 
 class AdmmConvex : public ::testing::TestWithParam<AdmmVariant> {};
 
-TEST_P(AdmmConvex, ConvergesToTheDirectSolution) {
-  const AdmmVariant variant = GetParam();
+/// The ADMM with over-relaxation `alpha` (1: none) against the direct solution.
+void expectDirectSolution(AdmmVariant variant, double alpha) {
   X x0 = X::Zero();
   x0.head<2>() << 0.1, -0.1;
   const Eigen::VectorXd direct = directSolve(x0);
@@ -208,6 +208,7 @@ TEST_P(AdmmConvex, ConvergesToTheDirectSolution) {
   s.primal_tolerance = s.dual_tolerance = 1e-10;
   s.max_iterations = 20000;
   s.ddp_iterations = 5;
+  s.relaxation = alpha;
   auto admm = std::make_unique<Solver>(s);
   admm->ikSettings().step_tolerance = 1e-14;  // the IK block as exact as the tolerance asks
   Solver::Traj guess;
@@ -230,6 +231,12 @@ TEST_P(AdmmConvex, ConvergesToTheDirectSolution) {
   }
   EXPECT_NEAR(max_q, kQMax, 1e-6) << "the position box binds and holds";
   EXPECT_NEAR(max_ratio, 1.0, 1e-6) << "no box is exceeded";
+}
+
+TEST_P(AdmmConvex, ConvergesToTheDirectSolution) { expectDirectSolution(GetParam(), 1.0); }
+
+TEST_P(AdmmConvex, OverRelaxedConvergesToTheDirectSolution) {
+  expectDirectSolution(GetParam(), 1.6);
 }
 
 TEST_P(AdmmConvex, SolveDoesNotAllocate) {
