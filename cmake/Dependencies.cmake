@@ -7,6 +7,9 @@ if(SOFTMPC_BUILD_TESTS)
 endif()
 if(SOFTMPC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
+  # Boost.Lockfree's spsc_queue (libboost-dev, header only): the yardstick of rt::SpscRing.
+  # Boost::headers is an imported target, so its headers are system includes.
+  find_package(Boost REQUIRED)
 endif()
 if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   # Orocos KDL: an independent reference for the rigid-body dynamics (tests and bench only).

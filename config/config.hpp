@@ -2,8 +2,8 @@
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
 // Groups: robot | contact | task | ik | horizon | cost | integration | ilqr | projection | admm |
-// penalty | ipopt. (Later groups: joint impedance, admittance compliance, safety limits, rates,
-// network addresses.)
+// penalty | ipopt | jitter. (Later groups: joint impedance, admittance compliance, safety limits,
+// rates, network addresses.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -336,5 +336,29 @@ static_assert(kTolerance > 0 && kConstraintTolerance > 0 && kAcceptableTolerance
               "ipopt: tolerances and caps positive, print level 0..12, a linear solver named");
 
 }  // namespace ipopt
+
+// ---------------------------------------------------------------------------------------------
+// jitter: defaults of the wake-up latency test tools/rt_jitter (cyclictest's defaults where it
+// has them: -i 1000, one thread), each overridable on its command line.
+// ---------------------------------------------------------------------------------------------
+namespace jitter {
+
+inline constexpr int kPeriodUs = 1000;      ///< [us] measurement period (cyclictest -i)
+inline constexpr int kPriority = 80;        ///< [-] SCHED_FIFO priority, the control thread's
+inline constexpr double kDurationS = 10.0;  ///< [s] per measurement (ours, then cyclictest's)
+inline constexpr int kThreads = 1;          ///< [-] measurement threads
+/// [-] 1 us bins, so 0..10 ms; later samples go to an overflow bin (max stays exact). Also
+/// cyclictest's -h, so that both percentiles come from the same bins.
+inline constexpr std::size_t kHistogramBins = 10000;
+inline constexpr std::size_t kStackBytes = 262144;  ///< [B] (256 KiB) per thread, prefaulted
+
+static_assert(kPeriodUs > 0 && kDurationS > 0 && kThreads >= 1,
+              "jitter: period, duration, threads");
+static_assert(kPriority >= 1 && kPriority <= 99, "jitter: SCHED_FIFO priority in 1..99");
+static_assert(kHistogramBins >= static_cast<std::size_t>(kPeriodUs),
+              "jitter: the histogram covers at least one period (misses are counted from it)");
+static_assert(kStackBytes >= 65536, "jitter: stack of at least 64 KiB");
+
+}  // namespace jitter
 
 }  // namespace config

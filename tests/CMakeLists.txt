@@ -9,6 +9,16 @@ function(softmpc_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# softmpc_rt_test(<name> <sources...>): a test group of rt/ alone (no planner: rt knows no
+# robot), labelled "threads": the tsan preset builds and runs only these.
+function(softmpc_rt_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE rt Eigen3::Eigen GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  softmpc_target(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS threads)
+endfunction()
+
 softmpc_test(contact_tests
   planner/model/hertz_test.cpp
   planner/model/contact_model_test.cpp
@@ -25,8 +35,14 @@ softmpc_test(coupled_tests
   planner/model/continuous_linearization_test.cpp
 )
 softmpc_test(reference_tests planner/reference/reference_test.cpp)
-softmpc_test(rt_tests
+softmpc_rt_test(rt_tests
   rt/alloc_counter_test.cpp
+  rt/udp_socket_test.cpp
+  rt/spsc_ring_test.cpp
+  rt/latest_value_test.cpp
+  rt/latency_histogram_test.cpp
+  rt/periodic_loop_test.cpp
+  rt/rt_thread_test.cpp
 )
 
 softmpc_test(ocp_tests

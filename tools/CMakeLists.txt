@@ -4,6 +4,12 @@ add_executable(model_demo model_demo.cpp)
 target_link_libraries(model_demo PRIVATE planner)
 softmpc_target(model_demo)
 
+# Wake-up latency of our RT thread + periodic loop, side by side with cyclictest (issue 4).
+add_executable(rt_jitter rt_jitter/main.cpp rt_jitter/cyclictest.cpp rt_jitter/load.cpp)
+target_link_libraries(rt_jitter PRIVATE rt config)
+target_include_directories(rt_jitter PRIVATE ${PROJECT_SOURCE_DIR})
+softmpc_target(rt_jitter)
+
 if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   add_library(kdl_reference STATIC reference/kdl_chain.cpp)
   target_link_libraries(kdl_reference PUBLIC config softmpc_kdl)
@@ -23,7 +29,7 @@ endif()
 
 if(SOFTMPC_BUILD_BENCH)
   add_executable(bench bench/main.cpp bench/model_bench.cpp bench/kdl_bench.cpp
-                       bench/solver_bench.cpp bench/admm_bench.cpp)
-  target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark)
+                       bench/solver_bench.cpp bench/admm_bench.cpp bench/rt_bench.cpp)
+  target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark Boost::headers)
   softmpc_target(bench)
 endif()

@@ -2,8 +2,8 @@
 # Installs what the project needs on a fresh Debian 12 machine (only what is missing).
 set -euo pipefail
 packages=(build-essential cmake g++ libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-          liborocos-kdl-dev coinor-libipopt-dev pkg-config clang-format clang-tidy
-          python3-matplotlib)
+          liborocos-kdl-dev coinor-libipopt-dev libboost-dev pkg-config clang-format clang-tidy
+          python3-matplotlib rt-tests)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs, builds and runs the whole test suite (release), then the sanitizer builds given as
-# arguments (asan, tsan), then the format and layering checks.
+# arguments (asan: every test; tsan: the threaded rt tests, label "threads"), then the format and
+# layering checks.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 tools/scripts/install_deps.sh

@@ -1,0 +1,344 @@
+// rt_jitter: a cyclictest-style wake-up latency measurement with the project's own real-time
+// primitives (rt::RtThread, rt::PeriodicLoop, rt::LatencyHistogram), optionally followed by
+// Debian's cyclictest with the same settings under the same background load, side by side.
+//
+// Sequential, not concurrent: two sets of SCHED_FIFO threads at one priority on two cores would
+// preempt each other and each measure the other's noise. Ours runs first, then cyclictest, with
+// the same load process running throughout; --rounds R alternates them R times, so that a
+// machine whose other load changes over time (a shared VM) affects both alike.
+
+#include <fcntl.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "config/config.hpp"
+#include "rt/periodic_loop.hpp"
+#include "rt/rt_thread.hpp"
+#include "tools/rt_jitter/cyclictest.hpp"
+#include "tools/rt_jitter/load.hpp"
+#include "tools/rt_jitter/summary.hpp"
+
+namespace {
+
+using rt_jitter::Summary;
+using Loop = rt::PeriodicLoop<config::jitter::kHistogramBins>;
+
+struct Options {
+  int threads = config::jitter::kThreads;
+  int period_us = config::jitter::kPeriodUs;
+  int priority = config::jitter::kPriority;
+  double duration_s = config::jitter::kDurationS;
+  std::vector<int> cpus;  // thread i on cpus[i % size], as cyclictest -a LIST
+  std::string cpu_list;
+  int load_cpu = 0;
+  int load_mem = 0;
+  std::string json_path;
+  bool vs_cyclictest = false;
+  rt::RtPolicy policy = rt::RtPolicy::kEnforce;
+  bool mlock = false;
+  bool require_rt_kernel = false;
+  int rounds = 1;  // ours then cyclictest, alternated this many times over the duration
+};
+
+void usage(std::FILE* to) {
+  std::fprintf(
+      to,
+      "usage: rt_jitter [--threads N] [--period-us US] [--priority P] [--duration-s S]\n"
+      "                 [--cpus LIST] [--load-cpu K] [--load-mem M] [--mlock]\n"
+      "                 [--policy enforce|ignore] [--require-rt-kernel] [--vs-cyclictest]\n"
+      "                 [--rounds R] [--json PATH]\n"
+      "--rounds R: alternate ours and cyclictest R times, each for duration / R\n"
+      "--policy: what to do if SCHED_FIFO, --cpus, --mlock or --require-rt-kernel cannot be had\n"
+      "defaults: %d thread(s), %d us, priority %d, %.1f s; histogram %zu x 1 us\n",
+      config::jitter::kThreads, config::jitter::kPeriodUs, config::jitter::kPriority,
+      config::jitter::kDurationS, config::jitter::kHistogramBins);
+}
+
+std::optional<std::vector<int>> parseCpuList(const std::string& list) {
+  std::vector<int> cpus;
+  std::istringstream s(list);
+  for (std::string item; std::getline(s, item, ',');) {
+    const auto dash = item.find('-');
+    char* end = nullptr;
+    const long lo = std::strtol(item.c_str(), &end, 10);
+    long hi = lo;
+    if (dash != std::string::npos) hi = std::strtol(item.c_str() + dash + 1, &end, 10);
+    if (end == item.c_str() || *end != '\0' || lo < 0 || hi < lo) return std::nullopt;
+    for (long c = lo; c <= hi; ++c) cpus.push_back(static_cast<int>(c));
+  }
+  if (cpus.empty()) return std::nullopt;
+  return cpus;
+}
+
+std::optional<Options> parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
+    auto number = [&](auto& out) {
+      const char* v = value();
+      if (v == nullptr) return false;
+      char* end = nullptr;
+      const double d = std::strtod(v, &end);
+      if (end == v || *end != '\0') return false;
+      out = static_cast<std::remove_reference_t<decltype(out)>>(d);
+      return true;
+    };
+    bool ok = true;
+    if (a == "--threads") {
+      ok = number(o.threads) && o.threads >= 1;
+    } else if (a == "--period-us") {
+      ok = number(o.period_us) && o.period_us > 0;
+    } else if (a == "--priority") {
+      ok = number(o.priority) && o.priority >= 0 && o.priority <= 99;
+    } else if (a == "--duration-s") {
+      ok = number(o.duration_s) && o.duration_s > 0;
+    } else if (a == "--rounds") {
+      ok = number(o.rounds) && o.rounds >= 1;
+    } else if (a == "--load-cpu") {
+      ok = number(o.load_cpu) && o.load_cpu >= 0;
+    } else if (a == "--load-mem") {
+      ok = number(o.load_mem) && o.load_mem >= 0;
+    } else if (a == "--cpus") {
+      const char* v = value();
+      const auto cpus = v ? parseCpuList(v) : std::nullopt;
+      ok = cpus.has_value();
+      if (ok) {
+        o.cpus = *cpus;
+        o.cpu_list = v;
+      }
+    } else if (a == "--json") {
+      const char* v = value();
+      ok = v != nullptr;
+      if (ok) o.json_path = v;
+    } else if (a == "--policy") {
+      const char* v = value();
+      const std::string p = v ? v : "";
+      ok = p == "enforce" || p == "ignore";
+      o.policy = p == "ignore" ? rt::RtPolicy::kIgnore : rt::RtPolicy::kEnforce;
+    } else if (a == "--vs-cyclictest") {
+      o.vs_cyclictest = true;
+    } else if (a == "--mlock") {
+      o.mlock = true;
+    } else if (a == "--require-rt-kernel") {
+      o.require_rt_kernel = true;
+    } else if (a == "--help" || a == "-h") {
+      usage(stdout);
+      std::exit(0);
+    } else {
+      ok = false;
+    }
+    if (!ok) {
+      std::fprintf(stderr, "rt_jitter: bad or incomplete option %s\n", a.c_str());
+      return std::nullopt;
+    }
+  }
+  return o;
+}
+
+// Holds /dev/cpu_dma_latency at 0 us while open, keeping the CPUs out of deep C-states, as
+// cyclictest does by default; both measurements run under the same setting.
+class DmaLatency {
+ public:
+  DmaLatency() : fd_(open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC)) {
+    const std::int32_t zero = 0;
+    if (fd_ >= 0 && write(fd_, &zero, sizeof(zero)) != sizeof(zero)) {
+      close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~DmaLatency() {
+    if (fd_ >= 0) close(fd_);
+  }
+  DmaLatency(const DmaLatency&) = delete;
+  DmaLatency& operator=(const DmaLatency&) = delete;
+  [[nodiscard]] bool held() const { return fd_ >= 0; }
+
+ private:
+  int fd_;
+};
+
+struct ThreadResult {
+  std::unique_ptr<Loop> loop;
+  pid_t tid = 0;
+  std::int64_t act_ns = 0;  // the last wake-up latency
+  int priority = 0;         // obtained (0: normal scheduling under --policy ignore)
+};
+
+void printThreadLine(int index, pid_t tid, int priority, int period_us, std::uint64_t cycles,
+                     double min_us, double act_us, double avg_us, double max_us) {
+  // cyclictest's own format, so the two read alike.
+  std::printf("T:%2d (%5d) P:%2d I:%d C:%7llu Min:%7ld Act:%5ld Avg:%5ld Max:%8ld\n", index,
+              static_cast<int>(tid), priority, period_us, static_cast<unsigned long long>(cycles),
+              std::lround(min_us), std::lround(act_us), std::lround(avg_us), std::lround(max_us));
+}
+
+void printSummary(const char* who, const Summary& s) {
+  std::printf("# %-10s C:%8llu Min:%7.1f Avg:%7.1f P99:%7.1f P99.9:%7.1f Max:%8.1f Misses:%llu\n",
+              who, static_cast<unsigned long long>(s.cycles), s.min_us, s.avg_us, s.p99_us,
+              s.p999_us, s.max_us, static_cast<unsigned long long>(s.misses));
+}
+
+std::string jsonSummary(const std::optional<Summary>& s) {
+  if (!s) return "null";
+  char buf[256];
+  std::snprintf(buf, sizeof(buf),
+                "{\"min_us\": %.3f, \"avg_us\": %.3f, \"p99_us\": %.3f, \"p999_us\": %.3f, "
+                "\"max_us\": %.3f, \"misses\": %llu}",
+                s->min_us, s->avg_us, s->p99_us, s->p999_us, s->max_us,
+                static_cast<unsigned long long>(s->misses));
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::optional<Options> parsed = parse(argc, argv);
+  if (!parsed) {
+    usage(stderr);
+    return 2;
+  }
+  const Options& o = *parsed;
+  const auto loops = static_cast<std::uint64_t>(std::llround(o.duration_s * 1e6 / o.period_us));
+
+  // The load process first: fork before any thread or memory lock of ours exists.
+  rt_jitter::BackgroundLoad load(o.load_cpu, o.load_mem);
+
+  std::printf(
+      "# rt_jitter: %d thread(s), period %d us, priority %d, %llu cycles (%.1f s), "
+      "cpus %s, load cpu %d mem %d, mlock %s, policy %s\n",
+      o.threads, o.period_us, o.priority, static_cast<unsigned long long>(loops), o.duration_s,
+      o.cpu_list.empty() ? "any" : o.cpu_list.c_str(), o.load_cpu, o.load_mem,
+      o.mlock ? "yes" : "no", o.policy == rt::RtPolicy::kEnforce ? "enforce" : "ignore");
+  std::printf("# kernel %s (%s)\n", rt::kernelDescription().c_str(),
+              rt::isPreemptRt() ? "PREEMPT_RT" : "not PREEMPT_RT");
+
+  // Everything the threads touch exists (and is zeroed, so resident) before they start; the
+  // loops' histograms accumulate over the rounds.
+  std::vector<ThreadResult> results(static_cast<std::size_t>(o.threads));
+  for (ThreadResult& r : results) {
+    r.loop = std::make_unique<Loop>(static_cast<std::int64_t>(o.period_us) * 1000);
+  }
+  rt_jitter::CyclictestRun run;
+  run.threads = o.threads;
+  run.period_us = o.period_us;
+  run.priority = o.priority;
+  run.loops = static_cast<long>(loops / static_cast<std::uint64_t>(o.rounds));
+  run.mlock = o.mlock;
+  run.cpus = o.cpu_list;
+  rt_jitter::CyclictestTotal ct_total(static_cast<std::int64_t>(o.period_us) * 1000);
+  bool ct_ok = o.vs_cyclictest;
+
+  for (int round = 0; round < o.rounds; ++round) {
+    const std::uint64_t until =
+        loops * static_cast<std::uint64_t>(round + 1) / static_cast<std::uint64_t>(o.rounds);
+    std::vector<rt::RtThread> threads(results.size());
+    {
+      const DmaLatency dma;
+      if (!dma.held() && round == 0) {
+        std::printf("# warning: /dev/cpu_dma_latency not held (C-states free)\n");
+      }
+      for (std::size_t i = 0; i < results.size(); ++i) {
+        rt::RtThreadOptions options;
+        options.name = "rt_jitter/" + std::to_string(i);
+        options.priority = o.priority;
+        if (!o.cpus.empty()) options.cpus = {o.cpus[i % o.cpus.size()]};
+        options.stack_bytes = config::jitter::kStackBytes;
+        options.lock_memory = o.mlock;
+        options.require_rt_kernel = o.require_rt_kernel;
+        options.policy = o.policy;
+        ThreadResult& r = results[i];
+        const rt::RtSetup setup = threads[i].start(options, [&r, until] {
+          r.tid = gettid();
+          r.loop->run([&r, until](const rt::Cycle& c) {
+            r.act_ns = c.wake_ns - c.deadline_ns;
+            return r.loop->cycles() >= until ? rt::LoopControl::kStop : rt::LoopControl::kContinue;
+          });
+        });
+        if (!setup.message.empty() && round == 0) {
+          std::fprintf(stderr, "rt_jitter: %s\n", setup.message.c_str());
+        }
+        if (!setup.running()) return 1;
+        r.priority = setup.fifo_priority ? o.priority : 0;
+      }
+      for (rt::RtThread& t : threads) t.join();
+    }
+    if (ct_ok) {
+      std::fflush(stdout);
+      const rt_jitter::CyclictestResult ct = rt_jitter::runCyclictest(run);
+      if (round == 0) std::printf("# then: %s\n", ct.command.c_str());
+      if (ct.histogram) {
+        ct_total.add(ct);
+      } else {
+        std::fprintf(stderr, "rt_jitter: cyclictest: %s\n", ct.error.c_str());
+        ct_ok = false;
+      }
+    }
+  }
+
+  rt_jitter::Histogram all(static_cast<std::int64_t>(o.period_us) * 1000);
+  std::printf("# ours:\n");
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const auto& h = results[i].loop->wakeLatency();
+    all.merge(h);
+    printThreadLine(static_cast<int>(i), results[i].tid, results[i].priority, o.period_us,
+                    h.count(), static_cast<double>(h.min()) / 1e3,
+                    static_cast<double>(results[i].act_ns) / 1e3, h.mean() / 1e3,
+                    static_cast<double>(h.max()) / 1e3);
+  }
+  const Summary ours = rt_jitter::summarize(all);
+  std::uint64_t skipped = 0;
+  for (const ThreadResult& r : results) skipped += r.loop->skippedPeriods();
+
+  std::optional<Summary> theirs;
+  if (ct_ok) {
+    std::printf("# cyclictest (its -q -h output has no tid or Act):\n");
+    for (std::size_t i = 0; i < ct_total.threads().size(); ++i) {
+      const auto& t = ct_total.threads()[i];
+      printThreadLine(static_cast<int>(i), 0, o.priority, o.period_us,
+                      static_cast<std::uint64_t>(t.cycles), t.min_us, 0, t.avg_us, t.max_us);
+    }
+    theirs = ct_total.summary();
+  }
+
+  printSummary("ours", ours);
+  std::printf("#            skipped periods (overruns): %llu\n",
+              static_cast<unsigned long long>(skipped));
+  if (theirs) {
+    printSummary("cyclictest", *theirs);
+    std::printf("# ours / cyclictest: p99.9 %.2fx, max %.2fx (target <= 1.2x)\n",
+                ours.p999_us / theirs->p999_us, ours.max_us / theirs->max_us);
+  }
+
+  if (!o.json_path.empty()) {
+    std::FILE* f = std::fopen(o.json_path.c_str(), "w");
+    if (f == nullptr) {
+      std::fprintf(stderr, "rt_jitter: cannot write %s: %s\n", o.json_path.c_str(),
+                   std::strerror(errno));
+      return 1;
+    }
+    std::fprintf(
+        f,
+        "{\"period_us\": %d, \"duration_s\": %g, \"threads\": %d, \"priority\": %d, "
+        "\"load_cpu\": %d, \"load_mem\": %d, \"mlock\": %s, \"rounds\": %d,\n \"ours\": %s,\n "
+        "\"cyclictest\": %s}\n",
+        o.period_us, o.duration_s, o.threads, o.priority, o.load_cpu, o.load_mem,
+        o.mlock ? "true" : "false", o.rounds, jsonSummary(ours).c_str(),
+        jsonSummary(theirs).c_str());
+    std::fclose(f);
+  }
+  return 0;
+}
