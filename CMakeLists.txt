@@ -13,6 +13,7 @@ set(SOFTMPC_ARCH "x86-64-v3" CACHE STRING "-march for project code ('' = compile
 set(SOFTMPC_SANITIZE "" CACHE STRING "Sanitizers for project targets: '', 'address;undefined' or 'thread'")
 option(SOFTMPC_BUILD_TESTS "Build the unit tests" ON)
 option(SOFTMPC_BUILD_BENCH "Build the Google Benchmark executable 'bench'" ON)
+option(SOFTMPC_BUILD_FUZZ "Build the libFuzzer targets of tools/fuzz (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(ProjectOptions)

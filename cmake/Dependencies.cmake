@@ -4,6 +4,12 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 if(SOFTMPC_BUILD_TESTS)
   find_package(GTest REQUIRED)
+  # libprotobuf + protoc (protobuf-compiler, libprotobuf-dev): the oracle of the FRI codec
+  # tests only; the firmware's codec does not use it.
+  find_package(Protobuf REQUIRED)
+endif()
+if(SOFTMPC_BUILD_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "SOFTMPC_BUILD_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
 if(SOFTMPC_BUILD_BENCH)
   find_package(benchmark REQUIRED)

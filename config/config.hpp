@@ -2,8 +2,8 @@
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
 // Groups: robot | contact | task | ik | horizon | cost | integration | ilqr | projection | admm |
-// penalty | ipopt | jitter. (Later groups: joint impedance, admittance compliance, safety limits,
-// rates, network addresses.)
+// penalty | link | ipopt | jitter. (Later groups: joint impedance, admittance compliance, safety
+// limits, rates.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -303,6 +303,69 @@ static_assert(kJoint > 0 && kVelocity > 0 && kTorque > 0 && kForce > 0 && kConta
               "penalty: weights positive");
 
 }  // namespace penalty
+
+// ---------------------------------------------------------------------------------------------
+// link: the robot and sensor links on their real wire formats (firmware/link, WIRE.md): UDP
+// endpoints, the F/T sensor's calibration and how old its data may get.
+// ---------------------------------------------------------------------------------------------
+namespace link {
+
+/// True if text is a dotted quad "a.b.c.d" with each part 0..255 (the layering keeps config
+/// free of rt/, so this does not use rt::parseIpv4; the link checks it again at start-up).
+template <std::size_t N>
+constexpr bool dottedQuad(const char (&text)[N]) {
+  int parts = 0;
+  int digits = 0;
+  int value = 0;
+  for (std::size_t i = 0; i + 1 < N; ++i) {
+    const char c = text[i];
+    if (c == '.') {
+      if (digits == 0) return false;
+      ++parts;
+      digits = 0;
+      value = 0;
+    } else if (c >= '0' && c <= '9') {
+      value = value * 10 + (c - '0');
+      if (++digits > 3 || value > 255) return false;
+    } else {
+      return false;
+    }
+  }
+  return digits > 0 && parts == 3 && text[N - 1] == '\0';
+}
+
+/// KUKA FRI 1.x: the client binds kFriLocalPort and talks to the controller (its KONI port).
+inline constexpr char kRobotAddress[] = "192.170.10.2";  ///< KUKA's default KONI address
+inline constexpr char kFriBindAddress[] = "0.0.0.0";     ///< local interface of the client
+inline constexpr int kFriRobotPort = 30200;              ///< FRI default, both ends
+inline constexpr int kFriLocalPort = 30200;
+/// [s] no monitoring message for this long: the link reports the robot lost (5 periods at the
+/// slowest sendPeriod of 10 ms; KUKA's torque example wants a command at least every 5 ms).
+inline constexpr double kFriReceiveTimeout = 0.05;
+
+/// ATI Net F/T box, RDT over UDP.
+inline constexpr char kSensorAddress[] = "192.168.1.1";  ///< ATI's factory default
+inline constexpr int kRdtPort = 49152;                   ///< RDT port, fixed by ATI
+/// [counts/N], [counts/(N m)] from the box's calibration page (1e6 is the common default).
+inline constexpr double kCountsPerForce = 1e6;
+inline constexpr double kCountsPerTorque = 1e6;
+/// [-] RDT sample count of the start request (0 = stream until stopped).
+inline constexpr int kRdtSampleCount = 0;
+/// [s] F/T data older than this is stale (a supervisor fault): 10 samples at the typical
+/// 1 kHz, short against the contact dynamics the force loop reacts to.
+inline constexpr double kFtStaleTimeout = 0.01;
+
+static_assert(dottedQuad(kRobotAddress) && dottedQuad(kFriBindAddress) &&
+                  dottedQuad(kSensorAddress),
+              "link: addresses must be dotted quads a.b.c.d with parts 0..255");
+static_assert(kFriRobotPort > 0 && kFriRobotPort <= 65535 && kFriLocalPort > 0 &&
+                  kFriLocalPort <= 65535 && kRdtPort > 0 && kRdtPort <= 65535,
+              "link: ports in 1..65535");
+static_assert(kCountsPerForce > 0 && kCountsPerTorque > 0, "link: counts per unit positive");
+static_assert(kRdtSampleCount >= 0, "link: RDT sample count >= 0 (0 = infinite)");
+static_assert(kFriReceiveTimeout > 0 && kFtStaleTimeout > 0, "link: timeouts positive");
+
+}  // namespace link
 
 // ---------------------------------------------------------------------------------------------
 // ipopt: the direct-collocation baseline (tools/baselines/ipopt_collocation.hpp), an offline

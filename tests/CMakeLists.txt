@@ -66,6 +66,39 @@ softmpc_test(config_tests
   config/config_checks_test.cpp
 )
 
+# Link codecs (issue 5). libprotobuf, from a test-only .proto, is the oracle of the FRI codec;
+# its generated code is a library of its own, without our warnings, included as SYSTEM.
+protobuf_generate_cpp(FRI_TEST_PROTO_SRCS FRI_TEST_PROTO_HDRS firmware/link/fri_test.proto)
+add_library(fri_test_proto STATIC ${FRI_TEST_PROTO_SRCS})
+target_include_directories(fri_test_proto SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(fri_test_proto PUBLIC protobuf::libprotobuf)
+add_library(fri_oracle STATIC firmware/link/fri_oracle.cpp)
+target_link_libraries(fri_oracle PUBLIC fri_test_proto firmware_link)
+softmpc_target(fri_oracle)
+add_executable(link_tests
+  firmware/link/protobuf_wire_test.cpp
+  firmware/link/fri_codec_oracle_test.cpp
+  firmware/link/fri_codec_malformed_test.cpp
+  firmware/link/rdt_codec_test.cpp
+)
+target_link_libraries(link_tests PRIVATE firmware_link fri_oracle GTest::gtest GTest::gtest_main)
+softmpc_target(link_tests)
+gtest_discover_tests(link_tests DISCOVERY_TIMEOUT 60)
+# The fuzz targets' entry points (tools/fuzz) replayed over the checked-in corpus with GCC; the
+# corpus generator (valid messages from the oracle, truncations, flips) is built on demand.
+foreach(decoder fri_monitoring fri_command rdt)
+  add_executable(${decoder}_replay ${PROJECT_SOURCE_DIR}/tools/fuzz/${decoder}_fuzz.cpp
+                                   ${PROJECT_SOURCE_DIR}/tools/fuzz/replay_main.cpp)
+  target_link_libraries(${decoder}_replay PRIVATE firmware_link)
+  softmpc_target(${decoder}_replay)
+  add_dependencies(link_tests ${decoder}_replay)
+  add_test(NAME FuzzCorpus.${decoder}
+           COMMAND ${decoder}_replay ${CMAKE_CURRENT_SOURCE_DIR}/firmware/link/corpus/${decoder})
+endforeach()
+add_executable(link_corpus_gen EXCLUDE_FROM_ALL firmware/link/make_corpus.cpp)
+target_link_libraries(link_corpus_gen PRIVATE fri_oracle)
+softmpc_target(link_corpus_gen)
+
 # Mutations of the real config/config.hpp that must fail to compile (one per kind of value).
 function(softmpc_config_rejects name from to expect)
   add_test(NAME ConfigHeader.Rejects${name}
@@ -83,3 +116,6 @@ softmpc_config_rejects(ZeroTipRadius ".tip_radius = 0.015," ".tip_radius = 0.0,"
                        "tip radius positive")
 softmpc_config_rejects(NonUnitNormal "kNormal{0.0, 0.0, 1.0}" "kNormal{0.0, 0.0, 2.0}" "n. = 1")
 softmpc_config_rejects(ZeroTimeStep "kDt = 0.02;" "kDt = 0.0;" "horizon")
+softmpc_config_rejects(MalformedRobotAddress "192.170.10.2" "192.170.10.256" "link: addresses")
+softmpc_config_rejects(ZeroCountsPerForce "kCountsPerForce = 1e6;" "kCountsPerForce = 0.0;"
+                       "link: counts per unit")

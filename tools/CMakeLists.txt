@@ -29,7 +29,14 @@ endif()
 
 if(SOFTMPC_BUILD_BENCH)
   add_executable(bench bench/main.cpp bench/model_bench.cpp bench/kdl_bench.cpp
-                       bench/solver_bench.cpp bench/admm_bench.cpp bench/rt_bench.cpp)
-  target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark Boost::headers)
+                       bench/solver_bench.cpp bench/admm_bench.cpp bench/rt_bench.cpp
+                       bench/link_bench.cpp)
+  target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark Boost::headers
+                                      firmware_link)
   softmpc_target(bench)
+endif()
+
+# libFuzzer targets of the link decoders (clang only): see tools/fuzz/README.md.
+if(SOFTMPC_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
