@@ -16,6 +16,11 @@ function(softmpc_sanitizers target)
     target_compile_options(${target} PRIVATE -fsanitize=${san} -fno-omit-frame-pointer
                                              -fno-sanitize-recover=all)
     target_link_options(${target} PRIVATE -fsanitize=${san})
+    # GCC 12's -Wmaybe-uninitialized is unreliable under the sanitizers' instrumentation at -O1
+    # (false reports inside Eigen's alias check and std::function); release keeps the warning.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+    endif()
   endif()
 endfunction()
 

@@ -354,6 +354,10 @@ inline constexpr int kRdtSampleCount = 0;
 /// [s] F/T data older than this is stale (a supervisor fault): 10 samples at the typical
 /// 1 kHz, short against the contact dynamics the force loop reacts to.
 inline constexpr double kFtStaleTimeout = 0.01;
+/// [-] RDT datagrams one poll drains at most (the newest kept, the rest superseded): bounds the
+/// cost of a flood to one cycle (about a microsecond each); 64 covers 7 kHz streaming polled at
+/// 1 kHz with a 9 ms stall queued.
+inline constexpr int kRdtMaxDrainPerPoll = 64;
 
 static_assert(dottedQuad(kRobotAddress) && dottedQuad(kFriBindAddress) &&
                   dottedQuad(kSensorAddress),
@@ -364,6 +368,7 @@ static_assert(kFriRobotPort > 0 && kFriRobotPort <= 65535 && kFriLocalPort > 0 &
 static_assert(kCountsPerForce > 0 && kCountsPerTorque > 0, "link: counts per unit positive");
 static_assert(kRdtSampleCount >= 0, "link: RDT sample count >= 0 (0 = infinite)");
 static_assert(kFriReceiveTimeout > 0 && kFtStaleTimeout > 0, "link: timeouts positive");
+static_assert(kRdtMaxDrainPerPoll >= 1, "link: an RDT poll drains at least one datagram");
 
 }  // namespace link
 

@@ -80,6 +80,8 @@ add_executable(link_tests
   firmware/link/fri_codec_oracle_test.cpp
   firmware/link/fri_codec_malformed_test.cpp
   firmware/link/rdt_codec_test.cpp
+  firmware/link/fri_session_test.cpp
+  firmware/link/rdt_client_test.cpp
 )
 target_link_libraries(link_tests PRIVATE firmware_link fri_oracle GTest::gtest GTest::gtest_main)
 softmpc_target(link_tests)

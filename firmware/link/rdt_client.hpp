@@ -1,0 +1,164 @@
+#pragma once
+// ATI Net F/T RDT client (WIRE.md section 2), in two parts (PX4 habit):
+// - RdtClientProtocol: pure. Builds the requests (start / stop streaming, software bias), takes
+//   each received datagram with its arrival time, decodes it, tracks rdt_sequence
+//   (RdtSequenceTracker), flags a non-zero status, converts counts to SI and says when the data
+//   is stale. No socket, no clock, no heap.
+// - RdtClient: owns the UDP socket, sends the requests to the sensor (port 49152) and polls
+//   without blocking: it drains every queued record, keeps the newest and counts the others
+//   as superseded (received, then replaced by a newer one in the same poll; not lost).
+//
+// Times are [ns] on CLOCK_MONOTONIC, passed in by the caller.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "config/config.hpp"
+#include "firmware/link/rdt_codec.hpp"
+#include "rt/udp_socket.hpp"
+
+namespace firmware::link {
+
+/// [ns] config::link::kFtStaleTimeout.
+inline constexpr std::int64_t kFtStaleTimeoutNs =
+    static_cast<std::int64_t>(config::link::kFtStaleTimeout * 1e9);
+
+/// What one datagram was.
+enum class RdtRxStatus : std::uint8_t {
+  kNewest,     ///< a record newer than any before (in order or after a gap): now the latest
+  kDuplicate,  ///< rdt_sequence equal to the newest: counted, ignored
+  kReordered,  ///< older than the newest: counted, ignored
+  kMalformed,  ///< not a 36-byte record: counted, ignored
+};
+
+[[nodiscard]] const char* toString(RdtRxStatus status) noexcept;
+
+/// State of the F/T data at a given time.
+enum class RdtHealth : std::uint8_t {
+  kNoData,       ///< no record yet
+  kFresh,        ///< the newest record is healthy and at most kFtStaleTimeout old
+  kStale,        ///< the newest record is older than kFtStaleTimeout
+  kSensorFault,  ///< the newest record is fresh but its status is non-zero
+};
+
+[[nodiscard]] const char* toString(RdtHealth health) noexcept;
+
+/// The newest record and its wrench.
+struct RdtSample {
+  RdtRecord record;
+  Wrench wrench;             ///< [N], [N m] sensor frame
+  std::int64_t time_ns = 0;  ///< [ns] arrival
+  bool healthy = false;      ///< record.status == 0
+};
+
+struct RdtStatistics {
+  std::uint64_t records = 0;       ///< records accepted as the newest
+  std::uint64_t superseded = 0;    ///< (RdtClient) newest in their poll until a newer one came
+  std::uint64_t malformed = 0;     ///< datagrams that did not decode
+  std::uint64_t unhealthy = 0;     ///< accepted records with status != 0
+  std::uint64_t wrong_source = 0;  ///< (RdtClient) the socket's count
+  std::uint64_t send_errors = 0;   ///< (RdtClient) failed request sends
+  std::uint32_t last_status = 0;   ///< status word of the newest record
+};
+
+class RdtClientProtocol {
+ public:
+  explicit RdtClientProtocol(RdtScale scale = {},
+                             std::int64_t stale_timeout_ns = kFtStaleTimeoutNs) noexcept
+      : scale_(scale), stale_timeout_ns_(stale_timeout_ns) {}
+
+  /// Start high-speed real-time streaming of config::link::kRdtSampleCount samples (0: until
+  /// stopped).
+  [[nodiscard]] static RdtRequest startRequest() noexcept {
+    return {RdtCommand::kStartRealTime, static_cast<std::uint32_t>(config::link::kRdtSampleCount)};
+  }
+  [[nodiscard]] static RdtRequest stopRequest() noexcept { return {RdtCommand::kStopStreaming, 0}; }
+  [[nodiscard]] static RdtRequest biasRequest() noexcept {
+    return {RdtCommand::kSetSoftwareBias, 0};
+  }
+
+  /// A datagram from the sensor that arrived at now_ns.
+  RdtRxStatus onDatagram(std::span<const std::byte> datagram, std::int64_t now_ns) noexcept;
+  /// A decoded record that arrived at now_ns.
+  RdtRxStatus onRecord(const RdtRecord& record, std::int64_t now_ns) noexcept;
+  void addSuperseded(std::uint64_t count) noexcept { stats_.superseded += count; }
+  void setWrongSource(std::uint64_t total) noexcept { stats_.wrong_source = total; }
+  void onSendFailed() noexcept { ++stats_.send_errors; }
+
+  [[nodiscard]] RdtHealth health(std::int64_t now_ns) const noexcept;
+  [[nodiscard]] bool hasSample() const noexcept { return sequence_.started; }
+  [[nodiscard]] const RdtSample& latest() const noexcept { return latest_; }
+  [[nodiscard]] const RdtSequenceTracker& sequence() const noexcept { return sequence_; }
+  [[nodiscard]] const RdtStatistics& statistics() const noexcept { return stats_; }
+
+ private:
+  RdtScale scale_;
+  std::int64_t stale_timeout_ns_;
+  RdtSequenceTracker sequence_;
+  RdtSample latest_;
+  RdtStatistics stats_;
+};
+
+struct RdtClientConfig {
+  rt::Ipv4Endpoint local;   ///< bind address and port (port 0: ephemeral)
+  rt::Ipv4Endpoint sensor;  ///< the Net F/T box; its address is the only accepted source
+  RdtScale scale;
+  std::int64_t stale_timeout_ns = kFtStaleTimeoutNs;
+  /// Datagrams one poll drains at most.
+  std::uint32_t max_drain = static_cast<std::uint32_t>(config::link::kRdtMaxDrainPerPoll);
+  rt::UdpOptions options;
+};
+
+/// The client configuration of config::link (sensor address checked at compile time).
+[[nodiscard]] RdtClientConfig defaultRdtClientConfig() noexcept;
+
+struct RdtPoll {
+  std::uint32_t datagrams = 0;  ///< datagrams taken from the socket
+  bool new_sample = false;      ///< latest() changed
+  bool socket_error = false;    ///< a receive failed: see RdtClient::errorText()
+};
+
+/// The RDT client over UDP. open() is the set-up step; everything after it is noexcept and
+/// allocation-free. Not thread-safe.
+class RdtClient {
+ public:
+  RdtClient() noexcept = default;
+
+  [[nodiscard]] rt::UdpStatus open(const RdtClientConfig& config) noexcept;
+  void close() noexcept { socket_.close(); }
+  [[nodiscard]] bool isOpen() const noexcept { return socket_.isOpen(); }
+  [[nodiscard]] rt::Ipv4Endpoint localEndpoint() const noexcept { return socket_.localEndpoint(); }
+
+  [[nodiscard]] rt::UdpStatus request(const RdtRequest& request) noexcept;
+  [[nodiscard]] rt::UdpStatus startStreaming() noexcept {
+    return request(RdtClientProtocol::startRequest());
+  }
+  [[nodiscard]] rt::UdpStatus stopStreaming() noexcept {
+    return request(RdtClientProtocol::stopRequest());
+  }
+  [[nodiscard]] rt::UdpStatus setBias() noexcept {
+    return request(RdtClientProtocol::biasRequest());
+  }
+
+  /// Never blocks: drains the queued datagrams (at most max_drain), all stamped now_ns.
+  [[nodiscard]] RdtPoll poll(std::int64_t now_ns) noexcept;
+
+  [[nodiscard]] const RdtClientProtocol& protocol() const noexcept { return protocol_; }
+  [[nodiscard]] const RdtStatistics& statistics() const noexcept { return protocol_.statistics(); }
+  [[nodiscard]] const rt::UdpSocket& socket() const noexcept { return socket_; }
+  [[nodiscard]] const char* errorText() const noexcept { return socket_.errorText(); }
+
+ private:
+  /// Larger than a record, so that an oversize datagram is seen as the wrong size.
+  static constexpr std::size_t kBufferBytes = 64;
+
+  rt::UdpSocket socket_;
+  RdtClientProtocol protocol_;
+  std::uint32_t max_drain_ = static_cast<std::uint32_t>(config::link::kRdtMaxDrainPerPoll);
+  std::array<std::byte, kBufferBytes> rx_{};
+  std::array<std::byte, kRdtRequestBytes> tx_{};
+};
+
+}  // namespace firmware::link
