@@ -30,4 +30,7 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
   add_library(softmpc_ipopt INTERFACE)
   target_link_libraries(softmpc_ipopt INTERFACE PkgConfig::IPOPT)
+  # MuJoCo 2.2.2 (libmujoco-dev; its config names libqhull-dev's include folder): the plant of
+  # the KUKA simulator (tools/kuka_sim). Imported target mujoco::mujoco, so system includes.
+  find_package(mujoco REQUIRED)
 endif()

@@ -2,8 +2,8 @@
 // The header the customer edits: every tunable of the controller, grouped by concern, in SI
 // units, each group checked by static_asserts so that an invalid value fails to compile.
 // Groups: robot | contact | task | ik | horizon | cost | integration | ilqr | projection | admm |
-// penalty | link | ipopt | jitter. (Later groups: joint impedance, admittance compliance, safety
-// limits, rates.)
+// penalty | link | sim_link | ipopt | jitter | sim. (Later groups: joint impedance, admittance
+// compliance, safety limits, rates.)
 
 #include "config/checks.hpp"
 #include "config/types.hpp"
@@ -373,6 +373,73 @@ static_assert(kRdtMaxDrainPerPoll >= 1, "link: an RDT poll drains at least one d
 }  // namespace link
 
 // ---------------------------------------------------------------------------------------------
+// sim_link: the simulator's side of the links (tools/kuka_sim: the KUKA controller's FRI side,
+// the ATI box's RDT side, fault injection, clocks). KUKA publishes no quality thresholds, so
+// these are the simulator's own choices (see tools/kuka_sim/fri_robot_side.hpp).
+// ---------------------------------------------------------------------------------------------
+namespace sim_link {
+
+inline constexpr int kSendPeriodMs = 1;       ///< [ms] FRI sendPeriod (1, 2, 5 or 10)
+inline constexpr int kReceiveMultiplier = 1;  ///< [-] the client answers every M periods
+/// [s] commanding with no valid command for this long ends commanding and holds the arm
+/// (KUKA's torque example: a command at least every 5 ms).
+inline constexpr double kCommandTimeout = 0.005;
+/// [-] periods over which the client's timeliness is graded (WIRE.md: the last 100).
+inline constexpr int kQualityWindow = 100;
+/// [-] fractions of on-time periods in the window for each quality grade (below FAIR: POOR).
+inline constexpr double kQualityExcellent = 0.99;
+inline constexpr double kQualityGood = 0.95;
+inline constexpr double kQualityFair = 0.80;
+/// [-] consecutive valid, on-time commands that move COMMANDING_WAIT to COMMANDING_ACTIVE.
+inline constexpr int kCommandingEntryCount = 10;
+/// [-] monitoring messages whose send times are kept to match reflected counters (a power of
+/// two; an answer reflecting an older message is stale).
+inline constexpr int kSendHistory = 128;
+/// The simulated robot's FRI endpoint (loopback) and the client it talks to.
+inline constexpr char kRobotBindAddress[] = "127.0.0.1";
+inline constexpr int kRobotPort = 30201;  ///< not 30200: the client binds that on loopback
+inline constexpr char kClientAddress[] = "127.0.0.1";
+inline constexpr int kClientPort = 30200;
+/// The simulated Net F/T box's endpoint.
+inline constexpr char kSensorBindAddress[] = "127.0.0.1";
+inline constexpr int kSensorPort = 49152;
+inline constexpr double kRdtRate = 1000.0;  ///< [Hz] record rate (ATI: up to 7000)
+/// [N], [N m] Gaussian noise sigma of each force / torque axis (a mini45 reads about 0.02 N).
+inline constexpr double kForceNoiseSigma = 0.02;
+inline constexpr double kTorqueNoiseSigma = 0.0005;
+inline constexpr unsigned long long kNoiseSeed = 1;  ///< [-] sensor noise PRNG seed
+inline constexpr unsigned long long kFaultSeed = 2;  ///< [-] fault injection PRNG seed
+/// [-] datagrams a fault filter can hold back at once (delay, reorder, duplicate).
+inline constexpr int kFaultMaxHeld = 32;
+/// [-] datagrams one receive pump drains at most (bounds what a flood costs a period).
+inline constexpr int kMaxDrainPerPeriod = 64;
+/// [s] lockstep: wall time the simulator waits for the answer before advancing anyway, so that
+/// a silent client still sees simulated time pass (and the command timeout fires).
+inline constexpr double kLockstepWallTimeout = 0.02;
+
+static_assert(kSendPeriodMs == 1 || kSendPeriodMs == 2 || kSendPeriodMs == 5 || kSendPeriodMs == 10,
+              "sim_link: sendPeriod of 1, 2, 5 or 10 ms");
+static_assert(kReceiveMultiplier >= 1 && kCommandTimeout > 0, "sim_link: multiplier, timeout");
+static_assert(kQualityWindow >= 1 && kQualityFair > 0 && kQualityFair <= kQualityGood &&
+                  kQualityGood <= kQualityExcellent && kQualityExcellent <= 1,
+              "sim_link: quality thresholds 0 < fair <= good <= excellent <= 1");
+static_assert(kCommandingEntryCount >= 1, "sim_link: commanding entry count >= 1");
+static_assert(kSendHistory >= 2 && (kSendHistory & (kSendHistory - 1)) == 0,
+              "sim_link: send history a power of two");
+static_assert(link::dottedQuad(kRobotBindAddress) && link::dottedQuad(kClientAddress) &&
+                  link::dottedQuad(kSensorBindAddress),
+              "sim_link: addresses must be dotted quads");
+static_assert(kRobotPort > 0 && kRobotPort <= 65535 && kClientPort > 0 && kClientPort <= 65535 &&
+                  kSensorPort > 0 && kSensorPort <= 65535,
+              "sim_link: ports in 1..65535");
+static_assert(kRdtRate > 0 && kRdtRate <= 7000, "sim_link: RDT rate in (0, 7000] Hz");
+static_assert(kForceNoiseSigma >= 0 && kTorqueNoiseSigma >= 0, "sim_link: noise sigma >= 0");
+static_assert(kFaultMaxHeld >= 2 && kMaxDrainPerPeriod >= 1 && kLockstepWallTimeout > 0,
+              "sim_link: fault queue, drain, lockstep timeout");
+
+}  // namespace sim_link
+
+// ---------------------------------------------------------------------------------------------
 // ipopt: the direct-collocation baseline (tools/baselines/ipopt_collocation.hpp), an offline
 // comparison solved by Debian's Ipopt 3.11.9 with a limited-memory (L-BFGS) Hessian.
 // ---------------------------------------------------------------------------------------------
@@ -428,5 +495,48 @@ static_assert(kHistogramBins >= static_cast<std::size_t>(kPeriodUs),
 static_assert(kStackBytes >= 65536, "jitter: stack of at least 64 KiB");
 
 }  // namespace jitter
+
+// ---------------------------------------------------------------------------------------------
+// sim: the MuJoCo plant of tools/kuka_sim (plant.hpp): the FRI torque-mode emulation, the
+// explicit contact law's extra parameters (beyond config::contact) and the pad's pulsing.
+// ---------------------------------------------------------------------------------------------
+namespace sim {
+
+inline constexpr double kTimeStep = 0.001;  ///< [s] plant step = FRI sendPeriod (1 ms)
+
+/// Joint impedance about q_cmd in FRI torque mode, as a Sunrise application would set it for
+/// torque control: soft, so that the torque overlay (the planner's) does the work.
+/// [N m/rad] K_j and [N m s/rad] D_j.
+inline constexpr std::array<double, robot::kNq> kJointStiffness{200, 200, 150, 150, 50, 30, 30};
+inline constexpr std::array<double, robot::kNq> kJointDamping{20, 20, 10, 10, 4, 2, 2};
+/// Position mode: a stiff PD about q_cmd (plus gravity), standing in for KUKA's position servo.
+/// [N m/rad] and [N m s/rad]; explicit at 1 ms with the 0.05 kg m^2 armature: stable.
+inline constexpr std::array<double, robot::kNq> kPositionStiffness{2e4, 2e4, 1e4, 1e4,
+                                                                   5e3, 2e3, 2e3};
+inline constexpr std::array<double, robot::kNq> kPositionDamping{200, 200, 100, 100, 40, 15, 15};
+
+/// [s/m] Hunt-Crossley alpha: F_n = F_hertz (1 + 3/2 alpha dd/dt); silicone rubbers: 0.1-1.
+inline constexpr double kHuntCrossleyDamping = 0.5;
+/// [N/m] tangential (bristle) stiffness of the stick phase: at 3 N and mu 0.45 the tip sticks
+/// within 0.14 mm of travel, well below the 1 mm scale of the paths' errors.
+inline constexpr double kBristleStiffness = 1e4;
+
+/// The pad's pulsing along its normal (the paper's non-static case is 3 mm at 1 Hz).
+inline constexpr double kPulseFrequency = 1.0;  ///< [Hz]
+inline constexpr double kPulseAmplitude = 0.0;  ///< [m] 0 = static surface (paper: 0.003)
+/// The pad's servo (1 kg on its slide): PD + gravity + acceleration feed-forward, critically
+/// damped at 200 rad/s (0.2 rad per 1 ms step: the explicit loop is far from unstable).
+inline constexpr double kPadStiffness = 4e4;  ///< [N/m]
+inline constexpr double kPadDamping = 400.0;  ///< [N s/m]
+
+static_assert(kTimeStep > 0 && kTimeStep <= 0.01, "sim: step in (0, 10 ms]");
+static_assert(allNonNegative(kJointStiffness) && allNonNegative(kJointDamping) &&
+                  allNonNegative(kPositionStiffness) && allNonNegative(kPositionDamping),
+              "sim: joint gains non-negative");
+static_assert(kHuntCrossleyDamping >= 0 && kBristleStiffness > 0, "sim: contact law parameters");
+static_assert(kPulseFrequency > 0 && kPulseAmplitude >= 0 && kPadStiffness > 0 && kPadDamping >= 0,
+              "sim: pulse and pad servo");
+
+}  // namespace sim
 
 }  // namespace config

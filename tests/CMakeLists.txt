@@ -101,6 +101,13 @@ add_executable(link_corpus_gen EXCLUDE_FROM_ALL firmware/link/make_corpus.cpp)
 target_link_libraries(link_corpus_gen PRIVATE fri_oracle)
 softmpc_target(link_corpus_gen)
 
+# The simulator's link sides (tools/kuka_sim) against the firmware's clients (issue 5).
+add_executable(sim_link_tests tools/kuka_sim_link_test.cpp)
+target_link_libraries(sim_link_tests PRIVATE kuka_sim_link firmware_link GTest::gtest
+                                             GTest::gtest_main)
+softmpc_target(sim_link_tests)
+gtest_discover_tests(sim_link_tests DISCOVERY_TIMEOUT 60)
+
 # Mutations of the real config/config.hpp that must fail to compile (one per kind of value).
 function(softmpc_config_rejects name from to expect)
   add_test(NAME ConfigHeader.Rejects${name}
@@ -121,3 +128,10 @@ softmpc_config_rejects(ZeroTimeStep "kDt = 0.02;" "kDt = 0.0;" "horizon")
 softmpc_config_rejects(MalformedRobotAddress "192.170.10.2" "192.170.10.256" "link: addresses")
 softmpc_config_rejects(ZeroCountsPerForce "kCountsPerForce = 1e6;" "kCountsPerForce = 0.0;"
                        "link: counts per unit")
+
+# The simulator's MuJoCo plant (tools/kuka_sim/plant.*) against closed forms (issue 5).
+add_executable(sim_tests tools/kuka_sim_plant_test.cpp)
+target_link_libraries(sim_tests PRIVATE kuka_sim_plant rt GTest::gtest GTest::gtest_main)
+target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
+softmpc_target(sim_tests)
+gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)

@@ -11,6 +11,7 @@ target_include_directories(rt_jitter PRIVATE ${PROJECT_SOURCE_DIR})
 softmpc_target(rt_jitter)
 
 if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/kuka_sim_link.cmake)
   add_library(kdl_reference STATIC reference/kdl_chain.cpp)
   target_link_libraries(kdl_reference PUBLIC config softmpc_kdl)
   softmpc_target(kdl_reference)
@@ -25,6 +26,9 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline)
   target_compile_definitions(to_benchmark PRIVATE SOFTMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   softmpc_target(to_benchmark)
+
+  # The KUKA simulator (MuJoCo plant; the FRI/RDT servers join it).
+  add_subdirectory(kuka_sim)
 endif()
 
 if(SOFTMPC_BUILD_BENCH)

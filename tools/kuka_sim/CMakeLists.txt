@@ -1,0 +1,14 @@
+# The MuJoCo plant of the KUKA simulator (issue 5): arm, F/T sensor, tool and soft pad with an
+# explicit contact law. The FRI/RDT servers and the simulator's main link against it.
+add_library(kuka_sim_plant STATIC plant.cpp)
+target_link_libraries(kuka_sim_plant PUBLIC config mujoco::mujoco)
+target_include_directories(kuka_sim_plant PUBLIC ${PROJECT_SOURCE_DIR})
+# Where the model lives, for tests and tools run from the build tree.
+target_compile_definitions(kuka_sim_plant
+                           PUBLIC SOFTMPC_KUKA_SIM_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/model/iiwa14_kuka_sim.xml")
+softmpc_target(kuka_sim_plant)
+
+# A smoke run of the plant alone (no links): press, slide, pulse; prints forces and speed.
+add_executable(kuka_sim_plant_demo plant_demo.cpp)
+target_link_libraries(kuka_sim_plant_demo PRIVATE kuka_sim_plant)
+softmpc_target(kuka_sim_plant_demo)
