@@ -529,7 +529,15 @@ inline constexpr double kPulseAmplitude = 0.0;  ///< [m] 0 = static surface (pap
 inline constexpr double kPadStiffness = 4e4;  ///< [N/m]
 inline constexpr double kPadDamping = 400.0;  ///< [N s/m]
 
+/// [m] the simulator starts the arm at rest with the tip centre this far above the task's
+/// contact point along the pad normal (plus the tip radius): clear of the pad, inside the
+/// firmware's approach.
+inline constexpr double kStartClearance = 0.05;
+/// [-] the ground-truth CSV takes every k-th period (1: all, 1 kHz).
+inline constexpr int kTruthEvery = 1;
+
 static_assert(kTimeStep > 0 && kTimeStep <= 0.01, "sim: step in (0, 10 ms]");
+static_assert(kStartClearance >= 0 && kTruthEvery >= 1, "sim: start clearance, truth decimation");
 static_assert(allNonNegative(kJointStiffness) && allNonNegative(kJointDamping) &&
                   allNonNegative(kPositionStiffness) && allNonNegative(kPositionDamping),
               "sim: joint gains non-negative");

@@ -135,3 +135,13 @@ target_link_libraries(sim_tests PRIVATE kuka_sim_plant rt GTest::gtest GTest::gt
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
 softmpc_target(sim_tests)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
+
+# The simulated cell end to end: firmware clients against the simulator in a thread and the
+# kuka_sim executable in a process (issue 5).
+add_executable(sim_cell_tests tools/kuka_sim_cell_test.cpp)
+target_link_libraries(sim_cell_tests PRIVATE kuka_sim_cell firmware_link GTest::gtest
+                                             GTest::gtest_main)
+target_compile_definitions(sim_cell_tests PRIVATE SOFTMPC_KUKA_SIM_EXE="$<TARGET_FILE:kuka_sim>")
+add_dependencies(sim_cell_tests kuka_sim)
+softmpc_target(sim_cell_tests)
+gtest_discover_tests(sim_cell_tests DISCOVERY_TIMEOUT 60)

@@ -37,6 +37,36 @@ enum class SessionState : std::uint8_t {
   kCommandingActive = 4,
 };
 enum class ConnectionQuality : std::uint8_t { kPoor = 0, kFair = 1, kGood = 2, kExcellent = 3 };
+
+/// KUKA's names (FRI's enum labels), for logs and summaries.
+[[nodiscard]] constexpr const char* toString(SessionState state) noexcept {
+  switch (state) {
+    case SessionState::kIdle:
+      return "IDLE";
+    case SessionState::kMonitoringWait:
+      return "MONITORING_WAIT";
+    case SessionState::kMonitoringReady:
+      return "MONITORING_READY";
+    case SessionState::kCommandingWait:
+      return "COMMANDING_WAIT";
+    case SessionState::kCommandingActive:
+      return "COMMANDING_ACTIVE";
+  }
+  return "unknown";
+}
+[[nodiscard]] constexpr const char* toString(ConnectionQuality quality) noexcept {
+  switch (quality) {
+    case ConnectionQuality::kPoor:
+      return "POOR";
+    case ConnectionQuality::kFair:
+      return "FAIR";
+    case ConnectionQuality::kGood:
+      return "GOOD";
+    case ConnectionQuality::kExcellent:
+      return "EXCELLENT";
+  }
+  return "unknown";
+}
 enum class SafetyState : std::uint8_t {
   kNormalOperation = 0,
   kSafetyStopLevel0 = 1,

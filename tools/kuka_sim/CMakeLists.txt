@@ -12,3 +12,13 @@ softmpc_target(kuka_sim_plant)
 add_executable(kuka_sim_plant_demo plant_demo.cpp)
 target_link_libraries(kuka_sim_plant_demo PRIVATE kuka_sim_plant)
 softmpc_target(kuka_sim_plant_demo)
+
+# The simulated cell (plant + links + clocks + ground truth) and its command line, as a library
+# so that the end-to-end tests run it in-process, and the kuka_sim executable.
+add_library(kuka_sim_cell STATIC simulator.cpp options.cpp)
+target_link_libraries(kuka_sim_cell PUBLIC kuka_sim_plant kuka_sim_link)
+softmpc_target(kuka_sim_cell)
+
+add_executable(kuka_sim main.cpp)
+target_link_libraries(kuka_sim PRIVATE kuka_sim_cell)
+softmpc_target(kuka_sim)

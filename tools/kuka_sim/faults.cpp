@@ -1,10 +1,10 @@
 #include "tools/kuka_sim/faults.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <limits>
 
+#include "tools/kuka_sim/cli_parse.hpp"
 #include "tools/kuka_sim/fri_robot_side.hpp"
 
 namespace kuka_sim {
@@ -168,38 +168,10 @@ const HeldDatagram* DatagramFaults::pop(std::int64_t now_ns) noexcept {
 
 namespace {
 
-template <class T>
-std::string parseNumber(std::string_view name, std::string_view text, T& out) {
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, out);
-  if (ec != std::errc{} || ptr != end) {
-    return std::string(name) + ": not a number: '" + std::string(text) + "'";
-  }
-  if constexpr (std::is_floating_point_v<T>) {
-    if (!std::isfinite(out)) return std::string(name) + ": not finite";
-  }
-  return {};
-}
-
-std::string parseRate(std::string_view name, std::string_view text, double& out) {
-  std::string error = parseNumber(name, text, out);
-  if (error.empty() && (out < 0.0 || out > 1.0)) error = std::string(name) + ": not in [0, 1]";
-  return error;
-}
-
-std::string parseTime(std::string_view name, std::string_view text, double& out) {
-  std::string error = parseNumber(name, text, out);
-  if (error.empty() && out < 0.0) error = std::string(name) + ": negative time";
-  return error;
-}
-
-std::string parseOptionalTime(std::string_view name, std::string_view text,
-                              std::optional<double>& out) {
-  double value = 0.0;
-  std::string error = parseTime(name, text, value);
-  if (error.empty()) out = value;
-  return error;
-}
+using cli::parseNumber;
+using cli::parseOptionalTime;
+using cli::parseRate;
+using cli::parseTime;
 
 std::string parseStreams(std::string_view text, FaultOptions& out) {
   out.on_fri_out = out.on_fri_in = out.on_rdt_out = false;

@@ -34,36 +34,6 @@ const char* toString(CommandingEnd reason) noexcept {
   return "unknown";
 }
 
-const char* toString(SessionState state) noexcept {
-  switch (state) {
-    case SessionState::kIdle:
-      return "IDLE";
-    case SessionState::kMonitoringWait:
-      return "MONITORING_WAIT";
-    case SessionState::kMonitoringReady:
-      return "MONITORING_READY";
-    case SessionState::kCommandingWait:
-      return "COMMANDING_WAIT";
-    case SessionState::kCommandingActive:
-      return "COMMANDING_ACTIVE";
-  }
-  return "unknown";
-}
-
-const char* toString(ConnectionQuality quality) noexcept {
-  switch (quality) {
-    case ConnectionQuality::kPoor:
-      return "POOR";
-    case ConnectionQuality::kFair:
-      return "FAIR";
-    case ConnectionQuality::kGood:
-      return "GOOD";
-    case ConnectionQuality::kExcellent:
-      return "EXCELLENT";
-  }
-  return "unknown";
-}
-
 FriRobotSide::FriRobotSide(const FriRobotOptions& options) noexcept
     : options_(options), period_ns_(static_cast<std::int64_t>(options.send_period_ms) * kNsPerMs) {
   if (options_.receive_multiplier == 0) options_.receive_multiplier = 1;

@@ -85,8 +85,7 @@ enum class FriCommandStatus : std::uint8_t {
 enum class CommandingEnd : std::uint8_t { kNone, kTimeout, kPoorQuality };
 
 [[nodiscard]] const char* toString(CommandingEnd reason) noexcept;
-[[nodiscard]] const char* toString(SessionState state) noexcept;
-[[nodiscard]] const char* toString(ConnectionQuality quality) noexcept;
+using firmware::link::toString;  // SessionState, ConnectionQuality: KUKA's names
 
 struct FriRobotSummary {
   std::uint64_t packets_sent = 0;       ///< monitoring messages produced

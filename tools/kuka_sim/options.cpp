@@ -1,0 +1,266 @@
+#include "tools/kuka_sim/options.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "tools/kuka_sim/cli_parse.hpp"
+#include "tools/kuka_sim/faults.hpp"
+
+namespace kuka_sim {
+
+namespace {
+
+using cli::parseInRange;
+using cli::parseList;
+using cli::parseNumber;
+using cli::parseTime;
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kMaxTiltDeg = 60.0;  // beyond this the tool cannot reach the pad normal-on
+constexpr int kMaxPort = 65535;
+constexpr int kMaxSendPeriodMs = 10;
+constexpr int kMaxReceiveMultiplier = 100;
+constexpr double kMaxCommandTimeout = 1.0;    // [s]
+constexpr double kMaxRdtRate = 7000.0;        // [Hz] the Net F/T's fastest RDT rate
+constexpr double kMinLockstepTimeout = 1e-4;  // [s]
+constexpr double kMaxLockstepTimeout = 10.0;  // [s]
+constexpr double kMinCommandTimeout = 1e-3;   // [s] one period
+constexpr double kMinRdtRate = 1.0;           // [Hz]
+constexpr double kMaxPoisson = 0.4999;        // Hertz's E / (1 - nu^2) needs nu < 0.5
+constexpr int kMaxTruthEvery = 1'000'000;
+
+std::string parseMap(std::string_view name, std::string_view text, SmoothMap& out) {
+  std::array<double, 4> v{};
+  if (std::string error = parseList(name, text, v); !error.empty()) return error;
+  if (v[3] <= 0.0) return std::string(name) + ": wavelength must be > 0";
+  out = SmoothMap{.grad_u = v[0], .grad_v = v[1], .ripple = v[2], .wavelength = v[3]};
+  return {};
+}
+
+std::string parsePositive(std::string_view name, std::string_view text, double& out) {
+  double value = 0.0;
+  std::string error = parseNumber(name, text, value);
+  if (error.empty() && !(value > 0.0)) error = std::string(name) + ": must be > 0";
+  if (error.empty()) out = value;
+  return error;
+}
+
+std::string parseNonNegative(std::string_view name, std::string_view text, double& out) {
+  double value = 0.0;
+  std::string error = parseNumber(name, text, value);
+  if (error.empty() && value < 0.0) error = std::string(name) + ": must be >= 0";
+  if (error.empty()) out = value;
+  return error;
+}
+
+std::string parseGains(std::string_view name, std::string_view text, JointVector& out) {
+  JointVector v{};
+  if (std::string error = parseList(name, text, v); !error.empty()) return error;
+  for (const double g : v) {
+    if (g < 0.0) return std::string(name) + ": gains must be >= 0";
+  }
+  out = v;
+  return {};
+}
+
+/// Options taking a value; "?" when the name is not one.
+std::string parseValued(std::string_view name, std::string_view value, CommandLine& c) {
+  SimulatorOptions& o = c.simulator;
+  SurfaceParams& s = o.surface;
+  FriRobotOptions& fri = o.link.fri;
+  RdtSensorOptions& rdt = o.link.rdt;
+  if (name == "--model") {
+    o.model_path = std::string(value);
+    return {};
+  }
+  if (name == "--clock") {
+    if (value == "lockstep") {
+      o.clock = ClockKind::kLockstep;
+    } else if (value == "realtime") {
+      o.clock = ClockKind::kRealTime;
+    } else {
+      return "--clock: lockstep or realtime, not '" + std::string(value) + "'";
+    }
+    return {};
+  }
+  if (name == "--lockstep-timeout") {
+    double t = 0.0;
+    std::string error = parseInRange(name, value, kMinLockstepTimeout, kMaxLockstepTimeout, t);
+    if (error.empty()) o.lockstep_timeout_ns = secondsToNs(t);
+    return error;
+  }
+  if (name == "--duration") return parseTime(name, value, o.duration_s);
+  if (name == "--mode") {
+    if (value == "torque") {
+      fri.command_mode = ClientCommandMode::kTorque;
+    } else if (value == "position") {
+      fri.command_mode = ClientCommandMode::kPosition;
+    } else {
+      return "--mode: torque or position, not '" + std::string(value) + "'";
+    }
+    return {};
+  }
+  if (name == "--robot") return parseEndpoint(name, value, o.link.robot);
+  if (name == "--client") return parseEndpoint(name, value, o.link.client);
+  if (name == "--sensor") return parseEndpoint(name, value, o.link.sensor);
+  if (name == "--send-period-ms") {
+    return parseInRange<std::uint32_t>(name, value, 1, kMaxSendPeriodMs, fri.send_period_ms);
+  }
+  if (name == "--receive-multiplier") {
+    return parseInRange<std::uint32_t>(name, value, 1, kMaxReceiveMultiplier,
+                                       fri.receive_multiplier);
+  }
+  if (name == "--command-timeout") {
+    double t = 0.0;
+    std::string error = parseInRange(name, value, kMinCommandTimeout, kMaxCommandTimeout, t);
+    if (error.empty()) fri.command_timeout_ns = secondsToNs(t);
+    return error;
+  }
+  if (name == "--rdt-rate") return parseInRange(name, value, kMinRdtRate, kMaxRdtRate, rdt.rate_hz);
+  if (name == "--force-noise") return parseNonNegative(name, value, rdt.force_sigma);
+  if (name == "--torque-noise") return parseNonNegative(name, value, rdt.torque_sigma);
+  if (name == "--noise-seed") return parseNumber(name, value, rdt.seed);
+  if (name == "--joint-stiffness") return parseGains(name, value, o.plant.joint_stiffness);
+  if (name == "--joint-damping") return parseGains(name, value, o.plant.joint_damping);
+  if (name == "--young") return parsePositive(name, value, s.young_modulus);
+  if (name == "--poisson") return parseInRange(name, value, 0.0, kMaxPoisson, s.poisson);
+  if (name == "--friction") return parseNonNegative(name, value, s.friction);
+  if (name == "--viscous") return parseNonNegative(name, value, s.viscous);
+  if (name == "--hunt-crossley") return parseNonNegative(name, value, s.hunt_crossley);
+  if (name == "--bristle") return parsePositive(name, value, s.bristle_stiffness);
+  if (name == "--tilt-deg") {
+    double deg = 0.0;
+    std::string error = parseInRange(name, value, -kMaxTiltDeg, kMaxTiltDeg, deg);
+    if (error.empty()) s.normal = {std::sin(deg * kDegToRad), 0.0, std::cos(deg * kDegToRad)};
+    return error;
+  }
+  if (name == "--normal") {
+    Vec3 n{};
+    if (std::string error = parseList(name, value, n); !error.empty()) return error;
+    const double len = std::hypot(n[0], n[1], n[2]);
+    if (!(len > 0.0)) return "--normal: zero vector";
+    if (n[2] / len < std::cos(kMaxTiltDeg * kDegToRad)) {
+      return "--normal: tilted more than 60 degrees from z";
+    }
+    s.normal = {n[0] / len, n[1] / len, n[2] / len};
+    return {};
+  }
+  if (name == "--stiffness-map") return parseMap(name, value, s.stiffness_map);
+  if (name == "--friction-map") return parseMap(name, value, s.friction_map);
+  if (name == "--pulse-amplitude") return parseNonNegative(name, value, s.pulse_amplitude);
+  if (name == "--pulse-frequency") return parsePositive(name, value, s.pulse_frequency);
+  if (name == "--start-q") {
+    JointVector q{};
+    std::string error = parseList(name, value, q);
+    if (error.empty()) o.start_q = q;
+    return error;
+  }
+  if (name == "--start-clearance") return parseNonNegative(name, value, o.start_clearance);
+  if (name == "--truth") {
+    o.truth_csv = std::string(value);
+    return {};
+  }
+  if (name == "--truth-every") return parseInRange(name, value, 1, kMaxTruthEvery, o.truth_every);
+  if (name == "--json") {
+    c.json_path = std::string(value);
+    return {};
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string parseEndpoint(std::string_view name, std::string_view text, rt::Ipv4Endpoint& out) {
+  std::uint16_t port = out.port;
+  std::string_view address = text;
+  if (const std::size_t colon = text.find(':'); colon != std::string_view::npos) {
+    address = text.substr(0, colon);
+    int p = 0;
+    if (std::string error = parseInRange(name, text.substr(colon + 1), 0, kMaxPort, p);
+        !error.empty()) {
+      return error;
+    }
+    port = static_cast<std::uint16_t>(p);
+  }
+  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseIpv4(address, port);
+  if (!parsed) return std::string(name) + ": not an IPv4 address: '" + std::string(text) + "'";
+  out = *parsed;
+  return {};
+}
+
+std::string formatEndpoint(rt::Ipv4Endpoint endpoint) {
+  constexpr unsigned kOctetBits = 8;
+  constexpr std::uint32_t kOctetMask = 0xff;
+  std::string text;
+  for (int shift = 3 * kOctetBits; shift >= 0; shift -= kOctetBits) {
+    text += std::to_string((endpoint.address >> shift) & kOctetMask);
+    if (shift > 0) text += '.';
+  }
+  return text + ':' + std::to_string(endpoint.port);
+}
+
+std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLine& out) {
+  CommandLine parsed = out;
+  std::vector<std::string_view> rest;
+  if (std::string error = parseFaultOptions(tokens, parsed.simulator.link.faults, &rest);
+      !error.empty()) {
+    return error;
+  }
+  for (std::size_t i = 0; i < rest.size(); ++i) {
+    std::string_view name = rest[i];
+    if (name == "--help" || name == "-h") {
+      parsed.help = true;
+      continue;
+    }
+    if (name == "--quiet") {
+      parsed.quiet = true;
+      continue;
+    }
+    if (name == "--recommand") {
+      parsed.simulator.link.fri.recommand = true;
+      continue;
+    }
+    std::string_view value;
+    bool inline_value = false;
+    if (const std::size_t eq = name.find('='); name.starts_with("--") && eq != name.npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      inline_value = true;
+    }
+    CommandLine scratch;  // tells whether the name is known without touching `parsed`
+    if (parseValued(name, "", scratch) == "?")
+      return "unknown option '" + std::string(rest[i]) + "'";
+    if (!inline_value) {
+      if (i + 1 >= rest.size()) return std::string(name) + ": missing value";
+      value = rest[++i];
+    }
+    if (std::string error = parseValued(name, value, parsed); !error.empty()) return error;
+  }
+  out = parsed;
+  return {};
+}
+
+std::string commandLineHelp() {
+  return "usage: kuka_sim [options] [fault options]\n"
+         "The KUKA LBR iiwa 14 (FRI 1.x) and the ATI Net F/T (RDT) on loopback, simulated.\n"
+         "  --clock lockstep|realtime   lockstep: one period per answer (default)\n"
+         "  --lockstep-timeout S        wall wait for an answer before advancing anyway\n"
+         "  --duration S                simulated seconds (0: until SIGINT/SIGTERM)\n"
+         "  --mode torque|position      FRI client command mode (default torque)\n"
+         "  --robot A:P  --client A:P  --sensor A:P   endpoints (port 0: ephemeral)\n"
+         "  --send-period-ms MS  --receive-multiplier M  --command-timeout S  --recommand\n"
+         "  --rdt-rate HZ  --force-noise N  --torque-noise NM  --noise-seed S\n"
+         "  --joint-stiffness k1,..,k7  --joint-damping d1,..,d7   (torque-mode impedance)\n"
+         "  --young PA  --poisson NU  --friction MU  --viscous KD  --hunt-crossley A\n"
+         "  --bristle N/M  --tilt-deg DEG  --normal X,Y,Z\n"
+         "  --stiffness-map GU,GV,RIPPLE,WAVELENGTH  --friction-map GU,GV,RIPPLE,WAVELENGTH\n"
+         "  --pulse-amplitude M  --pulse-frequency HZ\n"
+         "  --start-q q1,..,q7  --start-clearance M\n"
+         "  --truth PATH.csv  --truth-every N   ground truth log\n"
+         "  --json PATH                 run summary\n"
+         "  --quiet  --model PATH.xml  --help\n" +
+         faultOptionsHelp();
+}
+
+}  // namespace kuka_sim

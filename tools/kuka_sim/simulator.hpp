@@ -1,0 +1,122 @@
+#pragma once
+// The whole simulated cell: the MuJoCo plant (plant.hpp) driven through the robot's and the
+// sensor's links (sim_link.hpp) on one of the two clocks, with the ground-truth log.
+//
+// One period k: the links send the monitoring message and the F/T record of the state at t_k and
+// take the client's datagrams (lockstep: until the answer it owes has arrived; real time: until
+// the period's absolute deadline); then the plant applies the robot's set point for one step to
+// t_k + 1 ms. Set point: while commanding, the client's (torque mode: its torque overlay about
+// its position; position mode: its position); otherwise the robot holds where the FRI side says,
+// with its stiff position servo, as a Sunrise application holds the arm before and after the
+// FRI motion.
+//
+// The external torque in the monitoring message follows KUKA's definition (measured minus model
+// torque): in statics that is -J^T F of the true contact force F on the tool.
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "config/config.hpp"
+#include "rt/udp_socket.hpp"
+#include "tools/kuka_sim/plant.hpp"
+#include "tools/kuka_sim/sim_link.hpp"
+
+namespace kuka_sim {
+
+enum class ClockKind : std::uint8_t {
+  kLockstep,  ///< one period per answered command (or per wall timeout): tests, fast runs
+  kRealTime,  ///< one period per sendPeriod of wall time: demos, timing tests
+};
+
+[[nodiscard]] const char* toString(ClockKind clock) noexcept;
+
+struct SimulatorOptions {
+  std::string model_path;  ///< MJCF of the cell (tools/kuka_sim/model/iiwa14_kuka_sim.xml)
+  SurfaceParams surface;
+  SimOptions plant;
+  SimLinkConfig link = defaultSimLinkConfig();
+  ClockKind clock = ClockKind::kLockstep;
+  std::int64_t lockstep_timeout_ns = secondsToNs(config::sim_link::kLockstepWallTimeout);
+  double duration_s = 0.0;                                ///< [s] simulated; 0 = until stopped
+  std::optional<JointVector> start_q;                     ///< [rad] else the posture above the pad
+  double start_clearance = config::sim::kStartClearance;  ///< [m]
+  std::string truth_csv;                                  ///< ground-truth log ("" = none)
+  int truth_every = config::sim::kTruthEvery;             ///< [periods]
+};
+
+struct SimulatorSummary {
+  ClockKind clock = ClockKind::kLockstep;
+  double sim_seconds = 0.0;   ///< [s] simulated
+  double wall_seconds = 0.0;  ///< [s] from the first period to the last
+  std::uint64_t periods = 0;
+  std::uint64_t commanded_periods = 0;       ///< periods the client's set point drove the arm
+  std::uint64_t held_periods = 0;            ///< periods the robot held the arm
+  std::uint64_t torque_limited_periods = 0;  ///< some joint at tau_max
+  std::uint64_t advanced_by_timeout = 0;     ///< lockstep periods with no answer in time
+  std::uint64_t skipped_periods = 0;         ///< real time: periods lost to a late simulator
+  std::uint64_t truth_rows = 0;
+  bool stiffness_jumped = false;
+  bool socket_error = false;
+  SimLinkSummary link;
+};
+
+/// Writes the run summary as JSON (the fields of SimulatorSummary; the FRI, RDT and fault
+/// counters by name; the final session state and quality as KUKA's names). False on an I/O error.
+bool writeSummaryJson(const SimulatorSummary& summary, std::FILE* out);
+
+class Simulator {
+ public:
+  /// Loads the model, puts the arm at its start posture and binds both sockets. Throws
+  /// std::runtime_error with the reason (model, posture, socket, log file).
+  explicit Simulator(const SimulatorOptions& options);
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  [[nodiscard]] rt::Ipv4Endpoint robotEndpoint() const noexcept { return link_.robotEndpoint(); }
+  [[nodiscard]] rt::Ipv4Endpoint sensorEndpoint() const noexcept { return link_.sensorEndpoint(); }
+  /// Talk to another client (before run()).
+  void setClient(rt::Ipv4Endpoint client) noexcept { link_.setClient(client); }
+
+  /// One period. False when the socket failed (see errorText()). No heap.
+  bool step() noexcept;
+  /// Periods until the duration has been simulated, `stop` becomes true or a socket fails.
+  /// Flushes the ground-truth log at the end.
+  SimulatorSummary run(const std::atomic<bool>* stop = nullptr) noexcept;
+  /// Flushes the ground-truth log and returns the summary (for callers that drive step()).
+  SimulatorSummary finish() noexcept;
+
+  [[nodiscard]] SimulatorSummary summary() const noexcept;
+  [[nodiscard]] double simTime() const noexcept;
+  [[nodiscard]] bool finished() const noexcept;
+  [[nodiscard]] const Plant& plant() const noexcept { return *plant_; }
+  [[nodiscard]] const SimLink& link() const noexcept { return link_; }
+  [[nodiscard]] const JointVector& startPosture() const noexcept { return q0_; }
+  [[nodiscard]] const char* errorText() const noexcept { return link_.errorText(); }
+
+ private:
+  void applySetPoint() noexcept;
+  void logTruth() noexcept;
+
+  SimulatorOptions options_;
+  std::unique_ptr<Plant> plant_;
+  SimLink link_;
+  LockstepClock lockstep_;
+  RealTimeClock real_time_;
+  JointVector q0_{};
+  PlantCommand command_;
+  PlantState state_;
+  firmware::link::Wrench wrench_{};
+  std::unique_ptr<char[]> truth_buffer_;  // the log's stdio buffer (glibc ignores a size alone)
+  std::FILE* truth_ = nullptr;
+  bool started_ = false;
+  std::int64_t wall_start_ns_ = 0;
+  std::int64_t wall_last_ns_ = 0;
+  SimulatorSummary counters_;
+};
+
+}  // namespace kuka_sim
