@@ -287,6 +287,48 @@ static_assert(kRelaxation > 0 && kRelaxation < 2, "admm: over-relaxation in (0, 
 }  // namespace admm
 
 // ---------------------------------------------------------------------------------------------
+// mpc: the asynchronous receding-horizon planner (planner/mpc, run by the firmware's planner
+// thread; paper Fig. 5).
+// ---------------------------------------------------------------------------------------------
+namespace mpc {
+
+/// [s] a plan starts this long after the measurement it was solved from (the expected solve
+/// time; the control thread drops the knots already past). A warm MPC solve takes ~2.3 ms here.
+inline constexpr double kExpectedSolveTime = 0.005;
+/// [Hz] the planner replans at least this often; a solve longer than 1 / kMinRate is stopped,
+/// discarded and counted (the last good plan goes on). Paper: 5 Hz; ours: 50 Hz or more.
+inline constexpr double kMinRate = 50.0;
+/// [Hz] and at most this often (0: as fast as it can); spares the planner's core on a fast PC.
+inline constexpr double kMaxRate = 200.0;
+/// [Hz] low-pass of the surface estimate the MPC plans against (the measured contact point
+/// plus the Hertz indentation of the measured force, along n): a pulsing pad (the paper's
+/// 1 Hz) passes, the sensor noise does not.
+inline constexpr double kSurfaceCutoff = 30.0;
+/// [N] the surface is estimated only while the normal force is above this (in contact).
+inline constexpr double kSurfaceMinForce = 0.5;
+/// [-] caps of one MPC solve in the firmware: ADMM iterations, DDP iterations per ADMM
+/// iteration. config::admm's MPC caps (4 x 1, the solver benchmark's) keep the open-loop
+/// receding-horizon test on the nominal model on the path, but not the closed loop on the
+/// simulator: with one DDP iteration per ADMM iteration each plan moves too little towards the
+/// measured state and the redundant joints drift until a fault (measured on the 3 N circle:
+/// 4 x 1, 6 x 2 and 20 x 1 fault within 2-3 s; 2 x 3, 3 x 2, 3 x 3 and 1 x 5 track with a
+/// force RMSE of 0.05-0.08 N). 3 x 3 leaves a margin on both.
+inline constexpr int kAdmmIterations = 3;
+inline constexpr int kDdpIterations = 3;
+/// [-] ADMM variant of the MPC: 0 3-block consensus (the paper's), 1 3-block sequential,
+/// 2 2-block sequential.
+inline constexpr int kVariant = 0;
+
+static_assert(kExpectedSolveTime >= 0 && kExpectedSolveTime < horizon::kDt * horizon::kKnots,
+              "mpc: the solve delay fits in the horizon");
+static_assert(kMinRate > 0 && (kMaxRate == 0 || kMaxRate >= kMinRate), "mpc: rates");
+static_assert(kVariant >= 0 && kVariant <= 2, "mpc: variant 0, 1 or 2");
+static_assert(kSurfaceCutoff > 0 && kSurfaceMinForce > 0, "mpc: surface estimate");
+static_assert(kAdmmIterations >= 1 && kDdpIterations >= 1, "mpc: solve caps");
+
+}  // namespace mpc
+
+// ---------------------------------------------------------------------------------------------
 // penalty: the "vanilla DDP" baseline, every constraint as a quadratic penalty on its violation
 // (planner/ocp/penalty_problem.hpp). Large enough that a violation of 1e-2 costs more than the
 // tracking terms gain from it.

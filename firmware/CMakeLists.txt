@@ -13,5 +13,37 @@ if(SOFTMPC_BUILD_FUZZ)
   target_compile_options(firmware_link PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
 endif()
 
+# The control loop's estimator and control law (firmware/control): pure units, no clock, no
+# heap in the loop, no exceptions.
+add_library(firmware_control STATIC control/estimator.cpp control/control_law.cpp)
+target_link_libraries(firmware_control PUBLIC planner config)
+target_include_directories(firmware_control PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(firmware_control)
+
+# The moves outside tracking (approach, descent, retract): straight tip lines, per-cycle IK.
+add_library(firmware_motion STATIC motion/linear_motion.cpp)
+target_link_libraries(firmware_motion PUBLIC planner config)
+target_include_directories(firmware_motion PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(firmware_motion)
+
 add_library(firmware INTERFACE)
-target_link_libraries(firmware INTERFACE planner rt firmware_link)
+target_link_libraries(firmware INTERFACE planner rt firmware_link firmware_motion)
+target_link_libraries(firmware INTERFACE firmware_control)
+
+# The safety supervisor: a pure state machine stepped by the control thread (time passed in, no
+# heap, no exceptions).
+add_library(firmware_supervisor STATIC supervisor/supervisor.cpp)
+target_link_libraries(firmware_supervisor PUBLIC config firmware_link)
+target_include_directories(firmware_supervisor PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(firmware_supervisor)
+target_link_libraries(firmware INTERFACE firmware_supervisor)
+
+# The firmware's cycle, threads' work and logger (firmware/app): the control core (one cycle as
+# a pure function of what arrived), the planner worker, the CSV logger.
+add_library(firmware_app STATIC app/control_core.cpp app/planner_worker.cpp app/logger.cpp
+                            app/firmware.cpp)
+target_link_libraries(firmware_app PUBLIC firmware_control firmware_supervisor firmware_motion
+                                          firmware_link planner rt config)
+target_include_directories(firmware_app PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(firmware_app)
+target_link_libraries(firmware INTERFACE firmware_app)

@@ -17,6 +17,7 @@ add_library(planner STATIC
   ocp/projection.cpp
   ocp/knot_projection.cpp
   ocp/pose_residual.cpp
+  mpc/task_posture.cpp
 )
 target_link_libraries(planner PUBLIC config)
 softmpc_target(planner)

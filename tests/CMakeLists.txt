@@ -58,6 +58,10 @@ softmpc_test(solver_tests
   planner/solver/differential_ik_test.cpp
   planner/solver/admm_convex_test.cpp
 )
+softmpc_test(mpc_tests planner/mpc/mpc_planner_test.cpp)
+softmpc_test(motion_tests firmware/motion/linear_motion_test.cpp)
+target_link_libraries(motion_tests PRIVATE firmware_motion kdl_reference)
+target_link_libraries(mpc_tests PRIVATE kdl_reference)
 softmpc_test(baseline_tests
   tools/ipopt_collocation_test.cpp
 )
@@ -145,3 +149,27 @@ target_compile_definitions(sim_cell_tests PRIVATE SOFTMPC_KUKA_SIM_EXE="$<TARGET
 add_dependencies(sim_cell_tests kuka_sim)
 softmpc_target(sim_cell_tests)
 gtest_discover_tests(sim_cell_tests DISCOVERY_TIMEOUT 60)
+
+# The firmware's safety supervisor (a pure state machine) against its transition table.
+add_executable(supervisor_tests firmware/supervisor/supervisor_test.cpp)
+target_link_libraries(supervisor_tests PRIVATE firmware_supervisor rt GTest::gtest
+                                               GTest::gtest_main)
+target_include_directories(supervisor_tests PRIVATE ${PROJECT_SOURCE_DIR})
+softmpc_target(supervisor_tests)
+gtest_discover_tests(supervisor_tests DISCOVERY_TIMEOUT 60)
+
+# The firmware's control loop units (issue 6): plan sampling, estimators and the control law,
+# against closed forms and the KDL chain.
+softmpc_test(control_tests
+  firmware/control/plan_test.cpp
+  firmware/control/estimator_test.cpp
+  firmware/control/control_law_test.cpp
+)
+target_link_libraries(control_tests PRIVATE firmware_control kdl_reference)
+
+# The firmware closed loop against the simulator (issue 6).
+add_executable(closed_loop_tests firmware/app/closed_loop_test.cpp)
+target_link_libraries(closed_loop_tests PRIVATE firmware_app kuka_sim_cell GTest::gtest
+                                                GTest::gtest_main)
+softmpc_target(closed_loop_tests)
+gtest_discover_tests(closed_loop_tests DISCOVERY_TIMEOUT 60)

@@ -110,6 +110,14 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
                       std::int64_t wall_deadline_ns, bool stop_on_answer) noexcept {
   SimStep out;
   takeRequests();
+  // The F/T record of this instant goes out before the monitoring message: a client that reads
+  // the sensor when the robot's message arrives then always finds it (loopback delivers at
+  // send), so lockstep runs repeat exactly. On the cell the box streams on its own clock.
+  if (const std::size_t size = sensor_.produce(wrench, sim_ns, rdt_tx_); size > 0) {
+    rdt_out_->push(std::span<const std::byte>(rdt_tx_.data(), size), sim_ns);
+    out.record_sent = true;
+  }
+  sendRdt(sim_ns);
   if (robot_.due(sim_ns)) {
     const fl::FriEncodeResult encoded = robot_.produce(plant, sim_ns, tx_);
     if (encoded.ok()) {
@@ -118,11 +126,6 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
     }
   }
   sendFri(sim_ns);
-  if (const std::size_t size = sensor_.produce(wrench, sim_ns, rdt_tx_); size > 0) {
-    rdt_out_->push(std::span<const std::byte>(rdt_tx_.data(), size), sim_ns);
-    out.record_sent = true;
-  }
-  sendRdt(sim_ns);
   deliverCommands(sim_ns);  // delayed commands due now
 
   const timespec deadline = toTimespec(wall_deadline_ns);

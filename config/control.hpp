@@ -1,0 +1,124 @@
+#pragma once
+// control: the firmware's low-level loop (firmware/control): its period, the estimator's
+// filters and tare, the admittance force control (paper eq. 12, at the paper's 100 Hz), the
+// joint feedback and the torque limits. Same rules as config.hpp: SI units, every group
+// checked by static_asserts so that an invalid value fails to compile.
+
+#include <array>
+
+#include "config/checks.hpp"
+#include "config/config.hpp"
+
+namespace config::control {
+
+/// [s] control period = the FRI sendPeriod x receiveMultiplier the robot runs (1 ms): one
+/// command per monitoring message.
+inline constexpr double kPeriod = 0.001;
+
+// ---------------------------------------------------------------------------------------------
+// Estimator (firmware/control/estimator.hpp).
+// ---------------------------------------------------------------------------------------------
+
+/// [Hz] first-order low-pass of the backward-difference joint velocity: 3 ms of lag, short
+/// against the planner's 20 ms knots; the differenced encoder noise divided by ~5 (alpha /
+/// sqrt(2 - alpha) at 1 kHz).
+inline constexpr double kVelocityCutoff = 50.0;
+/// [Hz] first-order low-pass of the world contact force: below the force loop's 50 Hz Nyquist
+/// (it samples at kForceControlRate) and 8 ms of lag, within one force-control period; divides
+/// the F/T's ~0.02 N of 1 kHz noise by ~4.
+inline constexpr double kForceCutoff = 20.0;
+/// [-] F/T samples averaged by the tare (arm still, tool in free air): 0.5 s at 1 kHz, the
+/// offset's noise 0.02 N / sqrt(500) ~ 1 mN.
+inline constexpr int kTareSamples = 500;
+/// [s] a sample more than this after the previous one restarts the estimators' filters (the
+/// backward difference over a gap is not a velocity): 10 periods, as config::link::kFtStaleTimeout.
+inline constexpr double kMaxGap = 0.01;
+
+// ---------------------------------------------------------------------------------------------
+// Admittance force control du_FC = -J_p^T n (Kp_f e + Ki_f int e), e = F_d - n.F (paper eq. 12
+// along the surface normal, plus an optional integral).
+// ---------------------------------------------------------------------------------------------
+
+/// [Hz] force-control update rate (paper: 100 Hz); du_FC is held between updates.
+inline constexpr double kForceControlRate = 100.0;
+/// [-] Kp_f: extra normal force commanded per newton of error (the paper's C, a scalar along
+/// n). Below 1: in a quasi-static contact the sampled loop
+/// F_k+1 = F_plan + Kp_f (F_d - F_k) converges (factor -Kp_f per update, less where the robot's
+/// joint impedance takes part of the correction) and leaves 1 / (1 + Kp_f) of the plan's force
+/// error.
+inline constexpr double kForceGain = 0.5;
+/// [1/s] Ki_f: integral of the error, which removes that remaining offset (0 = exactly the
+/// paper). Time constant of the quasi-static loop (1 + Kp_f) / Ki_f = 0.75 s, many
+/// force-control periods: the plan's feed-forward carries the force profile, the integral only
+/// the slowly varying model error.
+inline constexpr double kForceIntegralGain = 2.0;
+/// [N] anti-windup: |Ki_f int e| is clamped to this (e.g. while the tip is lifted off).
+inline constexpr double kForceIntegralClamp = 2.0;
+/// [N] |Kp_f e + Ki_f int e| is clamped to this: a spike of the F/T or a lost contact cannot
+/// command more than this correction (the plan's feed-forward carries the nominal force).
+inline constexpr double kForceCorrectionMax = 5.0;
+
+// ---------------------------------------------------------------------------------------------
+// Joint feedback fb, on top of the plan's feed-forward.
+// ---------------------------------------------------------------------------------------------
+
+/// Default of the control law's feedback switch. Off: in FRI torque mode the robot itself adds
+/// a joint impedance K_j (q_cmd - q) - D_j qd about q_cmd = q_plan (MODEL.md), which is the
+/// feedback; on, fb adds to it.
+inline constexpr bool kUseFeedback = false;
+/// With feedback on: use the plan's iLQR gains du = K (x_plan - x) when the plan has them...
+inline constexpr bool kUsePlanGains = true;
+/// ... scaled by this [-] (1 = the optimiser's gains; they were computed for the planner's
+/// model and step, so a scale below 1 trades tracking for robustness).
+inline constexpr double kPlanGainScale = 1.0;
+/// ... else the joint PD Kp (q_ref - q) + Kd (qd_ref - qd): half of the soft impedance a
+/// Sunrise torque application sets (config::sim::kJointStiffness), since it adds to it.
+/// [N m/rad] and [N m s/rad].
+inline constexpr std::array<double, robot::kNq> kJointStiffness{100, 100, 75, 75, 25, 15, 15};
+inline constexpr std::array<double, robot::kNq> kJointDamping{10, 10, 5, 5, 2, 1, 1};
+
+// ---------------------------------------------------------------------------------------------
+// Limits of the command.
+// ---------------------------------------------------------------------------------------------
+
+/// [-] the total joint torque u = tau_cmd + G(q) is clamped to this fraction of
+/// config::robot tau_max per joint: the robot's own impedance torque adds to it, and KUKA stops
+/// the arm at its hardware limit.
+inline constexpr double kTorqueLimitFraction = 0.8;
+/// [N m/s] |d tau_cmd / dt| per joint: 1 N m per period. A plan switch or a force-control
+/// update steps by a fraction of that; the limit catches larger jumps (a stale plan replaced, a
+/// mode change), and the first command ramps from 0.
+inline constexpr double kTorqueRateLimit = 1000.0;
+
+// ---------------------------------------------------------------------------------------------
+
+/// Nearest integer of x >= 0 (std::lround is constexpr only from C++23).
+constexpr int roundNonNegative(double x) {
+  const int below = static_cast<int>(x);
+  return x - below >= 0.5 ? below + 1 : below;
+}
+
+/// [-] control cycles per force-control update: round(control rate / force-control rate).
+inline constexpr int kForceControlDecimation =
+    roundNonNegative(1.0 / (kPeriod * kForceControlRate));
+
+static_assert(kPeriod > 0 &&
+                  kPeriod == 1e-3 * sim_link::kSendPeriodMs * sim_link::kReceiveMultiplier,
+              "control: the period is the FRI answer period (sendPeriod x receiveMultiplier)");
+static_assert(kVelocityCutoff > 0 && kVelocityCutoff < 0.5 / kPeriod && kForceCutoff > 0 &&
+                  kForceCutoff < 0.5 / kPeriod,
+              "control: filter cutoffs positive and below the control rate's Nyquist frequency");
+static_assert(kTareSamples >= 1 && kMaxGap > kPeriod, "control: tare count, gap beyond a period");
+static_assert(kForceControlRate > 0 && kForceControlRate <= 1.0 / kPeriod &&
+                  kForceControlDecimation >= 1,
+              "control: the force-control rate is at most the control rate");
+static_assert(kForceGain >= 0 && kForceIntegralGain >= 0 && kForceIntegralClamp >= 0 &&
+                  kForceCorrectionMax >= 0,
+              "control: force-control gains and clamps non-negative");
+static_assert(kPlanGainScale >= 0 && allNonNegative(kJointStiffness) &&
+                  allNonNegative(kJointDamping),
+              "control: feedback gains non-negative");
+static_assert(kTorqueLimitFraction > 0 && kTorqueLimitFraction <= 1 && kTorqueRateLimit > 0,
+              "control: torque limit a fraction in (0, 1] of tau_max, rate limit positive");
+
+}  // namespace config::control

@@ -1,0 +1,46 @@
+#pragma once
+// firmware: the controller process (firmware/app): its threads, rings and addresses. The link
+// addresses and ports are config::link's (config.hpp).
+
+#include <cstddef>
+
+#include "config/config.hpp"
+
+namespace config::firmware {
+
+/// The control thread: SCHED_FIFO priority and CPU (pinned; isolate it with isolcpus on the
+/// real-time PC), memory locked.
+inline constexpr int kControlPriority = 80;
+inline constexpr int kControlCpu = 1;
+/// The planner thread: below the control thread, on another CPU.
+inline constexpr int kPlannerPriority = 40;
+inline constexpr int kPlannerCpu = 0;
+/// [B] stack of the real-time threads, prefaulted at start.
+inline constexpr std::size_t kThreadStackBytes = std::size_t{8} << 20;
+/// Enforce the real-time set-up (refuse to run without SCHED_FIFO and mlockall) by default: on
+/// the robot a control thread that may be preempted is not safe. Demos and tests on ordinary
+/// machines pass --rt-policy ignore.
+inline constexpr bool kEnforceRealTime = true;
+
+/// [records] the control -> logger ring (a power of two): 8 s of 1 kHz records, far more than
+/// the logger's drain period; a full ring drops and counts, never blocks the control thread.
+inline constexpr std::size_t kLogRingCapacity = std::size_t{1} << 13;
+/// [s] the logger drains the ring this often.
+inline constexpr double kLoggerDrainPeriod = 0.01;
+
+/// [s] the firmware gives up when the robot session does not start in this time.
+inline constexpr double kSessionStartTimeout = 30.0;
+
+static_assert(kControlPriority >= 1 && kControlPriority <= 99 && kPlannerPriority >= 0 &&
+                  kPlannerPriority < kControlPriority,
+              "firmware: the control thread outranks the planner");
+static_assert(kControlCpu >= 0 && kPlannerCpu >= 0, "firmware: CPUs");
+static_assert((kLogRingCapacity & (kLogRingCapacity - 1)) == 0 && kLogRingCapacity >= 1024,
+              "firmware: log ring a power of two, >= 1 s of records");
+static_assert(kLoggerDrainPeriod > 0 &&
+                  kLoggerDrainPeriod * 1000.0 < static_cast<double>(kLogRingCapacity) / 4,
+              "firmware: the logger drains well before the ring fills");
+static_assert(kSessionStartTimeout > 0, "firmware: session start timeout");
+static_assert(kThreadStackBytes >= (std::size_t{1} << 16), "firmware: thread stack");
+
+}  // namespace config::firmware

@@ -1,0 +1,37 @@
+#pragma once
+// motion: the firmware's moves outside tracking (approach, descent, retract), as straight tip
+// lines at bounded speed with the tool held normal to the surface (firmware/motion).
+
+#include "config/config.hpp"
+
+namespace config::motion {
+
+/// [m] the approach ends this far above the task's first surface point, along the normal.
+inline constexpr double kApproachHeight = 0.01;
+/// [m/s] tip speed of the approach (a min-jerk profile peaks at 1.875x its mean: this is the
+/// mean speed).
+inline constexpr double kApproachSpeed = 0.02;
+/// [m/s] tip speed of the descent onto the pad (contact is detected on the way: slow enough
+/// that the force overshoot at detection stays small, 1 ms x 10 mm/s x ~1 N/mm = 0.01 N/cycle).
+inline constexpr double kDescentSpeed = 0.01;
+/// [m] and [m/s] of the retract along the normal, at the task's end and after a fault.
+inline constexpr double kRetractDistance = 0.03;
+inline constexpr double kRetractSpeed = 0.02;
+/// [s] after contact, the press: the tip moves (min-jerk) to the Hertz depth of the desired
+/// force below the surface found, while the pressing torque ramps from the contact force to the
+/// desired one (the robot's joint impedance then agrees with the force instead of resisting it).
+inline constexpr double kPressTime = 0.5;
+/// [m^2] Levenberg damping of the per-cycle differential IK of the moves.
+inline constexpr double kIkDamping = 1e-6;
+/// [m] a move has reached its end when the tip is within this of it.
+inline constexpr double kReachTolerance = 2e-4;
+
+static_assert(kApproachHeight > 0 && kApproachSpeed > 0 && kDescentSpeed > 0 &&
+                  kRetractDistance > 0 && kRetractSpeed > 0,
+              "motion: heights, distances and speeds positive");
+static_assert(kPressTime > 0 && kIkDamping > 0 && kReachTolerance > 0,
+              "motion: IK damping and tolerance");
+static_assert(kDescentSpeed <= 0.05 && kRetractSpeed <= 0.25 && kApproachSpeed <= 0.25,
+              "motion: speeds within what a cell next to a person allows");
+
+}  // namespace config::motion

@@ -1,0 +1,120 @@
+#pragma once
+// supervisor: the thresholds of the firmware's safety supervisor (firmware/supervisor), in SI
+// units, checked by static_asserts against the robot, contact and task of config.hpp. Heights
+// and distances are those of the tool's contact point (tip centre - R n) relative to the task's
+// surface point config::contact::kPoint: height along the normal n, offset in the plane.
+
+#include "config/config.hpp"
+#include "config/motion.hpp"
+
+namespace config::supervisor {
+
+// Force. F is the filtered normal force of the surface on the tool, > 0 pressing.
+/// [N] |F| above this is a fault in every motion state: 2.5x the largest desired force of the
+/// task profiles (3 N + 1 N sine), well below what bruises a soft pad or bends the probe.
+inline constexpr double kForceLimit = 10.0;
+/// [N] F at or above this ends the descent (contact): 15 sigma of the sensor noise (0.02 N),
+/// a tenth of the desired force.
+inline constexpr double kContactForce = 0.3;
+/// [N] |F - F_desired| within this counts as settled (10 % of the 3 N task) ...
+inline constexpr double kSettleTolerance = 0.3;
+/// [s] ... continuously for this long (200 cycles at 1 kHz: not a single lucky sample).
+inline constexpr double kSettleHoldTime = 0.2;
+/// [s] time constant of the low-pass of the force the settle check uses: on the paper's
+/// pulsing pad (3 mm at 1 Hz) the force swings about +-0.8 N at 1 Hz under the force control
+/// alone; tau = 0.5 s passes 30 % of it, inside the tolerance, while a real offset still shows.
+inline constexpr double kSettleFilterTime = 0.5;
+/// [N] while tracking, F below this ... (below kContactForce: hysteresis against noise at the
+/// threshold; 5 sigma of the sensor noise)
+inline constexpr double kContactLostForce = 0.1;
+/// [s] ... for longer than this is a lost contact (a pulse of the pad or a bump in the path
+/// unloads the tip briefly without the task being lost).
+inline constexpr double kContactLostTime = 0.1;
+
+// Timeouts of the phases, counted from entering the phase: generous against the few cm each
+// phase moves at a bounded speed, so that only a stalled phase trips them.
+inline constexpr double kApproachTimeout = 10.0;  ///< [s]
+inline constexpr double kDescendTimeout = 10.0;   ///< [s]
+inline constexpr double kSettleTimeout = 5.0;     ///< [s] press 0.5 s + the settle filter's ~1.5 s
+inline constexpr double kRetractTimeout = 10.0;   ///< [s] then hold where the arm is
+
+// Geometry.
+/// [m] height of the approach point above kPoint: the descent starts there (the firmware's
+/// approach target, config::motion; the depth and workspace bounds below are set against it).
+inline constexpr double kApproachHeight = motion::kApproachHeight;
+/// [m] descending more than this below the approach point without contact is a fault (the pad
+/// is missing or much lower than configured): the approach height plus 2 cm.
+inline constexpr double kMaxDescentDepth = 0.04;
+/// [m] the contact point farther than this from kPoint in the surface plane is out of the
+/// workspace: the paths reach 0.1 m (kLineLength), plus 5 cm.
+inline constexpr double kMaxPlaneOffset = 0.15;
+/// [m] higher than this above the surface is out of the workspace (covers the simulator's
+/// start, 5 cm, and the approach point).
+inline constexpr double kMaxTipHeight = 0.15;
+/// [m] deeper than this into the surface is out of the workspace whatever the F/T reads: 2.5x
+/// the Hertz indentation at the force limit (9.5 mm), room for a tilted or pulsing pad.
+inline constexpr double kMinTipHeight = -0.025;
+/// [rad] a measured joint closer than this to a limit of config::robot::kLinks is a fault.
+inline constexpr double kJointLimitMargin = deg(5.0);
+/// [m] in-plane error of the contact point from the plan's above this is a fault (20x the
+/// ~1 mm errors of the tracked paths) ...
+inline constexpr double kMaxTrackingError = 0.02;
+/// [s] ... checked from this long after tracking starts (the first plan may start from a
+/// settled point a little off the path).
+inline constexpr double kTrackingGraceTime = 0.5;
+
+// Links and plan.
+/// [-] lowest acceptable FRI ConnectionQuality while commanding, as its wire value (0 POOR,
+/// 1 FAIR, 2 GOOD, 3 EXCELLENT; config knows nothing of firmware/link): GOOD, as KUKA requires
+/// for commanding.
+inline constexpr int kMinFriQuality = 2;
+/// [-] a plan older than this fraction of its horizon is stale (1: the plan has run out).
+inline constexpr double kPlanAgeFraction = 1.0;
+
+/// [m^3] cube of the Hertz indentation of the rigid tip sphere into the surface at force f [N]:
+/// delta^3 = 9 f^2 / (16 E*^2 R), E* = E / (1 - nu^2) (a cube, so that it is constexpr).
+constexpr double hertzDepthCubed(double f) {
+  const double e_star = contact::kYoungModulus / (1.0 - contact::kPoisson * contact::kPoisson);
+  return 9.0 * f * f / (16.0 * e_star * e_star * robot::kTool.tip_radius);
+}
+constexpr double cube(double x) { return x * x * x; }
+
+/// Smallest joint range of the robot [rad].
+constexpr double smallestJointRange() {
+  double range = robot::kLinks[0].q_max - robot::kLinks[0].q_min;
+  for (const LinkSpec& l : robot::kLinks)
+    range = l.q_max - l.q_min < range ? l.q_max - l.q_min : range;
+  return range;
+}
+
+static_assert(kForceLimit > task::kNormalForce + task::kForceSineAmplitude,
+              "supervisor: the force limit lies above every desired force of the task");
+static_assert(kContactLostForce > 0 && kContactLostForce < kContactForce &&
+                  kContactForce < task::kNormalForce,
+              "supervisor: 0 < contact-lost force < contact force < desired force");
+static_assert(kSettleTolerance > 0 && kSettleTolerance < task::kNormalForce - kContactLostForce,
+              "supervisor: settle tolerance positive and settled means in contact");
+static_assert(kSettleFilterTime > 0 && kSettleHoldTime >= 0 && kSettleHoldTime < kSettleTimeout &&
+                  kContactLostTime >= 0 && kTrackingGraceTime >= 0,
+              "supervisor: hold and grace times non-negative, hold shorter than the timeout");
+static_assert(kApproachTimeout > 0 && kDescendTimeout > 0 && kSettleTimeout > 0 &&
+                  kRetractTimeout > 0,
+              "supervisor: timeouts positive");
+static_assert(kApproachHeight > 0 && kApproachHeight < kMaxTipHeight,
+              "supervisor: the approach point lies above the surface, inside the workspace");
+static_assert(cube(kMaxDescentDepth - kApproachHeight) > hertzDepthCubed(kContactForce),
+              "supervisor: the descent may go deeper than the indentation at contact");
+static_assert(kMinTipHeight < 0 && cube(-kMinTipHeight) > hertzDepthCubed(kForceLimit),
+              "supervisor: the workspace floor lies below the indentation at the force limit");
+static_assert(kMaxPlaneOffset > task::kLineLength && kMaxPlaneOffset > task::kCircleRadius &&
+                  kMaxPlaneOffset > task::kEightSize,
+              "supervisor: the workspace holds the task's paths");
+static_assert(kJointLimitMargin > 0 && 2 * kJointLimitMargin < smallestJointRange(),
+              "supervisor: joint-limit margin positive and leaving each joint room to move");
+static_assert(kMaxTrackingError > 0, "supervisor: tracking error bound positive");
+static_assert(kMinFriQuality >= 0 && kMinFriQuality <= 3,
+              "supervisor: FRI quality 0 (POOR) .. 3 (EXCELLENT)");
+static_assert(kPlanAgeFraction > 0 && kPlanAgeFraction <= 1,
+              "supervisor: plan age fraction in (0, 1]");
+
+}  // namespace config::supervisor

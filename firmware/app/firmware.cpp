@@ -1,0 +1,269 @@
+#include "firmware/app/firmware.hpp"
+
+#include <stdexcept>
+#include <thread>
+
+#include "planner/mpc/task_posture.hpp"
+#include "rt/alloc_counter.hpp"
+
+namespace firmware::app {
+
+namespace model = planner::model;
+using supervisor::SupervisorState;
+
+namespace {
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+constexpr double kUsPerNs = 1e-3;
+/// [s] robot time the loop goes on after Done or Hold, so that the robot sees the hold command
+/// settle and the logger gets the end of the run.
+constexpr double kLingerTime = 0.2;
+
+std::int64_t robotTime(const link::FriMonitoring& m, std::int64_t fallback_ns) noexcept {
+  if (m.monitor_data && m.monitor_data->timestamp && m.monitor_data->timestamp->sec) {
+    return static_cast<std::int64_t>(*m.monitor_data->timestamp->sec) * kNsPerS +
+           static_cast<std::int64_t>(m.monitor_data->timestamp->nanosec.value_or(0));
+  }
+  return fallback_ns;
+}
+
+const char* taskName(const planner::reference::Path& path) noexcept {
+  switch (path.kind()) {
+    case planner::reference::PathKind::kCircle:
+      return "circle";
+    case planner::reference::PathKind::kEight:
+      return "eight";
+    case planner::reference::PathKind::kLine:
+      return "line";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+Firmware::Firmware(const FirmwareOptions& options)
+    : options_(options),
+      model_(std::make_unique<model::CoupledModel>(model::CoupledModel::fromConfig())),
+      snapshots_(std::make_unique<rt::LatestValue<StateSnapshot>>()),
+      plans_(std::make_unique<rt::LatestValue<MpcPlan>>()),
+      ring_(std::make_unique<LogRing>()),
+      logger_(std::make_unique<Logger>(options.log_path)),
+      cycle_times_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
+          static_cast<std::int64_t>(config::control::kPeriod * 1e9))) {
+  core_ = std::make_unique<ControlCore>(*model_, options_.task);
+  worker_ = std::make_unique<PlannerWorker>(*model_, options_.task.path, options_.task.force);
+  const auto start = planner::mpc::pressedStart(
+      *model_, options_.task.path.sample(0.0).p, options_.task.force.value(0.0),
+      Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data()));
+  if (!start) throw std::runtime_error("firmware: the task's start is out of reach");
+  const MpcStatus first = worker_->prepare(*start, *plans_);
+  if (first != MpcStatus::kPublished) {
+    throw std::runtime_error(std::string("firmware: the first plan failed: ") +
+                             planner::mpc::toString(first));
+  }
+  if (fri_.open(options_.fri) != rt::UdpStatus::kOk) {
+    throw std::runtime_error(std::string("firmware: FRI: ") + fri_.errorText());
+  }
+  if (rdt_.open(options_.rdt) != rt::UdpStatus::kOk) {
+    throw std::runtime_error(std::string("firmware: RDT: ") + rdt_.errorText());
+  }
+  summary_.mode = options_.task.mode;
+  summary_.task = taskName(options_.task.path);
+  summary_.pulsation_mm = options_.pulsation_mm;
+}
+
+Firmware::~Firmware() = default;
+
+void Firmware::recordTransitions() noexcept {
+  supervisor::Transition t;
+  while (core_->supervisor().popTransition(t)) {
+    if (supervisor::isFault(t.cause) && fault_count_ < kMaxFaults) faults_[fault_count_++] = t;
+  }
+}
+
+void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
+  rt::AllocationScope allocations;
+  const std::int64_t receive_timeout = options_.fri.receive_timeout_ns;
+  const std::int64_t session_deadline =
+      link::FriClient::now() + static_cast<std::int64_t>(options_.session_timeout_s * 1e9);
+  const std::int64_t inline_period = static_cast<std::int64_t>(1e9 / config::mpc::kMinRate);
+  const std::int64_t linger = static_cast<std::int64_t>(kLingerTime * 1e9);
+  std::int64_t last_inline_solve = 0;
+  std::int64_t first_t = -1, last_t = 0, ended_at = -1;
+  bool streaming = false;
+
+  for (;;) {
+    const bool stopping = stop != nullptr && stop->load(std::memory_order_relaxed);
+    const link::FriReceived r = fri_.receive(link::FriClient::now() + receive_timeout);
+    const std::int64_t t_rx = link::FriClient::now();
+    if (r.status == link::FriRxStatus::kSocketError) {
+      summary_.error = true;
+      summary_.error_text = fri_.errorText();
+      break;
+    }
+    if (r.status != link::FriRxStatus::kMonitoring) {
+      if (r.status == link::FriRxStatus::kTimeout) ++summary_.receive_timeouts;
+      // No robot: before the session within its timeout keep waiting; after it, the robot has
+      // stopped the session (it holds the arm itself): end the run.
+      if (!fri_.protocol().hasMonitoring()
+              ? t_rx > session_deadline
+              : fri_.protocol().health(t_rx) == link::FriLinkHealth::kRobotSilent) {
+        summary_.error = true;
+        summary_.error_text =
+            fri_.protocol().hasMonitoring() ? "the robot went silent" : "no robot session";
+        break;
+      }
+      continue;
+    }
+    const link::FriMonitoring& m = *r.monitoring;
+    const std::int64_t t = robotTime(m, t_rx);
+    if (first_t < 0) first_t = t;
+    last_t = t;
+    if (!streaming) {
+      streaming = rdt_.startStreaming() == rt::UdpStatus::kOk;
+    }
+    const link::RdtPoll poll = rdt_.poll(t);
+    CycleInput in;
+    in.t_ns = t;
+    in.monitoring = &m;
+    in.ft = poll.new_sample ? &rdt_.protocol().latest() : nullptr;
+    in.ft_fresh = rdt_.protocol().health(t) == link::RdtHealth::kFresh;
+    in.plan = plans_->fetch() ? &plans_->front() : nullptr;
+    in.stop_requested = stopping;
+    const CycleOutput& out = core_->cycle(in);
+    if (fri_.protocol().answerDue()) (void)fri_.answer(out.set_point);
+    const std::int64_t compute = link::FriClient::now() - t_rx;
+    cycle_times_->record(compute);
+
+    StateSnapshot& snap = snapshots_->writeBuffer();
+    snap = out.snapshot;
+    snapshots_->publish();
+    LogRecord record = out.record;
+    record.compute_ns = compute;
+    if (!ring_->try_push(record)) ++summary_.log_records_dropped;
+    if (out.transition) recordTransitions();
+
+    if (options_.planner == PlannerMode::kInline && out.snapshot.tracking &&
+        t - last_inline_solve >= inline_period) {
+      last_inline_solve = t;
+      // Robot time stands still while we solve (lockstep): the budget is wall time, generous.
+      (void)worker_->solveOnce(out.snapshot, link::FriClient::now() + inline_period * 100, *plans_);
+    }
+
+    const SupervisorState state = core_->supervisor().state();
+    if (state == SupervisorState::kDone || state == SupervisorState::kHold) {
+      if (ended_at < 0) ended_at = t;
+      if (t - ended_at >= linger) break;
+    }
+  }
+  control_allocations_ = allocations.count();
+  summary_.sim_seconds = first_t >= 0 ? static_cast<double>(last_t - first_t) * 1e-9 : 0.0;
+}
+
+FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
+  const rt::RtPolicy policy = options_.rt_policy;
+  std::uint64_t planner_allocations = 0;
+  rt::RtThread planner_thread;
+  if (options_.planner == PlannerMode::kThread) {
+    rt::RtThreadOptions po;
+    po.name = "softmpc-planner";
+    if (options_.realtime_threads) {
+      po.priority = config::firmware::kPlannerPriority;
+      po.cpus = {config::firmware::kPlannerCpu};
+    }
+    po.stack_bytes = config::firmware::kThreadStackBytes;
+    po.policy = rt::RtPolicy::kIgnore;  // the planner degrades gracefully: a slower MPC
+    const rt::RtSetup setup = planner_thread.start(po, [this, &planner_allocations] {
+      rt::AllocationScope scope;
+      worker_->run(*snapshots_, *plans_, planner_stop_);
+      planner_allocations = scope.count();
+    });
+    if (!setup.message.empty()) summary_.setup_messages += "planner: " + setup.message + "; ";
+  }
+  std::thread logger_thread([this] { logger_->run(*ring_, logger_stop_); });
+
+  rt::RtThreadOptions co;
+  co.name = "softmpc-control";
+  if (options_.realtime_threads) {
+    co.priority = config::firmware::kControlPriority;
+    co.cpus = {config::firmware::kControlCpu};
+    co.lock_memory = true;
+  }
+  co.stack_bytes = config::firmware::kThreadStackBytes;
+  co.policy = policy;
+  rt::RtThread control_thread;
+  const rt::RtSetup setup = control_thread.start(co, [this, stop] { controlLoop(stop); });
+  if (!setup.message.empty()) summary_.setup_messages += "control: " + setup.message;
+  if (!setup.running()) {
+    summary_.error = true;
+    summary_.error_text = "the control thread did not start: " + setup.message;
+  }
+  control_thread.join();
+
+  planner_stop_.store(true);
+  planner_thread.join();
+  logger_stop_.store(true, std::memory_order_release);
+  logger_thread.join();
+
+  for (std::size_t i = 0; i < fault_count_; ++i) {
+    summary_.faults += std::string(i == 0 ? "" : " ") + supervisor::toString(faults_[i].cause) +
+                       "@" + std::to_string(static_cast<double>(faults_[i].t_ns) * 1e-9);
+  }
+  summary_.completed = core_->supervisor().state() == SupervisorState::kDone;
+  summary_.final_state = core_->supervisor().state();
+  summary_.fault = core_->supervisor().faultCause();
+  summary_.stats = core_->stats();
+  summary_.planner = worker_->counters();
+  summary_.mpc_rate_hz = summary_.planner.rate();
+  summary_.cycles = cycle_times_->count();
+  summary_.cycle_p50_us = static_cast<double>(cycle_times_->percentile(0.5)) * kUsPerNs;
+  summary_.cycle_p99_us = static_cast<double>(cycle_times_->percentile(0.99)) * kUsPerNs;
+  summary_.cycle_max_us = static_cast<double>(cycle_times_->max()) * kUsPerNs;
+  summary_.fri = fri_.statistics();
+  summary_.deadline_misses = summary_.fri.late + summary_.fri.missed;
+  summary_.rdt = rdt_.statistics();
+  summary_.allocations_after_init = control_allocations_ + planner_allocations;
+  summary_.log_records_written = logger_->written();
+  summary_.plans_rejected = core_->plansRejected();
+  return summary_;
+}
+
+bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::fprintf(f, "{\n  \"task\": \"%s\",\n  \"mode\": \"%s\",\n  \"pulsation_mm\": %.3f,\n",
+               s.task.c_str(), toString(s.mode), s.pulsation_mm);
+  std::fprintf(f, "  \"rmse_path_m\": %.6f,\n  \"rmse_force_n\": %.6f,\n  \"max_force_n\": %.4f,\n",
+               s.stats.rmsePath(), s.stats.rmseForce(), s.stats.max_force);
+  std::fprintf(f, "  \"mpc_rate_hz\": %.2f,\n", s.mpc_rate_hz);
+  std::fprintf(f, "  \"control_cycle_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f},\n",
+               s.cycle_p50_us, s.cycle_p99_us, s.cycle_max_us);
+  std::fprintf(f, "  \"deadline_misses\": %llu,\n  \"allocations_after_init\": %llu,\n",
+               u(s.deadline_misses), u(s.allocations_after_init));
+  std::fprintf(f, "  \"log_records_dropped\": %llu,\n  \"faults\": \"%s\",\n",
+               u(s.log_records_dropped), s.faults.c_str());
+  std::fprintf(f, "  \"completed\": %s,\n  \"final_state\": \"%s\",\n  \"first_fault\": \"%s\",\n",
+               s.completed ? "true" : "false", supervisor::toString(s.final_state),
+               supervisor::toString(s.fault));
+  std::fprintf(f, "  \"tracking_samples\": %llu,\n  \"cycles\": %llu,\n  \"sim_seconds\": %.3f,\n",
+               u(s.stats.samples), u(s.cycles), s.sim_seconds);
+  std::fprintf(f,
+               "  \"planner\": {\"solves\": %llu, \"published\": %llu, \"deadline\": %llu, "
+               "\"failed\": %llu, \"non_finite\": %llu, \"rejected\": %llu},\n",
+               u(s.planner.solves), u(s.planner.published), u(s.planner.deadline),
+               u(s.planner.failed), u(s.planner.non_finite), u(s.plans_rejected));
+  std::fprintf(f,
+               "  \"fri\": {\"received\": %llu, \"answered\": %llu, \"late\": %llu, \"missed\": "
+               "%llu, \"lost\": %llu, \"malformed\": %llu, \"wrong_source\": %llu, "
+               "\"receive_timeouts\": %llu},\n",
+               u(s.fri.received), u(s.fri.answered), u(s.fri.late), u(s.fri.missed), u(s.fri.lost),
+               u(s.fri.malformed), u(s.fri.wrong_source), u(s.receive_timeouts));
+  std::fprintf(f,
+               "  \"ft\": {\"records\": %llu, \"superseded\": %llu, \"malformed\": %llu, "
+               "\"unhealthy\": %llu},\n",
+               u(s.rdt.records), u(s.rdt.superseded), u(s.rdt.malformed), u(s.rdt.unhealthy));
+  std::fprintf(f, "  \"log_records_written\": %llu,\n  \"error\": \"%s\"\n}\n",
+               u(s.log_records_written), s.error_text.c_str());
+  return std::ferror(f) == 0;
+}
+
+}  // namespace firmware::app

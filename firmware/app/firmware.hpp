@@ -1,0 +1,124 @@
+#pragma once
+// The controller process (ARCHITECTURE.md "Threads of the firmware"): the control loop paced by
+// the robot's FRI messages, the planner thread, the logger thread, and the handoffs between them
+// (latest-value buffers for the snapshot and the plan, an SPSC ring for the log). The control
+// loop owns the FRI and RDT clients and runs ControlCore once per monitoring message; nothing in
+// it waits on another thread.
+//
+// Planner modes: kThread is the product (asynchronous MPC on its own core, the paper's Fig. 5);
+// kInline runs each solve in the control loop after the cycle's answer is sent, every
+// 1 / config::mpc::kMinRate of robot time: against the lockstep simulator the run is then
+// deterministic (the simulator waits for the answer), which is what the closed-loop tests use.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "config/firmware.hpp"
+#include "firmware/app/control_core.hpp"
+#include "firmware/app/logger.hpp"
+#include "firmware/app/planner_worker.hpp"
+#include "firmware/link/fri_session.hpp"
+#include "firmware/link/rdt_client.hpp"
+#include "rt/latency_histogram.hpp"
+#include "rt/latest_value.hpp"
+#include "rt/rt_thread.hpp"
+
+namespace firmware::app {
+
+enum class PlannerMode : std::uint8_t { kThread, kInline };
+
+struct FirmwareOptions {
+  link::FriClientConfig fri = link::defaultFriClientConfig();
+  link::RdtClientConfig rdt = link::defaultRdtClientConfig();
+  TaskSpec task;
+  PlannerMode planner = PlannerMode::kThread;
+  rt::RtPolicy rt_policy =
+      config::firmware::kEnforceRealTime ? rt::RtPolicy::kEnforce : rt::RtPolicy::kIgnore;
+  /// SCHED_FIFO, pinning and locked memory for the control and planner threads (config::
+  /// firmware); off: ordinary threads (tests and demos on a shared machine).
+  bool realtime_threads = true;
+  std::string log_path;  ///< CSV of every cycle ("" = none)
+  double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
+  double pulsation_mm = 0.0;  ///< label for the summary (the surface's, as the user knows it)
+};
+
+/// [us] bins of the control cycle histogram.
+inline constexpr std::size_t kCycleHistogramBins = 2000;
+
+struct FirmwareSummary {
+  RunMode mode = RunMode::kMpcFc;
+  std::string task;
+  double pulsation_mm = 0.0;
+  bool completed = false;  ///< the supervisor reached Done
+  supervisor::SupervisorState final_state = supervisor::SupervisorState::kWaitSession;
+  supervisor::Cause fault = supervisor::Cause::kNone;  ///< the first fault (kNone: none)
+  std::string faults;          ///< every fault transition: "cause@t" separated by spaces
+  std::string setup_messages;  ///< real-time set-up warnings or refusals
+  TrackingStats stats;
+  double mpc_rate_hz = 0.0;
+  PlannerCounters planner;
+  std::uint64_t cycles = 0;
+  double cycle_p50_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
+  std::uint64_t deadline_misses = 0;  ///< FRI answers sent after their due time (wall)
+  std::uint64_t allocations_after_init = 0;
+  std::uint64_t log_records_dropped = 0;
+  std::uint64_t log_records_written = 0;
+  link::FriStatistics fri;
+  link::RdtStatistics rdt;
+  std::uint64_t plans_rejected = 0;
+  std::uint64_t receive_timeouts = 0;
+  double sim_seconds = 0.0;  ///< [s] robot time from the first message to the last
+  bool error = false;
+  std::string error_text;
+};
+
+/// Writes the summary as JSON (the fields first, then the counters). False on I/O error.
+bool writeSummaryJson(const FirmwareSummary& summary, std::FILE* out);
+
+class Firmware {
+ public:
+  /// Set-up: model, task postures, the first plan (a cold solve), sockets, log file. Throws
+  /// std::runtime_error with the reason.
+  explicit Firmware(const FirmwareOptions& options);
+  ~Firmware();
+  Firmware(const Firmware&) = delete;
+  Firmware& operator=(const Firmware&) = delete;
+
+  [[nodiscard]] rt::Ipv4Endpoint friEndpoint() const noexcept { return fri_.localEndpoint(); }
+  [[nodiscard]] rt::Ipv4Endpoint rdtEndpoint() const noexcept { return rdt_.localEndpoint(); }
+
+  /// Runs the task to its end (Done or Hold), `stop` (then a retract), a session that never
+  /// starts or a dead link. The control loop runs in a real-time thread (the calling thread
+  /// waits); returns the summary.
+  FirmwareSummary run(const std::atomic<bool>* stop = nullptr);
+
+ private:
+  void controlLoop(const std::atomic<bool>* stop) noexcept;
+  void recordTransitions() noexcept;
+
+  FirmwareOptions options_;
+  std::unique_ptr<planner::model::CoupledModel> model_;
+  std::unique_ptr<ControlCore> core_;
+  std::unique_ptr<PlannerWorker> worker_;
+  std::unique_ptr<rt::LatestValue<StateSnapshot>> snapshots_;
+  std::unique_ptr<rt::LatestValue<MpcPlan>> plans_;
+  std::unique_ptr<LogRing> ring_;
+  std::unique_ptr<Logger> logger_;
+  std::unique_ptr<rt::LatencyHistogram<kCycleHistogramBins>> cycle_times_;
+  link::FriClient fri_;
+  link::RdtClient rdt_;
+  std::atomic<bool> planner_stop_{false};
+  std::atomic<bool> logger_stop_{false};
+  FirmwareSummary summary_;
+  std::uint64_t control_allocations_ = 0;
+  // Fault transitions of the run, kept in the loop without heap; the summary's text after it.
+  static constexpr std::size_t kMaxFaults = 16;
+  std::array<supervisor::Transition, kMaxFaults> faults_{};
+  std::size_t fault_count_ = 0;
+};
+
+}  // namespace firmware::app

@@ -1,0 +1,107 @@
+#include "firmware/app/logger.hpp"
+
+#include <time.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include "firmware/link/fri_messages.hpp"
+#include "firmware/supervisor/supervisor.hpp"
+
+namespace firmware::app {
+
+namespace {
+
+/// [B] stdio buffer of the log file.
+constexpr std::size_t kFileBufferBytes = std::size_t{1} << 20;
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+constexpr double kSecondsPerNs = 1e-9;
+
+template <std::size_t N>
+void writeArray(const std::array<double, N>& values, std::FILE* out) noexcept {
+  for (const double v : values) std::fprintf(out, ",%.9g", v);
+}
+
+}  // namespace
+
+const char* csvHeader() noexcept {
+  return "t,task_time,state,cause,session,quality,plan_status,law_status,ft_fresh,"
+         "torque_limited,q1,q2,q3,q4,q5,q6,q7,qd1,qd2,qd3,qd4,qd5,qd6,qd7,"
+         "q_cmd1,q_cmd2,q_cmd3,q_cmd4,q_cmd5,q_cmd6,q_cmd7,"
+         "tau_cmd1,tau_cmd2,tau_cmd3,tau_cmd4,tau_cmd5,tau_cmd6,tau_cmd7,"
+         "force_x,force_y,force_z,normal_force,force_desired,tip_x,tip_y,tip_z,"
+         "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us\n";
+}
+
+bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
+  namespace sv = supervisor;
+  std::fprintf(out, "%.6f,%.6f,%s,%s,%s,%s,%u,%u,%d,%d",
+               static_cast<double>(r.t_ns) * kSecondsPerNs,
+               static_cast<double>(r.task_time_ns) * kSecondsPerNs,
+               sv::toString(static_cast<sv::SupervisorState>(r.state)),
+               sv::toString(static_cast<sv::Cause>(r.cause)),
+               link::toString(static_cast<link::SessionState>(r.session)),
+               link::toString(static_cast<link::ConnectionQuality>(r.quality)),
+               static_cast<unsigned>(r.plan_status), static_cast<unsigned>(r.law_status),
+               r.ft_fresh ? 1 : 0, r.torque_limited ? 1 : 0);
+  writeArray(r.q, out);
+  writeArray(r.qd, out);
+  writeArray(r.q_cmd, out);
+  writeArray(r.tau_cmd, out);
+  writeArray(r.force, out);
+  std::fprintf(out, ",%.9g,%.9g", r.normal_force, r.force_desired);
+  writeArray(r.tip, out);
+  writeArray(r.tip_ref, out);
+  std::fprintf(out, ",%.9g", r.surface_offset);
+  std::fprintf(out, ",%llu,%.6f,%.3f\n", static_cast<unsigned long long>(r.plan_id),
+               static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
+               static_cast<double>(r.compute_ns) * 1e-3);
+  return std::ferror(out) == 0;
+}
+
+Logger::Logger(const std::string& path) {
+  if (path.empty()) return;
+  file_ = std::fopen(path.c_str(), "w");
+  if (file_ == nullptr) {
+    throw std::runtime_error("firmware: cannot write the log " + path + ": " +
+                             std::strerror(errno));
+  }
+  buffer_ = std::make_unique<char[]>(kFileBufferBytes);
+  std::setvbuf(file_, buffer_.get(), _IOFBF, kFileBufferBytes);
+  std::fputs(csvHeader(), file_);
+}
+
+Logger::~Logger() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+std::uint64_t Logger::drain(LogRing& ring) noexcept {
+  std::uint64_t taken = 0;
+  LogRecord record;
+  while (ring.try_pop(record)) {
+    ++taken;
+    if (file_ == nullptr) {
+      ++discarded_;
+    } else if (writeCsvRow(record, file_)) {
+      ++written_;
+    } else {
+      ++write_errors_;
+      std::clearerr(file_);
+    }
+  }
+  return taken;
+}
+
+void Logger::run(LogRing& ring, const std::atomic<bool>& stop) noexcept {
+  const auto period = static_cast<std::int64_t>(config::firmware::kLoggerDrainPeriod * 1e9);
+  while (!stop.load(std::memory_order_acquire)) {
+    (void)drain(ring);
+    timespec t{static_cast<time_t>(period / kNsPerS), static_cast<long>(period % kNsPerS)};
+    ::nanosleep(&t, nullptr);
+  }
+  (void)drain(ring);
+  if (file_ != nullptr && std::fflush(file_) != 0) ++write_errors_;
+}
+
+}  // namespace firmware::app

@@ -1,0 +1,105 @@
+#include "firmware/app/planner_worker.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <utility>
+
+namespace firmware::app {
+
+namespace {
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+/// [ns] the idle poll of the planner thread while there is nothing to solve.
+constexpr std::int64_t kIdlePollNs = 500'000;
+
+std::int64_t periodNs(double rate_hz) noexcept {
+  return rate_hz > 0 ? static_cast<std::int64_t>(1e9 / rate_hz) : 0;
+}
+
+void sleepUntil(std::int64_t wall_ns) noexcept {
+  const timespec t{static_cast<time_t>(wall_ns / kNsPerS), static_cast<long>(wall_ns % kNsPerS)};
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) != 0) {
+  }
+}
+
+}  // namespace
+
+std::int64_t PlannerWorker::wallNow() noexcept {
+  timespec t{};
+  ::clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * kNsPerS + t.tv_nsec;
+}
+
+PlannerWorker::PlannerWorker(const planner::model::CoupledModel& model,
+                             const planner::reference::Path& path,
+                             const planner::reference::ForceProfile& force,
+                             planner::solver::AdmmVariant variant)
+    : planner_(model, path, force, variant) {}
+
+MpcStatus PlannerWorker::prepare(const planner::mpc::PressedStart& start,
+                                 rt::LatestValue<MpcPlan>& plans) {
+  last_ = planner_.start(start, *next_);
+  if (last_.status == MpcStatus::kPublished) publish(plans);
+  return last_.status;
+}
+
+void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans) noexcept {
+  plans.writeBuffer() = *next_;
+  plans.publish();
+  std::swap(current_, next_);
+  ++counters_.published;
+  const std::int64_t now = wallNow();
+  if (counters_.first_publish_wall_ns == 0) counters_.first_publish_wall_ns = now;
+  counters_.last_publish_wall_ns = now;
+}
+
+MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
+                                   rt::LatestValue<MpcPlan>& plans) noexcept {
+  const std::int64_t t0 = wallNow();
+  ++counters_.solves;
+  last_ = planner_.replan(snapshot.task_time_ns, snapshot.x,
+                          planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_,
+                          *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
+  solve_times_->record(wallNow() - t0);
+  switch (last_.status) {
+    case MpcStatus::kPublished:
+      publish(plans);
+      break;
+    case MpcStatus::kDeadline:
+      ++counters_.deadline;
+      break;
+    case MpcStatus::kNonFinite:
+      ++counters_.non_finite;
+      break;
+    case MpcStatus::kSolveFailed:
+    case MpcStatus::kNotStarted:
+      ++counters_.failed;
+      break;
+  }
+  return last_.status;
+}
+
+void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
+                        const std::atomic<bool>& stop) noexcept {
+  const std::int64_t budget = periodNs(config::mpc::kMinRate);
+  const std::int64_t min_spacing = periodNs(config::mpc::kMaxRate);
+  std::int64_t last_start = 0;
+  while (!stop.load(std::memory_order_relaxed)) {
+    const bool fresh = snapshots.fetch();
+    const StateSnapshot& snapshot = snapshots.front();
+    const std::int64_t now = wallNow();
+    if (!fresh || !snapshot.tracking) {
+      sleepUntil(now + kIdlePollNs);
+      continue;
+    }
+    if (now < last_start + min_spacing) {
+      sleepUntil(last_start + min_spacing);
+      continue;  // and take the snapshot that is newest then
+    }
+    last_start = now;
+    (void)solveOnce(snapshot, now + budget, plans);
+  }
+}
+
+}  // namespace firmware::app

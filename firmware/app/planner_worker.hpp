@@ -1,0 +1,91 @@
+#pragma once
+// The planner thread's work (ARCHITECTURE.md, paper Fig. 5): take the newest state snapshot,
+// solve the MPC from it (planner::mpc::MpcPlanner: prediction over the expected solve time,
+// shifted warm start), publish the plan. A solve that fails, returns non-finite values or runs
+// past its budget (1 / config::mpc::kMinRate) publishes nothing and is counted; the control
+// thread keeps the last good plan.
+//
+// run() is the thread body (paced between kMinRate and kMaxRate, idle while not tracking);
+// solveOnce() is one solve, also called inline by the control thread in the deterministic
+// lockstep mode of the tests, where the planner runs at its configured rate in robot time.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+
+#include "config/config.hpp"
+#include "firmware/app/handoff.hpp"
+#include "planner/mpc/mpc_planner.hpp"
+#include "rt/latency_histogram.hpp"
+#include "rt/latest_value.hpp"
+
+namespace firmware::app {
+
+using planner::mpc::MpcPlan;
+using planner::mpc::MpcStatus;
+
+/// [us] bins of the solve-time histogram (a solve is stopped at 1 / kMinRate).
+inline constexpr std::size_t kSolveHistogramBins = 50'000;
+
+struct PlannerCounters {
+  std::uint64_t solves = 0;
+  std::uint64_t published = 0;
+  std::uint64_t deadline = 0;    ///< stopped by the budget: discarded
+  std::uint64_t failed = 0;      ///< ADMM failure: discarded
+  std::uint64_t non_finite = 0;  ///< non-finite measurement, reference or solution: discarded
+  std::int64_t first_publish_wall_ns = 0;
+  std::int64_t last_publish_wall_ns = 0;
+  /// [Hz] plans published per second of wall time while tracking.
+  [[nodiscard]] double rate() const noexcept {
+    const std::int64_t span = last_publish_wall_ns - first_publish_wall_ns;
+    return published > 1 && span > 0
+               ? static_cast<double>(published - 1) * 1e9 / static_cast<double>(span)
+               : 0.0;
+  }
+};
+
+class PlannerWorker {
+ public:
+  using Planner = planner::mpc::MpcPlanner<planner::mpc::kMpcKnots>;
+
+  /// Set-up (allocates the solver once). `model` must outlive the worker.
+  PlannerWorker(const planner::model::CoupledModel& model, const planner::reference::Path& path,
+                const planner::reference::ForceProfile& force,
+                planner::solver::AdmmVariant variant = planner::mpc::variantFromConfig());
+
+  /// Set-up: the first plan (task time 0, a cold solve) from the pressed start, published into
+  /// `plans`. kPublished or the failure.
+  MpcStatus prepare(const planner::mpc::PressedStart& start, rt::LatestValue<MpcPlan>& plans);
+
+  /// One solve from `snapshot` (must be tracking), stopped at wall_deadline_ns [ns,
+  /// CLOCK_MONOTONIC]; publishes into `plans` on success. No heap.
+  MpcStatus solveOnce(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
+                      rt::LatestValue<MpcPlan>& plans) noexcept;
+
+  /// The thread body: until `stop`, solve from each new tracking snapshot, at most kMaxRate,
+  /// each within 1 / kMinRate; sleeps while there is nothing to do.
+  void run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
+           const std::atomic<bool>& stop) noexcept;
+
+  [[nodiscard]] const PlannerCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] const rt::LatencyHistogram<kSolveHistogramBins>& solveTimes() const noexcept {
+    return *solve_times_;
+  }
+  [[nodiscard]] const planner::mpc::MpcOutcome& lastOutcome() const noexcept { return last_; }
+
+  /// [ns] CLOCK_MONOTONIC now.
+  [[nodiscard]] static std::int64_t wallNow() noexcept;
+
+ private:
+  void publish(rt::LatestValue<MpcPlan>& plans) noexcept;
+
+  Planner planner_;
+  std::unique_ptr<MpcPlan> current_ = std::make_unique<MpcPlan>();  // the last published
+  std::unique_ptr<MpcPlan> next_ = std::make_unique<MpcPlan>();     // being solved
+  std::unique_ptr<rt::LatencyHistogram<kSolveHistogramBins>> solve_times_ =
+      std::make_unique<rt::LatencyHistogram<kSolveHistogramBins>>();
+  planner::mpc::MpcOutcome last_;
+  PlannerCounters counters_;
+};
+
+}  // namespace firmware::app

@@ -1,0 +1,154 @@
+#pragma once
+// The low-level control law of the paper (section V), pure (PX4 habit: the control thread only
+// holds it): from the plan sampled at t and the estimated state, the FRI torque-mode command
+//   q_cmd   = q_ref
+//   tau_cmd = u_ff - G(q) + fb + du_FC,
+// then limited. u_ff is the plan's total joint torque (gravity included, the planner's u); the
+// robot adds G(q) itself in torque mode, and its own joint impedance about q_cmd (MODEL.md).
+// - fb: with the plan's iLQR gains scale K (x_ref - x), x = [q, qd, F]; without them the joint
+//   PD Kp (q_ref - q) + Kd (qd_ref - qd); off when the input says so (the robot's impedance is
+//   then the feedback).
+// - du_FC: admittance force control along the surface normal (paper eq. 12 with an optional
+//   integral), e = F_d - n.F, du_FC = -J_p^T n (Kp_f e + Ki_f int e), recomputed every
+//   `fc_decimation` cycles and held in between. Sign: F is the force of the surface on the
+//   tool (+F_n n); in a static contact J_p^T F = -(tau - G), so a torque change du = -J_p^T n d
+//   is balanced by dF = d n: a positive error presses harder.
+// - Limits: u = tau_cmd + G(q) clamped to +-fraction tau_max per joint, then
+//   |tau_cmd - tau_cmd_prev| <= rate dt (dt the time since the previous update, at most the
+//   estimator's max gap), then the clamp once more (the clamp is the hard limit).
+//
+// A non-finite input or result gives a hold: q_cmd = the last finite measured q, tau_cmd = 0 at
+// once (not rate-limited: in torque mode the robot then holds its weight and its impedance
+// holds the arm where it is, and any pressing torque is released), the force integrator and
+// the rate limiter's memory cleared, so that the next valid command ramps up from 0.
+
+#include <cstdint>
+
+#include "config/control.hpp"
+#include "firmware/control/plan.hpp"
+#include "planner/model/robot_model.hpp"
+
+namespace firmware::control {
+
+using planner::model::Jac3;
+using planner::model::Vec3;
+
+/// Gains, rates and limits of the law (config::control by default).
+struct ControlGains {
+  double period = config::control::kPeriod;                      ///< [s] nominal control period
+  int fc_decimation = config::control::kForceControlDecimation;  ///< [-] cycles per FC update
+  double force_kp = config::control::kForceGain;                 ///< [-] Kp_f
+  double force_ki = config::control::kForceIntegralGain;         ///< [1/s] Ki_f
+  double integral_clamp = config::control::kForceIntegralClamp;  ///< [N] on |Ki_f int e|
+  double correction_max = config::control::kForceCorrectionMax;  ///< [N] on |Kp_f e + Ki_f int e|
+  bool use_plan_gains = config::control::kUsePlanGains;          ///< else always the joint PD
+  double plan_gain_scale = config::control::kPlanGainScale;      ///< [-]
+  VecQ joint_kp = Eigen::Map<const VecQ>(config::control::kJointStiffness.data());  ///< [N m/rad]
+  VecQ joint_kd = Eigen::Map<const VecQ>(config::control::kJointDamping.data());    ///< [N m s/rad]
+  double torque_limit_fraction = config::control::kTorqueLimitFraction;  ///< [-] of tau_max
+  double torque_rate_limit = config::control::kTorqueRateLimit;          ///< [N m/s]
+  double max_gap = config::control::kMaxGap;  ///< [s] longest dt the rate limit integrates
+
+  /// Everything from config::control (the defaults above).
+  [[nodiscard]] static ControlGains fromConfig() noexcept { return {}; }
+};
+
+/// One cycle's input: the estimated state, the plan's reference at t and the task's force.
+struct ControlInput {
+  std::int64_t t_ns = 0;                  ///< [ns] time of the measurement
+  VecQ q = VecQ::Zero();                  ///< [rad] measured
+  VecQ qd = VecQ::Zero();                 ///< [rad/s] filtered
+  Vec3 F = Vec3::Zero();                  ///< [N] filtered world contact force on the tool
+  VecQ q_ref = VecQ::Zero();              ///< [rad] plan
+  VecQ qd_ref = VecQ::Zero();             ///< [rad/s] plan
+  Vec3 F_ref = Vec3::Zero();              ///< [N] plan
+  VecU u_ff = VecU::Zero();               ///< [N m] plan's total joint torque (with G)
+  FeedbackGain K = FeedbackGain::Zero();  ///< the plan's du = K (x_ref - x)
+  bool has_gains = false;                 ///< K valid
+  double F_d = 0.0;                       ///< [N] desired normal force
+  Vec3 n = planner::model::toEigen(config::contact::kNormal);  ///< surface normal (unit, world)
+  bool force_control = false;                         ///< add du_FC (else it is 0 and reset)
+  bool use_feedback = config::control::kUseFeedback;  ///< add fb
+};
+
+/// Copies a plan sample's reference (x, u, K) into `in`.
+void setReference(const PlanSample& sample, ControlInput& in) noexcept;
+
+enum class ControlStatus : std::uint8_t {
+  kOk,
+  kNonFinite,  ///< an input or the result was NaN or Inf: the hold command was returned
+};
+
+[[nodiscard]] constexpr const char* toString(ControlStatus status) noexcept {
+  switch (status) {
+    case ControlStatus::kOk:
+      return "ok";
+    case ControlStatus::kNonFinite:
+      return "non-finite";
+  }
+  return "unknown";
+}
+
+struct ControlCommand {
+  VecQ q_cmd = VecQ::Zero();      ///< [rad] commanded joint position (FRI jointPosition)
+  VecU tau_cmd = VecU::Zero();    ///< [N m] commanded torque, gravity excluded (FRI torque)
+  VecU fb = VecU::Zero();         ///< [N m] the feedback term of this cycle
+  VecU du_fc = VecU::Zero();      ///< [N m] the force-control term of this cycle
+  double force_error = 0.0;       ///< [N] e = F_d - n.F of the last force-control update
+  double force_correction = 0.0;  ///< [N] Kp_f e + Ki_f int e of the last update (clamped)
+  bool torque_limited = false;    ///< the torque clamp changed a joint
+  bool rate_limited = false;      ///< the rate limit changed a joint
+  bool fc_updated = false;        ///< du_FC was recomputed this cycle
+  ControlStatus status = ControlStatus::kOk;
+};
+
+class ControlLaw {
+ public:
+  /// `model` must outlive the law; the workspace is built here, never resized.
+  ControlLaw(const planner::model::RobotModel& model, const ControlGains& gains);
+
+  /// One control cycle. Allocation-free.
+  const ControlCommand& update(const ControlInput& in) noexcept;
+
+  /// [N m] G(q) - J_p^T (F_d n): the total torque that holds the arm still at q pressing with
+  /// F_d [N] along the unit normal n (modes without a plan: descend, settle). Uses the law's
+  /// workspace.
+  [[nodiscard]] VecU pressingTorque(const VecQ& q, double F_d, const Vec3& n) noexcept;
+
+  /// Forgets the previous command (the next ramps up from 0), the force integrator and the
+  /// force-control schedule.
+  void reset() noexcept;
+
+  [[nodiscard]] const ControlCommand& command() const noexcept { return cmd_; }
+  [[nodiscard]] const ControlGains& gains() const noexcept { return gains_; }
+  /// [N] the integral term Ki_f int e.
+  [[nodiscard]] double forceIntegral() const noexcept { return integral_; }
+
+ private:
+  [[nodiscard]] bool finiteInput(const ControlInput& in) const noexcept;
+  void feedback(const ControlInput& in) noexcept;
+  void forceControl(const ControlInput& in) noexcept;
+  void resetForceControl() noexcept;
+  /// Clamps tau_cmd so that tau_cmd + g within +-torque_limit_; true if a joint changed.
+  [[nodiscard]] bool clampTorque(const VecQ& g) noexcept;
+  const ControlCommand& hold(const ControlInput& in) noexcept;
+
+  const planner::model::RobotModel& model_;
+  ControlGains gains_;
+  planner::model::RobotData data_;
+  VecU torque_limit_;  // [N m] fraction x tau_max per joint
+  double fc_period_;   // [s] decimation x period
+
+  ControlCommand cmd_;
+  bool has_prev_ = false;  // tau_prev_ and t_prev_ hold a previous command
+  std::int64_t t_prev_ns_ = 0;
+  VecU tau_prev_ = VecU::Zero();
+  VecQ hold_q_ = VecQ::Zero();  // [rad] the last finite measured q
+  int fc_count_ = 0;            // cycles since the last force-control update
+  bool fc_active_ = false;      // du_fc_ holds a value of the current force-control run
+  double integral_ = 0.0;       // [N]
+  VecU du_fc_ = VecU::Zero();
+  Jac3 Jp_ = Jac3::Zero();
+};
+
+}  // namespace firmware::control

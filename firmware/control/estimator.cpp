@@ -1,0 +1,112 @@
+#include "firmware/control/estimator.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "firmware/control/plan.hpp"
+
+namespace firmware::control {
+
+namespace {
+
+/// [s] of a positive interval in ns.
+double seconds(std::int64_t dt_ns) noexcept {
+  return static_cast<double>(dt_ns) / static_cast<double>(kNsPerSecond);
+}
+
+/// True if a sample dt_ns after the previous one continues the filter (else it restarts).
+bool continues(std::int64_t dt_ns, std::int64_t max_gap_ns) noexcept {
+  return dt_ns > 0 && dt_ns <= max_gap_ns;
+}
+
+}  // namespace
+
+double lowPassAlpha(double cutoff_hz, double dt) noexcept {
+  return -std::expm1(-2.0 * std::numbers::pi * cutoff_hz * dt);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+JointEstimator::JointEstimator() noexcept
+    : JointEstimator(config::control::kVelocityCutoff, config::control::kMaxGap) {}
+
+JointEstimator::JointEstimator(double cutoff_hz, double max_gap_s) noexcept
+    : cutoff_hz_(cutoff_hz), max_gap_ns_(secondsToNs(max_gap_s)) {}
+
+JointEstimateStatus JointEstimator::update(std::int64_t t_ns, const VecQ& q) noexcept {
+  if (!q.allFinite()) return JointEstimateStatus::kNonFinite;
+  const std::int64_t dt_ns = t_ns - t_ns_;
+  if (!valid_ || !continues(dt_ns, max_gap_ns_)) {
+    valid_ = true;
+    t_ns_ = t_ns;
+    q_ = q;
+    qd_.setZero();
+    return JointEstimateStatus::kReset;
+  }
+  const double dt = seconds(dt_ns);
+  const double alpha = lowPassAlpha(cutoff_hz_, dt);
+  // Backward difference, then the low-pass: qd += alpha ((q - q_prev) / dt - qd).
+  qd_ += alpha * ((q - q_) / dt - qd_);
+  q_ = q;
+  t_ns_ = t_ns;
+  return JointEstimateStatus::kOk;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+ForceEstimator::ForceEstimator() noexcept
+    : ForceEstimator(config::robot::kTool.mass, planner::model::toEigen(config::robot::kGravity),
+                     planner::model::toEigen(config::contact::kNormal),
+                     config::control::kForceCutoff, config::control::kTareSamples,
+                     config::control::kMaxGap) {}
+
+ForceEstimator::ForceEstimator(double tool_mass, const Vec3& gravity, const Vec3& normal,
+                               double cutoff_hz, int tare_samples, double max_gap_s) noexcept
+    : weight_(tool_mass * gravity),
+      n_(normal),
+      cutoff_hz_(cutoff_hz),
+      tare_samples_(tare_samples < 1 ? 1 : tare_samples),
+      max_gap_ns_(secondsToNs(max_gap_s)) {}
+
+void ForceEstimator::startTare() noexcept {
+  taring_ = true;
+  tared_ = false;
+  tare_count_ = 0;
+  tare_sum_.setZero();
+  filter_valid_ = false;
+  raw_.setZero();
+  force_.setZero();
+}
+
+ForceEstimateStatus ForceEstimator::update(std::int64_t t_ns, const Vec3& f_s,
+                                           const Mat3& R_s) noexcept {
+  if (!f_s.allFinite() || !R_s.allFinite()) return ForceEstimateStatus::kNonFinite;
+  if (taring_) {
+    // The weight seen in the sensor frame, R_s^T m g, is what a still tool in free air reads
+    // apart from the offset.
+    tare_sum_ += f_s;
+    tare_sum_.noalias() -= R_s.transpose() * weight_;
+    if (++tare_count_ < tare_samples_) return ForceEstimateStatus::kTaring;
+    offset_ = tare_sum_ / static_cast<double>(tare_count_);
+    taring_ = false;
+    tared_ = true;
+    filter_valid_ = false;
+    return ForceEstimateStatus::kTaring;  // the last tare sample carries no estimate
+  }
+  if (!tared_) return ForceEstimateStatus::kNotTared;
+
+  const Vec3 f_tared = f_s - offset_;
+  raw_.noalias() = R_s * f_tared;
+  raw_ -= weight_;
+  const std::int64_t dt_ns = t_ns - t_ns_;
+  t_ns_ = t_ns;
+  if (!filter_valid_ || !continues(dt_ns, max_gap_ns_)) {
+    filter_valid_ = true;
+    force_ = raw_;
+    return ForceEstimateStatus::kReset;
+  }
+  force_ += lowPassAlpha(cutoff_hz_, seconds(dt_ns)) * (raw_ - force_);
+  return ForceEstimateStatus::kOk;
+}
+
+}  // namespace firmware::control

@@ -1,0 +1,239 @@
+#include "firmware/supervisor/supervisor.hpp"
+
+#include <cmath>
+
+namespace firmware::supervisor {
+
+namespace {
+
+using link::ConnectionQuality;
+using link::SessionState;
+using State = SupervisorState;
+
+/// A transition to make, or none (cause kNone).
+struct Decision {
+  State to = State::kWaitSession;
+  Cause cause = Cause::kNone;
+  double value = 0.0;
+
+  [[nodiscard]] bool made() const noexcept { return cause != Cause::kNone; }
+};
+
+[[nodiscard]] double wireValue(SessionState session) noexcept {
+  return static_cast<double>(static_cast<int>(session));
+}
+[[nodiscard]] double wireValue(ConnectionQuality quality) noexcept {
+  return static_cast<double>(static_cast<int>(quality));
+}
+[[nodiscard]] bool qualityAtLeast(ConnectionQuality quality, ConnectionQuality min) noexcept {
+  return static_cast<int>(quality) >= static_cast<int>(min);
+}
+
+/// Without a commanding session of good quality no motion can be commanded, a retract neither.
+[[nodiscard]] Decision linkFault(const SupervisorInput& in, const SupervisorLimits& lim) noexcept {
+  if (in.session != SessionState::kCommandingActive) {
+    return {State::kHold, Cause::kSessionLost, wireValue(in.session)};
+  }
+  if (!qualityAtLeast(in.quality, lim.min_quality)) {
+    return {State::kHold, Cause::kFriQuality, wireValue(in.quality)};
+  }
+  return {};
+}
+
+/// Force and its sensor. |F|: a large pull is a collision too (the pad cannot pull).
+[[nodiscard]] Decision sensingFault(const SupervisorInput& in, const SupervisorLimits& lim,
+                                    double in_state_s) noexcept {
+  if (!(std::abs(in.normal_force) <= lim.force_limit)) {
+    return {State::kFaultRetract, Cause::kForceLimit, in.normal_force};
+  }
+  if (!in.ft_fresh) return {State::kFaultRetract, Cause::kFtStale, in_state_s};
+  return {};
+}
+
+/// Joint limits and the workspace box.
+[[nodiscard]] Decision motionFault(const SupervisorInput& in,
+                                   const SupervisorLimits& lim) noexcept {
+  constexpr State kTo = State::kFaultRetract;
+  if (!(in.joint_margin >= lim.joint_margin)) return {kTo, Cause::kJointLimit, in.joint_margin};
+  if (!(std::abs(in.tip_plane_offset) <= lim.max_plane_offset)) {
+    return {kTo, Cause::kWorkspaceLimit, in.tip_plane_offset};
+  }
+  if (!(in.tip_height <= lim.max_tip_height && in.tip_height >= lim.min_tip_height)) {
+    return {kTo, Cause::kWorkspaceLimit, in.tip_height};
+  }
+  return {};
+}
+
+[[nodiscard]] Decision planFault(const SupervisorInput& in, const SupervisorLimits& lim,
+                                 double in_state_s) noexcept {
+  if (!in.plan_valid) return {State::kFaultRetract, Cause::kPlanMissing, in_state_s};
+  if (!in.plan_finite) return {State::kFaultRetract, Cause::kPlanNonFinite, in_state_s};
+  const double max_age = lim.plan_age_fraction * static_cast<double>(in.plan_horizon_ns);
+  if (!(in.plan_horizon_ns > 0 && static_cast<double>(in.plan_age_ns) <= max_age)) {
+    return {State::kFaultRetract, Cause::kPlanStale, nsToSeconds(in.plan_age_ns)};
+  }
+  return {};
+}
+
+[[nodiscard]] Decision timeout(std::int64_t in_state_ns, std::int64_t limit_ns, State to,
+                               Cause cause) noexcept {
+  if (in_state_ns > limit_ns) return {to, cause, nsToSeconds(in_state_ns)};
+  return {};
+}
+
+}  // namespace
+
+bool Supervisor::commanding() const noexcept {
+  switch (state_) {
+    case State::kApproach:
+    case State::kDescend:
+    case State::kSettle:
+    case State::kTrack:
+    case State::kRetract:
+    case State::kFaultRetract:
+      return true;
+    case State::kWaitSession:
+    case State::kDone:
+    case State::kHold:
+      return false;
+  }
+  return false;
+}
+
+SupervisorState Supervisor::step(const SupervisorInput& input) noexcept {
+  if (!started_) {
+    started_ = true;
+    enter(input, state_, Cause::kStarted, 0.0);
+  }
+  switch (state_) {
+    case State::kWaitSession:
+      stepWaitSession(input);
+      break;
+    case State::kApproach:
+    case State::kDescend:
+    case State::kSettle:
+    case State::kTrack:
+    case State::kRetract:
+    case State::kFaultRetract:
+      stepMotion(input);
+      break;
+    case State::kDone:
+    case State::kHold:
+      break;
+  }
+  return state_;
+}
+
+void Supervisor::enter(const SupervisorInput& input, SupervisorState to, Cause cause,
+                       double value) noexcept {
+  log_.push({.t_ns = input.t_ns, .from = state_, .to = to, .cause = cause, .value = value});
+  state_ = to;
+  last_cause_ = cause;
+  entered_ns_ = input.t_ns;
+  if (isFault(cause) && !isFault(fault_cause_)) fault_cause_ = cause;
+  in_tolerance_ = false;
+  force_low_ = false;
+}
+
+void Supervisor::stepWaitSession(const SupervisorInput& in) noexcept {
+  const double in_state_s = nsToSeconds(in.t_ns - entered_ns_);
+  if (in.stop_requested) {
+    enter(in, State::kDone, Cause::kStopRequested, in_state_s);
+  } else if (in.session == SessionState::kCommandingActive &&
+             qualityAtLeast(in.quality, limits_.min_quality) && in.ft_fresh) {
+    enter(in, State::kApproach, Cause::kSessionReady, wireValue(in.quality));
+  }
+}
+
+void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
+  const std::int64_t in_state_ns = in.t_ns - entered_ns_;
+  const double in_state_s = nsToSeconds(in_state_ns);
+  const SupervisorLimits& lim = limits_;
+
+  // The hold timers run on every cycle of their state, whatever is decided below.
+  if (state_ == State::kSettle) {
+    const bool in_tolerance = std::abs(in.settle_force - in.force_desired) <= lim.settle_tolerance;
+    if (in_tolerance && !in_tolerance_) in_tolerance_ns_ = in.t_ns;
+    in_tolerance_ = in_tolerance;
+  } else if (state_ == State::kTrack) {
+    const bool low = in.normal_force < lim.contact_lost_force;
+    if (low && !force_low_) force_low_ns_ = in.t_ns;
+    force_low_ = low;
+  }
+
+  Decision d = linkFault(in, lim);
+  // A fault retract is already the answer to every other fault: it is not restarted.
+  if (!d.made() && state_ != State::kFaultRetract) {
+    d = sensingFault(in, lim, in_state_s);
+    if (!d.made()) d = motionFault(in, lim);
+  }
+
+  if (!d.made()) {
+    switch (state_) {
+      case State::kApproach:
+        d = timeout(in_state_ns, lim.approach_timeout_ns, State::kFaultRetract,
+                    Cause::kApproachTimeout);
+        if (d.made()) break;
+        if (in.stop_requested) {
+          d = {State::kHold, Cause::kStopRequested, in_state_s};
+        } else if (in.approach_reached) {
+          d = {State::kDescend, Cause::kApproachReached, in_state_s};
+        }
+        break;
+      case State::kDescend:
+        if (!(in.descent_depth <= lim.max_descent_depth)) {
+          d = {State::kFaultRetract, Cause::kNoContact, in.descent_depth};
+          break;
+        }
+        d = timeout(in_state_ns, lim.descend_timeout_ns, State::kFaultRetract,
+                    Cause::kDescendTimeout);
+        if (d.made()) break;
+        if (in.stop_requested) {
+          d = {State::kRetract, Cause::kStopRequested, in_state_s};
+        } else if (in.normal_force >= lim.contact_force) {
+          d = {State::kSettle, Cause::kContact, in.normal_force};
+        }
+        break;
+      case State::kSettle:
+        d = timeout(in_state_ns, lim.settle_timeout_ns, State::kFaultRetract,
+                    Cause::kSettleTimeout);
+        if (d.made()) break;
+        if (in.stop_requested) {
+          d = {State::kRetract, Cause::kStopRequested, in_state_s};
+        } else if (in_tolerance_ && in.t_ns - in_tolerance_ns_ >= lim.settle_hold_ns) {
+          d = {State::kTrack, Cause::kForceSettled, in.settle_force};
+        }
+        break;
+      case State::kTrack:
+        d = planFault(in, lim, in_state_s);
+        if (d.made()) break;
+        if (in_state_ns >= lim.tracking_grace_ns &&
+            !(in.tracking_error <= lim.max_tracking_error)) {
+          d = {State::kFaultRetract, Cause::kTrackingError, in.tracking_error};
+        } else if (force_low_ && in.t_ns - force_low_ns_ > lim.contact_lost_ns) {
+          d = {State::kFaultRetract, Cause::kContactLost, in.normal_force};
+        } else if (in.task_complete) {
+          d = {State::kRetract, Cause::kTaskComplete, in_state_s};
+        } else if (in.stop_requested) {
+          d = {State::kRetract, Cause::kStopRequested, in_state_s};
+        }
+        break;
+      case State::kRetract:
+      case State::kFaultRetract:
+        // A retract that does not arrive would not arrive on a second try either.
+        d = timeout(in_state_ns, lim.retract_timeout_ns, State::kHold, Cause::kRetractTimeout);
+        if (!d.made() && in.retract_reached) {
+          d = {state_ == State::kRetract ? State::kDone : State::kHold, Cause::kRetracted,
+               in_state_s};
+        }
+        break;
+      case State::kWaitSession:
+      case State::kDone:
+      case State::kHold:
+        break;
+    }
+  }
+  if (d.made()) enter(in, d.to, d.cause, d.value);
+}
+
+}  // namespace firmware::supervisor

@@ -1,0 +1,416 @@
+#pragma once
+// The firmware's safety supervisor (ARCHITECTURE.md "Supervisor"): a pure state machine that the
+// control thread steps once per cycle with what it measured, and that decides the mode the
+// control law runs in. No clock (time is passed in, [ns] on the control thread's clock), no
+// thread, no heap, no exceptions; every transition is kept in a fixed log the control thread
+// drains into its log ring.
+//
+//   WaitSession -> Approach -> Descend -> Settle -> Track -> Retract -> Done
+//                     |           |         |         |        |
+//                     +-----------+---------+---------+--------+--> FaultRetract -> Hold
+//   (link lost or quality low in any commanding state, and a retract timeout: straight to Hold)
+//
+// Which fault is checked where, in priority order (the first that fails wins, one transition
+// per step; progress is considered only when no fault fired):
+//
+//   check                          | Appr | Desc | Sett | Track | Retr | FaultRetr
+//   session lost, FRI quality low  |  H   |  H   |  H   |   H   |  H   |    H
+//   |F| over the force limit       |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   F/T stale                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   workspace                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   plan missing/non-finite/stale  |  -   |  -   |  -   |  FR   |  -   |    -
+//   tracking error (after grace)   |  -   |  -   |  -   |  FR   |  -   |    -
+//   contact lost                   |  -   |  -   |  -   |  FR   |  -   |    -
+//   no contact (descent too deep)  |  -   |  FR  |  -   |   -   |  -   |    -
+//   phase timeout                  |  FR  |  FR  |  FR  |   -   |  H   |    H
+//   (H: to Hold, FR: to FaultRetract, -: not checked)
+//
+// Without the link no motion can be commanded, a retract neither: hence Hold. F/T staleness is
+// checked from Approach on: the force limit is what catches a collision on the way down, and it
+// needs a live sensor. A fault retract is already the answer to every other fault, so none
+// restarts it; only the link, its arrival or its timeout end it (a retract that does not arrive
+// in time holds where it is: a second try would not arrive either). A stop request ends
+// WaitSession in Done (nothing moved), Approach in Hold (not in contact: nothing to retract
+// from; not a fault), and Descend, Settle and Track in Retract; retracts and the terminal
+// states ignore it.
+//
+// Every comparison is written so that NaN fails it: a non-finite force, margin, distance or
+// error is the corresponding fault, never "ok".
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "config/supervisor.hpp"
+#include "firmware/link/fri_messages.hpp"
+
+namespace firmware::supervisor {
+
+inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+
+/// [ns] of a time in seconds, rounded to the nearest nanosecond.
+[[nodiscard]] constexpr std::int64_t secondsToNs(double seconds) noexcept {
+  return static_cast<std::int64_t>(seconds * static_cast<double>(kNsPerSecond) +
+                                   (seconds >= 0 ? 0.5 : -0.5));
+}
+
+/// [s] of a duration in nanoseconds.
+[[nodiscard]] constexpr double nsToSeconds(std::int64_t ns) noexcept {
+  return static_cast<double>(ns) / static_cast<double>(kNsPerSecond);
+}
+
+enum class SupervisorState : std::uint8_t {
+  kWaitSession,   ///< waiting for FRI COMMANDING_ACTIVE and fresh F/T data; nothing commanded
+  kApproach,      ///< moving to the approach point above the task's start
+  kDescend,       ///< moving down along the normal until contact
+  kSettle,        ///< in contact, waiting for the force to settle at the desired value
+  kTrack,         ///< tracking the plan (path and force)
+  kRetract,       ///< leaving the surface along its normal after the task or a stop
+  kDone,          ///< terminal: the run ended normally
+  kFaultRetract,  ///< leaving the surface along its normal after a fault
+  kHold,          ///< terminal: holding position after a fault (or a stop while approaching)
+};
+
+/// Why a transition happened. Faults are the causes from kSessionLost on (isFault).
+enum class Cause : std::uint8_t {
+  kNone,             ///< no transition yet
+  kStarted,          ///< the first step (logged WaitSession -> WaitSession)
+  kSessionReady,     ///< FRI COMMANDING_ACTIVE with quality at least the minimum, F/T fresh
+  kApproachReached,  ///< the caller reports the approach point reached
+  kContact,          ///< F at or above the contact threshold while descending
+  kForceSettled,     ///< |F - F_desired| within tolerance for the hold time
+  kTaskComplete,     ///< the caller reports the task done
+  kRetracted,        ///< the caller reports the retract point reached
+  kStopRequested,    ///< an operator or process stop
+  // Faults.
+  kSessionLost,      ///< FRI session no longer COMMANDING_ACTIVE while commanding
+  kFriQuality,       ///< FRI connection quality below the minimum while commanding
+  kForceLimit,       ///< |F| above the force limit (or not finite)
+  kFtStale,          ///< F/T data not fresh
+  kJointLimit,       ///< a joint closer than the margin to its limit (or margin not finite)
+  kWorkspaceLimit,   ///< the tip outside the workspace box (or its position not finite)
+  kPlanMissing,      ///< no plan for this time while tracking
+  kPlanNonFinite,    ///< the plan holds NaN or Inf
+  kPlanStale,        ///< the plan older than its horizon (times the configured fraction)
+  kTrackingError,    ///< in-plane tip error above the bound (or not finite)
+  kContactLost,      ///< F below the contact-lost threshold for longer than its grace time
+  kNoContact,        ///< descended beyond the maximum depth without contact
+  kApproachTimeout,  ///< approach point not reached in time
+  kDescendTimeout,   ///< no contact in time
+  kSettleTimeout,    ///< force not settled in time
+  kRetractTimeout,   ///< retract point not reached in time
+};
+
+/// Stable snake_case names, for logs.
+[[nodiscard]] constexpr const char* toString(SupervisorState state) noexcept {
+  switch (state) {
+    case SupervisorState::kWaitSession:
+      return "wait_session";
+    case SupervisorState::kApproach:
+      return "approach";
+    case SupervisorState::kDescend:
+      return "descend";
+    case SupervisorState::kSettle:
+      return "settle";
+    case SupervisorState::kTrack:
+      return "track";
+    case SupervisorState::kRetract:
+      return "retract";
+    case SupervisorState::kDone:
+      return "done";
+    case SupervisorState::kFaultRetract:
+      return "fault_retract";
+    case SupervisorState::kHold:
+      return "hold";
+  }
+  return "unknown";
+}
+
+[[nodiscard]] constexpr const char* toString(Cause cause) noexcept {
+  switch (cause) {
+    case Cause::kNone:
+      return "none";
+    case Cause::kStarted:
+      return "started";
+    case Cause::kSessionReady:
+      return "session_ready";
+    case Cause::kApproachReached:
+      return "approach_reached";
+    case Cause::kContact:
+      return "contact";
+    case Cause::kForceSettled:
+      return "force_settled";
+    case Cause::kTaskComplete:
+      return "task_complete";
+    case Cause::kRetracted:
+      return "retracted";
+    case Cause::kStopRequested:
+      return "stop_requested";
+    case Cause::kSessionLost:
+      return "session_lost";
+    case Cause::kFriQuality:
+      return "fri_quality";
+    case Cause::kForceLimit:
+      return "force_limit";
+    case Cause::kFtStale:
+      return "ft_stale";
+    case Cause::kJointLimit:
+      return "joint_limit";
+    case Cause::kWorkspaceLimit:
+      return "workspace_limit";
+    case Cause::kPlanMissing:
+      return "plan_missing";
+    case Cause::kPlanNonFinite:
+      return "plan_non_finite";
+    case Cause::kPlanStale:
+      return "plan_stale";
+    case Cause::kTrackingError:
+      return "tracking_error";
+    case Cause::kContactLost:
+      return "contact_lost";
+    case Cause::kNoContact:
+      return "no_contact";
+    case Cause::kApproachTimeout:
+      return "approach_timeout";
+    case Cause::kDescendTimeout:
+      return "descend_timeout";
+    case Cause::kSettleTimeout:
+      return "settle_timeout";
+    case Cause::kRetractTimeout:
+      return "retract_timeout";
+  }
+  return "unknown";
+}
+
+[[nodiscard]] constexpr bool isFault(Cause cause) noexcept {
+  switch (cause) {
+    case Cause::kNone:
+    case Cause::kStarted:
+    case Cause::kSessionReady:
+    case Cause::kApproachReached:
+    case Cause::kContact:
+    case Cause::kForceSettled:
+    case Cause::kTaskComplete:
+    case Cause::kRetracted:
+    case Cause::kStopRequested:
+      return false;
+    case Cause::kSessionLost:
+    case Cause::kFriQuality:
+    case Cause::kForceLimit:
+    case Cause::kFtStale:
+    case Cause::kJointLimit:
+    case Cause::kWorkspaceLimit:
+    case Cause::kPlanMissing:
+    case Cause::kPlanNonFinite:
+    case Cause::kPlanStale:
+    case Cause::kTrackingError:
+    case Cause::kContactLost:
+    case Cause::kNoContact:
+    case Cause::kApproachTimeout:
+    case Cause::kDescendTimeout:
+    case Cause::kSettleTimeout:
+    case Cause::kRetractTimeout:
+      return true;
+  }
+  return true;  // an out-of-range value is not a reason to carry on
+}
+
+/// What the control thread measured this cycle (a plain aggregate; the defaults fail safe: no
+/// session, stale F/T, no plan, no joint margin). Heights and offsets are those of the tool's
+/// contact point (tip centre - R n) relative to config::contact::kPoint.
+struct SupervisorInput {
+  std::int64_t t_ns = 0;  ///< [ns] time of this cycle, non-decreasing
+  link::SessionState session = link::SessionState::kIdle;
+  link::ConnectionQuality quality = link::ConnectionQuality::kPoor;
+  bool ft_fresh = false;      ///< the F/T sample is recent (config::link::kFtStaleTimeout)
+  double normal_force = 0.0;  ///< [N] filtered, of the surface on the tool, > 0 pressing
+  /// [N] the normal force as the settle check sees it: low-passed over
+  /// config::supervisor::kSettleFilterTime, so that a pulsing surface's swing does not keep the
+  /// settle from ending (every limit still checks normal_force).
+  double settle_force = 0.0;
+  double force_desired = 0.0;        ///< [N] desired normal force now (the settle target)
+  bool approach_reached = false;     ///< the approach point is reached (caller's tolerance)
+  double descent_depth = 0.0;        ///< [m] how far below the approach point the descent has gone
+  bool retract_reached = false;      ///< the retract point is reached (caller's tolerance)
+  bool plan_valid = false;           ///< a plan exists for this time
+  bool plan_finite = false;          ///< its knots around this time are finite
+  std::int64_t plan_age_ns = 0;      ///< [ns] t - the plan's start time
+  std::int64_t plan_horizon_ns = 0;  ///< [ns] the plan's end - its start time
+  bool task_complete = false;        ///< the task's path and force profile are done
+  double joint_margin = 0.0;         ///< [rad] min over joints of the distance to the nearer limit
+  double tip_plane_offset = 0.0;     ///< [m] distance from kPoint in the surface plane
+  double tip_height = 0.0;      ///< [m] height above the surface plane along n (< 0: pressed in)
+  double tracking_error = 0.0;  ///< [m] in-plane distance of the tip from the plan's at t
+  bool stop_requested = false;
+};
+
+/// One entry of the transition log. `value` is the quantity the deciding check compared: the
+/// force [N] (force limit, contact, settled, contact lost), the margin [rad], the offending
+/// offset or height [m] (workspace), the depth [m], the error [m], the plan age [s], the
+/// session state or quality as its FRI wire value; for the facts that are booleans (F/T stale,
+/// plan missing or non-finite, approach/retract reached, task complete, stop) and for the
+/// timeouts, the time spent in the state left [s]. 0 for kStarted.
+struct Transition {
+  std::int64_t t_ns = 0;  ///< [ns]
+  SupervisorState from = SupervisorState::kWaitSession;
+  SupervisorState to = SupervisorState::kWaitSession;
+  Cause cause = Cause::kNone;
+  double value = 0.0;
+};
+
+/// The thresholds, as values so that tests can vary them; fromConfig() is config::supervisor.
+struct SupervisorLimits {
+  double force_limit = 0.0;              ///< [N] on |F|
+  double contact_force = 0.0;            ///< [N] descent ends at F >= this
+  double settle_tolerance = 0.0;         ///< [N] on |F - F_desired|
+  std::int64_t settle_hold_ns = 0;       ///< [ns] in tolerance continuously for this long
+  double contact_lost_force = 0.0;       ///< [N] while tracking, F below this ...
+  std::int64_t contact_lost_ns = 0;      ///< [ns] ... for longer than this: contact lost
+  std::int64_t approach_timeout_ns = 0;  ///< [ns]
+  std::int64_t descend_timeout_ns = 0;   ///< [ns]
+  std::int64_t settle_timeout_ns = 0;    ///< [ns]
+  std::int64_t retract_timeout_ns = 0;   ///< [ns]
+  double max_descent_depth = 0.0;        ///< [m] below the approach point
+  double max_plane_offset = 0.0;         ///< [m]
+  double max_tip_height = 0.0;           ///< [m]
+  double min_tip_height = 0.0;           ///< [m] (negative: into the surface)
+  double joint_margin = 0.0;             ///< [rad]
+  double max_tracking_error = 0.0;       ///< [m]
+  std::int64_t tracking_grace_ns = 0;    ///< [ns] after entering Track, before the error counts
+  link::ConnectionQuality min_quality = link::ConnectionQuality::kGood;
+  double plan_age_fraction = 0.0;  ///< [-] stale when age > fraction x horizon
+
+  [[nodiscard]] static constexpr SupervisorLimits fromConfig() noexcept {
+    namespace cfg = config::supervisor;
+    return {
+        .force_limit = cfg::kForceLimit,
+        .contact_force = cfg::kContactForce,
+        .settle_tolerance = cfg::kSettleTolerance,
+        .settle_hold_ns = secondsToNs(cfg::kSettleHoldTime),
+        .contact_lost_force = cfg::kContactLostForce,
+        .contact_lost_ns = secondsToNs(cfg::kContactLostTime),
+        .approach_timeout_ns = secondsToNs(cfg::kApproachTimeout),
+        .descend_timeout_ns = secondsToNs(cfg::kDescendTimeout),
+        .settle_timeout_ns = secondsToNs(cfg::kSettleTimeout),
+        .retract_timeout_ns = secondsToNs(cfg::kRetractTimeout),
+        .max_descent_depth = cfg::kMaxDescentDepth,
+        .max_plane_offset = cfg::kMaxPlaneOffset,
+        .max_tip_height = cfg::kMaxTipHeight,
+        .min_tip_height = cfg::kMinTipHeight,
+        .joint_margin = cfg::kJointLimitMargin,
+        .max_tracking_error = cfg::kMaxTrackingError,
+        .tracking_grace_ns = secondsToNs(cfg::kTrackingGraceTime),
+        .min_quality = static_cast<link::ConnectionQuality>(cfg::kMinFriQuality),
+        .plan_age_fraction = cfg::kPlanAgeFraction,
+    };
+  }
+
+  /// The same orderings config::supervisor static_asserts, for limits built at run time.
+  [[nodiscard]] constexpr bool valid() const noexcept {
+    return force_limit > contact_force && contact_force > contact_lost_force &&
+           contact_lost_force > 0 && settle_tolerance > 0 && settle_hold_ns >= 0 &&
+           settle_hold_ns < settle_timeout_ns && contact_lost_ns >= 0 && approach_timeout_ns > 0 &&
+           descend_timeout_ns > 0 && retract_timeout_ns > 0 && max_descent_depth > 0 &&
+           max_plane_offset > 0 && max_tip_height > min_tip_height && joint_margin > 0 &&
+           max_tracking_error > 0 && tracking_grace_ns >= 0 &&
+           static_cast<int>(min_quality) <= link::kEnumMax<link::ConnectionQuality> &&
+           plan_age_fraction > 0;
+  }
+};
+
+static_assert(SupervisorLimits::fromConfig().valid(), "config::supervisor gives valid limits");
+
+/// [-] transitions the log holds until drained. The state graph has no cycle, so one run makes
+/// at most kLongestRun transitions; the margin is for graphs to come (the overflow is counted).
+inline constexpr std::size_t kTransitionLogCapacity = 32;
+/// started, session ready, approach reached, contact, settled, task complete, fault, retracted.
+inline constexpr std::size_t kLongestRun = 8;
+static_assert(kTransitionLogCapacity >= kLongestRun, "the log holds a whole run undrained");
+
+/// Fixed ring of transitions, oldest first. Full: the new entry is dropped and counted (the
+/// older ones explain the run better than the last).
+template <std::size_t Capacity>
+class TransitionLog {
+ public:
+  static_assert(Capacity >= 1, "a log holds at least one transition");
+
+  void push(const Transition& transition) noexcept {
+    ++total_;
+    if (size_ == Capacity) {
+      ++dropped_;
+      return;
+    }
+    items_[(head_ + size_) % Capacity] = transition;
+    ++size_;
+  }
+  [[nodiscard]] bool pop(Transition& out) noexcept {
+    if (size_ == 0) return false;
+    out = items_[head_];
+    head_ = (head_ + 1) % Capacity;
+    --size_;
+    return true;
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  /// Transitions pushed since construction, dropped ones included.
+  [[nodiscard]] std::uint64_t total() const noexcept { return total_; }
+  [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_; }
+  static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+ private:
+  std::array<Transition, Capacity> items_{};
+  std::size_t head_ = 0;
+  std::size_t size_ = 0;
+  std::uint64_t total_ = 0;
+  std::uint64_t dropped_ = 0;
+};
+
+/// The supervisor of one run. Not thread-safe: the control thread owns it.
+class Supervisor {
+ public:
+  explicit Supervisor(const SupervisorLimits& limits = SupervisorLimits::fromConfig()) noexcept
+      : limits_(limits) {}
+
+  /// Decides this cycle's state from the input; at most one transition per call (plus the
+  /// kStarted entry on the first). Returns the new state.
+  SupervisorState step(const SupervisorInput& input) noexcept;
+
+  [[nodiscard]] SupervisorState state() const noexcept { return state_; }
+  /// Cause of the last transition (kNone before the first step).
+  [[nodiscard]] Cause lastCause() const noexcept { return last_cause_; }
+  /// The firmware sends motion commands in this state (Approach .. FaultRetract).
+  [[nodiscard]] bool commanding() const noexcept;
+  /// A fault has happened in this run (stays true through FaultRetract and Hold).
+  [[nodiscard]] bool faulted() const noexcept { return isFault(fault_cause_); }
+  /// The first fault of the run (kNone if none).
+  [[nodiscard]] Cause faultCause() const noexcept { return fault_cause_; }
+  /// [ns] when the current state was entered.
+  [[nodiscard]] std::int64_t stateEnteredNs() const noexcept { return entered_ns_; }
+  [[nodiscard]] const SupervisorLimits& limits() const noexcept { return limits_; }
+
+  /// Takes the oldest undrained transition; false if none.
+  [[nodiscard]] bool popTransition(Transition& out) noexcept { return log_.pop(out); }
+  /// Transitions made since construction (drained, pending and dropped).
+  [[nodiscard]] std::uint64_t transitionCount() const noexcept { return log_.total(); }
+  /// Transitions lost because the log was full when they happened.
+  [[nodiscard]] std::uint64_t droppedTransitions() const noexcept { return log_.dropped(); }
+
+ private:
+  void enter(const SupervisorInput& input, SupervisorState to, Cause cause, double value) noexcept;
+  void stepWaitSession(const SupervisorInput& input) noexcept;
+  void stepMotion(const SupervisorInput& input) noexcept;
+
+  SupervisorLimits limits_;
+  SupervisorState state_ = SupervisorState::kWaitSession;
+  Cause last_cause_ = Cause::kNone;
+  Cause fault_cause_ = Cause::kNone;
+  bool started_ = false;
+  std::int64_t entered_ns_ = 0;  ///< [ns] current state entered
+  bool in_tolerance_ = false;    ///< Settle: F in tolerance since in_tolerance_ns_
+  std::int64_t in_tolerance_ns_ = 0;
+  bool force_low_ = false;  ///< Track: F below the contact-lost force since force_low_ns_
+  std::int64_t force_low_ns_ = 0;
+  TransitionLog<kTransitionLogCapacity> log_;
+};
+
+}  // namespace firmware::supervisor

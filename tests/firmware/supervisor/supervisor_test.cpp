@@ -1,0 +1,1061 @@
+#include "firmware/supervisor/supervisor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <ostream>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tests/support/no_alloc.hpp"
+
+namespace {
+
+using namespace firmware::supervisor;
+using firmware::link::ConnectionQuality;
+using firmware::link::SessionState;
+using State = SupervisorState;
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kS = 1'000'000'000;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+/// [s] time in the state at the first step after entering it (one cycle).
+constexpr double kOneCycleS = 0.001;
+
+constexpr std::array<State, 6> kMotionStates{State::kApproach, State::kDescend,
+                                             State::kSettle,   State::kTrack,
+                                             State::kRetract,  State::kFaultRetract};
+
+std::string camel(State s) {
+  std::string out;
+  bool upper = true;
+  for (const char* c = toString(s); *c != '\0'; ++c) {
+    if (*c == '_') {
+      upper = true;
+      continue;
+    }
+    out += upper ? static_cast<char>(std::toupper(static_cast<unsigned char>(*c))) : *c;
+    upper = false;
+  }
+  return out;
+}
+
+/// The input that keeps a supervisor in state s: a healthy robot, session commanding at GOOD,
+/// fresh F/T, a fresh plan, the tip where that phase has it, and nothing that moves it on.
+SupervisorInput sitting(State s) {
+  SupervisorInput in{
+      .t_ns = 0,
+      .session = SessionState::kCommandingActive,
+      .quality = ConnectionQuality::kGood,
+      .ft_fresh = true,
+      .normal_force = 0.0,
+      .settle_force = 0.0,
+      .force_desired = 3.0,
+      .approach_reached = false,
+      .descent_depth = 0.0,
+      .retract_reached = false,
+      .plan_valid = true,
+      .plan_finite = true,
+      .plan_age_ns = 100 * kMs,
+      .plan_horizon_ns = kS,
+      .task_complete = false,
+      .joint_margin = 0.5,
+      .tip_plane_offset = 0.0,
+      .tip_height = 0.05,
+      .tracking_error = 0.001,
+      .stop_requested = false,
+  };
+  switch (s) {
+    case State::kWaitSession:
+      in.session = SessionState::kCommandingWait;
+      break;
+    case State::kDescend:
+      in.tip_height = 0.01;
+      in.descent_depth = 0.01;
+      break;
+    case State::kSettle:  // pressing, but 1 N short of the desired force: not settling
+      in.tip_height = -0.003;
+      in.descent_depth = 0.023;
+      in.normal_force = in.settle_force = 2.0;
+      break;
+    case State::kTrack:
+      in.tip_height = -0.004;
+      in.descent_depth = 0.024;
+      in.normal_force = in.settle_force = 3.0;
+      in.tip_plane_offset = 0.03;
+      break;
+    case State::kRetract:
+    case State::kFaultRetract:
+      in.tip_height = 0.01;
+      break;
+    case State::kApproach:
+    case State::kDone:
+    case State::kHold:
+      break;
+  }
+  return in;
+}
+
+/// A supervisor and the time of its next cycle (1 ms apart unless told otherwise).
+class Rig {
+ public:
+  explicit Rig(const SupervisorLimits& limits = SupervisorLimits::fromConfig()) : sup(limits) {}
+
+  /// One cycle at the current time; the clock then moves one cycle on.
+  State step(SupervisorInput in) {
+    in.t_ns = t;
+    t += kMs;
+    return sup.step(in);
+  }
+  /// One cycle at time t_ns (the clock continues from there).
+  State stepAt(std::int64_t t_ns, const SupervisorInput& in) {
+    t = t_ns;
+    return step(in);
+  }
+  /// The time of the last cycle.
+  [[nodiscard]] std::int64_t last() const { return t - kMs; }
+
+  /// Drives along the nominal path (faults through a missing plan while tracking) until the
+  /// supervisor has just entered `target`. False if it went elsewhere.
+  bool driveTo(State target) {
+    step(sitting(State::kWaitSession));
+    if (target == State::kWaitSession) return sup.state() == target;
+    step(sitting(State::kApproach));
+    if (target == State::kApproach) return sup.state() == target;
+    SupervisorInput in = sitting(State::kApproach);
+    in.approach_reached = true;
+    step(in);
+    if (target == State::kDescend) return sup.state() == target;
+    in = sitting(State::kDescend);
+    in.normal_force = in.settle_force = 0.5;
+    step(in);
+    if (target == State::kSettle) return sup.state() == target;
+    in = sitting(State::kSettle);
+    in.normal_force = in.settle_force = 3.0;
+    for (int i = 0; i < 1000 && sup.state() == State::kSettle; ++i) step(in);
+    if (target == State::kTrack) return sup.state() == target;
+    in = sitting(State::kTrack);
+    if (target == State::kRetract || target == State::kDone) {
+      in.task_complete = true;
+      step(in);
+      if (target == State::kRetract) return sup.state() == target;
+      in = sitting(State::kRetract);
+      in.retract_reached = true;
+      step(in);
+      return sup.state() == target;
+    }
+    in.plan_valid = false;
+    step(in);
+    if (target == State::kFaultRetract) return sup.state() == target;
+    in = sitting(State::kFaultRetract);
+    in.retract_reached = true;
+    step(in);
+    return sup.state() == target;
+  }
+
+  std::vector<Transition> drain() {
+    std::vector<Transition> out;
+    Transition tr;
+    while (sup.popTransition(tr)) out.push_back(tr);
+    return out;
+  }
+
+  Supervisor sup;
+  std::int64_t t = 0;
+};
+
+void expectTransition(const Transition& tr, std::int64_t t_ns, State from, State to, Cause cause,
+                      double value) {
+  EXPECT_EQ(tr.t_ns, t_ns);
+  EXPECT_EQ(tr.from, from) << toString(tr.from);
+  EXPECT_EQ(tr.to, to) << toString(tr.to);
+  EXPECT_EQ(tr.cause, cause) << toString(tr.cause);
+  if (std::isnan(value)) {
+    EXPECT_TRUE(std::isnan(tr.value)) << tr.value;
+  } else if (std::isinf(value)) {
+    EXPECT_EQ(tr.value, value);
+  } else {
+    EXPECT_NEAR(tr.value, value, 1e-9);
+  }
+}
+
+// ----------------------------------------------------------------------------------------------
+// The nominal run.
+// ----------------------------------------------------------------------------------------------
+
+TEST(Supervisor, NominalRunVisitsEveryStateToDoneWithTheRightCauses) {
+  Rig run;
+  Supervisor& sup = run.sup;
+  EXPECT_EQ(sup.state(), State::kWaitSession);
+  EXPECT_EQ(sup.lastCause(), Cause::kNone);
+  EXPECT_EQ(sup.transitionCount(), 0U);
+
+  EXPECT_EQ(run.stepAt(0, sitting(State::kWaitSession)), State::kWaitSession);
+  EXPECT_FALSE(sup.commanding());
+  EXPECT_EQ(run.stepAt(5 * kMs, sitting(State::kApproach)), State::kApproach);
+  EXPECT_TRUE(sup.commanding());
+
+  SupervisorInput in = sitting(State::kApproach);
+  EXPECT_EQ(run.stepAt(kS, in), State::kApproach);
+  in.approach_reached = true;
+  EXPECT_EQ(run.stepAt(5 * kMs + 2 * kS, in), State::kDescend);
+
+  in = sitting(State::kDescend);
+  in.normal_force = in.settle_force = 0.29;  // below the contact threshold
+  EXPECT_EQ(run.stepAt(3 * kS, in), State::kDescend);
+  in.normal_force = in.settle_force = 0.5;
+  const std::int64_t t_contact = 5 * kMs + 3 * kS;
+  EXPECT_EQ(run.stepAt(t_contact, in), State::kSettle);
+
+  // In tolerance from the next cycle on: settled after the hold time of 0.2 s.
+  in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 3.1;
+  const std::int64_t t_first_in_tolerance = t_contact + kMs;
+  run.t = t_first_in_tolerance;
+  while (run.t < t_first_in_tolerance + 200 * kMs) EXPECT_EQ(run.step(in), State::kSettle);
+  const std::int64_t t_settled = run.t;
+  EXPECT_EQ(run.step(in), State::kTrack);
+
+  in = sitting(State::kTrack);
+  EXPECT_EQ(run.stepAt(t_settled + kS, in), State::kTrack);
+  in.task_complete = true;
+  const std::int64_t t_complete = t_settled + 1500 * kMs;
+  EXPECT_EQ(run.stepAt(t_complete, in), State::kRetract);
+  EXPECT_TRUE(sup.commanding());
+
+  in = sitting(State::kRetract);
+  EXPECT_EQ(run.stepAt(t_complete + 100 * kMs, in), State::kRetract);
+  in.retract_reached = true;
+  EXPECT_EQ(run.stepAt(t_complete + 500 * kMs, in), State::kDone);
+  EXPECT_FALSE(sup.commanding());
+  EXPECT_FALSE(sup.faulted());
+  EXPECT_EQ(sup.faultCause(), Cause::kNone);
+  EXPECT_EQ(sup.lastCause(), Cause::kRetracted);
+
+  const std::vector<Transition> log = run.drain();
+  ASSERT_EQ(log.size(), 7U);
+  expectTransition(log[0], 0, State::kWaitSession, State::kWaitSession, Cause::kStarted, 0.0);
+  expectTransition(log[1], 5 * kMs, State::kWaitSession, State::kApproach, Cause::kSessionReady,
+                   static_cast<double>(ConnectionQuality::kGood));
+  expectTransition(log[2], 5 * kMs + 2 * kS, State::kApproach, State::kDescend,
+                   Cause::kApproachReached, 2.0);
+  expectTransition(log[3], t_contact, State::kDescend, State::kSettle, Cause::kContact, 0.5);
+  expectTransition(log[4], t_settled, State::kSettle, State::kTrack, Cause::kForceSettled, 3.1);
+  expectTransition(log[5], t_complete, State::kTrack, State::kRetract, Cause::kTaskComplete, 1.5);
+  expectTransition(log[6], t_complete + 500 * kMs, State::kRetract, State::kDone, Cause::kRetracted,
+                   0.5);
+  EXPECT_EQ(sup.transitionCount(), 7U);
+  EXPECT_EQ(sup.droppedTransitions(), 0U);
+  Transition none;
+  EXPECT_FALSE(sup.popTransition(none));
+}
+
+TEST(Supervisor, CommandsMotionOnlyFromApproachToFaultRetract) {
+  const std::array<std::pair<State, bool>, 9> expected{{{State::kWaitSession, false},
+                                                        {State::kApproach, true},
+                                                        {State::kDescend, true},
+                                                        {State::kSettle, true},
+                                                        {State::kTrack, true},
+                                                        {State::kRetract, true},
+                                                        {State::kDone, false},
+                                                        {State::kFaultRetract, true},
+                                                        {State::kHold, false}}};
+  for (const auto& [state, commanding] : expected) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(state)) << toString(state);
+    EXPECT_EQ(run.sup.commanding(), commanding) << toString(state);
+  }
+}
+
+TEST(Supervisor, WaitsForCommandingActiveGoodQualityAndFreshForceData) {
+  Rig run;
+  SupervisorInput in = sitting(State::kApproach);
+  in.session = SessionState::kMonitoringReady;
+  EXPECT_EQ(run.step(in), State::kWaitSession);
+  in = sitting(State::kApproach);
+  in.ft_fresh = false;
+  EXPECT_EQ(run.step(in), State::kWaitSession);
+  in = sitting(State::kApproach);
+  in.quality = ConnectionQuality::kFair;
+  EXPECT_EQ(run.step(in), State::kWaitSession);
+  in = sitting(State::kApproach);
+  in.quality = ConnectionQuality::kExcellent;
+  EXPECT_EQ(run.step(in), State::kApproach);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kSessionReady);
+}
+
+TEST(Supervisor, WaitingIgnoresWhatOnlyMattersWhileMoving) {
+  Rig run;
+  SupervisorInput in = sitting(State::kWaitSession);
+  in.session = SessionState::kIdle;
+  in.quality = ConnectionQuality::kPoor;
+  in.ft_fresh = false;
+  in.normal_force = in.settle_force = kNaN;
+  in.joint_margin = -1.0;
+  in.tip_height = kNaN;
+  in.plan_valid = false;
+  in.tracking_error = 1.0;
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(run.step(in), State::kWaitSession);
+  EXPECT_EQ(run.sup.transitionCount(), 1U);  // kStarted only
+  EXPECT_FALSE(run.sup.faulted());
+}
+
+TEST(Supervisor, MinimumQualityComesFromTheLimits) {
+  SupervisorLimits limits = SupervisorLimits::fromConfig();
+  limits.min_quality = ConnectionQuality::kExcellent;
+  Rig run(limits);
+  EXPECT_EQ(run.step(sitting(State::kApproach)), State::kWaitSession);  // GOOD is not enough
+  SupervisorInput in = sitting(State::kApproach);
+  in.quality = ConnectionQuality::kExcellent;
+  EXPECT_EQ(run.step(in), State::kApproach);
+  EXPECT_EQ(run.step(sitting(State::kApproach)), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kFriQuality);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Every fault from every state where it applies.
+// ----------------------------------------------------------------------------------------------
+
+struct FaultPath {
+  std::string name;
+  State from;
+  void (*inject)(SupervisorInput&);
+  Cause cause;
+  double value;  ///< expected in the transition (NaN: NaN)
+  State to;
+};
+
+struct FaultKind {
+  const char* name;
+  void (*inject)(SupervisorInput&);
+  Cause cause;
+  double value;
+  std::vector<State> states;
+  bool link;  ///< answered by a hold everywhere
+};
+
+std::vector<FaultPath> faultPaths() {
+  const std::vector<State> all(kMotionStates.begin(), kMotionStates.end());
+  const std::vector<State> not_fault_retract{State::kApproach, State::kDescend, State::kSettle,
+                                             State::kTrack, State::kRetract};
+  const std::vector<FaultKind> kinds{
+      {"SessionLost", [](SupervisorInput& in) { in.session = SessionState::kCommandingWait; },
+       Cause::kSessionLost, static_cast<double>(SessionState::kCommandingWait), all, true},
+      {"SessionIdle", [](SupervisorInput& in) { in.session = SessionState::kIdle; },
+       Cause::kSessionLost, static_cast<double>(SessionState::kIdle), all, true},
+      {"QualityFair", [](SupervisorInput& in) { in.quality = ConnectionQuality::kFair; },
+       Cause::kFriQuality, static_cast<double>(ConnectionQuality::kFair), all, true},
+      {"QualityPoor", [](SupervisorInput& in) { in.quality = ConnectionQuality::kPoor; },
+       Cause::kFriQuality, static_cast<double>(ConnectionQuality::kPoor), all, true},
+      {"ForcePressing", [](SupervisorInput& in) { in.normal_force = in.settle_force = 10.5; },
+       Cause::kForceLimit, 10.5, not_fault_retract, false},
+      {"ForcePulling", [](SupervisorInput& in) { in.normal_force = in.settle_force = -10.5; },
+       Cause::kForceLimit, -10.5, not_fault_retract, false},
+      {"ForceNaN", [](SupervisorInput& in) { in.normal_force = in.settle_force = kNaN; },
+       Cause::kForceLimit, kNaN, not_fault_retract, false},
+      {"ForceInf", [](SupervisorInput& in) { in.normal_force = in.settle_force = kInf; },
+       Cause::kForceLimit, kInf, not_fault_retract, false},
+      {"FtStale", [](SupervisorInput& in) { in.ft_fresh = false; }, Cause::kFtStale, kOneCycleS,
+       not_fault_retract, false},
+      {"JointNearLimit", [](SupervisorInput& in) { in.joint_margin = 0.05; }, Cause::kJointLimit,
+       0.05, not_fault_retract, false},
+      {"JointBeyondLimit", [](SupervisorInput& in) { in.joint_margin = -0.01; }, Cause::kJointLimit,
+       -0.01, not_fault_retract, false},
+      {"JointMarginNaN", [](SupervisorInput& in) { in.joint_margin = kNaN; }, Cause::kJointLimit,
+       kNaN, not_fault_retract, false},
+      {"TipFarInPlane", [](SupervisorInput& in) { in.tip_plane_offset = 0.16; },
+       Cause::kWorkspaceLimit, 0.16, not_fault_retract, false},
+      {"TipOffsetNaN", [](SupervisorInput& in) { in.tip_plane_offset = kNaN; },
+       Cause::kWorkspaceLimit, kNaN, not_fault_retract, false},
+      {"TipTooHigh", [](SupervisorInput& in) { in.tip_height = 0.16; }, Cause::kWorkspaceLimit,
+       0.16, not_fault_retract, false},
+      {"TipTooDeep", [](SupervisorInput& in) { in.tip_height = -0.03; }, Cause::kWorkspaceLimit,
+       -0.03, not_fault_retract, false},
+      {"TipHeightNaN", [](SupervisorInput& in) { in.tip_height = kNaN; }, Cause::kWorkspaceLimit,
+       kNaN, not_fault_retract, false},
+      {"PlanMissing",
+       [](SupervisorInput& in) { in.plan_valid = false; },
+       Cause::kPlanMissing,
+       kOneCycleS,
+       {State::kTrack},
+       false},
+      {"PlanNonFinite",
+       [](SupervisorInput& in) { in.plan_finite = false; },
+       Cause::kPlanNonFinite,
+       kOneCycleS,
+       {State::kTrack},
+       false},
+      {"PlanStale",
+       [](SupervisorInput& in) { in.plan_age_ns = 1001 * kMs; },
+       Cause::kPlanStale,
+       1.001,
+       {State::kTrack},
+       false},
+      {"PlanWithoutHorizon",
+       [](SupervisorInput& in) { in.plan_horizon_ns = 0; },
+       Cause::kPlanStale,
+       0.1,
+       {State::kTrack},
+       false},
+      {"DescentTooDeep",
+       [](SupervisorInput& in) { in.descent_depth = 0.041; },
+       Cause::kNoContact,
+       0.041,
+       {State::kDescend},
+       false},
+      {"DescentDepthNaN",
+       [](SupervisorInput& in) { in.descent_depth = kNaN; },
+       Cause::kNoContact,
+       kNaN,
+       {State::kDescend},
+       false},
+  };
+  std::vector<FaultPath> paths;
+  for (const FaultKind& k : kinds) {
+    for (State s : k.states) {
+      const State to = k.link ? State::kHold : State::kFaultRetract;
+      paths.push_back({std::string(k.name) + "From" + camel(s), s, k.inject, k.cause, k.value, to});
+    }
+  }
+  return paths;
+}
+
+// gtest's name for a parameter's printer.
+void PrintTo(  // NOLINT(readability-identifier-naming)
+    const FaultPath& p, std::ostream* os) {
+  *os << p.name;
+}
+
+class FaultPathTest : public ::testing::TestWithParam<FaultPath> {};
+
+TEST_P(FaultPathTest, EndsInHoldWithTheCauseAndValue) {
+  const FaultPath& p = GetParam();
+  Rig run;
+  ASSERT_TRUE(run.driveTo(p.from));
+  const Cause earlier_fault = run.sup.faultCause();  // kPlanMissing when from FaultRetract
+  run.drain();
+
+  SupervisorInput in = sitting(p.from);
+  p.inject(in);
+  EXPECT_EQ(run.step(in), p.to);
+  EXPECT_EQ(run.sup.lastCause(), p.cause);
+  EXPECT_TRUE(run.sup.faulted());
+  EXPECT_EQ(run.sup.faultCause(), isFault(earlier_fault) ? earlier_fault : p.cause);
+  std::vector<Transition> log = run.drain();
+  ASSERT_EQ(log.size(), 1U);
+  expectTransition(log[0], run.last(), p.from, p.to, p.cause, p.value);
+
+  if (p.to == State::kFaultRetract) {
+    // The fault persisting does not restart the retract; arriving ends it in Hold.
+    EXPECT_EQ(run.step(in), State::kFaultRetract);
+    SupervisorInput arrived = sitting(State::kFaultRetract);
+    arrived.retract_reached = true;
+    EXPECT_EQ(run.step(arrived), State::kHold);
+    log = run.drain();
+    ASSERT_EQ(log.size(), 1U);
+    expectTransition(log[0], run.last(), State::kFaultRetract, State::kHold, Cause::kRetracted,
+                     2 * kOneCycleS);
+    EXPECT_EQ(run.sup.faultCause(), p.cause);
+    EXPECT_TRUE(run.sup.faulted());
+  }
+  EXPECT_FALSE(run.sup.commanding());
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryApplicableState, FaultPathTest, ::testing::ValuesIn(faultPaths()),
+                         [](const ::testing::TestParamInfo<FaultPath>& test) {
+                           return test.param.name;
+                         });
+
+// ----------------------------------------------------------------------------------------------
+// Faults that must not fire where they do not apply.
+// ----------------------------------------------------------------------------------------------
+
+struct QuietCase {
+  std::string name;
+  State in_state;
+  void (*inject)(SupervisorInput&);
+};
+
+std::vector<QuietCase> quietCases() {
+  struct Kind {
+    const char* name;
+    void (*inject)(SupervisorInput&);
+    std::vector<State> states;
+  };
+  const std::vector<State> not_tracking{State::kApproach, State::kDescend, State::kSettle,
+                                        State::kRetract, State::kFaultRetract};
+  const std::vector<Kind> kinds{
+      {"PlanMissing", [](SupervisorInput& in) { in.plan_valid = false; }, not_tracking},
+      {"PlanNonFinite", [](SupervisorInput& in) { in.plan_finite = false; }, not_tracking},
+      {"PlanStale", [](SupervisorInput& in) { in.plan_age_ns = 10 * kS; }, not_tracking},
+      {"TrackingError", [](SupervisorInput& in) { in.tracking_error = 0.5; }, not_tracking},
+      {"TrackingErrorNaN", [](SupervisorInput& in) { in.tracking_error = kNaN; }, not_tracking},
+      {"DescentDepth",
+       [](SupervisorInput& in) { in.descent_depth = 1.0; },
+       {State::kApproach, State::kSettle, State::kTrack, State::kRetract, State::kFaultRetract}},
+      {"NoForce",  // contact lost applies to tracking only (settle has its timeout)
+       [](SupervisorInput& in) { in.normal_force = in.settle_force = 0.0; },
+       {State::kApproach, State::kSettle, State::kRetract, State::kFaultRetract}},
+      // A fault retract is not restarted by further faults.
+      {"ForceOverLimit",
+       [](SupervisorInput& in) { in.normal_force = in.settle_force = 50.0; },
+       {State::kFaultRetract}},
+      {"ForceNaN",
+       [](SupervisorInput& in) { in.normal_force = in.settle_force = kNaN; },
+       {State::kFaultRetract}},
+      {"FtStale", [](SupervisorInput& in) { in.ft_fresh = false; }, {State::kFaultRetract}},
+      {"JointNearLimit",
+       [](SupervisorInput& in) { in.joint_margin = 0.0; },
+       {State::kFaultRetract}},
+      {"TipTooHigh", [](SupervisorInput& in) { in.tip_height = 0.5; }, {State::kFaultRetract}},
+      {"StopRequest",
+       [](SupervisorInput& in) { in.stop_requested = true; },
+       {State::kRetract, State::kFaultRetract}},
+      {"TaskComplete",
+       [](SupervisorInput& in) { in.task_complete = true; },
+       {State::kApproach, State::kDescend, State::kSettle}},
+      {"RetractReached",
+       [](SupervisorInput& in) { in.retract_reached = true; },
+       {State::kApproach, State::kDescend, State::kSettle, State::kTrack}},
+  };
+  std::vector<QuietCase> cases;
+  for (const Kind& k : kinds) {
+    for (State s : k.states) cases.push_back({std::string(k.name) + "In" + camel(s), s, k.inject});
+  }
+  return cases;
+}
+
+// gtest's name for a parameter's printer.
+void PrintTo(  // NOLINT(readability-identifier-naming)
+    const QuietCase& c, std::ostream* os) {
+  *os << c.name;
+}
+
+class QuietTest : public ::testing::TestWithParam<QuietCase> {};
+
+TEST_P(QuietTest, StaysInTheStateForASecond) {
+  const QuietCase& c = GetParam();
+  Rig run;
+  ASSERT_TRUE(run.driveTo(c.in_state));
+  const std::uint64_t transitions = run.sup.transitionCount();
+  const Cause cause = run.sup.lastCause();
+  SupervisorInput in = sitting(c.in_state);
+  c.inject(in);
+  // 1 s: below every phase timeout, past the tracking grace and contact-lost times.
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(run.step(in), c.in_state) << "cycle " << i;
+  EXPECT_EQ(run.sup.transitionCount(), transitions);
+  EXPECT_EQ(run.sup.lastCause(), cause);
+}
+
+INSTANTIATE_TEST_SUITE_P(WhereTheyDoNotApply, QuietTest, ::testing::ValuesIn(quietCases()),
+                         [](const ::testing::TestParamInfo<QuietCase>& test) {
+                           return test.param.name;
+                         });
+
+TEST(Supervisor, TerminalStatesIgnoreEverything) {
+  for (State terminal : {State::kDone, State::kHold}) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(terminal));
+    const std::uint64_t transitions = run.sup.transitionCount();
+    const bool faulted = run.sup.faulted();
+    SupervisorInput in = sitting(State::kApproach);
+    in.session = SessionState::kIdle;
+    in.normal_force = in.settle_force = kNaN;
+    in.stop_requested = true;
+    EXPECT_EQ(run.step(in), terminal);
+    EXPECT_EQ(run.step(sitting(State::kApproach)), terminal);  // a session ready again
+    EXPECT_EQ(run.sup.transitionCount(), transitions);
+    EXPECT_EQ(run.sup.faulted(), faulted);
+    EXPECT_FALSE(run.sup.commanding());
+  }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Priorities: the first failing check wins, faults before progress.
+// ----------------------------------------------------------------------------------------------
+
+TEST(Supervisor, LinkLossOutranksEveryOtherFault) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.session = SessionState::kMonitoringReady;
+  in.normal_force = in.settle_force = 20.0;
+  in.ft_fresh = false;
+  in.joint_margin = 0.0;
+  in.plan_valid = false;
+  EXPECT_EQ(run.step(in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kSessionLost);
+}
+
+TEST(Supervisor, ChecksInPriorityOrder) {
+  // All faults at once; each round clears the one the round before reported.
+  SupervisorInput in = sitting(State::kTrack);
+  in.normal_force = in.settle_force = 20.0;
+  in.ft_fresh = false;
+  in.joint_margin = 0.0;
+  in.tip_height = 1.0;
+  in.plan_valid = false;
+  in.task_complete = true;
+  const std::array<Cause, 5> expected{Cause::kForceLimit, Cause::kFtStale, Cause::kJointLimit,
+                                      Cause::kWorkspaceLimit, Cause::kPlanMissing};
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(State::kTrack));
+    EXPECT_EQ(run.step(in), State::kFaultRetract);
+    EXPECT_EQ(run.sup.lastCause(), expected[i]) << toString(run.sup.lastCause());
+    switch (i) {  // clear the fault just seen
+      case 0:
+        in.normal_force = in.settle_force = 3.0;
+        break;
+      case 1:
+        in.ft_fresh = true;
+        break;
+      case 2:
+        in.joint_margin = 0.5;
+        break;
+      case 3:
+        in.tip_height = 0.0;
+        break;
+      default:
+        break;
+    }
+  }
+}
+
+TEST(Supervisor, TimeoutOutranksReachingTheApproachPoint) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kApproach));
+  SupervisorInput in = sitting(State::kApproach);
+  in.approach_reached = true;
+  EXPECT_EQ(run.stepAt(run.sup.stateEnteredNs() + 10 * kS + 1, in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kApproachTimeout);
+}
+
+TEST(Supervisor, NoContactOutranksContactBeyondTheMaximumDepth) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kDescend));
+  SupervisorInput in = sitting(State::kDescend);
+  in.descent_depth = 0.05;
+  in.normal_force = in.settle_force = 1.0;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kNoContact);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Faults in the retracts.
+// ----------------------------------------------------------------------------------------------
+
+TEST(Supervisor, AForceFaultWhileRetractingTurnsItIntoAFaultRetract) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kRetract));
+  SupervisorInput in = sitting(State::kRetract);
+  in.normal_force = in.settle_force = 11.0;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  in = sitting(State::kFaultRetract);
+  in.retract_reached = true;
+  EXPECT_EQ(run.step(in), State::kHold);  // not Done: the run faulted
+  EXPECT_EQ(run.sup.faultCause(), Cause::kForceLimit);
+}
+
+TEST(Supervisor, LongestRunFitsTheLogUndrained) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kRetract));
+  SupervisorInput in = sitting(State::kRetract);
+  in.ft_fresh = false;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  in.retract_reached = true;
+  EXPECT_EQ(run.step(in), State::kHold);
+  EXPECT_EQ(run.sup.transitionCount(), kLongestRun);
+  EXPECT_EQ(run.sup.droppedTransitions(), 0U);
+  const std::vector<Transition> log = run.drain();
+  ASSERT_EQ(log.size(), kLongestRun);
+  EXPECT_EQ(log.front().cause, Cause::kStarted);
+  EXPECT_EQ(log[6].cause, Cause::kFtStale);
+  EXPECT_EQ(log.back().cause, Cause::kRetracted);
+}
+
+TEST(Supervisor, LinkLossDuringAFaultRetractHoldsAtOnce) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kFaultRetract));
+  SupervisorInput in = sitting(State::kFaultRetract);
+  in.quality = ConnectionQuality::kFair;
+  EXPECT_EQ(run.step(in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kFriQuality);
+  EXPECT_EQ(run.sup.faultCause(), Cause::kPlanMissing);  // the first fault of the run
+}
+
+// ----------------------------------------------------------------------------------------------
+// Settle.
+// ----------------------------------------------------------------------------------------------
+
+TEST(Supervisor, SettleNeedsTheForceInToleranceContinuously) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  const std::int64_t t_start = run.t;
+  SupervisorInput in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 3.25;
+  for (int i = 0; i < 150; ++i) ASSERT_EQ(run.step(in), State::kSettle);
+  in.normal_force = in.settle_force = 3.35;  // one cycle out of tolerance restarts the hold
+  ASSERT_EQ(run.step(in), State::kSettle);
+  in.normal_force = in.settle_force = 2.8;
+  const std::int64_t t_back = run.t;
+  while (run.t < t_back + 200 * kMs) ASSERT_EQ(run.step(in), State::kSettle) << run.t - t_start;
+  EXPECT_EQ(run.step(in), State::kTrack);
+  EXPECT_EQ(run.last(), t_back + 200 * kMs);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kForceSettled);
+}
+
+TEST(Supervisor, SettlesOnTheFilteredForceWhileTheRawForceSwings) {
+  // A pulsing surface: the raw force swings +-0.8 N at 1 Hz (beyond the tolerance most of the
+  // time), the settle force (the caller's low-pass) stays within it: settled after the hold.
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  SupervisorInput in = sitting(State::kSettle);
+  in.settle_force = 3.1;
+  const std::int64_t t0 = run.t;
+  State s = State::kSettle;
+  while (s == State::kSettle && run.t < t0 + 1000 * kMs) {
+    in.normal_force =
+        3.0 + 0.8 * std::sin(2 * 3.141592653589793 * 1e-9 * static_cast<double>(run.t - t0));
+    s = run.step(in);
+  }
+  EXPECT_EQ(s, State::kTrack);
+  EXPECT_LE(run.t - t0, 202 * kMs);
+}
+
+TEST(Supervisor, SettlesOnTheDesiredForceOfTheInput) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  SupervisorInput in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 2.0;  // 1 N off config's 3 N, on the input's target
+  in.force_desired = 2.0;
+  for (int i = 0; i < 201 && run.sup.state() == State::kSettle; ++i) run.step(in);
+  EXPECT_EQ(run.sup.state(), State::kTrack);
+}
+
+TEST(Supervisor, SettleTimesOutWhenTheForceNeverSettles) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  const std::int64_t entered = run.sup.stateEnteredNs();
+  const SupervisorInput in = sitting(State::kSettle);  // 1 N short
+  const auto timeout = static_cast<std::int64_t>(config::supervisor::kSettleTimeout * 1e9);
+  EXPECT_EQ(run.stepAt(entered + timeout, in), State::kSettle);
+  EXPECT_EQ(run.stepAt(entered + timeout + 1, in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kSettleTimeout);
+  EXPECT_NEAR(run.drain().back().value, config::supervisor::kSettleTimeout, 1e-6);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Timeouts: none fires at its limit, each fires just past it.
+// ----------------------------------------------------------------------------------------------
+
+struct TimeoutCase {
+  State state;
+  std::int64_t limit_ns;
+  Cause cause;
+  State to;
+};
+
+// gtest's name for a parameter's printer.
+void PrintTo(  // NOLINT(readability-identifier-naming)
+    const TimeoutCase& c, std::ostream* os) {
+  *os << toString(c.state);
+}
+
+class TimeoutTest : public ::testing::TestWithParam<TimeoutCase> {};
+
+TEST_P(TimeoutTest, FiresJustPastTheLimit) {
+  const TimeoutCase& c = GetParam();
+  Rig run;
+  ASSERT_TRUE(run.driveTo(c.state));
+  const std::int64_t entered = run.sup.stateEnteredNs();
+  const SupervisorInput in = sitting(c.state);
+  EXPECT_EQ(run.stepAt(entered + c.limit_ns, in), c.state);
+  EXPECT_EQ(run.stepAt(entered + c.limit_ns + 1, in), c.to);
+  EXPECT_EQ(run.sup.lastCause(), c.cause);
+  const std::vector<Transition> log = run.drain();
+  expectTransition(log.back(), entered + c.limit_ns + 1, c.state, c.to, c.cause,
+                   nsToSeconds(c.limit_ns + 1));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryPhase, TimeoutTest,
+    ::testing::Values(
+        TimeoutCase{State::kApproach, 10 * kS, Cause::kApproachTimeout, State::kFaultRetract},
+        TimeoutCase{State::kDescend, 10 * kS, Cause::kDescendTimeout, State::kFaultRetract},
+        TimeoutCase{State::kSettle,
+                    static_cast<std::int64_t>(config::supervisor::kSettleTimeout * 1e9),
+                    Cause::kSettleTimeout, State::kFaultRetract},
+        TimeoutCase{State::kRetract, 10 * kS, Cause::kRetractTimeout, State::kHold},
+        TimeoutCase{State::kFaultRetract, 10 * kS, Cause::kRetractTimeout, State::kHold}),
+    [](const ::testing::TestParamInfo<TimeoutCase>& test) { return camel(test.param.state); });
+
+TEST(Supervisor, TrackingHasNoTimeout) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  EXPECT_EQ(run.stepAt(run.t + 3600 * kS, sitting(State::kTrack)), State::kTrack);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Tracking: tracking error with its grace, contact lost with its hysteresis and grace, plan age.
+// ----------------------------------------------------------------------------------------------
+
+TEST(Supervisor, TrackingErrorCountsOnlyAfterTheGraceTime) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  const std::int64_t entered = run.sup.stateEnteredNs();
+  SupervisorInput in = sitting(State::kTrack);
+  in.tracking_error = 0.05;
+  EXPECT_EQ(run.stepAt(entered + 499 * kMs, in), State::kTrack);
+  EXPECT_EQ(run.stepAt(entered + 500 * kMs, in), State::kFaultRetract);
+  expectTransition(run.drain().back(), entered + 500 * kMs, State::kTrack, State::kFaultRetract,
+                   Cause::kTrackingError, 0.05);
+}
+
+TEST(Supervisor, TrackingErrorAtTheBoundIsAccepted) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.tracking_error = 0.02;
+  EXPECT_EQ(run.stepAt(run.t + kS, in), State::kTrack);
+  in.tracking_error = 0.0201;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+}
+
+TEST(Supervisor, NonFiniteTrackingErrorFaults) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.tracking_error = kNaN;
+  EXPECT_EQ(run.stepAt(run.t + kS, in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kTrackingError);
+}
+
+TEST(Supervisor, ContactLostAfterItsGraceTime) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.normal_force = in.settle_force = 0.05;
+  const std::int64_t t_low = run.t;
+  while (run.t <= t_low + 100 * kMs) ASSERT_EQ(run.step(in), State::kTrack);
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  expectTransition(run.drain().back(), t_low + 101 * kMs, State::kTrack, State::kFaultRetract,
+                   Cause::kContactLost, 0.05);
+}
+
+TEST(Supervisor, ABriefUnloadingRestartsTheContactLostTimer) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput low = sitting(State::kTrack);
+  low.normal_force = 0.0;
+  const SupervisorInput pressing = sitting(State::kTrack);
+  for (int i = 0; i < 90; ++i) ASSERT_EQ(run.step(low), State::kTrack);
+  ASSERT_EQ(run.step(pressing), State::kTrack);
+  for (int i = 0; i < 90; ++i) ASSERT_EQ(run.step(low), State::kTrack);
+  EXPECT_FALSE(run.sup.faulted());
+}
+
+TEST(Supervisor, ForceBetweenTheContactThresholdsIsStillContact) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.normal_force = in.settle_force =
+      0.2;  // below the contact threshold, above the contact-lost one
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(run.step(in), State::kTrack);
+}
+
+TEST(Supervisor, PlanAtTheEndOfItsHorizonIsStillValid) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.plan_age_ns = in.plan_horizon_ns;
+  EXPECT_EQ(run.step(in), State::kTrack);
+  in.plan_age_ns = in.plan_horizon_ns + 1;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kPlanStale);
+}
+
+TEST(Supervisor, PlanAgeFractionComesFromTheLimits) {
+  SupervisorLimits limits = SupervisorLimits::fromConfig();
+  limits.plan_age_fraction = 0.5;
+  Rig run(limits);
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.plan_age_ns = 500 * kMs;
+  EXPECT_EQ(run.step(in), State::kTrack);
+  in.plan_age_ns = 600 * kMs;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_NEAR(run.drain().back().value, 0.6, 1e-12);
+}
+
+TEST(Supervisor, ForceLimitComesFromTheLimits) {
+  SupervisorLimits limits = SupervisorLimits::fromConfig();
+  limits.force_limit = 5.0;
+  Rig run(limits);
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.normal_force = in.settle_force = 5.0;
+  EXPECT_EQ(run.step(in), State::kTrack);
+  in.normal_force = in.settle_force = 5.01;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kForceLimit);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Stop requests.
+// ----------------------------------------------------------------------------------------------
+
+TEST(Supervisor, StopWhileWaitingEndsTheRunWithoutMoving) {
+  Rig run;
+  SupervisorInput in = sitting(State::kWaitSession);
+  in.stop_requested = true;
+  EXPECT_EQ(run.step(in), State::kDone);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kStopRequested);
+  EXPECT_FALSE(run.sup.faulted());
+}
+
+TEST(Supervisor, StopWhileApproachingHoldsWithoutAFault) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kApproach));
+  SupervisorInput in = sitting(State::kApproach);
+  in.stop_requested = true;
+  in.approach_reached = true;  // the stop wins over progress
+  EXPECT_EQ(run.step(in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kStopRequested);
+  EXPECT_FALSE(run.sup.faulted());
+}
+
+TEST(Supervisor, StopInContactRetractsToDone) {
+  for (State s : {State::kDescend, State::kSettle, State::kTrack}) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(s));
+    SupervisorInput in = sitting(s);
+    in.stop_requested = true;
+    EXPECT_EQ(run.step(in), State::kRetract) << toString(s);
+    EXPECT_EQ(run.sup.lastCause(), Cause::kStopRequested);
+    in = sitting(State::kRetract);
+    in.retract_reached = true;
+    EXPECT_EQ(run.step(in), State::kDone) << toString(s);
+    EXPECT_FALSE(run.sup.faulted());
+  }
+}
+
+TEST(Supervisor, AFaultOutranksAStopRequest) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.stop_requested = true;
+  in.normal_force = in.settle_force = 15.0;
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kForceLimit);
+}
+
+// ----------------------------------------------------------------------------------------------
+// The log, the names, the limits and the heap.
+// ----------------------------------------------------------------------------------------------
+
+TEST(TransitionLog, CountsWhatItCannotHoldAndKeepsTheOldest) {
+  TransitionLog<2> log;
+  for (int i = 0; i < 3; ++i) log.push({.t_ns = i, .cause = Cause::kContact});
+  EXPECT_EQ(log.size(), 2U);
+  EXPECT_EQ(log.total(), 3U);
+  EXPECT_EQ(log.dropped(), 1U);
+  Transition tr;
+  ASSERT_TRUE(log.pop(tr));
+  EXPECT_EQ(tr.t_ns, 0);
+  log.push({.t_ns = 3});  // room again, after the wrap
+  ASSERT_TRUE(log.pop(tr));
+  EXPECT_EQ(tr.t_ns, 1);
+  ASSERT_TRUE(log.pop(tr));
+  EXPECT_EQ(tr.t_ns, 3);
+  EXPECT_FALSE(log.pop(tr));
+  EXPECT_EQ(log.dropped(), 1U);
+  EXPECT_EQ(log.total(), 4U);
+}
+
+TEST(Supervisor, StepDoesNotAllocate) {
+  Rig nominal;
+  Rig faulty;
+  SupervisorInput spike = sitting(State::kTrack);
+  spike.normal_force = 12.0;
+  Transition tr;
+  const std::uint64_t allocations = test_support::allocationsDuring([&] {
+    (void)nominal.driveTo(State::kDone);
+    (void)faulty.driveTo(State::kTrack);
+    (void)faulty.step(spike);
+    (void)faulty.step(sitting(State::kFaultRetract));
+    while (nominal.sup.popTransition(tr)) {
+    }
+  });
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_EQ(nominal.sup.state(), State::kDone);
+  EXPECT_EQ(faulty.sup.state(), State::kFaultRetract);
+}
+
+bool snakeCase(std::string_view name) {
+  if (name.empty() || name.front() == '_' || name.back() == '_') return false;
+  for (char c : name) {
+    if (!((c >= 'a' && c <= 'z') || c == '_')) return false;
+  }
+  return true;
+}
+
+TEST(Supervisor, NamesAreDistinctSnakeCase) {
+  std::set<std::string_view> names;
+  for (int i = 0; i <= static_cast<int>(State::kHold); ++i) {
+    const std::string_view name = toString(static_cast<State>(i));
+    EXPECT_TRUE(snakeCase(name)) << name;
+    EXPECT_NE(name, "unknown");
+    EXPECT_TRUE(names.insert(name).second) << name;
+  }
+  names.clear();
+  for (int i = 0; i <= static_cast<int>(Cause::kRetractTimeout); ++i) {
+    const std::string_view name = toString(static_cast<Cause>(i));
+    EXPECT_TRUE(snakeCase(name)) << name;
+    EXPECT_NE(name, "unknown");
+    EXPECT_TRUE(names.insert(name).second) << name;
+  }
+  static_assert(std::string_view(toString(State::kFaultRetract)) == "fault_retract");
+  static_assert(std::string_view(toString(Cause::kForceLimit)) == "force_limit");
+  static_assert(std::string_view(toString(Cause::kSessionReady)) == "session_ready");
+}
+
+TEST(Supervisor, OnlyFaultCausesAreFaults) {
+  for (Cause c : {Cause::kNone, Cause::kStarted, Cause::kSessionReady, Cause::kApproachReached,
+                  Cause::kContact, Cause::kForceSettled, Cause::kTaskComplete, Cause::kRetracted,
+                  Cause::kStopRequested}) {
+    EXPECT_FALSE(isFault(c)) << toString(c);
+  }
+  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kRetractTimeout);
+       ++i) {
+    EXPECT_TRUE(isFault(static_cast<Cause>(i))) << toString(static_cast<Cause>(i));
+  }
+}
+
+TEST(SupervisorLimits, ConfigIsValidAndOrderingsAreChecked) {
+  const SupervisorLimits config = SupervisorLimits::fromConfig();
+  EXPECT_TRUE(config.valid());
+  EXPECT_EQ(config.min_quality, ConnectionQuality::kGood);
+  SupervisorLimits bad = config;
+  bad.contact_force = bad.force_limit;
+  EXPECT_FALSE(bad.valid());
+  bad = config;
+  bad.contact_lost_force = bad.contact_force;
+  EXPECT_FALSE(bad.valid());
+  bad = config;
+  bad.settle_hold_ns = bad.settle_timeout_ns;
+  EXPECT_FALSE(bad.valid());
+  bad = config;
+  bad.min_tip_height = bad.max_tip_height;
+  EXPECT_FALSE(bad.valid());
+  bad = config;
+  bad.joint_margin = kNaN;
+  EXPECT_FALSE(bad.valid());
+}
+
+}  // namespace
