@@ -304,6 +304,11 @@ inline constexpr double kMaxRate = 200.0;
 /// plus the Hertz indentation of the measured force, along n): a pulsing pad (the paper's
 /// 1 Hz) passes, the sensor noise does not.
 inline constexpr double kSurfaceCutoff = 30.0;
+/// Plan on the surface estimate (the pose targets moved with it). Off: on the static pad it
+/// closes a second force loop through the pose task (the estimate moves with the indentation
+/// error) and the force RMSE rises from 0.05 N to 0.6 N; the control core's 1 kHz surface
+/// following (q_ref moved with the estimate) stays on. The pulsing pad is not yet tracked.
+inline constexpr bool kPlanOnSurfaceEstimate = false;
 /// [N] the surface is estimated only while the normal force is above this (in contact).
 inline constexpr double kSurfaceMinForce = 0.5;
 /// [-] caps of one MPC solve in the firmware: ADMM iterations, DDP iterations per ADMM

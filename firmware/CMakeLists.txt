@@ -47,3 +47,11 @@ target_link_libraries(firmware_app PUBLIC firmware_control firmware_supervisor f
 target_include_directories(firmware_app PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_app)
 target_link_libraries(firmware INTERFACE firmware_app)
+
+# The firmware's command line (app/firmware_options) and the executable `firmware` (main.cpp);
+# the target is firmware_main because the INTERFACE library above is called firmware.
+target_sources(firmware_app PRIVATE app/firmware_options.cpp)
+add_executable(firmware_main main.cpp)
+target_link_libraries(firmware_main PRIVATE firmware_app)
+set_target_properties(firmware_main PROPERTIES OUTPUT_NAME firmware)
+softmpc_target(firmware_main)

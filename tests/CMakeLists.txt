@@ -173,3 +173,33 @@ target_link_libraries(closed_loop_tests PRIVATE firmware_app kuka_sim_cell GTest
                                                 GTest::gtest_main)
 softmpc_target(closed_loop_tests)
 gtest_discover_tests(closed_loop_tests DISCOVERY_TIMEOUT 60)
+
+# The firmware's faults in the closed loop: each must end in a safe hold with the right cause.
+add_executable(closed_loop_faults_tests firmware/app/closed_loop_faults_test.cpp)
+target_link_libraries(closed_loop_faults_tests PRIVATE firmware_app kuka_sim_cell GTest::gtest
+                                                       GTest::gtest_main)
+softmpc_target(closed_loop_faults_tests)
+gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
+
+# The firmware executable: its command line (firmware/app/firmware_options) and, on the process,
+# --help and the usage status of bad options.
+add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp)
+target_link_libraries(firmware_options_tests PRIVATE firmware_app GTest::gtest GTest::gtest_main)
+softmpc_target(firmware_options_tests)
+gtest_discover_tests(firmware_options_tests DISCOVERY_TIMEOUT 60)
+add_dependencies(firmware_options_tests firmware_main)
+function(softmpc_firmware_exit name status output)
+  add_test(NAME FirmwareExecutable.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:firmware_main> "-DARGS=${ARGN}"
+                   -DEXPECT_STATUS=${status} "-DEXPECT_OUTPUT=${output}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/app/expect_exit.cmake)
+endfunction()
+softmpc_firmware_exit(Help 0 "usage: firmware.*--corrupt-plans-after" --help)
+softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight or line.*usage: firmware"
+                      --task square)
+softmpc_firmware_exit(RefusesTheOfflineModesUntilImplemented 1
+                      "--mode offline_fc is not implemented" --mode offline_fc)
+
+# The demo's scorer (tools/scripts/score_run.py) on a synthetic run with known scores.
+add_test(NAME ScoreRun.ScoresASyntheticRun
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/score_run_test.py)

@@ -29,6 +29,16 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
 
   # The KUKA simulator (MuJoCo plant; the FRI/RDT servers join it).
   add_subdirectory(kuka_sim)
+
+  # The main job: kuka_sim (real time) and the firmware executable as two processes on
+  # loopback, then the run scored on the ground truth by tools/scripts/score_run.py.
+  add_executable(demo demo/main.cpp)
+  target_link_libraries(demo PRIVATE firmware_app)
+  target_compile_definitions(demo PRIVATE SOFTMPC_KUKA_SIM_EXE="$<TARGET_FILE:kuka_sim>"
+                                          SOFTMPC_FIRMWARE_EXE="$<TARGET_FILE:firmware_main>"
+                                          SOFTMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(demo kuka_sim firmware_main)
+  softmpc_target(demo)
 endif()
 
 if(SOFTMPC_BUILD_BENCH)

@@ -118,8 +118,9 @@ void ControlCore::enter(State state, std::int64_t t_ns) noexcept {
       tracking_ = false;
       q_ref_ = q;
       model::forwardKinematics(model_.robot, data_, q_ref_);
-      (void)motion_.start(q_ref_, data_.contact_pos + config::motion::kRetractDistance * n_, n_,
-                          config::motion::kRetractSpeed, motion::Profile::kMinJerk, t_ns);
+      retract_to_ = data_.contact_pos + config::motion::kRetractDistance * n_;
+      (void)motion_.start(q_ref_, retract_to_, n_, config::motion::kRetractSpeed,
+                          motion::Profile::kMinJerk, t_ns);
       break;
     case State::kDone:
     case State::kHold:
@@ -219,6 +220,16 @@ void ControlCore::reference(State state, std::int64_t t_ns, control::ControlInpu
   li.F_d = 0.0;
   li.u_ff = law_.pressingTorque(q, 0.0, n_);  // G(q): no overlay unless a state asks for one
   if (isMove(state)) {
+    const bool retracting = state == State::kRetract || state == State::kFaultRetract;
+    if (retracting && motion_.status() == motion::MotionStatus::kMoving &&
+        (data_.contact_pos - motion_.reached()).dot(n_) > config::motion::kReachTolerance) {
+      // The tip is above the retract's reference (the pad threw it up, e.g. after a force
+      // spike): a line that lags behind would drive it back into the pad. Go on from here.
+      q_ref_ = q;
+      (void)motion_.start(q_ref_, retract_to_, n_, config::motion::kRetractSpeed,
+                          motion::Profile::kMinJerk, t_ns);
+      ++retract_reanchors_;
+    }
     (void)motion_.update(t_ns, dt, q_ref_, qd_ref_);
     tip_ref_ = motion_.target();
   } else if (state == State::kSettle) {

@@ -114,6 +114,8 @@ class ControlCore {
   [[nodiscard]] std::uint64_t plansReceived() const noexcept { return plans_received_; }
   [[nodiscard]] std::uint64_t plansRejected() const noexcept { return plans_rejected_; }
   [[nodiscard]] bool tracking() const noexcept { return tracking_; }
+  /// Retracts restarted from the measured pose because the tip rose above the reference.
+  [[nodiscard]] std::uint64_t retractReanchors() const noexcept { return retract_reanchors_; }
   [[nodiscard]] const TrackingStats& stats() const noexcept { return stats_; }
 
  private:
@@ -164,9 +166,11 @@ class ControlCore {
   double surface_offset_ = 0.0;    // [m] surface estimate along n, low-passed
   bool surface_valid_ = false;
   double settle_surface_ = 0.0;  // [m] the surface estimate when the press began
-  double descent_from_ = 0.0;    // [m] travelled along the descent at contact
+  planner::model::Vec3 retract_to_ = planner::model::Vec3::Zero();  // [m] the retract's end
+  double descent_from_ = 0.0;  // [m] travelled along the descent at contact
 
   TrackingStats stats_;
+  std::uint64_t retract_reanchors_ = 0;
   std::uint64_t plans_received_ = 0;
   std::uint64_t plans_rejected_ = 0;
   std::uint64_t seq_ = 0;

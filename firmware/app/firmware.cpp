@@ -61,6 +61,9 @@ Firmware::Firmware(const FirmwareOptions& options)
     throw std::runtime_error(std::string("firmware: the first plan failed: ") +
                              planner::mpc::toString(first));
   }
+  if (options_.corrupt_plans_after_s >= 0) {
+    worker_->corruptPlansFrom(planner::mpc::secondsToNs(options_.corrupt_plans_after_s));
+  }
   if (fri_.open(options_.fri) != rt::UdpStatus::kOk) {
     throw std::runtime_error(std::string("firmware: FRI: ") + fri_.errorText());
   }
@@ -111,6 +114,9 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
         summary_.error = true;
         summary_.error_text =
             fri_.protocol().hasMonitoring() ? "the robot went silent" : "no robot session";
+        // The supervisor is never stepped again: the loss is the run's fault (the robot holds
+        // the arm itself when its commands stop).
+        robot_lost_ = fri_.protocol().hasMonitoring();
         break;
       }
       continue;
@@ -212,9 +218,16 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   summary_.completed = core_->supervisor().state() == SupervisorState::kDone;
   summary_.final_state = core_->supervisor().state();
   summary_.fault = core_->supervisor().faultCause();
+  if (robot_lost_ && summary_.fault == supervisor::Cause::kNone) {
+    summary_.fault = supervisor::Cause::kSessionLost;
+    summary_.faults += std::string(summary_.faults.empty() ? "" : " ") + "session_lost@" +
+                       std::to_string(summary_.sim_seconds) + "(robot silent)";
+  }
   summary_.stats = core_->stats();
   summary_.planner = worker_->counters();
   summary_.mpc_rate_hz = summary_.planner.rate();
+  summary_.solve_p50_ms = static_cast<double>(worker_->solveTimes().p50()) * 1e-6;
+  summary_.solve_max_ms = static_cast<double>(worker_->solveTimes().max()) * 1e-6;
   summary_.cycles = cycle_times_->count();
   summary_.cycle_p50_us = static_cast<double>(cycle_times_->percentile(0.5)) * kUsPerNs;
   summary_.cycle_p99_us = static_cast<double>(cycle_times_->percentile(0.99)) * kUsPerNs;
@@ -235,6 +248,8 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   std::fprintf(f, "  \"rmse_path_m\": %.6f,\n  \"rmse_force_n\": %.6f,\n  \"max_force_n\": %.4f,\n",
                s.stats.rmsePath(), s.stats.rmseForce(), s.stats.max_force);
   std::fprintf(f, "  \"mpc_rate_hz\": %.2f,\n", s.mpc_rate_hz);
+  std::fprintf(f, "  \"mpc_solve_ms\": {\"p50\": %.3f, \"max\": %.3f},\n", s.solve_p50_ms,
+               s.solve_max_ms);
   std::fprintf(f, "  \"control_cycle_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f},\n",
                s.cycle_p50_us, s.cycle_p99_us, s.cycle_max_us);
   std::fprintf(f, "  \"deadline_misses\": %llu,\n  \"allocations_after_init\": %llu,\n",

@@ -44,6 +44,8 @@ struct FirmwareOptions {
   std::string log_path;  ///< CSV of every cycle ("" = none)
   double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
   double pulsation_mm = 0.0;  ///< label for the summary (the surface's, as the user knows it)
+  /// Fault drill: from this task time [s] on the planner publishes non-finite plans (< 0: off).
+  double corrupt_plans_after_s = -1.0;
 };
 
 /// [us] bins of the control cycle histogram.
@@ -60,6 +62,7 @@ struct FirmwareSummary {
   std::string setup_messages;  ///< real-time set-up warnings or refusals
   TrackingStats stats;
   double mpc_rate_hz = 0.0;
+  double solve_p50_ms = 0.0, solve_max_ms = 0.0;  ///< [ms] MPC solve wall time
   PlannerCounters planner;
   std::uint64_t cycles = 0;
   double cycle_p50_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
@@ -119,6 +122,7 @@ class Firmware {
   static constexpr std::size_t kMaxFaults = 16;
   std::array<supervisor::Transition, kMaxFaults> faults_{};
   std::size_t fault_count_ = 0;
+  bool robot_lost_ = false;  // the robot went silent during the run
 };
 
 }  // namespace firmware::app

@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <limits>
 #include <utility>
 
 namespace firmware::app {
@@ -44,7 +45,10 @@ MpcStatus PlannerWorker::prepare(const planner::mpc::PressedStart& start,
   return last_.status;
 }
 
-void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans) noexcept {
+void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans, std::int64_t task_time_ns) noexcept {
+  if (corrupt_from_ns_ >= 0 && task_time_ns >= corrupt_from_ns_) {
+    for (auto& x : next_->x) x.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
   plans.writeBuffer() = *next_;
   plans.publish();
   std::swap(current_, next_);
@@ -58,13 +62,14 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
                                    rt::LatestValue<MpcPlan>& plans) noexcept {
   const std::int64_t t0 = wallNow();
   ++counters_.solves;
-  last_ = planner_.replan(snapshot.task_time_ns, snapshot.x,
-                          planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_,
-                          *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
+  last_ = planner_.replan(
+      snapshot.task_time_ns, snapshot.x, planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime),
+      *current_, *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; },
+      config::mpc::kPlanOnSurfaceEstimate ? snapshot.surface_offset : 0.0);
   solve_times_->record(wallNow() - t0);
   switch (last_.status) {
     case MpcStatus::kPublished:
-      publish(plans);
+      publish(plans, snapshot.task_time_ns);
       break;
     case MpcStatus::kDeadline:
       ++counters_.deadline;

@@ -67,6 +67,10 @@ class PlannerWorker {
   void run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
            const std::atomic<bool>& stop) noexcept;
 
+  /// Fault injection for tests and drills: from task time t_ns on, every published plan carries
+  /// NaN in its knots (as a broken solver would deliver); the control thread must reject it.
+  void corruptPlansFrom(std::int64_t t_ns) noexcept { corrupt_from_ns_ = t_ns; }
+
   [[nodiscard]] const PlannerCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const rt::LatencyHistogram<kSolveHistogramBins>& solveTimes() const noexcept {
     return *solve_times_;
@@ -77,7 +81,7 @@ class PlannerWorker {
   [[nodiscard]] static std::int64_t wallNow() noexcept;
 
  private:
-  void publish(rt::LatestValue<MpcPlan>& plans) noexcept;
+  void publish(rt::LatestValue<MpcPlan>& plans, std::int64_t task_time_ns = 0) noexcept;
 
   Planner planner_;
   std::unique_ptr<MpcPlan> current_ = std::make_unique<MpcPlan>();  // the last published
@@ -86,6 +90,7 @@ class PlannerWorker {
       std::make_unique<rt::LatencyHistogram<kSolveHistogramBins>>();
   planner::mpc::MpcOutcome last_;
   PlannerCounters counters_;
+  std::int64_t corrupt_from_ns_ = -1;  // < 0: never
 };
 
 }  // namespace firmware::app

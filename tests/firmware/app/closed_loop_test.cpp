@@ -37,7 +37,7 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   sim_options.link.robot = kLoopback;
   sim_options.link.sensor = kLoopback;
   // The simulator waits for every answer, however long an inline solve takes (sanitizers).
-  sim_options.lockstep_timeout_ns = 10 * kuka_sim::kNsPerS;
+  sim_options.lockstep_timeout_ns = kuka_sim::kNsPerS;
   sim_options.truth_csv = ::testing::TempDir() + "/closed_loop_" + name + ".csv";
   kuka_sim::Simulator sim(sim_options);
 
@@ -75,7 +75,7 @@ TEST(ClosedLoop, CircleOnAStaticPad) {
               static_cast<unsigned long long>(s.stats.samples),
               static_cast<unsigned long long>(s.cycles),
               static_cast<unsigned long long>(s.planner.published));
-  std::printf("setup: %s\n", s.setup_messages.c_str());
+  std::printf("mpc solve p50 %.2f ms max %.2f ms\n", s.solve_p50_ms, s.solve_max_ms);
   std::printf("sim %.2f s in %.2f s wall, by timeout %llu, cycle p50 %.1f p99 %.1f max %.1f us\n",
               run.sim.sim_seconds, run.sim.wall_seconds,
               static_cast<unsigned long long>(run.sim.advanced_by_timeout), s.cycle_p50_us,

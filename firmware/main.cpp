@@ -1,0 +1,127 @@
+// firmware: the force-controlled KUKA LBR iiwa 14 controller as a process. Parses the command
+// line (firmware/app/firmware_options.hpp), sets up the Firmware (model, first plan, sockets),
+// prints one ready line with the bound endpoints ("firmware ready fri=A:P rdt=A:P mode=...
+// task=..."), runs the task until it ends or SIGINT/SIGTERM (then the supervisor retracts),
+// writes --json and prints a one-line summary.
+// Exit status: 0 task completed, 1 set-up or run-time error, 2 bad command line, 3 the run ended
+// in a fault (hold) or was stopped before completing.
+
+#include <signal.h>
+
+#include <atomic>
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "firmware/app/firmware.hpp"
+#include "firmware/app/firmware_options.hpp"
+
+namespace {
+
+namespace app = firmware::app;
+
+constexpr int kExitCompleted = 0;
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitFault = 3;
+constexpr double kMmPerM = 1e3;
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void onSignal(int /*signal*/) { g_stop.store(true, std::memory_order_relaxed); }
+
+void installSignalHandlers() {
+  struct sigaction action {};
+  action.sa_handler = onSignal;
+  sigemptyset(&action.sa_mask);
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
+}
+
+const char* taskName(planner::reference::PathKind kind) {
+  switch (kind) {
+    case planner::reference::PathKind::kCircle:
+      return "circle";
+    case planner::reference::PathKind::kEight:
+      return "eight";
+    case planner::reference::PathKind::kLine:
+      return "line";
+  }
+  return "unknown";
+}
+
+bool writeJson(const app::FirmwareSummary& summary, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  const bool ok = app::writeSummaryJson(summary, f);
+  return std::fclose(f) == 0 && ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  app::FirmwareCommandLine command_line;
+  const std::vector<std::string_view> tokens(argv + 1, argv + argc);
+  if (const std::string error = app::parseFirmwareCommandLine(tokens, command_line);
+      !error.empty()) {
+    std::fprintf(stderr, "firmware: %s\n%s", error.c_str(), app::firmwareCommandLineHelp().c_str());
+    return kExitUsage;
+  }
+  if (command_line.help) {
+    std::fputs(app::firmwareCommandLineHelp().c_str(), stdout);
+    return kExitCompleted;
+  }
+  const app::FirmwareOptions& options = command_line.firmware;
+  if (!app::isImplemented(options.task.mode)) {
+    std::fprintf(stderr,
+                 "firmware: --mode %s is not implemented yet (the offline modes need one plan of "
+                 "the whole task without replanning; the firmware replans in every mode): use "
+                 "--mode mpc_fc\n",
+                 app::toString(options.task.mode));
+    return kExitError;
+  }
+
+  app::FirmwareSummary summary;
+  try {
+    installSignalHandlers();
+    const auto fw = std::make_unique<app::Firmware>(options);
+    std::printf("firmware ready fri=%s rdt=%s robot=%s sensor=%s mode=%s task=%s duration=%g\n",
+                app::formatEndpoint(fw->friEndpoint()).c_str(),
+                app::formatEndpoint(fw->rdtEndpoint()).c_str(),
+                app::formatEndpoint(options.fri.robot).c_str(),
+                app::formatEndpoint(options.rdt.sensor).c_str(), app::toString(options.task.mode),
+                taskName(options.task.path.kind()), options.task.duration_s);
+    std::fflush(stdout);
+    summary = fw->run(&g_stop);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "firmware: %s\n", e.what());
+    return kExitError;
+  }
+
+  if (!summary.setup_messages.empty()) {
+    std::fprintf(stderr, "firmware: real-time set-up: %s\n", summary.setup_messages.c_str());
+  }
+  if (!command_line.json_path.empty() && !writeJson(summary, command_line.json_path)) {
+    std::fprintf(stderr, "firmware: cannot write %s\n", command_line.json_path.c_str());
+    return kExitError;
+  }
+  const bool stopped = g_stop.load(std::memory_order_relaxed);
+  std::printf(
+      "firmware done completed=%s state=%s rmse_path=%.3f mm rmse_force=%.3f N max_force=%.3f N "
+      "tracking=%llu samples mpc=%.1f Hz cycles=%llu p99=%.1f us misses=%llu faults=\"%s\"%s\n",
+      summary.completed ? "yes" : "no", firmware::supervisor::toString(summary.final_state),
+      kMmPerM * summary.stats.rmsePath(), summary.stats.rmseForce(), summary.stats.max_force,
+      static_cast<unsigned long long>(summary.stats.samples), summary.mpc_rate_hz,
+      static_cast<unsigned long long>(summary.cycles), summary.cycle_p99_us,
+      static_cast<unsigned long long>(summary.deadline_misses), summary.faults.c_str(),
+      stopped ? " (stopped by signal)" : "");
+  std::fflush(stdout);
+  if (summary.error) {
+    std::fprintf(stderr, "firmware: %s\n", summary.error_text.c_str());
+    return kExitError;
+  }
+  return summary.completed && !stopped ? kExitCompleted : kExitFault;
+}

@@ -1,0 +1,188 @@
+// The firmware executable's command line (firmware/app/firmware_options): every option reaches
+// its FirmwareOptions field, the defaults are config/'s, bad values are rejected with the
+// option's name and leave the options untouched.
+
+#include "firmware/app/firmware_options.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "config/config.hpp"
+
+namespace {
+
+using namespace firmware::app;
+namespace ref = planner::reference;
+
+std::string parse(const std::vector<std::string_view>& tokens, FirmwareCommandLine& c) {
+  return parseFirmwareCommandLine(tokens, c);
+}
+
+rt::Ipv4Endpoint endpoint(const char* address, std::uint16_t port) {
+  return *rt::parseIpv4(address, port);
+}
+
+TEST(FirmwareOptions, DefaultsAreConfigs) {
+  FirmwareCommandLine c;
+  ASSERT_EQ(parse({}, c), "");
+  const FirmwareOptions& o = c.firmware;
+  EXPECT_EQ(o.fri.robot, endpoint(config::link::kRobotAddress, config::link::kFriRobotPort));
+  EXPECT_EQ(o.fri.local, endpoint(config::link::kFriBindAddress, config::link::kFriLocalPort));
+  EXPECT_EQ(o.rdt.sensor, endpoint(config::link::kSensorAddress, config::link::kRdtPort));
+  EXPECT_EQ(o.task.path.kind(), ref::PathKind::kCircle);
+  EXPECT_EQ(o.task.mode, RunMode::kMpcFc);
+  EXPECT_DOUBLE_EQ(o.task.duration_s, config::task::kCirclePeriod);
+  EXPECT_EQ(o.planner, PlannerMode::kThread);
+  EXPECT_TRUE(o.realtime_threads);
+  EXPECT_DOUBLE_EQ(o.session_timeout_s, config::firmware::kSessionStartTimeout);
+  EXPECT_LT(o.corrupt_plans_after_s, 0.0);
+  EXPECT_TRUE(o.log_path.empty());
+  EXPECT_TRUE(c.json_path.empty());
+  EXPECT_FALSE(c.help);
+}
+
+TEST(FirmwareOptions, ParsesEveryOption) {
+  FirmwareCommandLine c;
+  const std::string error = parse({"--robot",
+                                   "127.0.0.1:40001",
+                                   "--fri-bind=127.0.0.1:40002",
+                                   "--sensor",
+                                   "127.0.0.2:40003",
+                                   "--rdt-bind",
+                                   "127.0.0.1",
+                                   "--task",
+                                   "eight",
+                                   "--force=sine",
+                                   "--duration",
+                                   "2.5",
+                                   "--mode",
+                                   "offline_fc",
+                                   "--planner",
+                                   "inline",
+                                   "--rt-policy",
+                                   "ignore",
+                                   "--no-rt-threads",
+                                   "--log",
+                                   "/tmp/fw.csv",
+                                   "--json",
+                                   "/tmp/fw.json",
+                                   "--pulsation-mm",
+                                   "3",
+                                   "--session-timeout",
+                                   "5",
+                                   "--corrupt-plans-after",
+                                   "1.5",
+                                   "--help"},
+                                  c);
+  ASSERT_EQ(error, "");
+  const FirmwareOptions& o = c.firmware;
+  EXPECT_EQ(o.fri.robot, endpoint("127.0.0.1", 40001));
+  EXPECT_EQ(o.fri.local, endpoint("127.0.0.1", 40002));
+  EXPECT_EQ(o.rdt.sensor, endpoint("127.0.0.2", 40003));
+  EXPECT_EQ(o.rdt.local, endpoint("127.0.0.1", 0));  // no port: the default's (ephemeral)
+  EXPECT_EQ(o.task.path.kind(), ref::PathKind::kEight);
+  EXPECT_DOUBLE_EQ(o.task.force.value(0.0),
+                   ref::ForceProfile::fromConfig(ref::ForceProfileKind::kSine).value(0.0));
+  EXPECT_DOUBLE_EQ(o.task.duration_s, 2.5);
+  EXPECT_EQ(o.task.mode, RunMode::kOfflineFc);
+  EXPECT_EQ(o.planner, PlannerMode::kInline);
+  EXPECT_EQ(o.rt_policy, rt::RtPolicy::kIgnore);
+  EXPECT_FALSE(o.realtime_threads);
+  EXPECT_EQ(o.log_path, "/tmp/fw.csv");
+  EXPECT_EQ(c.json_path, "/tmp/fw.json");
+  EXPECT_DOUBLE_EQ(o.pulsation_mm, 3.0);
+  EXPECT_DOUBLE_EQ(o.session_timeout_s, 5.0);
+  EXPECT_DOUBLE_EQ(o.corrupt_plans_after_s, 1.5);
+  EXPECT_TRUE(c.help);
+}
+
+TEST(FirmwareOptions, FriPortSetsTheLocalPortAlone) {
+  FirmwareCommandLine c;
+  ASSERT_EQ(parse({"--fri-bind", "127.0.0.1:1", "--fri-port", "30300"}, c), "");
+  EXPECT_EQ(c.firmware.fri.local, endpoint("127.0.0.1", 30300));
+  FirmwareCommandLine d;
+  ASSERT_EQ(parse({"--robot", "10.0.0.7"}, d), "");  // no port: FRI's default
+  EXPECT_EQ(d.firmware.fri.robot, endpoint("10.0.0.7", config::link::kFriRobotPort));
+}
+
+TEST(FirmwareOptions, DurationDefaultsToThePathsPeriodInAnyOrder) {
+  FirmwareCommandLine a;
+  ASSERT_EQ(parse({"--task", "line"}, a), "");
+  EXPECT_DOUBLE_EQ(a.firmware.task.duration_s, config::task::kLinePeriod);
+  FirmwareCommandLine b;
+  ASSERT_EQ(parse({"--duration", "4", "--task", "line"}, b), "");
+  EXPECT_EQ(b.firmware.task.path.kind(), ref::PathKind::kLine);
+  EXPECT_DOUBLE_EQ(b.firmware.task.duration_s, 4.0);
+}
+
+TEST(FirmwareOptions, OnlyMpcFcIsImplemented) {
+  EXPECT_TRUE(isImplemented(RunMode::kMpcFc));
+  EXPECT_FALSE(isImplemented(RunMode::kOffline));
+  EXPECT_FALSE(isImplemented(RunMode::kOfflineFc));
+  FirmwareCommandLine c;
+  ASSERT_EQ(parse({"--mode", "offline"}, c), "");  // accepted; main() refuses to run it
+  EXPECT_EQ(c.firmware.task.mode, RunMode::kOffline);
+}
+
+TEST(FirmwareOptions, RejectsBadValuesNamingTheOptionAndLeavesTheOptionsUntouched) {
+  const std::vector<std::vector<std::string_view>> bad{
+      {"--task", "square"},
+      {"--force", "pulse"},
+      {"--mode", "mpc"},
+      {"--planner", "async"},
+      {"--rt-policy", "maybe"},
+      {"--robot", "300.0.0.1:30200"},
+      {"--robot", "127.0.0.1:70000"},
+      {"--sensor", "localhost"},
+      {"--fri-port", "-1"},
+      {"--fri-port", "12ab"},
+      {"--duration", "0"},
+      {"--duration", "-3"},
+      {"--duration", "nan"},
+      {"--duration", "1e9"},
+      {"--session-timeout", "0"},
+      {"--pulsation-mm", "-1"},
+      {"--corrupt-plans-after", "x"},
+      {"--log", ""},
+      {"--json="},
+  };
+  for (const auto& tokens : bad) {
+    FirmwareCommandLine c;
+    c.firmware.pulsation_mm = 7.0;  // a marker: an error must leave everything as it was
+    const std::string error = parse(tokens, c);
+    std::string option(tokens[0].substr(0, tokens[0].find('=')));
+    EXPECT_NE(error.find(option), std::string::npos) << option << ": " << error;
+    EXPECT_DOUBLE_EQ(c.firmware.pulsation_mm, 7.0) << option;
+  }
+}
+
+TEST(FirmwareOptions, RejectsUnknownOptionsAndMissingValues) {
+  FirmwareCommandLine c;
+  EXPECT_NE(parse({"--frobnicate"}, c).find("unknown option '--frobnicate'"), std::string::npos);
+  EXPECT_NE(parse({"circle"}, c).find("unknown option"), std::string::npos);
+  EXPECT_NE(parse({"--task"}, c).find("--task: missing value"), std::string::npos);
+  EXPECT_NE(parse({"--task", "eight", "--duration"}, c).find("missing value"), std::string::npos);
+  EXPECT_EQ(c.firmware.task.path.kind(), ref::PathKind::kCircle);
+}
+
+TEST(FirmwareOptions, FormatsEndpointsAsItParsesThem) {
+  rt::Ipv4Endpoint e{};
+  ASSERT_EQ(parseEndpoint("--robot", "192.170.10.2:30200", e), "");
+  EXPECT_EQ(formatEndpoint(e), "192.170.10.2:30200");
+  EXPECT_EQ(formatEndpoint(endpoint("0.0.0.0", 0)), "0.0.0.0:0");
+}
+
+TEST(FirmwareOptions, HelpNamesEveryOption) {
+  const std::string help = firmwareCommandLineHelp();
+  for (const char* option :
+       {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
+        "--duration", "--mode", "--planner", "--rt-policy", "--no-rt-threads", "--log", "--json",
+        "--pulsation-mm", "--session-timeout", "--corrupt-plans-after", "--help"}) {
+    EXPECT_NE(help.find(option), std::string::npos) << option;
+  }
+}
+
+}  // namespace

@@ -1,0 +1,536 @@
+// demo: the main job. The closed loop against the simulator, as on the cell: kuka_sim (paced to
+// the wall clock, the pad pulsing) and the firmware executable as two processes talking FRI and
+// RDT on loopback, then the run scored on the simulator's ground truth
+// (tools/scripts/score_run.py: score.json, plot.png, the table).
+//
+//   1. picks a free loopback UDP port for the firmware's FRI socket (bind 127.0.0.1:0, close);
+//   2. starts kuka_sim --clock realtime with that port as its client, reads its ready line for
+//      the robot's and the sensor's ports;
+//   3. starts firmware against them (planner thread, --rt-policy ignore), forwards its lines
+//      and the simulator's progress line per simulated second;
+//   4. when the firmware exits, stops kuka_sim (SIGTERM) and runs the scorer.
+// Both children run in their own process group: Ctrl-C reaches the demo alone, which passes
+// SIGINT to the firmware (its supervisor retracts and ends the run), then stops the simulator.
+// Exit status: 0 task completed and scored, 1 error (set-up, a child, the scorer), 2 bad command
+// line, 3 the run ended in a fault (hold) or was stopped (it is still scored).
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sched.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "firmware/app/firmware_options.hpp"
+
+namespace {
+
+namespace app = firmware::app;
+
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitFault = 3;
+constexpr int kExitScoreNothing = 1;  // score_run.py: no tracking phase joined to the truth
+constexpr double kMetresPerMm = 1e-3;
+constexpr double kPaperPulsationMm = 3.0;  // [mm] the paper's pad pulsation (at 1 Hz)
+/// [s] simulated time the simulator runs at most beyond the tracking (approach, descent,
+/// settling, retract, and the firmware's set-up): a watchdog should the demo die.
+constexpr double kSimMargin = 120.0;
+constexpr int kReadyTimeoutMs = 20'000;  // [ms] wall, for a child's ready line
+constexpr int kPollPeriodMs = 200;       // [ms] wall
+/// SCHED_FIFO priority asked for the simulator (it plays the robot's controller, a dedicated
+/// real-time machine on the cell): above the firmware's planner, below its control thread, so
+/// that other load on the machine does not make the robot's answers late. 0: normal scheduling.
+constexpr int kSimPriority = 60;
+constexpr int kMaxPriority = 99;
+/// [s] wall: in lockstep the simulator waits this long for each answer (an inline solve takes
+/// milliseconds) before it advances anyway.
+constexpr double kLockstepTimeout = 1.0;
+constexpr std::size_t kReadChunk = 4096;
+/// Debian's interpreter, where python3-numpy and python3-matplotlib are installed.
+constexpr const char* kPython = "/usr/bin/python3";
+
+std::atomic<int> g_signals{0};
+
+extern "C" void onSignal(int /*signal*/) { g_signals.fetch_add(1, std::memory_order_relaxed); }
+
+void installSignalHandlers() {
+  struct sigaction action {};
+  action.sa_handler = onSignal;
+  sigemptyset(&action.sa_mask);
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
+}
+
+struct DemoOptions {
+  std::string task = "circle";
+  std::string mode = "mpc_fc";
+  std::string force = "constant";
+  double pulsation_mm = kPaperPulsationMm;
+  std::optional<double> duration;  // [s] of tracking (default: the path's period)
+  std::string out_dir;
+  std::string json_path;
+  bool rt_threads = true;
+  bool lockstep = false;
+  int sim_priority = kSimPriority;
+  bool help = false;
+};
+
+std::string usage() {
+  return "usage: demo [options]\n"
+         "The closed loop against the simulator: kuka_sim (real time, pulsing pad) and the\n"
+         "firmware as two processes on loopback, then the run scored on the ground truth.\n"
+         "  --task circle|eight|line     (default circle)\n"
+         "  --mode offline|offline_fc|mpc_fc   (default mpc_fc; the offline modes are not\n"
+         "                               implemented yet: the firmware refuses them)\n"
+         "  --force constant|ramp|sine   (default constant)\n"
+         "  --pulsation-mm X   pad pulsation amplitude at 1 Hz (default 3, the paper's; 0: "
+         "static)\n"
+         "  --duration S       seconds of tracking (default: one period of the path)\n"
+         "  --out DIR          results (default build/demo-<task>-<mode> in the source tree):\n"
+         "                     truth.csv sim.json firmware.csv firmware.json score.json plot.png\n"
+         "  --json PATH        the firmware's summary with the ground-truth scores (default\n"
+         "                     DIR/summary.json): rmse_path_m, rmse_force_n, max_force_n are the\n"
+         "                     simulator's truth, the firmware's own kept as firmware_<name>;\n"
+         "                     tracking_seconds, matched_samples, score_source added\n"
+         "  --clock realtime|lockstep   realtime (default): both paced by the wall clock, the\n"
+         "                     planner on its thread; lockstep: the simulator waits for each\n"
+         "                     answer and the planner runs inline at its configured rate in\n"
+         "                     robot time (deterministic, immune to the machine's load)\n"
+         "  --no-rt-threads    the firmware's threads without SCHED_FIFO, pinning, mlockall\n"
+         "  --sim-priority N   SCHED_FIFO priority of kuka_sim (default 60; 0: normal; falls\n"
+         "                     back to normal scheduling if not permitted)\n"
+         "  --help\n"
+         "Exit status: 0 completed, 1 error, 2 bad command line, 3 fault or stopped (scored).\n";
+}
+
+std::string parseNumber(std::string_view name, std::string_view text, double& out) {
+  const std::string s(text);
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || errno != 0) {
+    return std::string(name) + ": not a number: '" + s + "'";
+  }
+  out = v;
+  return {};
+}
+
+std::string parseDemoOptions(const std::vector<std::string_view>& tokens, DemoOptions& o) {
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    const std::string_view name = tokens[i];
+    if (name == "--help" || name == "-h") {
+      o.help = true;
+      continue;
+    }
+    if (name == "--no-rt-threads") {
+      o.rt_threads = false;
+      continue;
+    }
+    if (name != "--task" && name != "--mode" && name != "--force" && name != "--pulsation-mm" &&
+        name != "--duration" && name != "--out" && name != "--json" && name != "--sim-priority" &&
+        name != "--clock") {
+      return "unknown option '" + std::string(name) + "'";
+    }
+    if (i + 1 >= tokens.size()) return std::string(name) + ": missing value";
+    const std::string_view value = tokens[++i];
+    if (name == "--task") {
+      o.task = value;
+    } else if (name == "--mode") {
+      o.mode = value;
+    } else if (name == "--force") {
+      o.force = value;
+    } else if (name == "--clock") {
+      if (value != "realtime" && value != "lockstep") {
+        return "--clock: realtime or lockstep, not '" + std::string(value) + "'";
+      }
+      o.lockstep = value == "lockstep";
+    } else if (name == "--out") {
+      o.out_dir = value;
+    } else if (name == "--json") {
+      o.json_path = value;
+    } else if (name == "--pulsation-mm") {
+      if (std::string e = parseNumber(name, value, o.pulsation_mm); !e.empty()) return e;
+      if (!(o.pulsation_mm >= 0.0)) return "--pulsation-mm: must be >= 0";
+    } else if (name == "--duration") {
+      double d = 0.0;
+      if (std::string e = parseNumber(name, value, d); !e.empty()) return e;
+      o.duration = d;
+    } else {
+      double p = 0.0;
+      if (std::string e = parseNumber(name, value, p); !e.empty()) return e;
+      if (p < 0 || p > kMaxPriority || p != static_cast<int>(p)) {
+        return "--sim-priority: an integer in [0, 99]";
+      }
+      o.sim_priority = static_cast<int>(p);
+    }
+  }
+  return {};
+}
+
+/// A free loopback UDP port: bound as 127.0.0.1:0, read back, closed. 0 on error.
+std::uint16_t pickFreePort() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return 0;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  socklen_t len = sizeof(addr);
+  std::uint16_t port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
+    port = ntohs(addr.sin_port);
+  }
+  ::close(fd);
+  return port;
+}
+
+/// A child process whose stdout is a pipe read line by line (stderr is the demo's).
+class Child {
+ public:
+  Child() = default;
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+  /// Spawns argv[0] with argv in its own process group, SIGINT/SIGTERM at their defaults;
+  /// SCHED_FIFO at `priority` if > 0. Empty on success, else the reason.
+  std::string spawn(const std::vector<std::string>& argv, bool capture_stdout, int priority = 0) {
+    int fds[2] = {-1, -1};
+    if (capture_stdout && ::pipe2(fds, O_CLOEXEC) != 0) return std::strerror(errno);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    if (capture_stdout) posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    short flags = POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK;
+    sigset_t defaults, empty;
+    sigemptyset(&defaults);
+    sigaddset(&defaults, SIGINT);
+    sigaddset(&defaults, SIGTERM);
+    sigemptyset(&empty);
+    posix_spawnattr_setsigdefault(&attr, &defaults);
+    posix_spawnattr_setsigmask(&attr, &empty);
+    posix_spawnattr_setpgroup(&attr, 0);
+    if (priority > 0) {
+      flags |= POSIX_SPAWN_SETSCHEDULER;
+      sched_param param{};
+      param.sched_priority = priority;
+      posix_spawnattr_setschedpolicy(&attr, SCHED_FIFO);
+      posix_spawnattr_setschedparam(&attr, &param);
+    }
+    posix_spawnattr_setflags(&attr, flags);
+    std::vector<char*> args;
+    args.reserve(argv.size() + 1);
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    const int rc = ::posix_spawn(&pid_, args[0], &actions, &attr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    posix_spawnattr_destroy(&attr);
+    if (capture_stdout) ::close(fds[1]);
+    if (rc != 0) {
+      if (capture_stdout) ::close(fds[0]);
+      pid_ = -1;
+      return argv[0] + ": " + std::strerror(rc);
+    }
+    fd_ = capture_stdout ? fds[0] : -1;
+    return {};
+  }
+
+  [[nodiscard]] pid_t pid() const noexcept { return pid_; }
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+  [[nodiscard]] bool eof() const noexcept { return fd_ < 0; }
+
+  /// Reads what is there (call when poll() says so); false at end of file.
+  bool read() {
+    char chunk[kReadChunk];
+    const ssize_t n = ::read(fd_, chunk, sizeof(chunk));
+    if (n < 0 && errno == EINTR) return true;
+    if (n <= 0) {
+      ::close(fd_);
+      fd_ = -1;
+      return false;
+    }
+    buffer_.append(chunk, static_cast<std::size_t>(n));
+    return true;
+  }
+
+  /// The next whole line (without '\n'), or nullopt; at end of file the rest.
+  std::optional<std::string> line() {
+    const std::size_t nl = buffer_.find('\n');
+    if (nl == std::string::npos) {
+      if (!eof() || buffer_.empty()) return std::nullopt;
+      std::string rest = std::move(buffer_);
+      buffer_.clear();
+      return rest;
+    }
+    std::string l = buffer_.substr(0, nl);
+    buffer_.erase(0, nl + 1);
+    return l;
+  }
+
+  void signal(int sig) const noexcept {
+    if (pid_ > 0 && !reaped_) ::kill(pid_, sig);
+  }
+
+  /// Waits for the exit; the exit status, or 128 + the signal.
+  int wait() {
+    if (reaped_) return status_;
+    int status = 0;
+    while (::waitpid(pid_, &status, 0) < 0) {
+      if (errno != EINTR) return kExitError;
+    }
+    reaped_ = true;
+    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return status_;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int fd_ = -1;
+  std::string buffer_;
+  bool reaped_ = false;
+  int status_ = 0;
+};
+
+/// "key=value" out of a ready line ("" if absent).
+std::string field(const std::string& line, const std::string& key) {
+  const std::size_t at = line.find(" " + key + "=");
+  if (at == std::string::npos) return {};
+  const std::size_t begin = at + key.size() + 2;
+  return line.substr(begin, line.find(' ', begin) - begin);
+}
+
+/// Waits for a line starting with `prefix` (forwarding others); nullopt on EOF or timeout.
+std::optional<std::string> waitForLine(Child& child, const std::string& prefix, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  for (;;) {
+    while (std::optional<std::string> l = child.line()) {
+      if (l->starts_with(prefix)) return l;
+      std::printf("%s\n", l->c_str());
+    }
+    if (child.eof()) return std::nullopt;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return std::nullopt;
+    pollfd p{child.fd(), POLLIN, 0};
+    const int rc = ::poll(&p, 1, static_cast<int>(left.count()));
+    if (rc > 0) (void)child.read();
+  }
+}
+
+void forwardLines(Child& child) {
+  while (std::optional<std::string> l = child.line()) std::printf("%s\n", l->c_str());
+  std::fflush(stdout);
+}
+
+std::string format(double v) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.6g", v);
+  return text;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  DemoOptions o;
+  const std::vector<std::string_view> tokens(argv + 1, argv + argc);
+  if (const std::string error = parseDemoOptions(tokens, o); !error.empty()) {
+    std::fprintf(stderr, "demo: %s\n%s", error.c_str(), usage().c_str());
+    return kExitUsage;
+  }
+  if (o.help) {
+    std::fputs(usage().c_str(), stdout);
+    return kExitOk;
+  }
+  if (o.out_dir.empty())
+    o.out_dir = std::string(SOFTMPC_SOURCE_DIR) + "/build/demo-" + o.task + "-" + o.mode;
+  if (o.json_path.empty()) o.json_path = o.out_dir + "/summary.json";
+  const std::string truth = o.out_dir + "/truth.csv", sim_json = o.out_dir + "/sim.json";
+  const std::string fw_csv = o.out_dir + "/firmware.csv", fw_json = o.out_dir + "/firmware.json";
+
+  // The firmware's command line, checked here with the firmware's own parser before anything
+  // starts (the endpoints are placeholders until the simulator is up).
+  std::vector<std::string> fw_args{SOFTMPC_FIRMWARE_EXE,
+                                   "--task",
+                                   o.task,
+                                   "--mode",
+                                   o.mode,
+                                   "--force",
+                                   o.force,
+                                   "--planner",
+                                   o.lockstep ? "inline" : "thread",
+                                   "--rt-policy",
+                                   "ignore",
+                                   "--log",
+                                   fw_csv,
+                                   "--json",
+                                   fw_json,
+                                   "--pulsation-mm",
+                                   format(o.pulsation_mm)};
+  if (o.duration) {
+    fw_args.insert(fw_args.end(), {"--duration", format(*o.duration)});
+  }
+  if (!o.rt_threads) fw_args.emplace_back("--no-rt-threads");
+  app::FirmwareCommandLine checked;
+  {
+    const std::vector<std::string_view> fw_tokens(fw_args.begin() + 1, fw_args.end());
+    if (const std::string error = app::parseFirmwareCommandLine(fw_tokens, checked);
+        !error.empty()) {
+      std::fprintf(stderr, "demo: %s\n%s", error.c_str(), usage().c_str());
+      return kExitUsage;
+    }
+  }
+  if (!app::isImplemented(checked.firmware.task.mode)) {
+    std::fprintf(stderr, "demo: --mode %s is not implemented yet by the firmware: use mpc_fc\n",
+                 o.mode.c_str());
+    return kExitError;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(o.out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "demo: cannot create %s: %s\n", o.out_dir.c_str(), ec.message().c_str());
+    return kExitError;
+  }
+  const std::uint16_t port = pickFreePort();
+  if (port == 0) {
+    std::fprintf(stderr, "demo: no free loopback UDP port: %s\n", std::strerror(errno));
+    return kExitError;
+  }
+  installSignalHandlers();
+
+  const std::string client = "127.0.0.1:" + std::to_string(port);
+  const double sim_duration = checked.firmware.task.duration_s + kSimMargin;
+  std::vector<std::string> sim_args{SOFTMPC_KUKA_SIM_EXE,
+                                    "--clock",
+                                    o.lockstep ? "lockstep" : "realtime",
+                                    "--robot",
+                                    "127.0.0.1:0",
+                                    "--sensor",
+                                    "127.0.0.1:0",
+                                    "--client",
+                                    client,
+                                    "--pulse-amplitude",
+                                    format(o.pulsation_mm * kMetresPerMm),
+                                    "--duration",
+                                    format(sim_duration),
+                                    "--truth",
+                                    truth,
+                                    "--json",
+                                    sim_json};
+  if (o.lockstep) sim_args.insert(sim_args.end(), {"--lockstep-timeout", format(kLockstepTimeout)});
+  Child sim;
+  std::string error = sim.spawn(sim_args, true, o.sim_priority);
+  if (!error.empty() && o.sim_priority > 0) {
+    std::fprintf(stderr, "demo: kuka_sim at SCHED_FIFO %d: %s; normal scheduling\n", o.sim_priority,
+                 error.c_str());
+    error = sim.spawn(sim_args, true);
+  }
+  if (!error.empty()) {
+    std::fprintf(stderr, "demo: cannot start kuka_sim: %s\n", error.c_str());
+    return kExitError;
+  }
+  const std::optional<std::string> sim_ready = waitForLine(sim, "kuka_sim ready", kReadyTimeoutMs);
+  const std::string robot = sim_ready ? field(*sim_ready, "robot") : "";
+  const std::string sensor = sim_ready ? field(*sim_ready, "sensor") : "";
+  if (robot.empty() || sensor.empty()) {
+    std::fprintf(stderr, "demo: kuka_sim did not report its endpoints\n");
+    sim.signal(SIGTERM);
+    (void)sim.wait();
+    return kExitError;
+  }
+  std::printf("%s\n", sim_ready->c_str());
+  std::fflush(stdout);
+  if (g_signals.load(std::memory_order_relaxed) > 0) {  // stopped before the firmware started
+    sim.signal(SIGTERM);
+    (void)sim.wait();
+    return kExitFault;
+  }
+
+  fw_args.insert(fw_args.begin() + 1, {"--robot", robot, "--sensor", sensor, "--fri-bind", client,
+                                       "--rdt-bind", "127.0.0.1:0"});
+  Child fw;
+  if (error = fw.spawn(fw_args, true); !error.empty()) {
+    std::fprintf(stderr, "demo: cannot start the firmware: %s\n", error.c_str());
+    sim.signal(SIGTERM);
+    (void)sim.wait();
+    return kExitError;
+  }
+
+  // Until the firmware ends: forward both children's lines; pass a Ctrl-C on to the firmware.
+  int forwarded_signals = 0;
+  while (!fw.eof()) {
+    const int signals = g_signals.load(std::memory_order_relaxed);
+    if (signals > forwarded_signals) {
+      forwarded_signals = signals;
+      std::printf("demo: stop requested: the firmware retracts and ends the run\n");
+      fw.signal(SIGINT);
+    }
+    pollfd p[2] = {{fw.fd(), POLLIN, 0}, {sim.fd(), POLLIN, 0}};
+    const nfds_t n = sim.eof() ? 1 : 2;
+    if (::poll(p, n, kPollPeriodMs) > 0) {
+      if (p[0].revents != 0) (void)fw.read();
+      if (n == 2 && p[1].revents != 0) (void)sim.read();
+    }
+    forwardLines(fw);
+    forwardLines(sim);
+  }
+  const int fw_status = fw.wait();
+  sim.signal(SIGTERM);
+  while (!sim.eof()) {
+    pollfd p{sim.fd(), POLLIN, 0};
+    if (::poll(&p, 1, kPollPeriodMs) > 0) (void)sim.read();
+    forwardLines(sim);
+  }
+  forwardLines(sim);
+  const int sim_status = sim.wait();
+  if (sim_status != 0) std::fprintf(stderr, "demo: kuka_sim exited with %d\n", sim_status);
+  if (fw_status != kExitOk && fw_status != kExitFault) {
+    std::fprintf(stderr, "demo: the firmware failed (exit %d); not scored\n", fw_status);
+    return kExitError;
+  }
+
+  std::printf("\n");
+  std::fflush(stdout);
+  const std::string title = "demo: " + o.task + ", " + o.mode + ", " + o.force + " force, pad " +
+                            format(o.pulsation_mm) + " mm";
+  const std::string script = std::string(SOFTMPC_SOURCE_DIR) + "/tools/scripts/score_run.py";
+  Child scorer;
+  error = scorer.spawn(
+      {kPython, script, "--truth", truth, "--firmware", fw_csv, "--firmware-json", fw_json,
+       "--sim-json", sim_json, "--out-dir", o.out_dir, "--json", o.json_path, "--title", title},
+      false);
+  if (!error.empty()) {
+    std::fprintf(stderr, "demo: cannot run the scorer: %s\n", error.c_str());
+    return kExitError;
+  }
+  const int score_status = scorer.wait();
+  if (score_status == kExitScoreNothing && fw_status == kExitFault) {
+    std::fprintf(stderr, "demo: the run ended before it tracked: nothing to score\n");
+    return kExitFault;
+  }
+  if (score_status != 0) {
+    std::fprintf(stderr, "demo: the scorer failed (exit %d)\n", score_status);
+    return kExitError;
+  }
+  return fw_status;
+}
