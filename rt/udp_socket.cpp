@@ -371,4 +371,15 @@ UdpStatus UdpSocket::sendTo(std::span<const std::byte> datagram,
   return UdpStatus::kOk;
 }
 
+std::string formatEndpoint(Ipv4Endpoint endpoint) {
+  constexpr unsigned kOctetBits = 8;
+  constexpr std::uint32_t kOctetMask = 0xff;
+  std::string text;
+  for (int shift = 3 * kOctetBits; shift >= 0; shift -= kOctetBits) {
+    text += std::to_string((endpoint.address >> shift) & kOctetMask);
+    if (shift > 0) text += '.';
+  }
+  return text + ':' + std::to_string(endpoint.port);
+}
+
 }  // namespace rt

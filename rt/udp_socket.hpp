@@ -10,6 +10,7 @@
 #include <ctime>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 
 namespace rt {
@@ -67,6 +68,29 @@ struct Ipv4Endpoint {
   if (i != text.size()) return std::nullopt;
   return Ipv4Endpoint{address, port};
 }
+
+/// Parses "a.b.c.d" or "a.b.c.d:port" (port 0..65535; without one, `default_port`); nullopt if
+/// malformed. For command lines and configuration.
+[[nodiscard]] constexpr std::optional<Ipv4Endpoint> parseEndpoint(
+    std::string_view text, std::uint16_t default_port) noexcept {
+  constexpr std::uint32_t kMaxPort = 65535;
+  constexpr std::size_t kMaxPortDigits = 5;
+  constexpr std::uint32_t kBase = 10;
+  const std::size_t colon = text.find(':');
+  if (colon == std::string_view::npos) return parseIpv4(text, default_port);
+  const std::string_view digits = text.substr(colon + 1);
+  if (digits.empty() || digits.size() > kMaxPortDigits) return std::nullopt;
+  std::uint32_t port = 0;
+  for (const char c : digits) {
+    if (c < '0' || c > '9') return std::nullopt;
+    port = port * kBase + static_cast<std::uint32_t>(c - '0');
+  }
+  if (port > kMaxPort) return std::nullopt;
+  return parseIpv4(text.substr(0, colon), static_cast<std::uint16_t>(port));
+}
+
+/// "a.b.c.d:port" (set-up and reporting code: allocates).
+[[nodiscard]] std::string formatEndpoint(Ipv4Endpoint endpoint);
 
 /// Text of an errno value with context ("bind 127.0.0.1:30200: Address already in use"), held in
 /// a fixed buffer so that reporting an error never allocates.

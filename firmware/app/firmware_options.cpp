@@ -181,29 +181,13 @@ std::string formatNumber(double value) {
 }  // namespace
 
 std::string parseEndpoint(std::string_view name, std::string_view text, rt::Ipv4Endpoint& out) {
-  std::uint16_t port = out.port;
-  std::string_view address = text;
-  if (const std::size_t colon = text.find(':'); colon != std::string_view::npos) {
-    address = text.substr(0, colon);
-    if (std::string error = parsePort(name, text.substr(colon + 1), port); !error.empty()) {
-      return error;
-    }
+  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseEndpoint(text, out.port);
+  if (!parsed) {
+    return std::string(name) + ": not an IPv4 address with an optional port (0-65535): '" +
+           std::string(text) + "'";
   }
-  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseIpv4(address, port);
-  if (!parsed) return std::string(name) + ": not an IPv4 address: '" + std::string(text) + "'";
   out = *parsed;
   return {};
-}
-
-std::string formatEndpoint(rt::Ipv4Endpoint endpoint) {
-  constexpr unsigned kOctetBits = 8;
-  constexpr std::uint32_t kOctetMask = 0xff;
-  std::string text;
-  for (int shift = 3 * kOctetBits; shift >= 0; shift -= kOctetBits) {
-    text += std::to_string((endpoint.address >> shift) & kOctetMask);
-    if (shift > 0) text += '.';
-  }
-  return text + ':' + std::to_string(endpoint.port);
 }
 
 std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,

@@ -39,7 +39,6 @@ struct FirmwareCommandLine {
 [[nodiscard]] std::string parseEndpoint(std::string_view name, std::string_view text,
                                         rt::Ipv4Endpoint& out);
 
-/// "a.b.c.d:port".
-[[nodiscard]] std::string formatEndpoint(rt::Ipv4Endpoint endpoint);
+using rt::formatEndpoint;
 
 }  // namespace firmware::app

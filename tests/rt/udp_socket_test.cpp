@@ -511,3 +511,20 @@ TEST(UdpSocket, SendAndReceiveDoNotAllocate) {
 }
 
 }  // namespace
+
+TEST(Ipv4Endpoint, ParsesAddressAndPortAndFormatsThemBack) {
+  static_assert(rt::parseEndpoint("192.170.10.2:30200", 1)->port == 30200);
+  const auto with_port = rt::parseEndpoint("127.0.0.2:49152", 7);
+  ASSERT_TRUE(with_port.has_value());
+  EXPECT_EQ(with_port->port, 49152);
+  EXPECT_EQ(with_port->address, rt::parseIpv4("127.0.0.2", 0)->address);
+  EXPECT_EQ(rt::formatEndpoint(*with_port), "127.0.0.2:49152");
+  const auto without_port = rt::parseEndpoint("10.0.0.1", 30200);
+  ASSERT_TRUE(without_port.has_value());
+  EXPECT_EQ(rt::formatEndpoint(*without_port), "10.0.0.1:30200");
+  EXPECT_EQ(rt::formatEndpoint(*rt::parseEndpoint("0.0.0.0:0", 5)), "0.0.0.0:0");
+  for (const char* bad : {"1.2.3.4:", "1.2.3.4:65536", "1.2.3.4:8a", "1.2.3:80", ":80",
+                          "1.2.3.4:123456", "256.1.1.1:1"}) {
+    EXPECT_FALSE(rt::parseEndpoint(bad, 1).has_value()) << bad;
+  }
+}

@@ -89,11 +89,19 @@ class CellTest : public ::testing::Test {
   }
   /// Serves until the client sees `state`; the messages it took, or -1.
   int serveUntil(SessionState state, int limit, bool silent = false) {
+    return serveUntilStates(state, state, limit, silent);
+  }
+  /// Serves until the client sees one of two states; the messages it took, or -1.
+  int serveUntilStates(SessionState a, SessionState b, int limit, bool silent = false) {
+    const auto reached = [&] {
+      const SessionState s = client_.client().protocol().sessionState();
+      return s == a || s == b;
+    };
     for (int k = 0; k < limit; ++k) {
-      if (client_.client().protocol().sessionState() == state) return k;
+      if (reached()) return k;
       if (!serve(1, silent)) return -1;
     }
-    return client_.client().protocol().sessionState() == state ? limit : -1;
+    return reached() ? limit : -1;
   }
   [[nodiscard]] JointVector measured() const {
     const auto& data = client_.client().protocol().latest().monitor_data;
@@ -198,10 +206,13 @@ TEST_F(CellTest, SilentClientMakesTheRobotEndCommandingAndHold) {
   start();
   ASSERT_GE(serveUntil(SessionState::kCommandingActive, kMessagesToActive), 0);
   // The client keeps listening but stops answering: within the command timeout (in messages of
-  // simulated time) the robot reports commanding over, and holds the arm.
+  // simulated time) the robot reports commanding over, and holds the arm. It goes back to
+  // MONITORING_READY, or to MONITORING_WAIT when the silent periods have already pulled the
+  // quality below GOOD (5 late periods in the window of 100 sit right at the 0.95 threshold).
   const int timeout_messages =
       static_cast<int>(std::lround(config::sim_link::kCommandTimeout / config::sim::kTimeStep));
-  const int taken = serveUntil(SessionState::kMonitoringReady, 10 * timeout_messages, true);
+  const int taken = serveUntilStates(SessionState::kMonitoringReady, SessionState::kMonitoringWait,
+                                     10 * timeout_messages, true);
   const int taken_wait = taken >= 0 ? taken : 0;
   ASSERT_GE(taken, 0) << "still " << toString(client_.client().protocol().sessionState());
   EXPECT_LE(taken_wait, timeout_messages + 2);

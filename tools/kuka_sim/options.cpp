@@ -18,7 +18,6 @@ using cli::parseTime;
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kMaxTiltDeg = 60.0;  // beyond this the tool cannot reach the pad normal-on
-constexpr int kMaxPort = 65535;
 constexpr int kMaxSendPeriodMs = 10;
 constexpr int kMaxReceiveMultiplier = 100;
 constexpr double kMaxCommandTimeout = 1.0;    // [s]
@@ -172,32 +171,13 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
 }  // namespace
 
 std::string parseEndpoint(std::string_view name, std::string_view text, rt::Ipv4Endpoint& out) {
-  std::uint16_t port = out.port;
-  std::string_view address = text;
-  if (const std::size_t colon = text.find(':'); colon != std::string_view::npos) {
-    address = text.substr(0, colon);
-    int p = 0;
-    if (std::string error = parseInRange(name, text.substr(colon + 1), 0, kMaxPort, p);
-        !error.empty()) {
-      return error;
-    }
-    port = static_cast<std::uint16_t>(p);
+  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseEndpoint(text, out.port);
+  if (!parsed) {
+    return std::string(name) + ": not an IPv4 address with an optional port (0-65535): '" +
+           std::string(text) + "'";
   }
-  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseIpv4(address, port);
-  if (!parsed) return std::string(name) + ": not an IPv4 address: '" + std::string(text) + "'";
   out = *parsed;
   return {};
-}
-
-std::string formatEndpoint(rt::Ipv4Endpoint endpoint) {
-  constexpr unsigned kOctetBits = 8;
-  constexpr std::uint32_t kOctetMask = 0xff;
-  std::string text;
-  for (int shift = 3 * kOctetBits; shift >= 0; shift -= kOctetBits) {
-    text += std::to_string((endpoint.address >> shift) & kOctetMask);
-    if (shift > 0) text += '.';
-  }
-  return text + ':' + std::to_string(endpoint.port);
 }
 
 std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLine& out) {

@@ -29,7 +29,6 @@ struct CommandLine {
 /// "a.b.c.d:port" (port optional: keeps `out.port`). Empty on success.
 [[nodiscard]] std::string parseEndpoint(std::string_view name, std::string_view text,
                                         rt::Ipv4Endpoint& out);
-/// "a.b.c.d:port".
-[[nodiscard]] std::string formatEndpoint(rt::Ipv4Endpoint endpoint);
+using rt::formatEndpoint;
 
 }  // namespace kuka_sim
