@@ -11,6 +11,7 @@
 // time holds for every scenario, whatever the approach, descent and settle take).
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -120,7 +121,10 @@ struct LoopRun {
 };
 
 LoopRun runScenario(const Scenario& scenario) {
-  const std::string prefix = ::testing::TempDir() + "/closed_loop_faults_" + scenario.name;
+  // Per process: ctest runs each test in its own process, in parallel, and every one of them
+  // runs the nominal scenario first.
+  const std::string prefix = ::testing::TempDir() + "/closed_loop_faults_" +
+                             std::to_string(::getpid()) + "_" + scenario.name;
   kuka_sim::SimulatorOptions so;
   so.model_path = SOFTMPC_KUKA_SIM_MODEL;
   so.link.robot = kLoopback;

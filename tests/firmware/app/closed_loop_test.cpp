@@ -4,6 +4,7 @@
 // faults that must end in a safe hold with the right cause.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
@@ -38,7 +39,10 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   sim_options.link.sensor = kLoopback;
   // The simulator waits for every answer, however long an inline solve takes (sanitizers).
   sim_options.lockstep_timeout_ns = kuka_sim::kNsPerS;
-  sim_options.truth_csv = ::testing::TempDir() + "/closed_loop_" + name + ".csv";
+  // Per process: ctest runs the tests of this file in parallel processes.
+  const std::string prefix =
+      ::testing::TempDir() + "/closed_loop_" + std::to_string(::getpid()) + "_" + name;
+  sim_options.truth_csv = prefix + ".csv";
   kuka_sim::Simulator sim(sim_options);
 
   FirmwareOptions fw;
@@ -50,7 +54,7 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine
   fw.task.duration_s = track_seconds;
-  fw.log_path = ::testing::TempDir() + "/closed_loop_" + name + "_firmware.csv";
+  fw.log_path = prefix + "_firmware.csv";
   Firmware firmware(fw);
   sim.setClient(firmware.friEndpoint());
 
