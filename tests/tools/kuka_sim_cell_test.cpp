@@ -283,6 +283,22 @@ TEST(SimulatorStep, DoesNotAllocateAfterStartUp) {
   EXPECT_TRUE(s.stiffness_jumped);
 }
 
+// In lockstep a silent robot owes its client nothing to answer: simulated time runs on at
+// once (no period waits out the wall timeout) and every message is swallowed and counted. (A
+// simulator that waited would spend kSilentPeriods x 1 s and count them all as timeouts.)
+TEST(SimulatorStep, LockstepRunsOnWithoutWaitingOnceTheRobotIsSilent) {
+  constexpr int kSilentPeriods = 20;
+  SimulatorOptions options = cellOptions();
+  options.lockstep_timeout_ns = kNsPerS;
+  options.link.faults.silence_at_s = 0.0;
+  Simulator sim{options};
+  for (int k = 0; k < kSilentPeriods; ++k) ASSERT_TRUE(sim.step());
+  const SimulatorSummary s = sim.finish();
+  EXPECT_EQ(s.periods, static_cast<std::uint64_t>(kSilentPeriods));
+  EXPECT_EQ(s.advanced_by_timeout, 0U);
+  EXPECT_EQ(s.link.faults.silenced, static_cast<std::uint64_t>(kSilentPeriods));
+}
+
 // ---------------------------------------------------------------------------------------------
 // The kuka_sim executable, as the firmware and the demo run it.
 

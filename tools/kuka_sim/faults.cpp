@@ -59,9 +59,13 @@ std::size_t DatagramFaults::held() const noexcept {
       std::count_if(slots_.begin(), slots_.end(), [](const HeldDatagram& s) { return s.used; }));
 }
 
+bool DatagramFaults::silent(std::int64_t now_ns) const noexcept {
+  return stream_ == FaultStream::kFriOut && options_.silence_at_s &&
+         now_ns >= secondsToNs(*options_.silence_at_s);
+}
+
 void DatagramFaults::push(std::span<const std::byte> datagram, std::int64_t now_ns) noexcept {
-  if (stream_ == FaultStream::kFriOut && options_.silence_at_s &&
-      now_ns >= secondsToNs(*options_.silence_at_s)) {
+  if (silent(now_ns)) {
     ++counters_.silenced;
     return;
   }

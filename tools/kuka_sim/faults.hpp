@@ -94,6 +94,8 @@ class DatagramFaults {
   /// until the next push or pop.
   [[nodiscard]] const HeldDatagram* pop(std::int64_t now_ns) noexcept;
   [[nodiscard]] std::size_t held() const noexcept;
+  /// The robot has gone silent by now_ns (monitoring messages are swallowed from then on).
+  [[nodiscard]] bool silent(std::int64_t now_ns) const noexcept;
 
   [[nodiscard]] const FaultCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] bool active() const noexcept { return active_; }

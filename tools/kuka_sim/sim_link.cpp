@@ -128,10 +128,13 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
   sendFri(sim_ns);
   deliverCommands(sim_ns);  // delayed commands due now
 
-  const timespec deadline = toTimespec(wall_deadline_ns);
+  // A silent robot's client has nothing to answer: lockstep then owes no wait (it only takes
+  // what has come), and simulated time runs on at once instead of on wall timeouts.
+  const bool nothing_owed = stop_on_answer && fri_out_->silent(sim_ns);
+  const timespec deadline = toTimespec(nothing_owed ? 0 : wall_deadline_ns);
   for (;;) {
-    out.answered = !robot_.answerExpected();
-    if (stop_on_answer && out.answered) break;
+    out.answered = !robot_.answerExpected() || nothing_owed;
+    if (stop_on_answer && out.answered && !nothing_owed) break;
     const rt::UdpReceived r = fri_.receiveUntil(rx_, deadline);
     if (r.status == rt::UdpStatus::kTimeout) break;
     if (r.status == rt::UdpStatus::kInterrupted || r.status == rt::UdpStatus::kWrongSource) {
@@ -147,9 +150,9 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
     const std::size_t size = r.status == rt::UdpStatus::kOversize ? rx_.size() : r.size;
     fri_in_->push(std::span<const std::byte>(rx_.data(), size), sim_ns);
     deliverCommands(sim_ns);
-    if (out.datagrams >= max_drain_ && !stop_on_answer) break;
+    if (out.datagrams >= max_drain_ && (!stop_on_answer || nothing_owed)) break;
   }
-  out.answered = !robot_.answerExpected();
+  out.answered = !robot_.answerExpected() || nothing_owed;
   return out;
 }
 

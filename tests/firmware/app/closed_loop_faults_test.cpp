@@ -105,7 +105,6 @@ struct Scenario {
   std::string name;
   kuka_sim::FaultOptions faults;
   double corrupt_plans_after_s = -1.0;  ///< [s] task time (FirmwareOptions)
-  std::int64_t lockstep_timeout_ns = kLockstepTimeoutNs;
   /// Periods the simulator goes on for after the firmware has returned (the robot's own hold).
   int periods_after = 0;
 };
@@ -130,7 +129,7 @@ LoopRun runScenario(const Scenario& scenario) {
   so.link.robot = kLoopback;
   so.link.sensor = kLoopback;
   so.link.faults = scenario.faults;
-  so.lockstep_timeout_ns = scenario.lockstep_timeout_ns;
+  so.lockstep_timeout_ns = kLockstepTimeoutNs;
   so.truth_csv = prefix + "_truth.csv";
   kuka_sim::Simulator sim(so);
 
@@ -217,12 +216,9 @@ std::string describe(const LoopRun& run) {
 void expectSafeRun(const LoopRun& run, const Scenario& scenario) {
   EXPECT_FALSE(run.hung) << "the firmware did not return by itself";
   EXPECT_LT(run.wall_s, kWallBudget);
-  // Where the simulator goes on alone after the firmware (the robot going silent), how many
-  // periods it times out depends on how long the firmware takes to notice and return in wall
-  // time (sanitizers, load), so only the runs where the firmware stays to the end are bounded.
-  if (scenario.periods_after == 0) {
-    EXPECT_LE(run.sim.advanced_by_timeout, 2U);
-  }
+  // Lockstep ran on answers (a silent robot owes none), not on timeouts: at most the last
+  // period's, when the firmware has returned.
+  EXPECT_LE(run.sim.advanced_by_timeout, 2U);
   EXPECT_EQ(run.firmware.log_records_dropped, 0U);
   ASSERT_FALSE(run.log.rows.empty());
   ASSERT_FALSE(run.truth.rows.empty());
@@ -349,9 +345,8 @@ TEST(ClosedLoopFaults, RobotGoingSilentEndsTheRunAndTheRobotHoldsTheArm) {
   scenario.name = "silence";
   const double silence = track + kFaultAfter;
   scenario.faults.silence_at_s = silence;
-  // The simulator goes on alone after the firmware has gone (every period then waits out the
-  // lockstep timeout): long enough for the robot's command timeout and some hold after it.
-  scenario.lockstep_timeout_ns = kuka_sim::kNsPerS / 10;
+  // The simulator goes on alone after the firmware has gone (a silent robot's lockstep owes
+  // no wait): long enough for the robot's command timeout and some hold after it.
   scenario.periods_after = 30;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
