@@ -300,17 +300,6 @@ inline constexpr double kExpectedSolveTime = 0.005;
 inline constexpr double kMinRate = 50.0;
 /// [Hz] and at most this often (0: as fast as it can); spares the planner's core on a fast PC.
 inline constexpr double kMaxRate = 200.0;
-/// [Hz] low-pass of the surface estimate the MPC plans against (the measured contact point
-/// plus the Hertz indentation of the measured force, along n): a pulsing pad (the paper's
-/// 1 Hz) passes, the sensor noise does not.
-inline constexpr double kSurfaceCutoff = 30.0;
-/// Plan on the surface estimate (the pose targets moved with it). Off: on the static pad it
-/// closes a second force loop through the pose task (the estimate moves with the indentation
-/// error) and the force RMSE rises from 0.05 N to 0.6 N; the control core's 1 kHz surface
-/// following (q_ref moved with the estimate) stays on. The pulsing pad is not yet tracked.
-inline constexpr bool kPlanOnSurfaceEstimate = false;
-/// [N] the surface is estimated only while the normal force is above this (in contact).
-inline constexpr double kSurfaceMinForce = 0.5;
 /// [-] caps of one MPC solve in the firmware: ADMM iterations, DDP iterations per ADMM
 /// iteration. config::admm's MPC caps (4 x 1, the solver benchmark's) keep the open-loop
 /// receding-horizon test on the nominal model on the path, but not the closed loop on the
@@ -328,7 +317,6 @@ static_assert(kExpectedSolveTime >= 0 && kExpectedSolveTime < horizon::kDt * hor
               "mpc: the solve delay fits in the horizon");
 static_assert(kMinRate > 0 && (kMaxRate == 0 || kMaxRate >= kMinRate), "mpc: rates");
 static_assert(kVariant >= 0 && kVariant <= 2, "mpc: variant 0, 1 or 2");
-static_assert(kSurfaceCutoff > 0 && kSurfaceMinForce > 0, "mpc: surface estimate");
 static_assert(kAdmmIterations >= 1 && kDdpIterations >= 1, "mpc: solve caps");
 
 }  // namespace mpc

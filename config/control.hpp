@@ -78,6 +78,36 @@ inline constexpr std::array<double, robot::kNq> kJointStiffness{100, 100, 75, 75
 inline constexpr std::array<double, robot::kNq> kJointDamping{10, 10, 5, 5, 2, 1, 1};
 
 // ---------------------------------------------------------------------------------------------
+// Surface following (firmware/control/surface_tracker.hpp): the pad's displacement along its
+// normal, its velocity and acceleration, estimated from the measured contact point plus the
+// Hertz indentation of the measured force, and fed to the reference (q, qd) and the torque.
+// ---------------------------------------------------------------------------------------------
+
+/// [Hz] the observer's bandwidth (a triple pole at -2 pi f): a constant-acceleration model, so
+/// a 1 Hz pulsation (the paper's) is tracked to (1 / 8)^3 of its amplitude without lag, while
+/// the F/T's 0.02 N of noise (0.02 mm of indentation at 3 N) stays a few um.
+inline constexpr double kSurfaceBandwidth = 8.0;
+/// [N] the raw normal force above which the tool is in contact and the indentation measures
+/// the surface (5 sigma of ~0.1 N of sensor noise and model error at light touch).
+inline constexpr double kSurfaceMinForce = 0.5;
+/// [m/s] out of contact the estimate coasts at its velocity (the pad went on moving), clamped
+/// to this and never above the tip (a surface out of contact is below it): 2.5 x the paper's
+/// pulsation (3 mm at 1 Hz peaks at 19 mm/s).
+inline constexpr double kSurfaceMaxSpeed = 0.05;
+/// [s] ... for at most this long after the contact was lost; then the estimate stops where it
+/// is (a retract or a lifted tool is not led anywhere).
+inline constexpr double kSurfaceMaxCoast = 0.3;
+/// [-] scales of the feed-forward of the estimated surface velocity (through the robot's joint
+/// damping, which drags against any motion) and acceleration (through M(q)): 1 = full, 0 = the
+/// reference follows the estimated position only.
+inline constexpr double kSurfaceVelocityFeedForward = 1.0;
+inline constexpr double kSurfaceAccelerationFeedForward = 1.0;
+/// [N m s/rad] D_j, the joint damping of the robot's own impedance in FRI torque mode (what the
+/// Sunrise FRI application sets; kuka_sim's config::sim::kJointDamping): the velocity
+/// feed-forward cancels it along the surface-following motion.
+inline constexpr std::array<double, robot::kNq> kRobotJointDamping = sim::kJointDamping;
+
+// ---------------------------------------------------------------------------------------------
 // Limits of the command.
 // ---------------------------------------------------------------------------------------------
 
@@ -118,6 +148,12 @@ static_assert(kForceGain >= 0 && kForceIntegralGain >= 0 && kForceIntegralClamp 
 static_assert(kPlanGainScale >= 0 && allNonNegative(kJointStiffness) &&
                   allNonNegative(kJointDamping),
               "control: feedback gains non-negative");
+static_assert(kSurfaceBandwidth > 0 && kSurfaceBandwidth < 0.05 / kPeriod && kSurfaceMinForce > 0 &&
+                  kSurfaceMaxSpeed > 0 && kSurfaceMaxCoast >= 0 &&
+                  kSurfaceVelocityFeedForward >= 0 && kSurfaceAccelerationFeedForward >= 0 &&
+                  allNonNegative(kRobotJointDamping),
+              "control: surface observer bandwidth well below the control rate (its Euler "
+              "discretisation), force threshold, coast speed, feed-forward scales");
 static_assert(kTorqueLimitFraction > 0 && kTorqueLimitFraction <= 1 && kTorqueRateLimit > 0,
               "control: torque limit a fraction in (0, 1] of tau_max, rate limit positive");
 

@@ -15,7 +15,8 @@ endif()
 
 # The control loop's estimator and control law (firmware/control): pure units, no clock, no
 # heap in the loop, no exceptions.
-add_library(firmware_control STATIC control/estimator.cpp control/control_law.cpp)
+add_library(firmware_control STATIC control/estimator.cpp control/control_law.cpp
+                                    control/surface_tracker.cpp)
 target_link_libraries(firmware_control PUBLIC planner config)
 target_include_directories(firmware_control PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_control)

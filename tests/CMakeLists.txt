@@ -164,6 +164,7 @@ softmpc_test(control_tests
   firmware/control/plan_test.cpp
   firmware/control/estimator_test.cpp
   firmware/control/control_law_test.cpp
+  firmware/control/surface_tracker_test.cpp
 )
 target_link_libraries(control_tests PRIVATE firmware_control kdl_reference)
 

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "config/supervisor.hpp"
+#include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/model/kinematics.hpp"
 
@@ -18,6 +19,13 @@ using supervisor::SupervisorState;
 namespace {
 
 constexpr double kSecondsPerNs = 1e-9;
+
+control::SurfaceTrackerParams surfaceParams(const model::CoupledModel& model) noexcept {
+  control::SurfaceTrackerParams p;
+  p.E_star = model.contact.E_star;
+  p.R = model.contact.R;
+  return p;
+}
 
 double minJerk(double tau) noexcept {
   const double t = std::clamp(tau, 0.0, 1.0);
@@ -52,7 +60,9 @@ ControlCore::ControlCore(const model::CoupledModel& model, const TaskSpec& task)
       duration_ns_(mpc::secondsToNs(task.duration_s)),
       motion_(model.robot),
       law_(model.robot, control::ControlGains::fromConfig()),
-      data_(model.robot) {
+      data_(model.robot),
+      surface_(surfaceParams(model)),
+      robot_damping_(Eigen::Map<const model::VecQ>(config::control::kRobotJointDamping.data())) {
   force_.setNormal(n_);
 }
 
@@ -131,30 +141,34 @@ void ControlCore::enter(State state, std::int64_t t_ns) noexcept {
   qd_ref_.setZero();
 }
 
-void ControlCore::estimateSurface(std::int64_t t_ns) noexcept {
-  const double F_n = force_.normalForce();
-  if (!std::isfinite(F_n) || F_n < config::mpc::kSurfaceMinForce) return;  // keep the last
-  const double depth = model::hertz::indentation(F_n, model_.contact.E_star, model_.contact.R);
-  const double raw = (data_.contact_pos - model::toEigen(config::contact::kPoint)).dot(n_) + depth;
-  if (!surface_valid_ || last_t_ns_ <= 0 || t_ns <= last_t_ns_) {
-    surface_offset_ = raw;
-    surface_valid_ = true;
-    return;
-  }
-  const double dt = static_cast<double>(t_ns - last_t_ns_) * kSecondsPerNs;
-  surface_offset_ +=
-      control::lowPassAlpha(config::mpc::kSurfaceCutoff, dt) * (raw - surface_offset_);
-}
-
-void ControlCore::followSurface(double delta, model::VecQ& q_ref) noexcept {
-  // The surface moved by delta along n since the reference was made: move the reference's
-  // contact point with it (one damped least-squares step, the tool's orientation kept).
-  if (!std::isfinite(delta) || delta == 0.0) return;
+void ControlCore::estimateSurface(std::int64_t t_ns, bool force_fresh) noexcept {
+  const double tip_height = (data_.contact_pos - model::toEigen(config::contact::kPoint)).dot(n_);
+  const double F_n = n_.dot(force_.rawForce());
+  (void)surface_.update(t_ns, tip_height, F_n, force_fresh && force_.tared());
+  surface_dq_.setZero();
+  if (!surface_.valid()) return;
+  surface_offset_ = surface_.offset();
   const model::Jac6& J = model::contactJacobian(model_.robot, data_);
   model::Vec6 dx = model::Vec6::Zero();
-  dx.head<3>() = delta * n_;
+  dx.head<3>() = n_;
   const model::Mat6 JJt = J * J.transpose() + config::motion::kIkDamping * model::Mat6::Identity();
-  q_ref.noalias() += J.transpose() * JJt.ldlt().solve(dx);
+  surface_dq_.noalias() = J.transpose() * JJt.ldlt().solve(dx);
+}
+
+void ControlCore::followSurface(double delta, control::ControlInput& li) noexcept {
+  // The reference's contact point moves with the surface (one damped least-squares step, the
+  // tool's orientation kept), at its velocity; the torque feeds forward what the robot's own
+  // joint damping drags against that velocity and what the arm's inertia needs for its
+  // acceleration.
+  if (!surface_.valid() || !std::isfinite(delta)) return;
+  namespace cc = config::control;
+  li.q_ref += delta * surface_dq_;
+  li.qd_ref += cc::kSurfaceVelocityFeedForward * surface_.velocity() * surface_dq_;
+  const model::MatQ& M = model::massMatrix(model_.robot, data_, joints_.q());
+  li.u_ff.noalias() +=
+      cc::kSurfaceVelocityFeedForward * surface_.velocity() *
+          robot_damping_.cwiseProduct(surface_dq_) +
+      cc::kSurfaceAccelerationFeedForward * surface_.acceleration() * (M * surface_dq_);
 }
 
 void ControlCore::fillSupervisorInput(const CycleInput& in,
@@ -239,16 +253,16 @@ void ControlCore::reference(State state, std::int64_t t_ns, control::ControlInpu
         static_cast<double>(t_ns - state_start_ns_) * kSecondsPerNs / config::motion::kPressTime;
     li.F_d = press_from_force_ + (desiredForce(t_ns) - press_from_force_) * minJerk(tau);
     li.q_ref = q_ref_;
-    followSurface(surface_offset_ - settle_surface_, li.q_ref);
     li.qd_ref = qd_ref_;
     li.u_ff = law_.pressingTorque(q, li.F_d, n_);
+    followSurface(surface_offset_ - settle_surface_, li);
     li.force_control = true;
     return;
   } else if (state == State::kTrack && (sample_status_ == mpc::PlanSampleStatus::kOk ||
                                         sample_status_ == mpc::PlanSampleStatus::kBeforeStart ||
                                         sample_status_ == mpc::PlanSampleStatus::kExpired)) {
     control::setReference(sample_, li);
-    followSurface(surface_offset_ - active_->surface_offset, li.q_ref);
+    followSurface(surface_offset_ - active_->surface_offset, li);
     q_ref_ = li.q_ref;
     qd_ref_ = li.qd_ref;
     li.F_d = desiredForce(t_ns);
@@ -321,7 +335,7 @@ const CycleOutput& ControlCore::cycle(const CycleInput& in) noexcept {
         model::toolRotation(data_));
   }
 
-  estimateSurface(in.t_ns);
+  estimateSurface(in.t_ns, in.ft != nullptr);
   const std::int64_t task_ns = taskTime(in.t_ns);
   takePlan(in.plan, task_ns);
   sample_status_ =
@@ -368,7 +382,12 @@ const CycleOutput& ControlCore::cycle(const CycleInput& in) noexcept {
   snap.t_ns = in.t_ns;
   snap.tracking = tracking_ && state == State::kTrack;
   snap.task_time_ns = taskTime(in.t_ns);
-  model::positions(snap.x) = joints_.q();
+  // In the configured surface's frame (StateSnapshot::x): the plans are made on the static
+  // plane and followSurface adds the surface's motion to them. The positions only: the
+  // velocities keep the surface's, whose estimate's noise fed to the planner raised the static
+  // pad's force RMSE from 0.06 N to 0.13-1.0 N (measured, lockstep circle).
+  const double plan_offset = surface_offset_ - active_->surface_offset;
+  model::positions(snap.x) = joints_.q() - plan_offset * surface_dq_;
   model::velocities(snap.x) = joints_.qd();
   model::force(snap.x) = force_.force();
   snap.surface_offset = surface_offset_;

@@ -27,6 +27,7 @@
 #include "firmware/app/handoff.hpp"
 #include "firmware/control/control_law.hpp"
 #include "firmware/control/estimator.hpp"
+#include "firmware/control/surface_tracker.hpp"
 #include "firmware/link/fri_messages.hpp"
 #include "firmware/link/fri_session.hpp"
 #include "firmware/link/rdt_client.hpp"
@@ -110,6 +111,7 @@ class ControlCore {
   supervisor::Supervisor& supervisor() noexcept { return supervisor_; }
   [[nodiscard]] const control::ControlLaw& law() const noexcept { return law_; }
   [[nodiscard]] const control::ForceEstimator& forceEstimator() const noexcept { return force_; }
+  [[nodiscard]] const control::SurfaceTracker& surfaceTracker() const noexcept { return surface_; }
   [[nodiscard]] const TaskSpec& task() const noexcept { return task_; }
   [[nodiscard]] std::uint64_t plansReceived() const noexcept { return plans_received_; }
   [[nodiscard]] std::uint64_t plansRejected() const noexcept { return plans_rejected_; }
@@ -125,8 +127,11 @@ class ControlCore {
   void enter(State state, std::int64_t t_ns) noexcept;
   void reference(State state, std::int64_t t_ns, control::ControlInput& law_in) noexcept;
   void fillSupervisorInput(const CycleInput& in, supervisor::SupervisorInput& s) noexcept;
-  void estimateSurface(std::int64_t t_ns) noexcept;
-  void followSurface(double delta, planner::model::VecQ& q_ref) noexcept;
+  /// The surface observer's step and the joint motion per metre of surface motion (surface_dq_).
+  void estimateSurface(std::int64_t t_ns, bool force_fresh) noexcept;
+  /// Moves the law's reference with the surface: it moved by delta [m] along n since the
+  /// reference was made and moves at the estimated velocity and acceleration.
+  void followSurface(double delta, control::ControlInput& law_in) noexcept;
   void fillRecord(const CycleInput& in, const control::ControlCommand& cmd) noexcept;
   [[nodiscard]] double desiredForce(std::int64_t t_ns) const noexcept;
   [[nodiscard]] std::int64_t taskTime(std::int64_t t_ns) const noexcept {
@@ -163,8 +168,12 @@ class ControlCore {
   std::int64_t last_t_ns_ = 0;
   double press_from_force_ = 0.0;  // [N] at contact
   double settle_force_ = 0.0;      // [N] F_n low-passed for the settle check
-  double surface_offset_ = 0.0;    // [m] surface estimate along n, low-passed
-  bool surface_valid_ = false;
+  control::SurfaceTracker surface_;
+  planner::model::VecQ robot_damping_;  // [N m s/rad] D_j of the robot's impedance
+  /// [rad/m] joint motion that moves the contact point by 1 m along n, the tool's orientation
+  /// kept (damped least squares at the measured q; zero without a surface estimate).
+  planner::model::VecQ surface_dq_ = planner::model::VecQ::Zero();
+  double surface_offset_ = 0.0;  // [m] the surface estimate along n (0 before the first contact)
   double settle_surface_ = 0.0;  // [m] the surface estimate when the press began
   planner::model::Vec3 retract_to_ = planner::model::Vec3::Zero();  // [m] the retract's end
   double descent_from_ = 0.0;  // [m] travelled along the descent at contact

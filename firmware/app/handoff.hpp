@@ -28,8 +28,11 @@ struct StateSnapshot {
   std::int64_t t_ns = 0;          ///< [ns] robot time of the measurement
   bool tracking = false;          ///< the supervisor is tracking: the planner replans
   std::int64_t task_time_ns = 0;  ///< [ns] since tracking started (valid when tracking)
-  VecX x;                         ///< [q, qd filtered, F filtered (world, on the tool)]
-  double surface_offset = 0.0;    ///< [m] estimated surface displacement along n (config plane)
+  /// [q, qd filtered, F filtered (world, on the tool)] in the frame of the configured surface:
+  /// the arm's motion with the moving surface (the control core's follow) taken out, so the
+  /// planner plans on the static plane and the core adds the surface's motion back.
+  VecX x;
+  double surface_offset = 0.0;  ///< [m] estimated surface displacement along n (config plane)
 };
 
 /// One control cycle, for the log (CSV columns in this order; see logger.cpp).

@@ -62,10 +62,9 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
                                    rt::LatestValue<MpcPlan>& plans) noexcept {
   const std::int64_t t0 = wallNow();
   ++counters_.solves;
-  last_ = planner_.replan(
-      snapshot.task_time_ns, snapshot.x, planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime),
-      *current_, *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; },
-      config::mpc::kPlanOnSurfaceEstimate ? snapshot.surface_offset : 0.0);
+  last_ = planner_.replan(snapshot.task_time_ns, snapshot.x,
+                          planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_,
+                          *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
   solve_times_->record(wallNow() - t0);
   switch (last_.status) {
     case MpcStatus::kPublished:

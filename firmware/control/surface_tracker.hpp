@@ -1,0 +1,102 @@
+#pragma once
+// Where the surface is, pure (times passed in, no heap, no exceptions): the surface's
+// displacement s along its normal n from the configured plane, with its velocity and
+// acceleration, for a pad that moves (the paper's pulsing platform).
+//
+// Measurement: in contact the surface is where the contact point is plus the Hertz indentation
+// of the measured normal force, z = n . (p_c - p_0) + d(F_n); a tool pressed deeper moves p_c
+// down and d up by as much, so z does not depend on how the tool moves, only on the surface
+// (and on the contact model's E*, R).
+//
+// Observer: a constant-acceleration model (s, v, a) with a triple pole at -w
+// (w = 2 pi bandwidth), ds = v + 3w r, dv = a + 3w^2 r, da = w^3 r with r = z - s, stepped by
+// Euler at each sample's actual dt. Its error transfer is p^3 / (p + w)^3: a slow motion is
+// followed with no lag (a 1 Hz sine at w = 2 pi 8 Hz to 0.2 % of its amplitude), the noise is
+// cut above w.
+//
+// Out of contact (F_n below the threshold) there is no measurement: the estimate coasts at its
+// velocity (acceleration dropped, speed clamped, for at most max_coast_s, then it stops) and
+// never above the tip's height, since a surface the tool does not touch is below it. A tool that
+// lost contact because the pad fell away is thus led after it instead of waiting where the contact
+// was.
+
+#include <cstdint>
+
+#include "config/control.hpp"
+
+namespace firmware::control {
+
+/// Parameters of the observer (config::control by default).
+struct SurfaceTrackerParams {
+  double bandwidth_hz = config::control::kSurfaceBandwidth;  ///< [Hz]
+  double min_force = config::control::kSurfaceMinForce;      ///< [N] in contact from this on
+  double max_speed = config::control::kSurfaceMaxSpeed;      ///< [m/s] of the coasting estimate
+  double max_coast_s = config::control::kSurfaceMaxCoast;    ///< [s] coasting, then it stops
+  double max_gap_s = config::control::kMaxGap;               ///< [s] a longer gap restarts
+  double E_star = 0.0;  ///< [Pa] effective modulus of the contact model (> 0)
+  double R = 0.0;       ///< [m] tip radius of the contact model (> 0)
+};
+
+enum class SurfaceStatus : std::uint8_t {
+  kNone,       ///< no measurement yet: no estimate (valid() false)
+  kTracking,   ///< in contact: corrected by the measurement
+  kCoasting,   ///< out of contact (or no new force sample): predicted only
+  kStarted,    ///< first measurement (or the first after a gap): the estimate set to it
+  kNonFinite,  ///< a non-finite input: ignored, the estimate kept
+};
+
+[[nodiscard]] constexpr const char* toString(SurfaceStatus status) noexcept {
+  switch (status) {
+    case SurfaceStatus::kNone:
+      return "none";
+    case SurfaceStatus::kTracking:
+      return "tracking";
+    case SurfaceStatus::kCoasting:
+      return "coasting";
+    case SurfaceStatus::kStarted:
+      return "started";
+    case SurfaceStatus::kNonFinite:
+      return "non-finite";
+  }
+  return "unknown";
+}
+
+class SurfaceTracker {
+ public:
+  explicit SurfaceTracker(const SurfaceTrackerParams& params) noexcept;
+
+  /// One control cycle at t_ns [ns]: tip_height [m] = n . (p_c - p_0) of the measured contact
+  /// point; normal_force [N] the raw measured F_n, used only if force_fresh (a new F/T sample
+  /// this cycle).
+  SurfaceStatus update(std::int64_t t_ns, double tip_height, double normal_force,
+                       bool force_fresh) noexcept;
+  /// Forgets the estimate: the next measurement starts it again.
+  void reset() noexcept;
+
+  [[nodiscard]] bool valid() const noexcept { return valid_; }
+  [[nodiscard]] bool inContact() const noexcept { return in_contact_; }
+  [[nodiscard]] double offset() const noexcept { return s_; }        ///< [m] s
+  [[nodiscard]] double velocity() const noexcept { return v_; }      ///< [m/s]
+  [[nodiscard]] double acceleration() const noexcept { return a_; }  ///< [m/s^2]
+  /// Inputs ignored for being NaN or Inf (counted, never silently).
+  [[nodiscard]] std::uint64_t nonFiniteInputs() const noexcept { return non_finite_; }
+  [[nodiscard]] const SurfaceTrackerParams& params() const noexcept { return params_; }
+
+ private:
+  void start(std::int64_t t_ns, double z) noexcept;
+
+  SurfaceTrackerParams params_;
+  double w_;  // [rad/s]
+  std::int64_t max_gap_ns_;
+  std::int64_t max_coast_ns_;
+  std::int64_t contact_ns_ = 0;  // [ns] the last in-contact sample
+  bool valid_ = false;
+  bool in_contact_ = false;
+  std::int64_t t_ns_ = 0;
+  double s_ = 0.0;
+  double v_ = 0.0;
+  double a_ = 0.0;
+  std::uint64_t non_finite_ = 0;
+};
+
+}  // namespace firmware::control
