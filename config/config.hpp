@@ -44,6 +44,13 @@ inline constexpr ToolSpec kTool{
     .tip_radius = 0.015,
 };
 
+/// [kg m^2] rotor inertia of each joint's motor through its gear (MuJoCo's armature), which
+/// the arm's links do not carry: no public source gives the iiwa's (data/iiwa14/PARAMETERS.md);
+/// kuka_sim's MJCF assumes 0.05 per joint, and left out of the planner's model it makes the
+/// wrist 10-50 times heavier than planned (the closed loop then oscillates within seconds).
+/// Identify it on the robot; the firmware must stay stable for a value somewhat off.
+inline constexpr std::array<double, kNq> kRotorInertia{0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05};
+
 static_assert(kNq == 7, "the iiwa has seven joints; the model is sized from kNq");
 static_assert(validChain(kLinks), "robot: masses, inertias and limits must be physical/ordered");
 static_assert(validTool(kTool), "robot: tool mass/inertia physical and tip radius positive");

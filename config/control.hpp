@@ -84,9 +84,11 @@ inline constexpr std::array<double, robot::kNq> kJointDamping{10, 10, 5, 5, 2, 1
 // ---------------------------------------------------------------------------------------------
 
 /// [Hz] the observer's bandwidth (a triple pole at -2 pi f): a constant-acceleration model, so
-/// a 1 Hz pulsation (the paper's) is tracked to (1 / 8)^3 of its amplitude without lag, while
-/// the F/T's 0.02 N of noise (0.02 mm of indentation at 3 N) stays a few um.
-inline constexpr double kSurfaceBandwidth = 8.0;
+/// a 1 Hz pulsation (the paper's) is tracked to (1 / 12)^3 of its amplitude, the acceleration
+/// (fed forward through M(q)) with a 14 deg lag. Measured on the lockstep grid (3 paths x static
+/// and 3 mm pulsing pad, 20 s each): 8 Hz lags too much (the pulsing circle faults on the force
+/// limit), 16 Hz lets the noise through (the static settle times out); 12 Hz meets every target.
+inline constexpr double kSurfaceBandwidth = 12.0;
 /// [N] the raw normal force above which the tool is in contact and the indentation measures
 /// the surface (5 sigma of ~0.1 N of sensor noise and model error at light touch).
 inline constexpr double kSurfaceMinForce = 0.5;

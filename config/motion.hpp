@@ -23,13 +23,17 @@ inline constexpr double kRetractSpeed = 0.02;
 inline constexpr double kPressTime = 0.5;
 /// [m^2] Levenberg damping of the per-cycle differential IK of the moves.
 inline constexpr double kIkDamping = 1e-6;
+/// [rad/s] no joint of a move's reference moves faster than this: one IK step corrects what it
+/// can of the tool's tilt or a lag at this rate (a tool tilted by the tracking would otherwise
+/// be set upright in a single period: a jump of the reference by tenths of a radian).
+inline constexpr double kMaxJointRate = 0.5;
 /// [m] a move has reached its end when the tip is within this of it.
 inline constexpr double kReachTolerance = 2e-4;
 
 static_assert(kApproachHeight > 0 && kApproachSpeed > 0 && kDescentSpeed > 0 &&
                   kRetractDistance > 0 && kRetractSpeed > 0,
               "motion: heights, distances and speeds positive");
-static_assert(kPressTime > 0 && kIkDamping > 0 && kReachTolerance > 0,
+static_assert(kPressTime > 0 && kIkDamping > 0 && kReachTolerance > 0 && kMaxJointRate > 0,
               "motion: IK damping and tolerance");
 static_assert(kDescentSpeed <= 0.05 && kRetractSpeed <= 0.25 && kApproachSpeed <= 0.25,
               "motion: speeds within what a cell next to a person allows");

@@ -192,8 +192,11 @@ void ControlCore::fillSupervisorInput(const CycleInput& in,
   s.approach_reached =
       state == State::kApproach && motion_.status() == motion::MotionStatus::kReached;
   s.descent_depth = state == State::kDescend ? motion_.travelled() : 0.0;
+  // A retract is done when its line has arrived, or when the pad threw the tip past its end
+  // (a line brought back down to it would only press the tool towards the pad again).
   s.retract_reached = (state == State::kRetract || state == State::kFaultRetract) &&
-                      motion_.status() == motion::MotionStatus::kReached;
+                      (motion_.status() == motion::MotionStatus::kReached ||
+                       (data_.contact_pos - retract_to_).dot(n_) >= 0.0);
   const std::int64_t task_ns = taskTime(in.t_ns);
   s.plan_valid = sample_status_ != mpc::PlanSampleStatus::kNoPlan;
   s.plan_finite = sample_status_ != mpc::PlanSampleStatus::kNonFinite;
@@ -388,7 +391,7 @@ const CycleOutput& ControlCore::cycle(const CycleInput& in) noexcept {
   // pad's force RMSE from 0.06 N to 0.13-1.0 N (measured, lockstep circle).
   const double plan_offset = surface_offset_ - active_->surface_offset;
   model::positions(snap.x) = joints_.q() - plan_offset * surface_dq_;
-  model::velocities(snap.x) = joints_.qd();
+  model::velocities(snap.x) = joints_.qd() - surface_.velocity() * surface_dq_;
   model::force(snap.x) = force_.force();
   snap.surface_offset = surface_offset_;
   fillRecord(in, cmd);

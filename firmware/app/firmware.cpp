@@ -39,11 +39,20 @@ const char* taskName(const planner::reference::Path& path) noexcept {
   return "unknown";
 }
 
+/// The planner's and the control core's model of the arm on the robot: in FRI torque mode the
+/// robot's own joint impedance damps every joint motion (-D_j qd, on the measured velocity),
+/// so the model carries D_j as viscous friction on top of the arm's own.
+std::unique_ptr<model::CoupledModel> firmwareModel() {
+  auto m = std::make_unique<model::CoupledModel>(model::CoupledModel::fromConfig());
+  m->robot.viscous += Eigen::Map<const model::VecQ>(config::control::kRobotJointDamping.data());
+  return m;
+}
+
 }  // namespace
 
 Firmware::Firmware(const FirmwareOptions& options)
     : options_(options),
-      model_(std::make_unique<model::CoupledModel>(model::CoupledModel::fromConfig())),
+      model_(firmwareModel()),
       snapshots_(std::make_unique<rt::LatestValue<StateSnapshot>>()),
       plans_(std::make_unique<rt::LatestValue<MpcPlan>>()),
       ring_(std::make_unique<LogRing>()),

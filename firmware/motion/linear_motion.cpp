@@ -64,8 +64,15 @@ MotionStatus LinearMotion::update(std::int64_t t_ns, double dt_s, VecQ& q_ref,
   err.head<3>() = target_ - data_.contact_pos;
   err.tail<3>() = model::toolRotation(data_).col(2).cross(-normal_);
   const model::Mat6 JJt = J * J.transpose() + config::motion::kIkDamping * model::Mat6::Identity();
-  const VecQ dq = J.transpose() * JJt.ldlt().solve(err);
+  VecQ dq = J.transpose() * JJt.ldlt().solve(err);
   if (!dq.allFinite()) return MotionStatus::kNonFinite;
+  // The step scaled down (direction kept) so that no joint exceeds the rate limit.
+  const double largest = dq.cwiseAbs().maxCoeff();
+  const double allowed = config::motion::kMaxJointRate * dt_s;
+  if (largest > allowed) {
+    dq *= allowed / largest;
+    ++rate_limited_;
+  }
   q_ref += dq;
   qd_ref = dq / dt_s;
   model::forwardKinematics(robot_, data_, q_ref);

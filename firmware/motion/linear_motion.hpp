@@ -61,6 +61,8 @@ class LinearMotion {
   /// [m] how far along the line the last update's target was.
   [[nodiscard]] double travelled() const noexcept { return travelled_; }
   [[nodiscard]] double length() const noexcept { return length_; }
+  /// Steps scaled down to config::motion::kMaxJointRate (counted over the motion's life).
+  [[nodiscard]] std::uint64_t rateLimitedSteps() const noexcept { return rate_limited_; }
 
  private:
   const planner::model::RobotModel& robot_;
@@ -76,6 +78,7 @@ class LinearMotion {
   std::int64_t t0_ns_ = 0;
   Profile profile_ = Profile::kMinJerk;
   MotionStatus status_ = MotionStatus::kIdle;
+  std::uint64_t rate_limited_ = 0;
 };
 
 }  // namespace firmware::motion

@@ -124,6 +124,7 @@ void rneaLinkFrames(const RobotModel& model, const VecQ& q, const VecQ& qd, cons
 const VecQ& rnea(const RobotModel& model, RobotData& data, const VecQ& q, const VecQ& qd,
                  const VecQ& qdd) noexcept {
   rneaLinkFrames(model, q, qd, qdd, true, data.tau);
+  data.tau += model.armature.cwiseProduct(qdd);  // the rotors turn with their joints
   return data.tau;
 }
 
@@ -143,6 +144,7 @@ const MatQ& massMatrix(const RobotModel& model, RobotData& data, const VecQ& q) 
   passes::worldInertias(model, data);
   passes::compositeInertias(data);
   passes::crba(data);
+  data.M.diagonal() += model.armature;
   return data.M;
 }
 
@@ -157,6 +159,7 @@ ModelStatus solveForwardDynamics(const RobotModel& model, RobotData& data, const
   passes::worldInertias(model, data);
   passes::compositeInertias(data);
   passes::crba(data);
+  data.M.diagonal() += model.armature;
   contactJacobian(model, data);
   passes::motionPass(model, data, qd, VecQ::Zero(), true);
   passes::forcePass(data, F, data.tau);  // C qd + G - J_p^T F

@@ -43,6 +43,7 @@ RobotModel RobotModel::fromConfig(const Vec3& surface_normal) {
     m.qd_max[i] = l.qd_max;
     m.tau_max[i] = l.tau_max;
     m.viscous[i] = l.viscous;
+    m.armature[i] = cr::kRotorInertia[static_cast<std::size_t>(i)];
   }
   // The tool is rigid on the flange (flange axes = last link axes): lump it into the last link.
   const Vec3 flange = toEigen(cr::kTool.flange_pos);

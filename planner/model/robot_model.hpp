@@ -34,6 +34,7 @@ struct RobotModel {
   VecQ qd_max;                        ///< [rad/s]
   VecQ tau_max;                       ///< [N m]
   VecQ viscous;                       ///< [N m s/rad] joint viscous friction (0 = off)
+  VecQ armature = VecQ::Zero();       ///< [kg m^2] rotor inertia on M's diagonal (0 = off)
   Vec3 tip_center;                    ///< [m] tip sphere centre in the last link frame
   double tip_radius = 0;              ///< [m]
   /// [m] world offset from the tip centre to the contact point, -R n for a surface with

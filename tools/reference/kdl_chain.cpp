@@ -61,8 +61,11 @@ KDL::Chain makeKdlChain() {
     }
     // Ia = T_a_b * Ib: into the tip frame, T_tip_link = placement[k + 1]^-1.
     const std::string i = std::to_string(k + 1);
-    chain.addSegment(KDL::Segment("link" + i, KDL::Joint("joint" + i, KDL::Joint::RotZ),
-                                  placement[k + 1], placement[k + 1].Inverse() * inertia));
+    // The rotor inertia as KDL's joint inertia (added to H's diagonal and to the RNE torque).
+    const KDL::Joint joint("joint" + i, KDL::Joint::RotZ, 1.0, 0.0,
+                           config::robot::kRotorInertia[static_cast<std::size_t>(k)]);
+    chain.addSegment(
+        KDL::Segment("link" + i, joint, placement[k + 1], placement[k + 1].Inverse() * inertia));
   }
   return chain;
 }

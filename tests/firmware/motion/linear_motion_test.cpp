@@ -97,6 +97,35 @@ TEST_F(LinearMotionTest, RejectsNonFiniteInputsWithoutTouchingTheReference) {
   EXPECT_EQ(motion.update(kDtNs, kDt, q, qd), MotionStatus::kNonFinite);
 }
 
+// A move that starts with the tool tilted (as the tracking may leave it) sets it upright at
+// the joint rate limit, never in one step, and still ends on the line's end point with the
+// tool normal (checked on the KDL chain).
+TEST_F(LinearMotionTest, ATiltedToolIsSetUprightAtTheJointRateLimit) {
+  LinearMotion motion(robot);
+  VecQ q = q0;
+  q(5) += 0.3;  // the wrist bent: the tool tilted by ~0.3 rad
+  const Vec3 from = kdlTip(q, n).contact;
+  const Vec3 to = from + config::motion::kRetractDistance * n;
+  ASSERT_EQ(motion.start(q, to, n, config::motion::kRetractSpeed, Profile::kMinJerk, 0),
+            MotionStatus::kMoving);
+  VecQ qd = VecQ::Zero();
+  double fastest = 0;
+  MotionStatus s = MotionStatus::kMoving;
+  int k = 1;
+  for (; k < 20'000 && s != MotionStatus::kReached; ++k) {
+    const VecQ before = q;
+    s = motion.update(k * kDtNs, kDt, q, qd);
+    ASSERT_NE(s, MotionStatus::kNonFinite);
+    fastest = std::max(fastest, (q - before).cwiseAbs().maxCoeff() / kDt);
+  }
+  EXPECT_LE(fastest, config::motion::kMaxJointRate * (1 + 1e-9));
+  EXPECT_GT(motion.rateLimitedSteps(), 100U) << "the tilt was corrected at the limit";
+  EXPECT_EQ(s, MotionStatus::kReached);
+  const KdlTip tip = kdlTip(q, n);
+  EXPECT_LT((tip.contact - to).norm(), config::motion::kReachTolerance);
+  EXPECT_LT((tip.axis + n).norm(), 1e-3);
+}
+
 TEST_F(LinearMotionTest, UpdateDoesNotAllocate) {
   LinearMotion motion(robot);
   ASSERT_EQ(motion.start(q0, start_point - 0.01 * n, n, 0.01, Profile::kMinJerk, 0),

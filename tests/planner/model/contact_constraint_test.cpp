@@ -167,7 +167,8 @@ TEST(ContactConstraint, ReportsNonFiniteInputAndLeavesTheOutputUnchanged) {
 
 TEST(ContactConstraint, ReportsASingularMassMatrix) {
   CoupledModel m = CoupledModel::fromConfig();
-  m.robot.body[kNq - 1] = BodyInertia{};  // the last joint then moves no mass
+  m.robot.body[kNq - 1] = BodyInertia{};  // the last joint then moves no mass ...
+  m.robot.armature[kNq - 1] = 0.0;        // ... not even its rotor
   test_support::RandomStates rnd(m.robot, 47);
   CoupledData d(m);
   const Sample s = randomSample(rnd, m);
