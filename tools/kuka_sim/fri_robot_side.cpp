@@ -62,6 +62,13 @@ bool FriRobotSide::sentTime(std::uint32_t sequence, std::int64_t& time_ns) const
   return true;
 }
 
+void FriRobotSide::excuseStall(std::int64_t stall_ns) noexcept {
+  if (stall_ns <= 0) return;
+  for (auto& t : sent_ns_) t += stall_ns;
+  last_on_time_ns_ += stall_ns;
+  last_valid_command_ns_ += stall_ns;
+}
+
 void FriRobotSide::gradePeriod(std::int64_t now_ns) noexcept {
   const std::int64_t allowed = static_cast<std::int64_t>(options_.receive_multiplier) * period_ns_;
   const bool ok = have_on_time_answer_ && now_ns - last_on_time_ns_ <= allowed;

@@ -124,6 +124,11 @@ class FriRobotSide {
   [[nodiscard]] firmware::link::FriEncodeResult produce(const PlantState& plant,
                                                         std::int64_t now_ns,
                                                         std::span<std::byte> out) noexcept;
+  /// The simulator itself stalled for stall_ns (a late wake-up of its real-time loop on a
+  /// machine that is not real-time; the robot's controller never does): the robot's clocks stand
+  /// still over it, so the messages in flight, the quality window and the command timeout do not
+  /// count the simulator's delay against the client.
+  void excuseStall(std::int64_t stall_ns) noexcept;
   /// A datagram from the client that arrived at now_ns.
   FriCommandStatus onDatagram(std::span<const std::byte> datagram, std::int64_t now_ns) noexcept;
 

@@ -85,6 +85,8 @@ class SimLink {
                std::int64_t wall_deadline_ns, bool stop_on_answer) noexcept;
 
   [[nodiscard]] const FriRobotSide& robot() const noexcept { return robot_; }
+  /// The simulator stalled for stall_ns (see FriRobotSide::excuseStall).
+  void excuseStall(std::int64_t stall_ns) noexcept { robot_.excuseStall(stall_ns); }
   [[nodiscard]] const RdtSensorSide& sensor() const noexcept { return sensor_; }
   [[nodiscard]] rt::Ipv4Endpoint robotEndpoint() const noexcept { return fri_.localEndpoint(); }
   [[nodiscard]] rt::Ipv4Endpoint sensorEndpoint() const noexcept { return rdt_.localEndpoint(); }

@@ -132,6 +132,8 @@ bool Simulator::step() noexcept {
     const std::uint64_t skipped_before = real_time_.skipped();
     real_time_.advance(SimLink::wallNow());
     steps += static_cast<std::int64_t>(real_time_.skipped() - skipped_before);
+    // The skipped periods are the simulator's own lateness, not the client's (counted apart).
+    link_.excuseStall((steps - 1) * link_.robot().periodNs());
   }
   applySetPoint();
   for (std::int64_t k = 0; k < steps; ++k) {

@@ -30,11 +30,14 @@
 #include "config/motion.hpp"
 #include "config/supervisor.hpp"
 #include "firmware/app/firmware.hpp"
+#include "tests/support/csv.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 
 namespace {
 
 using namespace firmware::app;
+using test_support::Csv;
+using test_support::readCsv;
 namespace sv = firmware::supervisor;
 namespace cfg = config::supervisor;
 
@@ -52,51 +55,6 @@ constexpr double kWallBudget = 30.0;
 constexpr auto kHangTimeout = std::chrono::seconds(90);
 /// [s] of truth rows: a row is at a time if within half a period of it.
 constexpr double kHalfPeriod = 0.5 * config::sim::kTimeStep;
-
-// ---------------------------------------------------------------------------------------------
-// CSV files (the firmware's log and the simulator's ground truth).
-
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-
-  [[nodiscard]] std::size_t column(const std::string& name) const {
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      if (header[i] == name) return i;
-    }
-    ADD_FAILURE() << "no column " << name;
-    return 0;
-  }
-  [[nodiscard]] double number(std::size_t row, std::size_t col) const {
-    if (col >= rows[row].size()) return std::numeric_limits<double>::quiet_NaN();
-    return std::strtod(rows[row][col].c_str(), nullptr);
-  }
-  [[nodiscard]] const std::string& text(std::size_t row, std::size_t col) const {
-    static const std::string kEmpty;
-    return col < rows[row].size() ? rows[row][col] : kEmpty;
-  }
-};
-
-std::vector<std::string> splitLine(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream stream(line);
-  std::string cell;
-  while (std::getline(stream, cell, ',')) out.push_back(cell);
-  return out;
-}
-
-Csv readCsv(const std::string& path) {
-  Csv csv;
-  std::ifstream in(path);
-  std::string line;
-  if (!std::getline(in, line)) {
-    ADD_FAILURE() << "cannot read " << path;
-    return csv;
-  }
-  csv.header = splitLine(line);
-  while (std::getline(in, line)) csv.rows.push_back(splitLine(line));
-  return csv;
-}
 
 // ---------------------------------------------------------------------------------------------
 // One closed-loop run.

@@ -1,7 +1,9 @@
 // The firmware against the simulator, closed loop, in lockstep with the planner inline (the
 // planner at its configured rate in robot time, so the run is deterministic): a short circle
-// with mpc_fc on a static and on a pulsing pad, scored on the simulator's ground truth; and the
-// faults that must end in a safe hold with the right cause.
+// with mpc_fc on a static and on the paper's pulsing pad (3 mm at 1 Hz), scored on the
+// simulator's ground truth over the tracking phase (from the firmware's log): in contact all
+// along, under the force limit, path and force RMSE within the loose CI bounds. The
+// faults are in closed_loop_faults_test.cpp.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,7 +17,9 @@
 #include <thread>
 #include <vector>
 
+#include "config/supervisor.hpp"
 #include "firmware/app/firmware.hpp"
+#include "tests/support/csv.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 
 namespace {
@@ -25,11 +29,16 @@ namespace sv = firmware::supervisor;
 
 constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
 constexpr double kTrackSeconds = 3.0;  // [s] of tracking: a few seconds of the circle
+// The loose bounds for CI (the targets, met on the full 20 s paths: 2-3 mm, 0.1-0.3 N).
+constexpr double kMaxPathRmse = 5e-3;      // [m]
+constexpr double kMaxForceRmse = 0.5;      // [N]
+constexpr double kPaperPulsation = 0.003;  // [m] at config::sim::kPulseFrequency (1 Hz)
 
 struct LoopRun {
   FirmwareSummary firmware;
   kuka_sim::SimulatorSummary sim;
   std::string truth_csv;
+  std::string log_csv;
 };
 
 LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_seconds,
@@ -65,29 +74,87 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   stop.store(true);
   sim_thread.join();
   run.truth_csv = sim_options.truth_csv;
+  run.log_csv = fw.log_path;
   return run;
 }
 
-TEST(ClosedLoop, CircleOnAStaticPad) {
-  kuka_sim::SimulatorOptions sim;
-  const LoopRun run = runClosedLoop(sim, kTrackSeconds, "static");
+/// The ground truth over the tracking phase (its times from the firmware's log).
+struct TruthScore {
+  std::size_t rows = 0;
+  std::size_t out_of_contact = 0;
+  double rmse_force = 0.0;  ///< [N] true F_n - F_d (constant profile: config::task)
+  double max_force = 0.0;   ///< [N] true F_n, the whole run
+};
+
+TruthScore scoreTruth(const LoopRun& run) {
+  const test_support::Csv log = test_support::readCsv(run.log_csv);
+  const test_support::Csv truth = test_support::readCsv(run.truth_csv);
+  TruthScore score;
+  if (log.rows.empty() || truth.rows.empty()) return score;
+  const std::size_t t = log.column("t"), state = log.column("state");
+  double from = -1.0, to = -1.0;
+  for (std::size_t i = 0; i < log.rows.size(); ++i) {
+    if (log.text(i, state) != "track") continue;
+    if (from < 0) from = log.number(i, t);
+    to = log.number(i, t);
+  }
+  const std::size_t tt = truth.column("t"), f = truth.column("normal_force");
+  const std::size_t contact = truth.column("in_contact");
+  double sum2 = 0.0;
+  for (std::size_t i = 0; i < truth.rows.size(); ++i) {
+    const double force = truth.number(i, f);
+    score.max_force = std::max(score.max_force, force);
+    const double time = truth.number(i, tt);
+    if (from < 0 || time < from || time > to) continue;
+    ++score.rows;
+    if (truth.text(i, contact) == "0") ++score.out_of_contact;
+    const double e = force - config::task::kNormalForce;
+    sum2 += e * e;
+  }
+  if (score.rows > 0) score.rmse_force = std::sqrt(sum2 / static_cast<double>(score.rows));
+  return score;
+}
+
+void expectTracked(const LoopRun& run) {
   const FirmwareSummary& s = run.firmware;
   EXPECT_TRUE(s.completed) << sv::toString(s.final_state) << " " << s.faults << " " << s.error_text;
   EXPECT_EQ(s.fault, sv::Cause::kNone) << s.faults;
-  std::printf("rmse path %.4f m force %.4f N max %.3f N samples %llu cycles %llu plans %llu\n",
-              s.stats.rmsePath(), s.stats.rmseForce(), s.stats.max_force,
-              static_cast<unsigned long long>(s.stats.samples),
-              static_cast<unsigned long long>(s.cycles),
-              static_cast<unsigned long long>(s.planner.published));
+  const TruthScore truth = scoreTruth(run);
+  std::printf(
+      "rmse path %.4f m force %.4f N (truth %.4f N) max %.3f N (truth %.3f N) samples "
+      "%llu cycles %llu plans %llu\n",
+      s.stats.rmsePath(), s.stats.rmseForce(), truth.rmse_force, s.stats.max_force, truth.max_force,
+      static_cast<unsigned long long>(s.stats.samples), static_cast<unsigned long long>(s.cycles),
+      static_cast<unsigned long long>(s.planner.published));
   std::printf("mpc solve p50 %.2f ms max %.2f ms\n", s.solve_p50_ms, s.solve_max_ms);
   std::printf("sim %.2f s in %.2f s wall, by timeout %llu, cycle p50 %.1f p99 %.1f max %.1f us\n",
               run.sim.sim_seconds, run.sim.wall_seconds,
               static_cast<unsigned long long>(run.sim.advanced_by_timeout), s.cycle_p50_us,
               s.cycle_p99_us, s.cycle_max_us);
-  EXPECT_LT(s.stats.rmsePath(), 5e-3);
-  EXPECT_LT(s.stats.rmseForce(), 0.5);
+  // Path: the firmware's in-plane error of the measured tip (the arm's joint positions are the
+  // simulator's exactly; the contact point is their forward kinematics).
+  EXPECT_LT(s.stats.rmsePath(), kMaxPathRmse);
+  EXPECT_LT(s.stats.rmseForce(), kMaxForceRmse);
+  // Force and contact on the ground truth.
+  EXPECT_GT(truth.rows, static_cast<std::size_t>(0.9 * kTrackSeconds / config::sim::kTimeStep));
+  EXPECT_EQ(truth.out_of_contact, 0U) << "the tool left the pad while tracking";
+  EXPECT_LT(truth.rmse_force, kMaxForceRmse);
+  EXPECT_LT(truth.max_force, config::supervisor::kForceLimit);
   EXPECT_EQ(s.allocations_after_init, 0U);
   EXPECT_EQ(s.log_records_dropped, 0U);
+}
+
+TEST(ClosedLoop, CircleOnAStaticPad) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = 0.0;
+  expectTracked(runClosedLoop(sim, kTrackSeconds, "static"));
+}
+
+TEST(ClosedLoop, CircleOnThePaperPulsingPad) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  sim.surface.pulse_frequency = config::sim::kPulseFrequency;
+  expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing"));
 }
 
 }  // namespace
