@@ -439,12 +439,6 @@ TEST(ClosedLoopFaults, RetractAfterAForceSpikeDoesNotReturnIntoThePad) {
 // or probe is meant to see. A few step times: where on the circle the step falls decides how
 // the loop answers.
 TEST(ClosedLoopFaults, ModerateStiffnessStepsNeverPressPastTwiceTheForceLimit) {
-  GTEST_SKIP() << "known bug: after a 3x stiffness step the loop turns oscillatory (torque-"
-                  "limited, the MPC failing: the plan 0.45 s old), the tool bounces off and is "
-                  "driven back at 0.22 m/s by up to 45 N m on joint 2; the force-limit fault "
-                  "comes at 19.9 N true (14.2 N filtered) and in FaultRetract the arm's momentum "
-                  "carries the tool 22 mm deeper: 138 N true (3x at +0.345 s; 63.5 N at +0.3 s, "
-                  "21.7 N at +0.7 s; 2x at +0.345 s: 19.1 N). Control core / law / planner (lead)";
   ASSERT_TRUE(std::isfinite(trackingStart()));
   struct Step {
     double factor;
@@ -469,12 +463,6 @@ TEST(ClosedLoopFaults, ModerateStiffnessStepsNeverPressPastTwiceTheForceLimit) {
 }
 
 TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl) {
-  GTEST_SKIP() << "known bug: a 2x stiffness step is not absorbed. The surface estimate jumps "
-                  "2.2 mm (the Hertz inversion assumes the nominal E), the force drifts from 5 N "
-                  "to 0 in 0.6 s and the run ends in a contact-lost fault (last-second RMSE "
-                  "2.96 N); with the step 45 ms later the MPC fails 30 of 59 solves, the tool "
-                  "bounces off and hits back at 19.1 N (true): a force-limit fault. Control core, "
-                  "law, planner or config (lead)";
   ASSERT_TRUE(std::isfinite(trackingStart()));
   const Scenario scenario = stiffnessJump("stiffness_double", 2.0);
   const LoopRun run = runScenario(scenario);
