@@ -1,13 +1,12 @@
 #!/usr/bin/env bash
-# The main job (until the closed loop against the simulator exists): install, build release,
-# run the model demo, then the planner: the paper's solver comparison on the 3 N circle and
-# 1000 receding-horizon ADMM solves along it (results in build/release/to_benchmark.*).
+# The main job: install what is missing, build release, run the closed loop against the
+# simulator (tools/demo: kuka_sim on the paper's pulsing pad and the firmware, real-time paced,
+# mpc_fc on the 20 s circle by default), print the tracking RMSE and write the plot and logs
+# (build/demo-<task>-<mode>/). Arguments go to the demo (demo --help: --task, --mode,
+# --pulsation-mm, --json, --clock lockstep for a run immune to the machine's load).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 tools/scripts/install_deps.sh
 cmake --preset release >/dev/null
-cmake --build --preset release --target model_demo to_benchmark
-./build/release/tools/model_demo "$@"
-out=build/release/to_benchmark
-./build/release/tools/to_benchmark --mpc --csv "$out.csv" --json "$out.json" --png "$out.png"
-echo "wrote $out.csv, $out.json, $out.png"
+cmake --build --preset release --target demo firmware_main kuka_sim
+exec ./build/release/tools/demo "$@"
