@@ -18,6 +18,8 @@ option(SOFTMPC_BUILD_FUZZ "Build the libFuzzer targets of tools/fuzz (clang only
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(ProjectOptions)
 include(Dependencies)
+# Install layout (`cmake --install <build> --prefix P`): bin/, share/softmpc/, include/softmpc/.
+include(GNUInstallDirs)
 
 # One target per room of the house plan; links only point one way (ARCHITECTURE.md).
 add_subdirectory(config)
@@ -25,6 +27,11 @@ add_subdirectory(planner)
 add_subdirectory(rt)
 add_subdirectory(firmware)
 add_subdirectory(tools)
+
+# The configuration headers, for the customer to edit and rebuild with (include/softmpc/config;
+# they include each other as "config/...", so -I P/include/softmpc).
+file(GLOB softmpc_config_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.hpp)
+install(FILES ${softmpc_config_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/softmpc/config)
 
 if(SOFTMPC_BUILD_TESTS)
   enable_testing()

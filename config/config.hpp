@@ -157,6 +157,24 @@ static_assert(validHorizon(kDt, kKnots), "horizon: dt and N positive");
 }  // namespace horizon
 
 // ---------------------------------------------------------------------------------------------
+// offline: the paper's open-loop case (firmware modes offline and offline_fc): the whole task
+// optimised once by the ADMM before the run, then executed without replanning.
+// ---------------------------------------------------------------------------------------------
+namespace offline {
+
+/// [-] knots of the whole-task plan: 20 s at horizon::kDt, the paper's tasks (a task of the
+/// offline modes may be at most this long).
+inline constexpr int kKnots = 1000;
+/// [-] ADMM iterations of that solve (DDP iterations per ADMM iteration: config::admm's):
+/// each costs ~70 ms on the 1000 knots here.
+inline constexpr int kAdmmIterations = 30;
+
+static_assert(kKnots >= horizon::kKnots && kAdmmIterations > 0,
+              "offline: the whole task is at least one horizon; iterations positive");
+
+}  // namespace offline
+
+// ---------------------------------------------------------------------------------------------
 // cost: weights of the optimal control problem (paper Formulation 1), planner/ocp/cost.hpp.
 // ---------------------------------------------------------------------------------------------
 namespace cost {

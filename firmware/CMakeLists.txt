@@ -56,3 +56,6 @@ add_executable(firmware_main main.cpp)
 target_link_libraries(firmware_main PRIVATE firmware_app)
 set_target_properties(firmware_main PROPERTIES OUTPUT_NAME firmware)
 softmpc_target(firmware_main)
+
+# Installed as bin/firmware (it reads no data files: everything it needs is compiled in).
+install(TARGETS firmware_main RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

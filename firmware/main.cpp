@@ -75,14 +75,6 @@ int main(int argc, char** argv) {
     return kExitCompleted;
   }
   const app::FirmwareOptions& options = command_line.firmware;
-  if (!app::isImplemented(options.task.mode)) {
-    std::fprintf(stderr,
-                 "firmware: --mode %s is not implemented yet (the offline modes need one plan of "
-                 "the whole task without replanning; the firmware replans in every mode): use "
-                 "--mode mpc_fc\n",
-                 app::toString(options.task.mode));
-    return kExitError;
-  }
 
   app::FirmwareSummary summary;
   try {

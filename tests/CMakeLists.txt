@@ -198,9 +198,18 @@ endfunction()
 softmpc_firmware_exit(Help 0 "usage: firmware.*--corrupt-plans-after" --help)
 softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight or line.*usage: firmware"
                       --task square)
-softmpc_firmware_exit(RefusesTheOfflineModesUntilImplemented 1
-                      "--mode offline_fc is not implemented" --mode offline_fc)
+softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
+                      "--duration: the offline modes optimise at most" --mode offline --duration 30)
 
 # The demo's scorer (tools/scripts/score_run.py) on a synthetic run with known scores.
 add_test(NAME ScoreRun.ScoresASyntheticRun
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/score_run_test.py)
+
+# The install target: `cmake --install` into an empty prefix puts every deployable part there
+# (bin/, share/softmpc/, include/softmpc/config) and the installed executables run.
+add_test(NAME Install.PutsTheDeployablePartsUnderThePrefix
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install_check_prefix
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DCONFIG=$<CONFIG>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+set_tests_properties(Install.PutsTheDeployablePartsUnderThePrefix PROPERTIES TIMEOUT 60)

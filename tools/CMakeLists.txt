@@ -9,6 +9,7 @@ add_executable(rt_jitter rt_jitter/main.cpp rt_jitter/cyclictest.cpp rt_jitter/l
 target_link_libraries(rt_jitter PRIVATE rt config)
 target_include_directories(rt_jitter PRIVATE ${PROJECT_SOURCE_DIR})
 softmpc_target(rt_jitter)
+install(TARGETS rt_jitter RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   include(${CMAKE_CURRENT_SOURCE_DIR}/kuka_sim_link.cmake)
@@ -39,6 +40,11 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
                                           SOFTMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(demo kuka_sim firmware_main)
   softmpc_target(demo)
+  # Installed as bin/demo with the scorer in share/softmpc/scripts: installed, the demo finds
+  # firmware, kuka_sim, the model and the scorer beside itself; in the build tree, through the
+  # compile definitions above.
+  install(TARGETS demo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(PROGRAMS scripts/score_run.py DESTINATION ${CMAKE_INSTALL_DATADIR}/softmpc/scripts)
 endif()
 
 if(SOFTMPC_BUILD_BENCH)

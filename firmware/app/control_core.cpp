@@ -70,7 +70,16 @@ double ControlCore::desiredForce(std::int64_t t_ns) const noexcept {
   return task_.force.value(static_cast<double>(taskTime(t_ns)) * kSecondsPerNs);
 }
 
+mpc::PlanSampleStatus ControlCore::samplePlanAt(std::int64_t task_ns) noexcept {
+  return offline_ != nullptr ? mpc::samplePlan(*offline_, task_ns, sample_)
+                             : mpc::samplePlan(*active_, task_ns, sample_);
+}
+
 void ControlCore::takePlan(const mpc::MpcPlan* plan, std::int64_t task_ns) noexcept {
+  if (offline_ != nullptr) {
+    if (plan != nullptr) ++plans_rejected_;  // the offline modes do not replan
+    return;
+  }
   if (plan != nullptr) {
     ++plans_received_;
     if (plan->id == 0 || plan->knots <= 0 || plan->id <= std::max(active_->id, pending_->id)) {
@@ -200,8 +209,10 @@ void ControlCore::fillSupervisorInput(const CycleInput& in,
   const std::int64_t task_ns = taskTime(in.t_ns);
   s.plan_valid = sample_status_ != mpc::PlanSampleStatus::kNoPlan;
   s.plan_finite = sample_status_ != mpc::PlanSampleStatus::kNonFinite;
-  s.plan_age_ns = task_ns - active_->start_ns;
-  s.plan_horizon_ns = active_->endNs() - active_->start_ns;
+  const std::int64_t plan_start = offline_ != nullptr ? offline_->start_ns : active_->start_ns;
+  const std::int64_t plan_end = offline_ != nullptr ? offline_->endNs() : active_->endNs();
+  s.plan_age_ns = task_ns - plan_start;
+  s.plan_horizon_ns = plan_end - plan_start;
   s.task_complete = tracking_ && task_ns >= duration_ns_;
   const model::VecQ& q = joints_.q();
   s.joint_margin =
@@ -265,7 +276,8 @@ void ControlCore::reference(State state, std::int64_t t_ns, control::ControlInpu
                                         sample_status_ == mpc::PlanSampleStatus::kBeforeStart ||
                                         sample_status_ == mpc::PlanSampleStatus::kExpired)) {
     control::setReference(sample_, li);
-    followSurface(surface_offset_ - active_->surface_offset, li);
+    // The offline modes are the paper's open loop: the plan as optimised, no surface following.
+    if (offline_ == nullptr) followSurface(surface_offset_ - active_->surface_offset, li);
     q_ref_ = li.q_ref;
     qd_ref_ = li.qd_ref;
     li.F_d = desiredForce(t_ns);
@@ -306,8 +318,10 @@ void ControlCore::fillRecord(const CycleInput& in, const control::ControlCommand
   r.surface_offset = surface_offset_;
   toArray(data_.contact_pos, r.tip);
   toArray(tip_ref_, r.tip_ref);
-  r.plan_id = active_->id;
-  r.plan_age_ns = tracking_ ? r.task_time_ns - active_->start_ns : 0;
+  r.plan_id = offline_ != nullptr ? offline_->id : active_->id;
+  r.plan_age_ns =
+      tracking_ ? r.task_time_ns - (offline_ != nullptr ? offline_->start_ns : active_->start_ns)
+                : 0;
   r.compute_ns = 0;  // the control thread fills in its timing
 }
 
@@ -341,8 +355,7 @@ const CycleOutput& ControlCore::cycle(const CycleInput& in) noexcept {
   estimateSurface(in.t_ns, in.ft != nullptr);
   const std::int64_t task_ns = taskTime(in.t_ns);
   takePlan(in.plan, task_ns);
-  sample_status_ =
-      tracking_ ? mpc::samplePlan(*active_, task_ns, sample_) : mpc::PlanSampleStatus::kNoPlan;
+  sample_status_ = tracking_ ? samplePlanAt(task_ns) : mpc::PlanSampleStatus::kNoPlan;
 
   fillSupervisorInput(in, sup_in_);
   const State before = supervisor_.state();
@@ -359,9 +372,7 @@ const CycleOutput& ControlCore::cycle(const CycleInput& in) noexcept {
   if (state != before) {
     out_.transition = true;
     enter(state, in.t_ns);
-    if (state == State::kTrack) {
-      sample_status_ = mpc::samplePlan(*active_, taskTime(in.t_ns), sample_);
-    }
+    if (state == State::kTrack) sample_status_ = samplePlanAt(taskTime(in.t_ns));
   }
 
   reference(state, in.t_ns, law_in_);

@@ -59,6 +59,14 @@ enum class RunMode : std::uint8_t {
   return "unknown";
 }
 
+/// [s] the longest task the offline modes optimise (config::offline::kKnots knots).
+inline constexpr double kOfflineMaxDuration = config::offline::kKnots * config::horizon::kDt;
+
+/// The offline modes (the whole task optimised once, no replanning).
+[[nodiscard]] constexpr bool isOffline(RunMode mode) noexcept {
+  return mode == RunMode::kOffline || mode == RunMode::kOfflineFc;
+}
+
 struct TaskSpec {
   planner::reference::Path path =
       planner::reference::Path::fromConfig(planner::reference::PathKind::kCircle);
@@ -106,6 +114,9 @@ class ControlCore {
 
   /// One cycle. No heap.
   const CycleOutput& cycle(const CycleInput& in) noexcept;
+  /// The offline modes: track `plan` (the whole task, optimised once; it must outlive the
+  /// core) instead of the planner's; plans that arrive are then ignored.
+  void useOfflinePlan(const planner::mpc::OfflinePlan* plan) noexcept { offline_ = plan; }
 
   [[nodiscard]] const supervisor::Supervisor& supervisor() const noexcept { return supervisor_; }
   supervisor::Supervisor& supervisor() noexcept { return supervisor_; }
@@ -134,6 +145,8 @@ class ControlCore {
   void followSurface(double delta, control::ControlInput& law_in) noexcept;
   void fillRecord(const CycleInput& in, const control::ControlCommand& cmd) noexcept;
   [[nodiscard]] double desiredForce(std::int64_t t_ns) const noexcept;
+  /// Samples the tracked plan (the offline one, else the active MPC plan) at task time.
+  [[nodiscard]] planner::mpc::PlanSampleStatus samplePlanAt(std::int64_t task_ns) noexcept;
   [[nodiscard]] std::int64_t taskTime(std::int64_t t_ns) const noexcept {
     return tracking_ ? t_ns - track_start_ns_ : 0;
   }
@@ -153,6 +166,7 @@ class ControlCore {
 
   std::unique_ptr<planner::mpc::MpcPlan> active_ = std::make_unique<planner::mpc::MpcPlan>();
   std::unique_ptr<planner::mpc::MpcPlan> pending_ = std::make_unique<planner::mpc::MpcPlan>();
+  const planner::mpc::OfflinePlan* offline_ = nullptr;
   planner::mpc::PlanSample sample_;
   planner::mpc::PlanSampleStatus sample_status_ = planner::mpc::PlanSampleStatus::kNoPlan;
 

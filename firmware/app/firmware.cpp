@@ -1,8 +1,10 @@
 #include "firmware/app/firmware.hpp"
 
+#include <chrono>
 #include <stdexcept>
 #include <thread>
 
+#include "planner/mpc/mpc_planner.hpp"
 #include "planner/mpc/task_posture.hpp"
 #include "rt/alloc_counter.hpp"
 
@@ -65,10 +67,35 @@ Firmware::Firmware(const FirmwareOptions& options)
       *model_, options_.task.path.sample(0.0).p, options_.task.force.value(0.0),
       Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data()));
   if (!start) throw std::runtime_error("firmware: the task's start is out of reach");
-  const MpcStatus first = worker_->prepare(*start, *plans_);
-  if (first != MpcStatus::kPublished) {
-    throw std::runtime_error(std::string("firmware: the first plan failed: ") +
-                             planner::mpc::toString(first));
+  if (isOffline(options_.task.mode)) {
+    // The paper's open-loop case: the whole task optimised once by the ADMM (a cold solve with
+    // the offline caps from the pressed start), tracked without replanning.
+    if (options_.task.duration_s > kOfflineMaxDuration + 1e-9) {
+      throw std::runtime_error("firmware: the offline modes optimise at most " +
+                               std::to_string(kOfflineMaxDuration) + " s of task");
+    }
+    offline_plan_ = std::make_unique<planner::mpc::OfflinePlan>();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto planner = std::make_unique<planner::mpc::MpcPlanner<planner::mpc::kOfflineKnots>>(
+        *model_, options_.task.path, options_.task.force);
+    planner::solver::AdmmSettings cold;
+    cold.max_iterations = config::offline::kAdmmIterations;
+    const planner::mpc::MpcOutcome outcome = planner->start(*start, *offline_plan_, cold);
+    summary_.offline_solve_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    summary_.offline_admm_iterations = outcome.info.iterations;
+    if (outcome.status != MpcStatus::kPublished) {
+      throw std::runtime_error(std::string("firmware: the offline optimisation failed: ") +
+                               planner::mpc::toString(outcome.status));
+    }
+    offline_plan_->source = planner::mpc::PlanSource::kOffline;
+    core_->useOfflinePlan(offline_plan_.get());
+  } else {
+    const MpcStatus first = worker_->prepare(*start, *plans_);
+    if (first != MpcStatus::kPublished) {
+      throw std::runtime_error(std::string("firmware: the first plan failed: ") +
+                               planner::mpc::toString(first));
+    }
   }
   if (options_.corrupt_plans_after_s >= 0) {
     worker_->corruptPlansFrom(planner::mpc::secondsToNs(options_.corrupt_plans_after_s));
@@ -158,8 +185,8 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     if (!ring_->try_push(record)) ++summary_.log_records_dropped;
     if (out.transition) recordTransitions();
 
-    if (options_.planner == PlannerMode::kInline && out.snapshot.tracking &&
-        t - last_inline_solve >= inline_period) {
+    if (options_.planner == PlannerMode::kInline && offline_plan_ == nullptr &&
+        out.snapshot.tracking && t - last_inline_solve >= inline_period) {
       last_inline_solve = t;
       // Robot time stands still while we solve (lockstep): the budget is wall time, generous.
       (void)worker_->solveOnce(out.snapshot, link::FriClient::now() + inline_period * 100, *plans_);
@@ -179,7 +206,7 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   const rt::RtPolicy policy = options_.rt_policy;
   std::uint64_t planner_allocations = 0;
   rt::RtThread planner_thread;
-  if (options_.planner == PlannerMode::kThread) {
+  if (options_.planner == PlannerMode::kThread && offline_plan_ == nullptr) {
     rt::RtThreadOptions po;
     po.name = "softmpc-planner";
     if (options_.realtime_threads) {
@@ -259,6 +286,8 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   std::fprintf(f, "  \"mpc_rate_hz\": %.2f,\n", s.mpc_rate_hz);
   std::fprintf(f, "  \"mpc_solve_ms\": {\"p50\": %.3f, \"max\": %.3f},\n", s.solve_p50_ms,
                s.solve_max_ms);
+  std::fprintf(f, "  \"offline_solve_s\": %.3f,\n  \"offline_admm_iterations\": %d,\n",
+               s.offline_solve_s, s.offline_admm_iterations);
   std::fprintf(f, "  \"control_cycle_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f},\n",
                s.cycle_p50_us, s.cycle_p99_us, s.cycle_max_us);
   std::fprintf(f, "  \"deadline_misses\": %llu,\n  \"allocations_after_init\": %llu,\n",

@@ -63,6 +63,8 @@ struct FirmwareSummary {
   TrackingStats stats;
   double mpc_rate_hz = 0.0;
   double solve_p50_ms = 0.0, solve_max_ms = 0.0;  ///< [ms] MPC solve wall time
+  double offline_solve_s = 0.0;     ///< [s] wall time of the offline modes' whole-task solve
+  int offline_admm_iterations = 0;  ///< ADMM iterations of that solve
   PlannerCounters planner;
   std::uint64_t cycles = 0;
   double cycle_p50_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
@@ -109,6 +111,7 @@ class Firmware {
   std::unique_ptr<PlannerWorker> worker_;
   std::unique_ptr<rt::LatestValue<StateSnapshot>> snapshots_;
   std::unique_ptr<rt::LatestValue<MpcPlan>> plans_;
+  std::unique_ptr<planner::mpc::OfflinePlan> offline_plan_;  // the offline modes' whole task
   std::unique_ptr<LogRing> ring_;
   std::unique_ptr<Logger> logger_;
   std::unique_ptr<rt::LatencyHistogram<kCycleHistogramBins>> cycle_times_;

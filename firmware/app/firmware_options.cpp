@@ -228,6 +228,10 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   if (pending.path) task.path = ref::Path::fromConfig(*pending.path);
   if (pending.force) task.force = ref::ForceProfile::fromConfig(*pending.force);
   task.duration_s = pending.duration.value_or(task.path.period());
+  if (isOffline(task.mode) && task.duration_s > kOfflineMaxDuration + 1e-9) {
+    return "--duration: the offline modes optimise at most " + std::to_string(kOfflineMaxDuration) +
+           " s of task (config::offline::kKnots), not " + std::to_string(task.duration_s);
+  }
   out = parsed;
   return {};
 }
@@ -254,8 +258,10 @@ std::string firmwareCommandLineHelp() {
          "  --task circle|eight|line        reference path (default circle)\n"
          "  --force constant|ramp|sine      desired normal force profile (default constant)\n"
          "  --duration S         seconds of tracking (default: one period of the path)\n"
-         "  --mode offline|offline_fc|mpc_fc   the paper's cases (default mpc_fc; the offline\n"
-         "                       modes are not implemented yet and are refused)\n"
+         "  --mode offline|offline_fc|mpc_fc   the paper's cases (default mpc_fc): offline\n"
+         "                       optimises the whole task once (at most 20 s) and runs it on\n"
+         "                       the robot's impedance alone, offline_fc adds the admittance\n"
+         "                       force control, mpc_fc replans asynchronously\n"
          "  --planner thread|inline   MPC on its own thread (default) or in the control loop\n"
          "  --rt-policy enforce|ignore   refuse to run without SCHED_FIFO and locked memory,\n"
          "                       or warn and go on (default " +

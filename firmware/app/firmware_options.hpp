@@ -28,13 +28,6 @@ struct FirmwareCommandLine {
 /// Usage text, with the defaults.
 [[nodiscard]] std::string firmwareCommandLineHelp();
 
-/// True for the run modes the firmware executes as their definition says. The offline modes
-/// (one plan of the whole task, no replanning) are accepted on the command line but are not
-/// implemented yet: ControlCore and PlannerWorker replan in every mode.
-[[nodiscard]] constexpr bool isImplemented(RunMode mode) noexcept {
-  return mode == RunMode::kMpcFc;
-}
-
 /// "a.b.c.d" or "a.b.c.d:port" (without the port `out.port` is kept). Empty on success.
 [[nodiscard]] std::string parseEndpoint(std::string_view name, std::string_view text,
                                         rt::Ipv4Endpoint& out);

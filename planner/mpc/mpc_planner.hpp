@@ -104,20 +104,22 @@ class MpcPlanner {
         admm_(std::make_unique<Admm>(model, weights)),
         dt_ns_(secondsToNs(model.dt)) {}
 
-  /// The first plan, from task time 0: a cold solve with the offline caps from the pressed
-  /// start `start` (its hold torques are the torque regulariser's nominal). Writes `out` and
-  /// returns kPublished, or a failure status.
-  MpcOutcome start(const PressedStart& start, PlanN& out) {
+  /// The first plan, from task time 0: a cold solve with `cold`'s caps (the offline ones by
+  /// default) from the pressed start `start` (its hold torques are the torque regulariser's
+  /// nominal). Writes `out` and returns kPublished, or a failure status.
+  MpcOutcome start(const PressedStart& start, PlanN& out,
+                   const solver::AdmmSettings& cold = solver::AdmmSettings{}) {
     MpcOutcome outcome;
     nominal_.fill(start.hold);
-    typename Admm::Traj guess;
-    guess.x[0] = start.x;
-    for (auto& u : guess.u) u = start.hold;
-    if (!sample(0) || !admm_->initialize(guess)) {
+    // On the heap: set-up, and the whole task's trajectory is too large for a thread's stack.
+    const auto guess = std::make_unique<typename Admm::Traj>();
+    guess->x[0] = start.x;
+    for (auto& u : guess->u) u = start.hold;
+    if (!sample(0) || !admm_->initialize(*guess)) {
       outcome.status = MpcStatus::kNonFinite;
       return outcome;
     }
-    admm_->solver().settings() = solver::AdmmSettings{};
+    admm_->solver().settings() = cold;
     outcome.admm_status = admm_->solve(variant_, start.x, outcome.info, [] { return false; });
     admm_->solver().settings() = firmwareMpcSettings();
     last_start_ns_ = 0;

@@ -68,6 +68,9 @@ struct Plan {
 };
 
 using MpcPlan = Plan<kMpcKnots>;
+/// The whole task, optimised once (the paper's open-loop case).
+inline constexpr int kOfflineKnots = config::offline::kKnots;
+using OfflinePlan = Plan<kOfflineKnots>;
 
 enum class PlanSampleStatus : std::uint8_t {
   kOk,

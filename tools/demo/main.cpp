@@ -97,8 +97,8 @@ std::string usage() {
          "The closed loop against the simulator: kuka_sim (real time, pulsing pad) and the\n"
          "firmware as two processes on loopback, then the run scored on the ground truth.\n"
          "  --task circle|eight|line     (default circle)\n"
-         "  --mode offline|offline_fc|mpc_fc   (default mpc_fc; the offline modes are not\n"
-         "                               implemented yet: the firmware refuses them)\n"
+         "  --mode offline|offline_fc|mpc_fc   (default mpc_fc; the offline modes optimise\n"
+         "                               the whole task once and do not replan)\n"
          "  --force constant|ramp|sine   (default constant)\n"
          "  --pulsation-mm X   pad pulsation amplitude at 1 Hz (default 3, the paper's; 0: "
          "static)\n"
@@ -349,6 +349,32 @@ std::string format(double v) {
   return text;
 }
 
+/// Where the demo finds the firmware, the simulator, its model and the scorer: installed
+/// (P/bin/demo beside P/bin/firmware and P/bin/kuka_sim, the data in P/share/softmpc), else the
+/// build tree it was built in (the compile definitions).
+struct Paths {
+  std::string firmware;
+  std::string kuka_sim;
+  std::string model;  ///< empty: kuka_sim's own default (the source tree's)
+  std::string scorer;
+  std::string out_root;  ///< the default --out goes under it
+};
+
+Paths findPaths() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path bin = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  const fs::path share = (bin / ".." / "share" / "softmpc").lexically_normal();
+  if (!ec && fs::exists(share / "scripts" / "score_run.py", ec)) {
+    return {(bin / "firmware").string(), (bin / "kuka_sim").string(),
+            (share / "model" / "iiwa14_kuka_sim.xml").string(),
+            (share / "scripts" / "score_run.py").string(), "."};
+  }
+  return {SOFTMPC_FIRMWARE_EXE, SOFTMPC_KUKA_SIM_EXE, "",
+          std::string(SOFTMPC_SOURCE_DIR) + "/tools/scripts/score_run.py",
+          std::string(SOFTMPC_SOURCE_DIR) + "/build"};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -362,15 +388,15 @@ int main(int argc, char** argv) {
     std::fputs(usage().c_str(), stdout);
     return kExitOk;
   }
-  if (o.out_dir.empty())
-    o.out_dir = std::string(SOFTMPC_SOURCE_DIR) + "/build/demo-" + o.task + "-" + o.mode;
+  const Paths paths = findPaths();
+  if (o.out_dir.empty()) o.out_dir = paths.out_root + "/demo-" + o.task + "-" + o.mode;
   if (o.json_path.empty()) o.json_path = o.out_dir + "/summary.json";
   const std::string truth = o.out_dir + "/truth.csv", sim_json = o.out_dir + "/sim.json";
   const std::string fw_csv = o.out_dir + "/firmware.csv", fw_json = o.out_dir + "/firmware.json";
 
   // The firmware's command line, checked here with the firmware's own parser before anything
   // starts (the endpoints are placeholders until the simulator is up).
-  std::vector<std::string> fw_args{SOFTMPC_FIRMWARE_EXE,
+  std::vector<std::string> fw_args{paths.firmware,
                                    "--task",
                                    o.task,
                                    "--mode",
@@ -400,11 +426,6 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
-  if (!app::isImplemented(checked.firmware.task.mode)) {
-    std::fprintf(stderr, "demo: --mode %s is not implemented yet by the firmware: use mpc_fc\n",
-                 o.mode.c_str());
-    return kExitError;
-  }
   std::error_code ec;
   std::filesystem::create_directories(o.out_dir, ec);
   if (ec) {
@@ -420,7 +441,7 @@ int main(int argc, char** argv) {
 
   const std::string client = "127.0.0.1:" + std::to_string(port);
   const double sim_duration = checked.firmware.task.duration_s + kSimMargin;
-  std::vector<std::string> sim_args{SOFTMPC_KUKA_SIM_EXE,
+  std::vector<std::string> sim_args{paths.kuka_sim,
                                     "--clock",
                                     o.lockstep ? "lockstep" : "realtime",
                                     "--robot",
@@ -438,6 +459,7 @@ int main(int argc, char** argv) {
                                     "--json",
                                     sim_json};
   if (o.lockstep) sim_args.insert(sim_args.end(), {"--lockstep-timeout", format(kLockstepTimeout)});
+  if (!paths.model.empty()) sim_args.insert(sim_args.end(), {"--model", paths.model});
   Child sim;
   std::string error = sim.spawn(sim_args, true, o.sim_priority);
   if (!error.empty() && o.sim_priority > 0) {
@@ -513,7 +535,7 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   const std::string title = "demo: " + o.task + ", " + o.mode + ", " + o.force + " force, pad " +
                             format(o.pulsation_mm) + " mm";
-  const std::string script = std::string(SOFTMPC_SOURCE_DIR) + "/tools/scripts/score_run.py";
+  const std::string& script = paths.scorer;
   Child scorer;
   error = scorer.spawn(
       {kPython, script, "--truth", truth, "--firmware", fw_csv, "--firmware-json", fw_json,

@@ -22,3 +22,10 @@ softmpc_target(kuka_sim_cell)
 add_executable(kuka_sim main.cpp)
 target_link_libraries(kuka_sim PRIVATE kuka_sim_cell)
 softmpc_target(kuka_sim)
+
+# Installed as bin/kuka_sim with its MJCF model(s) in share/softmpc/model. The executable's
+# default model is the source tree's (SOFTMPC_KUKA_SIM_MODEL above): an installed kuka_sim
+# without the source tree needs --model P/share/softmpc/model/iiwa14_kuka_sim.xml.
+file(GLOB kuka_sim_models CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/model/*.xml)
+install(TARGETS kuka_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${kuka_sim_models} DESTINATION ${CMAKE_INSTALL_DATADIR}/softmpc/model)

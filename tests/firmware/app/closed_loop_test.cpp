@@ -42,7 +42,7 @@ struct LoopRun {
 };
 
 LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_seconds,
-                      const std::string& name) {
+                      const std::string& name, RunMode mode = RunMode::kMpcFc) {
   sim_options.model_path = SOFTMPC_KUKA_SIM_MODEL;
   sim_options.link.robot = kLoopback;
   sim_options.link.sensor = kLoopback;
@@ -63,6 +63,7 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine
   fw.task.duration_s = track_seconds;
+  fw.task.mode = mode;
   fw.log_path = prefix + "_firmware.csv";
   Firmware firmware(fw);
   sim.setClient(firmware.friEndpoint());
@@ -115,7 +116,8 @@ TruthScore scoreTruth(const LoopRun& run) {
   return score;
 }
 
-void expectTracked(const LoopRun& run) {
+void expectTracked(const LoopRun& run, double max_path_rmse = kMaxPathRmse,
+                   double max_force_rmse = kMaxForceRmse) {
   const FirmwareSummary& s = run.firmware;
   EXPECT_TRUE(s.completed) << sv::toString(s.final_state) << " " << s.faults << " " << s.error_text;
   EXPECT_EQ(s.fault, sv::Cause::kNone) << s.faults;
@@ -133,12 +135,12 @@ void expectTracked(const LoopRun& run) {
               s.cycle_p99_us, s.cycle_max_us);
   // Path: the firmware's in-plane error of the measured tip (the arm's joint positions are the
   // simulator's exactly; the contact point is their forward kinematics).
-  EXPECT_LT(s.stats.rmsePath(), kMaxPathRmse);
-  EXPECT_LT(s.stats.rmseForce(), kMaxForceRmse);
+  EXPECT_LT(s.stats.rmsePath(), max_path_rmse);
+  EXPECT_LT(s.stats.rmseForce(), max_force_rmse);
   // Force and contact on the ground truth.
   EXPECT_GT(truth.rows, static_cast<std::size_t>(0.9 * kTrackSeconds / config::sim::kTimeStep));
   EXPECT_EQ(truth.out_of_contact, 0U) << "the tool left the pad while tracking";
-  EXPECT_LT(truth.rmse_force, kMaxForceRmse);
+  EXPECT_LT(truth.rmse_force, max_force_rmse);
   EXPECT_LT(truth.max_force, config::supervisor::kForceLimit);
   EXPECT_EQ(s.allocations_after_init, 0U);
   EXPECT_EQ(s.log_records_dropped, 0U);
@@ -155,6 +157,21 @@ TEST(ClosedLoop, CircleOnThePaperPulsingPad) {
   sim.surface.pulse_amplitude = kPaperPulsation;
   sim.surface.pulse_frequency = config::sim::kPulseFrequency;
   expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing"));
+}
+
+// The paper's open-loop case with force control: the whole task optimised once before the run
+// (the planner never runs), tracked on the pulsing pad. Open loop, so looser bounds than MPC's
+// (measured on the 20 s circle: path 4.2 mm, force 0.59 N; mpc_fc 0.45 mm, 0.16 N).
+TEST(ClosedLoop, OfflineFcTracksTheWholeTaskPlanWithoutReplanning) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  const LoopRun run = runClosedLoop(sim, kTrackSeconds, "offline_fc", RunMode::kOfflineFc);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_EQ(s.planner.solves, 0U) << "the offline modes do not replan";
+  EXPECT_GT(s.offline_solve_s, 0.0);
+  EXPECT_GT(s.offline_admm_iterations, 0);
+  EXPECT_EQ(s.mode, RunMode::kOfflineFc);
+  expectTracked(run, 2.0 * kMaxPathRmse, 2.0 * kMaxForceRmse);
 }
 
 }  // namespace

@@ -118,13 +118,18 @@ TEST(FirmwareOptions, DurationDefaultsToThePathsPeriodInAnyOrder) {
   EXPECT_DOUBLE_EQ(b.firmware.task.duration_s, 4.0);
 }
 
-TEST(FirmwareOptions, OnlyMpcFcIsImplemented) {
-  EXPECT_TRUE(isImplemented(RunMode::kMpcFc));
-  EXPECT_FALSE(isImplemented(RunMode::kOffline));
-  EXPECT_FALSE(isImplemented(RunMode::kOfflineFc));
+TEST(FirmwareOptions, OfflineModesTakeAtMostTheirPlansLength) {
+  EXPECT_FALSE(isOffline(RunMode::kMpcFc));
+  EXPECT_TRUE(isOffline(RunMode::kOffline));
+  EXPECT_TRUE(isOffline(RunMode::kOfflineFc));
   FirmwareCommandLine c;
-  ASSERT_EQ(parse({"--mode", "offline"}, c), "");  // accepted; main() refuses to run it
+  ASSERT_EQ(parse({"--mode", "offline"}, c), "");  // the 20 s paths fit
   EXPECT_EQ(c.firmware.task.mode, RunMode::kOffline);
+  EXPECT_DOUBLE_EQ(c.firmware.task.duration_s, kOfflineMaxDuration);
+  FirmwareCommandLine d;
+  EXPECT_NE(parse({"--duration", "25", "--mode", "offline_fc"}, d).find("--duration"),
+            std::string::npos);
+  EXPECT_EQ(parse({"--duration", "25", "--mode", "mpc_fc"}, d), "");  // MPC: any length
 }
 
 TEST(FirmwareOptions, RejectsBadValuesNamingTheOptionAndLeavesTheOptionsUntouched) {
