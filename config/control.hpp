@@ -92,6 +92,11 @@ inline constexpr double kSurfaceBandwidth = 12.0;
 /// [N] the raw normal force above which the tool is in contact and the indentation measures
 /// the surface (5 sigma of ~0.1 N of sensor noise and model error at light touch).
 inline constexpr double kSurfaceMinForce = 0.5;
+/// [N] below this raw force the tool is off the pad (config::supervisor::kContactLostForce's
+/// 5 sigma): the estimate is then kept below the tip. Between the two the tool still touches
+/// (0.5 N is 1.3 mm of indentation here) and the estimate is only predicted: clamping it to the
+/// tip there pulled it 1.3 mm into the pad and held a light press at the threshold.
+inline constexpr double kSurfaceLostForce = 0.1;
 /// [m/s] out of contact the estimate coasts at its velocity (the pad went on moving), clamped
 /// to this and never above the tip (a surface out of contact is below it): 2.5 x the paper's
 /// pulsation (3 mm at 1 Hz peaks at 19 mm/s).
@@ -151,6 +156,7 @@ static_assert(kPlanGainScale >= 0 && allNonNegative(kJointStiffness) &&
                   allNonNegative(kJointDamping),
               "control: feedback gains non-negative");
 static_assert(kSurfaceBandwidth > 0 && kSurfaceBandwidth < 0.05 / kPeriod && kSurfaceMinForce > 0 &&
+                  kSurfaceLostForce > 0 && kSurfaceLostForce < kSurfaceMinForce &&
                   kSurfaceMaxSpeed > 0 && kSurfaceMaxCoast >= 0 &&
                   kSurfaceVelocityFeedForward >= 0 && kSurfaceAccelerationFeedForward >= 0 &&
                   allNonNegative(kRobotJointDamping),

@@ -41,18 +41,6 @@ void installSignalHandlers() {
   ::sigaction(SIGTERM, &action, nullptr);
 }
 
-const char* taskName(planner::reference::PathKind kind) {
-  switch (kind) {
-    case planner::reference::PathKind::kCircle:
-      return "circle";
-    case planner::reference::PathKind::kEight:
-      return "eight";
-    case planner::reference::PathKind::kLine:
-      return "line";
-  }
-  return "unknown";
-}
-
 bool writeJson(const app::FirmwareSummary& summary, const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return false;
@@ -85,7 +73,7 @@ int main(int argc, char** argv) {
                 app::formatEndpoint(fw->rdtEndpoint()).c_str(),
                 app::formatEndpoint(options.fri.robot).c_str(),
                 app::formatEndpoint(options.rdt.sensor).c_str(), app::toString(options.task.mode),
-                taskName(options.task.path.kind()), options.task.duration_s);
+                planner::reference::toString(options.task.path.kind()), options.task.duration_s);
     std::fflush(stdout);
     summary = fw->run(&g_stop);
   } catch (const std::exception& e) {

@@ -29,18 +29,6 @@ std::int64_t robotTime(const link::FriMonitoring& m, std::int64_t fallback_ns) n
   return fallback_ns;
 }
 
-const char* taskName(const planner::reference::Path& path) noexcept {
-  switch (path.kind()) {
-    case planner::reference::PathKind::kCircle:
-      return "circle";
-    case planner::reference::PathKind::kEight:
-      return "eight";
-    case planner::reference::PathKind::kLine:
-      return "line";
-  }
-  return "unknown";
-}
-
 /// The planner's and the control core's model of the arm on the robot: in FRI torque mode the
 /// robot's own joint impedance damps every joint motion (-D_j qd, on the measured velocity),
 /// so the model carries D_j as viscous friction on top of the arm's own.
@@ -107,7 +95,7 @@ Firmware::Firmware(const FirmwareOptions& options)
     throw std::runtime_error(std::string("firmware: RDT: ") + rdt_.errorText());
   }
   summary_.mode = options_.task.mode;
-  summary_.task = taskName(options_.task.path);
+  summary_.task = planner::reference::toString(options_.task.path.kind());
   summary_.pulsation_mm = options_.pulsation_mm;
 }
 

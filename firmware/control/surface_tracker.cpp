@@ -18,6 +18,7 @@ SurfaceTracker::SurfaceTracker(const SurfaceTrackerParams& params) noexcept
 void SurfaceTracker::reset() noexcept {
   valid_ = false;
   in_contact_ = false;
+  off_pad_ = false;
   s_ = v_ = a_ = 0.0;
 }
 
@@ -35,7 +36,10 @@ SurfaceStatus SurfaceTracker::update(std::int64_t t_ns, double tip_height, doubl
     ++non_finite_;
     return SurfaceStatus::kNonFinite;
   }
-  if (force_fresh) in_contact_ = normal_force >= params_.min_force;
+  if (force_fresh) {
+    in_contact_ = normal_force >= params_.min_force;
+    off_pad_ = normal_force < params_.lost_force;
+  }
   const bool measured = force_fresh && in_contact_;
   const double z = measured ? tip_height + planner::model::hertz::indentation(
                                                normal_force, params_.E_star, params_.R)
@@ -66,7 +70,7 @@ SurfaceStatus SurfaceTracker::update(std::int64_t t_ns, double tip_height, doubl
     a_ = 0.0;
     v_ = t_ns - contact_ns_ > max_coast_ns_ ? 0.0
                                             : std::clamp(v_, -params_.max_speed, params_.max_speed);
-    if (s_ > tip_height) {
+    if (off_pad_ && s_ > tip_height) {
       s_ = tip_height;
       v_ = std::min(v_, 0.0);  // no evidence of a rising surface the tool does not touch
     }

@@ -14,11 +14,12 @@
 // followed with no lag (a 1 Hz sine at w = 2 pi 8 Hz to 0.2 % of its amplitude), the noise is
 // cut above w.
 //
-// Out of contact (F_n below the threshold) there is no measurement: the estimate coasts at its
-// velocity (acceleration dropped, speed clamped, for at most max_coast_s, then it stops) and
-// never above the tip's height, since a surface the tool does not touch is below it. A tool that
-// lost contact because the pad fell away is thus led after it instead of waiting where the contact
-// was.
+// Below min_force there is no measurement (the Hertz inversion is too sensitive there): the
+// estimate coasts at its velocity (acceleration dropped, speed clamped, for at most
+// max_coast_s, then it stops). Below lost_force the tool is off the pad, and the estimate is
+// also kept at most at the tip's height, since a surface the tool does not touch is below it. A
+// tool that lost contact because the pad fell away is thus led after it instead of waiting where
+// the contact was.
 
 #include <cstdint>
 
@@ -29,7 +30,8 @@ namespace firmware::control {
 /// Parameters of the observer (config::control by default).
 struct SurfaceTrackerParams {
   double bandwidth_hz = config::control::kSurfaceBandwidth;  ///< [Hz]
-  double min_force = config::control::kSurfaceMinForce;      ///< [N] in contact from this on
+  double min_force = config::control::kSurfaceMinForce;      ///< [N] measured from this on
+  double lost_force = config::control::kSurfaceLostForce;    ///< [N] off the pad below this
   double max_speed = config::control::kSurfaceMaxSpeed;      ///< [m/s] of the coasting estimate
   double max_coast_s = config::control::kSurfaceMaxCoast;    ///< [s] coasting, then it stops
   double max_gap_s = config::control::kMaxGap;               ///< [s] a longer gap restarts
@@ -91,7 +93,8 @@ class SurfaceTracker {
   std::int64_t max_coast_ns_;
   std::int64_t contact_ns_ = 0;  // [ns] the last in-contact sample
   bool valid_ = false;
-  bool in_contact_ = false;
+  bool in_contact_ = false;  // measured (F_n >= min_force)
+  bool off_pad_ = false;     // F_n < lost_force
   std::int64_t t_ns_ = 0;
   double s_ = 0.0;
   double v_ = 0.0;

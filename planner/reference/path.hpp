@@ -22,6 +22,19 @@ using model::Vec3;
 
 enum class PathKind : std::uint8_t { kCircle, kEight, kLine };
 
+/// The task's name on the command lines and in the summaries.
+[[nodiscard]] constexpr const char* toString(PathKind kind) noexcept {
+  switch (kind) {
+    case PathKind::kCircle:
+      return "circle";
+    case PathKind::kEight:
+      return "eight";
+    case PathKind::kLine:
+      return "line";
+  }
+  return "unknown";
+}
+
 /// The reference contact point at one time, world frame.
 struct PathSample {
   Vec3 p;        ///< [m] position

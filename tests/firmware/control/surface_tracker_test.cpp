@@ -33,6 +33,7 @@ constexpr double kEStar = 50e3 / (1.0 - 0.49 * 0.49);  // [Pa] scenario values, 
 constexpr double kR = 0.01;                            // [m]
 constexpr double kBandwidth = 8.0;                     // [Hz]
 constexpr double kMinForce = 0.5;                      // [N]
+constexpr double kLostForce = 0.1;                     // [N]
 constexpr double kMaxSpeed = 0.05;                     // [m/s]
 constexpr double kMaxCoast = 0.3;                      // [s]
 constexpr double kPulseAmplitude = 0.003;              // [m] the paper's pulsation
@@ -43,6 +44,7 @@ SurfaceTrackerParams params() {
   SurfaceTrackerParams p;
   p.bandwidth_hz = kBandwidth;
   p.min_force = kMinForce;
+  p.lost_force = kLostForce;
   p.max_speed = kMaxSpeed;
   p.max_coast_s = kMaxCoast;
   p.max_gap_s = 0.01;
@@ -140,13 +142,14 @@ TEST(SurfaceTracker, CoastsAfterAFallingSurfaceNeverAboveTheTipThenStops) {
   for (; k < 2000; ++k) {
     const double t = (k - 1000) * kDt;
     const double s = -kFallSpeed * t;
-    const SurfaceStatus status = tracker.update(at(k), kTip, hertzForce(s - kTip), true);
+    const double force = hertzForce(s - kTip);
+    const SurfaceStatus status = tracker.update(at(k), kTip, force, true);
     if (status == SurfaceStatus::kCoasting && !lost) {
       lost = true;
       lost_at = tracker.offset();
       lost_ns = at(k);
     }
-    if (status == SurfaceStatus::kCoasting) {
+    if (status == SurfaceStatus::kCoasting && force < kLostForce) {
       EXPECT_LE(tracker.offset(), kTip) << "at " << t;
     }
     if (lost && at(k) - lost_ns < static_cast<std::int64_t>(kMaxCoast * 1e9) - kPeriodNs) {
@@ -164,6 +167,22 @@ TEST(SurfaceTracker, CoastsAfterAFallingSurfaceNeverAboveTheTipThenStops) {
   const double stopped = tracker.offset();
   (void)tracker.update(at(k++), kTip, 0.0, true);
   EXPECT_EQ(tracker.offset(), stopped);
+}
+
+// A light touch below the measuring threshold is still a contact: the estimate is predicted,
+// not pulled down to the tip (which is indented under the surface).
+TEST(SurfaceTracker, ALightTouchBetweenTheThresholdsKeepsTheEstimate) {
+  SurfaceTracker tracker(params());
+  int k = 0;
+  for (; k < 500; ++k) (void)tracker.update(at(k), -kPressDepth, hertzForce(kPressDepth), true);
+  // 0.3 N: between lost_force and min_force, the tip 0.8 mm under the surface, for 1 s.
+  const double light = 0.3;
+  const double depth = std::pow(light / (4.0 / 3.0 * kEStar * std::sqrt(kR)), 2.0 / 3.0);
+  for (int i = 0; i < 1000; ++i, ++k) {
+    EXPECT_EQ(tracker.update(at(k), -depth, light, true), SurfaceStatus::kCoasting);
+  }
+  EXPECT_NEAR(tracker.offset(), 0.0, 1e-5) << "the surface stays where it was";
+  EXPECT_GT(tracker.offset(), -depth + 1e-4) << "not pulled down to the tip";
 }
 
 TEST(SurfaceTracker, AnEstimateAboveALiftedTipIsBroughtDownToIt) {
