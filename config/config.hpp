@@ -104,6 +104,9 @@ inline constexpr double kLinePeriod = 20.0;    ///< [s] there and back
 /// In-plane direction of the line and of the figure-eight's long axis (projected onto the
 /// surface plane and normalised).
 inline constexpr Vec3 kPathAxis{1.0, 0.0, 0.0};
+/// [m] a customer's table path (firmware --task FILE.csv) runs periodically: its last point
+/// must be this close to its first.
+inline constexpr double kTablePathClosure = 1e-3;
 
 // Force profiles.
 inline constexpr double kForceRampTime = 2.0;        ///< [s] 0 -> kNormalForce for the ramp
@@ -114,7 +117,8 @@ inline constexpr std::array<double, robot::kNq> kNominalPosture{0.0, 0.6, 0.0, -
 
 static_assert(kNormalForce > 0, "task: the desired normal force presses (F_n > 0)");
 static_assert(kCircleRadius > 0 && kCirclePeriod > 0 && kEightSize > 0 && kEightPeriod > 0 &&
-                  kLineLength > 0 && kLinePeriod > 0 && norm2(kPathAxis) > 0,
+                  kLineLength > 0 && kLinePeriod > 0 && norm2(kPathAxis) > 0 &&
+                  kTablePathClosure > 0,
               "task: path sizes, periods and axis");
 static_assert(notParallel(contact::kNormal, kPathAxis),
               "task: kPathAxis must not be along the surface normal");

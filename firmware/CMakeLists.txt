@@ -42,6 +42,7 @@ target_link_libraries(firmware INTERFACE firmware_supervisor)
 # The firmware's cycle, threads' work and logger (firmware/app): the control core (one cycle as
 # a pure function of what arrived), the planner worker, the CSV logger.
 add_library(firmware_app STATIC app/control_core.cpp app/planner_worker.cpp app/logger.cpp
+                            app/path_csv.cpp
                             app/firmware.cpp)
 target_link_libraries(firmware_app PUBLIC firmware_control firmware_supervisor firmware_motion
                                           firmware_link planner rt config)

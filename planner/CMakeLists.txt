@@ -11,6 +11,7 @@ add_library(planner STATIC
   model/continuous_linearization.cpp
   model/contact_constraint.cpp
   reference/path.cpp
+  reference/periodic_spline.cpp
   reference/force_profile.cpp
   reference/horizon.cpp
   ocp/cost.cpp

@@ -34,7 +34,8 @@ softmpc_test(coupled_tests
   planner/model/contact_constraint_test.cpp
   planner/model/continuous_linearization_test.cpp
 )
-softmpc_test(reference_tests planner/reference/reference_test.cpp)
+softmpc_test(reference_tests planner/reference/reference_test.cpp
+  planner/reference/periodic_spline_test.cpp)
 softmpc_rt_test(rt_tests
   rt/alloc_counter_test.cpp
   rt/udp_socket_test.cpp
@@ -196,7 +197,7 @@ function(softmpc_firmware_exit name status output)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/app/expect_exit.cmake)
 endfunction()
 softmpc_firmware_exit(Help 0 "usage: firmware.*--corrupt-plans-after" --help)
-softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight or line.*usage: firmware"
+softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight, line or a FILE.csv.*usage: firmware"
                       --task square)
 softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
                       "--duration: the offline modes optimise at most" --mode offline --duration 30)

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "config/config.hpp"
+#include "firmware/app/path_csv.hpp"
 
 namespace firmware::app {
 
@@ -64,7 +65,7 @@ std::string parseTask(std::string_view value, ref::PathKind& out) {
   } else if (value == "line") {
     out = ref::PathKind::kLine;
   } else {
-    return "--task: circle, eight or line, not '" + std::string(value) + "'";
+    return "--task: circle, eight, line or a FILE.csv, not '" + std::string(value) + "'";
   }
   return {};
 }
@@ -99,6 +100,7 @@ std::string parseMode(std::string_view value, RunMode& out) {
 /// at the end, so that --duration and --task may come in any order).
 struct Pending {
   std::optional<ref::PathKind> path;
+  std::optional<ref::Path> table;  // --task FILE.csv
   std::optional<ref::ForceProfileKind> force;
   std::optional<double> duration;
 };
@@ -113,9 +115,21 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
   if (name == "--sensor") return parseEndpoint(name, value, o.rdt.sensor);
   if (name == "--rdt-bind") return parseEndpoint(name, value, o.rdt.local);
   if (name == "--task") {
+    if (value.ends_with(".csv")) {
+      ref::Path table = ref::Path::fromConfig(ref::PathKind::kCircle);
+      std::string error = loadPathCsv(std::string(value), table);
+      if (error.empty()) {
+        p.table = table;
+        p.path.reset();
+      }
+      return error;
+    }
     ref::PathKind kind{};
     std::string error = parseTask(value, kind);
-    if (error.empty()) p.path = kind;
+    if (error.empty()) {
+      p.path = kind;
+      p.table.reset();
+    }
     return error;
   }
   if (name == "--force") {
@@ -226,6 +240,7 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   }
   TaskSpec& task = parsed.firmware.task;
   if (pending.path) task.path = ref::Path::fromConfig(*pending.path);
+  if (pending.table) task.path = *pending.table;
   if (pending.force) task.force = ref::ForceProfile::fromConfig(*pending.force);
   task.duration_s = pending.duration.value_or(task.path.period());
   if (isOffline(task.mode) && task.duration_s > kOfflineMaxDuration + 1e-9) {
@@ -255,7 +270,10 @@ std::string firmwareCommandLineHelp() {
          "  --rdt-bind A[:P]     local RDT address (default " +
          formatEndpoint(d.rdt.local) +
          ", port 0: ephemeral)\n"
-         "  --task circle|eight|line        reference path (default circle)\n"
+         "  --task circle|eight|line|FILE.csv   reference path (default circle); a CSV of\n"
+         "                       t,x,y rows: time [s] from 0, the in-plane position [m]\n"
+         "                       from the configured contact point along the path axis and\n"
+         "                       n x axis, closed (last row = first), run periodically\n"
          "  --force constant|ramp|sine      desired normal force profile (default constant)\n"
          "  --duration S         seconds of tracking (default: one period of the path)\n"
          "  --mode offline|offline_fc|mpc_fc   the paper's cases (default mpc_fc): offline\n"

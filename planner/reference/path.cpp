@@ -33,6 +33,7 @@ Planar planarCurve(PathKind kind, double size, double th, double w) noexcept {
               size * w * c2, -size * w2 * s,  -2.0 * size * w2 * s2};
     }
     case PathKind::kLine:
+    case PathKind::kTable:  // sampled from its spline, never here
       break;
   }
   const double h = 0.5 * size;
@@ -81,10 +82,27 @@ Path::Path(PathKind kind, const Vec3& centre, const Vec3& surface_normal, const 
   e2_ = n_.cross(e1_);
 }
 
+Path Path::fromTable(const Vec3& centre, const Vec3& surface_normal, const Vec3& axis,
+                     std::shared_ptr<const PeriodicSpline2> curve) {
+  if (!curve) throw std::invalid_argument("Path: no table");
+  // The plane and its axes as for the analytic paths (size 1: a placeholder, unused).
+  Path p(PathKind::kCircle, centre, surface_normal, axis, 1.0, curve->period());
+  p.kind_ = PathKind::kTable;
+  p.size_ = 0.0;
+  p.table_ = std::move(curve);
+  return p;
+}
+
 PathSample Path::sample(double t) const noexcept {
-  const double w = 2.0 * std::numbers::pi / period_;
-  const double tau = t - period_ * std::floor(t / period_);
-  const Planar q = planarCurve(kind_, size_, w * tau, w);
+  Planar q{};
+  if (kind_ == PathKind::kTable) {
+    const PlanarPoint c = table_->eval(t);
+    q = {c.x, c.y, c.vx, c.vy, c.ax, c.ay};
+  } else {
+    const double w = 2.0 * std::numbers::pi / period_;
+    const double tau = t - period_ * std::floor(t / period_);
+    q = planarCurve(kind_, size_, w * tau, w);
+  }
 
   PathSample out;
   out.p = c_ + q.x * e1_ + q.y * e2_;

@@ -11,16 +11,20 @@
 //   line:   p = c - (L/2) cos th e1                      c - L/2 e1 -> c + L/2 e1 -> back, at rest
 //                                                        at both ends, kappa = 0
 // The circle and the eight do not start at rest: blending in from rest is the supervisor's job.
+//   table:  p = c + x(t) e1 + y(t) e2                   the customer's timed points (a CSV), a
+//                                                        periodic cubic spline (periodic_spline)
 
 #include <cstdint>
+#include <memory>
 
 #include "planner/model/types.hpp"
+#include "planner/reference/periodic_spline.hpp"
 
 namespace planner::reference {
 
 using model::Vec3;
 
-enum class PathKind : std::uint8_t { kCircle, kEight, kLine };
+enum class PathKind : std::uint8_t { kCircle, kEight, kLine, kTable };
 
 /// The task's name on the command lines and in the summaries.
 [[nodiscard]] constexpr const char* toString(PathKind kind) noexcept {
@@ -31,6 +35,8 @@ enum class PathKind : std::uint8_t { kCircle, kEight, kLine };
       return "eight";
     case PathKind::kLine:
       return "line";
+    case PathKind::kTable:
+      return "table";
   }
   return "unknown";
 }
@@ -63,6 +69,12 @@ class Path {
   Path(PathKind kind, const Vec3& centre, const Vec3& surface_normal, const Vec3& axis, double size,
        double period);
 
+  /// A table path: the closed curve `curve` (plane coordinates along e1, e2 from the centre) on
+  /// the plane through `centre` with normal `surface_normal`, e1 from `axis` as above; its
+  /// period is the curve's. Throws std::invalid_argument as the constructor above.
+  static Path fromTable(const Vec3& centre, const Vec3& surface_normal, const Vec3& axis,
+                        std::shared_ptr<const PeriodicSpline2> curve);
+
   /// The path at time t [s] (any finite t; periodic in t with period()).
   [[nodiscard]] PathSample sample(double t) const noexcept;
 
@@ -71,13 +83,14 @@ class Path {
   [[nodiscard]] const Vec3& surfaceNormal() const noexcept { return n_; }  ///< unit
   [[nodiscard]] const Vec3& e1() const noexcept { return e1_; }
   [[nodiscard]] const Vec3& e2() const noexcept { return e2_; }
-  [[nodiscard]] double size() const noexcept { return size_; }      ///< [m]
+  [[nodiscard]] double size() const noexcept { return size_; }      ///< [m] (table: 0)
   [[nodiscard]] double period() const noexcept { return period_; }  ///< [s]
 
  private:
   PathKind kind_;
   Vec3 c_, n_, e1_, e2_;
   double size_, period_;
+  std::shared_ptr<const PeriodicSpline2> table_;  // kTable only (shared: a Path is a value)
 };
 
 }  // namespace planner::reference

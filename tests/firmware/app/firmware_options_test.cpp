@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -130,6 +134,47 @@ TEST(FirmwareOptions, OfflineModesTakeAtMostTheirPlansLength) {
   EXPECT_NE(parse({"--duration", "25", "--mode", "offline_fc"}, d).find("--duration"),
             std::string::npos);
   EXPECT_EQ(parse({"--duration", "25", "--mode", "mpc_fc"}, d), "");  // MPC: any length
+}
+
+// A customer's path from a CSV (t,x,y in the surface plane): the configured circle written
+// as 101 rows is tracked as the circle; malformed files are refused with the row.
+TEST(FirmwareOptions, TaskFromACsvFile) {
+  const ref::Path circle = ref::Path::fromConfig(ref::PathKind::kCircle);
+  const std::string file = ::testing::TempDir() + "/firmware_options_circle.csv";
+  {
+    std::ofstream out(file);
+    out << "# the configured circle\nt,x,y\n";
+    for (int i = 0; i <= 100; ++i) {
+      const double t = circle.period() * i / 100.0;
+      const double th = 2 * std::numbers::pi * t / circle.period();
+      out << t << "," << circle.size() * std::cos(th) << "," << circle.size() * std::sin(th)
+          << "\n";
+    }
+  }
+  FirmwareCommandLine c;
+  const std::string token = "--task=" + file;
+  ASSERT_EQ(parse({token, "--duration", "4"}, c), "");
+  EXPECT_EQ(c.firmware.task.path.kind(), ref::PathKind::kTable);
+  EXPECT_DOUBLE_EQ(c.firmware.task.path.period(), circle.period());
+  EXPECT_DOUBLE_EQ(c.firmware.task.duration_s, 4.0);
+  for (const double t : {0.0, 3.7, 12.25}) {
+    EXPECT_LT((c.firmware.task.path.sample(t).p - circle.sample(t).p).norm(), 1e-6) << t;
+  }
+  // Without --duration, one period of the table.
+  FirmwareCommandLine d;
+  ASSERT_EQ(parse({token}, d), "");
+  EXPECT_DOUBLE_EQ(d.firmware.task.duration_s, circle.period());
+
+  const std::string bad = ::testing::TempDir() + "/firmware_options_bad.csv";
+  {
+    std::ofstream out(bad);
+    out << "t,x,y\n0,0,0\n1,0.01\n";
+  }
+  FirmwareCommandLine e;
+  EXPECT_NE(parse({"--task", bad}, e).find("row 3"), std::string::npos);
+  EXPECT_NE(parse({"--task", "/nonexistent/path.csv"}, e).find("cannot read"), std::string::npos);
+  std::remove(file.c_str());
+  std::remove(bad.c_str());
 }
 
 TEST(FirmwareOptions, RejectsBadValuesNamingTheOptionAndLeavesTheOptionsUntouched) {
