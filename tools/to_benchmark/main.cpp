@@ -17,6 +17,9 @@
 // `converged` / `time_s`: the first record with the residual <= 1e-2 AND the cost within 1 % of
 // the method's own final cost (settled: a residual alone is met at once by a feasible guess);
 // `time_to_residual_s`: the first record with the residual <= 1e-2, as literally in the paper.
+// `time_to_feasible_s`: the first record whose dynamic trajectory violates no constraint by more
+// than 1e-2 (one measure for every method: the ADMM's primal residual is a consistency measure,
+// small at once from a consistent start, so it alone does not say the plan is feasible).
 // Ipopt optimises its own transcription (trapezoidal, continuous dynamics), so its cost is also
 // given for its controls rolled out through the planner's discrete step (`final_cost_rollout`).
 
@@ -51,6 +54,7 @@ reference::Path circle() {
 struct Record {
   int ddp_iterations;
   double time_s, cost, residual;
+  double violation;  ///< largest constraint violation of the dynamic trajectory (all methods)
 };
 
 struct Method {
@@ -121,13 +125,15 @@ Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cos
     m.status = "setup_failed";
     return m;
   }
-  m.records.push_back({0, 0.0, 1.0, 0.0});
+  const double guess_violation = maxViolation(task, task.guess);
+  m.records.push_back({0, 0.0, 1.0, 0.0, guess_violation});
   double observer_s = 0;  // time spent recording, taken out of the solver's clock
   const auto t0 = Clock::now();
   auto observe = [&](const ocp::ArmAdmm<kN>::Solver& s, const solver::AdmmInfo& info) {
     const auto a = Clock::now();
     const double c = fullCost(admm->fullProblem(), s.iterate().traj) / initial_cost;
-    m.records.push_back({info.ddp_iterations, seconds(t0, a) - observer_s, c, info.primal});
+    const double v = maxViolation(task, s.iterate().traj);
+    m.records.push_back({info.ddp_iterations, seconds(t0, a) - observer_s, c, info.primal, v});
     observer_s += seconds(a, Clock::now());
   };
   solver::AdmmInfo info;
@@ -155,7 +161,7 @@ Method runPenalty(double initial_cost) {
   }
   auto traj = std::make_unique<reference_task::Solver::Traj>();
   solver::SolveInfo info;
-  m.records.push_back({0, 0.0, 1.0, 0.0});
+  m.records.push_back({0, 0.0, 1.0, 0.0, 0.0});
   for (int cap = 1; cap <= config::ilqr::kMaxIterations; ++cap) {
     *traj = task.guess;
     task.solver->settings().max_iterations = cap;
@@ -167,11 +173,12 @@ Method runPenalty(double initial_cost) {
       break;
     }
     const double c = fullCost(*task.problem, *traj) / initial_cost;
-    m.records.push_back({info.iterations, t, c, maxViolation(task, *traj)});
+    const double v = maxViolation(task, *traj);
+    m.records.push_back({info.iterations, t, c, v, v});
     m.status = st == solver::SolverStatus::kConverged ? "converged" : "max_iterations";
     if (st != solver::SolverStatus::kMaxIterations) break;  // converged or no descent: done
   }
-  m.records[0].residual = maxViolation(task, task.guess);
+  m.records[0].residual = m.records[0].violation = maxViolation(task, task.guess);
   m.final_cost = m.records.back().cost;
   m.final_residual = m.records.back().residual;
   m.ddp_iterations = m.records.back().ddp_iterations;
@@ -187,7 +194,8 @@ Method runIpopt(double initial_cost) {
   settings.print_level = 0;
   const baselines::CollocationResult r = baselines::solveCollocation(problem, {}, settings);
   for (const auto& it : r.history) {
-    m.records.push_back({it.iteration, it.time_s, it.objective / initial_cost, it.inf_pr});
+    m.records.push_back(
+        {it.iteration, it.time_s, it.objective / initial_cost, it.inf_pr, it.inf_pr});
   }
   m.status = r.message;
   m.final_cost = r.objective / initial_cost;
@@ -207,6 +215,7 @@ Method runIpopt(double initial_cost) {
 struct Summary {
   bool converged = false;
   double time_s = std::nan(""), time_to_residual_s = std::nan("");
+  double time_to_feasible_s = std::nan("");  ///< first violation <= 1e-2 (the common measure)
   int iterations = 0;
 };
 
@@ -216,6 +225,9 @@ Summary summarise(const Method& m) {
   for (const Record& r : m.records) {
     if (std::isnan(s.time_to_residual_s) && r.residual <= kResidualThreshold) {
       s.time_to_residual_s = r.time_s;
+    }
+    if (std::isnan(s.time_to_feasible_s) && r.violation <= kResidualThreshold) {
+      s.time_to_feasible_s = r.time_s;
     }
     if (!s.converged && r.residual <= kResidualThreshold && r.cost <= kCostWithin * settled) {
       s.converged = true;
@@ -382,32 +394,33 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "to_benchmark: cannot write %s\n", csv_path.c_str());
     return 1;
   }
-  std::fprintf(csv, "method,ddp_iterations,time_s,normalised_cost,residual\n");
+  std::fprintf(csv, "method,ddp_iterations,time_s,normalised_cost,residual,violation\n");
   for (const Method& m : methods) {
     for (const Record& r : m.records) {
-      std::fprintf(csv, "%s,%d,%.9g,%.9g,%.9g\n", m.name.c_str(), r.ddp_iterations, r.time_s,
-                   r.cost, r.residual);
+      std::fprintf(csv, "%s,%d,%.9g,%.9g,%.9g,%.9g\n", m.name.c_str(), r.ddp_iterations, r.time_s,
+                   r.cost, r.residual, r.violation);
     }
   }
   std::fclose(csv);
 
-  std::printf("%-18s %-10s %10s %12s %10s %12s %12s  %s\n", "method", "converged", "time_s",
-              "t_resid_s", "ddp_its", "final_cost", "final_resid", "status");
+  std::printf("%-18s %-10s %10s %12s %12s %10s %12s %12s  %s\n", "method", "converged", "time_s",
+              "t_resid_s", "t_feas_s", "ddp_its", "final_cost", "final_resid", "status");
   std::string json = "{\"problem\": {\"N\": " + std::to_string(kN) +
                      ", \"dt\": " + number(task.m.dt) +
                      ", \"initial_cost\": " + number(initial_cost) + "},\n \"methods\": [";
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const Method& m = methods[i];
     const Summary s = summarise(m);
-    std::printf("%-18s %-10s %10s %12s %10d %12.5g %12.3g  %s\n", m.name.c_str(),
+    std::printf("%-18s %-10s %10s %12s %12s %10d %12.5g %12.3g  %s\n", m.name.c_str(),
                 s.converged ? "yes" : "no", number(s.time_s).c_str(),
-                number(s.time_to_residual_s).c_str(), m.ddp_iterations, m.final_cost,
-                m.final_residual, m.status.c_str());
+                number(s.time_to_residual_s).c_str(), number(s.time_to_feasible_s).c_str(),
+                m.ddp_iterations, m.final_cost, m.final_residual, m.status.c_str());
     json +=
         std::string(i ? ",\n  " : "\n  ") + "{\"name\": \"" + m.name +
         "\", \"converged\": " + (s.converged ? "true" : "false") +
         ", \"time_s\": " + number(s.time_s) +
         ", \"time_to_residual_s\": " + number(s.time_to_residual_s) +
+        ", \"time_to_feasible_s\": " + number(s.time_to_feasible_s) +
         ", \"ddp_iterations\": " + std::to_string(s.converged ? s.iterations : m.ddp_iterations) +
         ", \"total_ddp_iterations\": " + std::to_string(m.ddp_iterations) +
         ", \"final_cost\": " + number(m.final_cost) +
