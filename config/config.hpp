@@ -406,6 +406,14 @@ inline constexpr int kFriLocalPort = 30200;
 /// [s] no monitoring message for this long: the link reports the robot lost (5 periods at the
 /// slowest sendPeriod of 10 ms; KUKA's torque example wants a command at least every 5 ms).
 inline constexpr double kFriReceiveTimeout = 0.05;
+/// Kernel arrival stamps on the FRI socket (SO_TIMESTAMPNS): the firmware then reports how long
+/// each monitoring message waited before the control thread took it (its wake-up latency, which
+/// the robot counts against the answer but the thread's own clock cannot see).
+inline constexpr bool kFriReceiveTimestamps = true;
+/// The control thread waits for the robot's message by re-reading the socket instead of
+/// sleeping (rt::UdpOptions::spin_wait; firmware --spin-wait): no wake-up from an idle CPU, at
+/// the price of its whole core. Off by default: right for an isolated core only.
+inline constexpr bool kFriSpinWait = false;
 
 /// ATI Net F/T box, RDT over UDP.
 inline constexpr char kSensorAddress[] = "192.168.1.1";  ///< ATI's factory default

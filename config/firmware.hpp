@@ -12,8 +12,11 @@ namespace config::firmware {
 /// real-time PC), memory locked.
 inline constexpr int kControlPriority = 80;
 inline constexpr int kControlCpu = 1;
-/// The planner thread: below the control thread, on another CPU.
-inline constexpr int kPlannerPriority = 40;
+/// The planner thread: below the control thread, on another CPU. Normal scheduling (0) by
+/// default: it computes flat out, and at SCHED_FIFO it would take its CPU from the logger and
+/// the kernel's per-CPU threads and run into the kernel's RT throttling (95 % of each second),
+/// which then also stops every other FIFO thread on that CPU for 50 ms. 1..79: SCHED_FIFO.
+inline constexpr int kPlannerPriority = 0;
 inline constexpr int kPlannerCpu = 0;
 /// [B] stack of the real-time threads, prefaulted at start.
 inline constexpr std::size_t kThreadStackBytes = std::size_t{8} << 20;
@@ -21,6 +24,10 @@ inline constexpr std::size_t kThreadStackBytes = std::size_t{8} << 20;
 /// the robot a control thread that may be preempted is not safe. Demos and tests on ordinary
 /// machines pass --rt-policy ignore.
 inline constexpr bool kEnforceRealTime = true;
+/// Refuse to run on a kernel without PREEMPT_RT (under --rt-policy enforce). Off: a stock
+/// kernel's wake-up latency is unbounded but often good enough for a bench, so the firmware
+/// runs and says so (summary "rt_kernel": false and a set-up warning); on the cell turn it on.
+inline constexpr bool kRequireRtKernel = false;
 
 /// [records] the control -> logger ring (a power of two): 8 s of 1 kHz records, far more than
 /// the logger's drain period; a full ring drops and counts, never blocks the control thread.

@@ -7,13 +7,32 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <utility>
 
 namespace rt {
 namespace {
+
+constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+
+/// [ns] since the SO_TIMESTAMPNS stamp of a received message (CLOCK_REALTIME); -1 without one.
+std::int64_t queuedFor(msghdr& message) noexcept {
+  for (cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr; c = CMSG_NXTHDR(&message, c)) {
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+    timespec stamp{};
+    std::memcpy(&stamp, CMSG_DATA(c), sizeof(stamp));
+    timespec now{};
+    if (::clock_gettime(CLOCK_REALTIME, &now) != 0) return -1;
+    const std::int64_t queued = (now.tv_sec - stamp.tv_sec) * kNsPerSecond +
+                                (now.tv_nsec - stamp.tv_nsec);
+    return queued >= 0 ? queued : 0;  // a clock step backwards is not a negative wait
+  }
+  return -1;
+}
 
 constexpr long kNanosecondsPerSecond = 1'000'000'000;
 // Room for "setsockopt(SO_RCVBUF = -2147483648)" or "sendto 255.255.255.255:65535".
@@ -147,6 +166,7 @@ UdpSocket::UdpSocket(UdpSocket&& other) noexcept
       peer_(other.peer_),
       allowed_source_(other.allowed_source_),
       max_drops_per_call_(other.max_drops_per_call_),
+      spin_wait_(other.spin_wait_),
       counters_(other.counters_),
       report_(other.report_),
       error_(other.error_) {}
@@ -159,6 +179,7 @@ UdpSocket& UdpSocket::operator=(UdpSocket&& other) noexcept {
     peer_ = other.peer_;
     allowed_source_ = other.allowed_source_;
     max_drops_per_call_ = other.max_drops_per_call_;
+    spin_wait_ = other.spin_wait_;
     counters_ = other.counters_;
     report_ = other.report_;
     error_ = other.error_;
@@ -179,6 +200,7 @@ UdpStatus UdpSocket::open(const UdpSocketConfig& config) noexcept {
   peer_ = config.peer;
   allowed_source_ = config.allowed_source;
   max_drops_per_call_ = config.max_drops_per_call;
+  spin_wait_ = config.options.spin_wait;
   counters_ = {};
   report_ = {};
   error_.clear();
@@ -226,6 +248,9 @@ void UdpSocket::applyOptions(const UdpOptions& options) noexcept {
   setIntOption(fd_, IPPROTO_IP, IP_TOS, "IP_TOS", options.tos, report_.tos);
   setIntOption(fd_, SOL_SOCKET, SO_RCVBUF, "SO_RCVBUF", options.receive_buffer_bytes,
                report_.receive_buffer);
+  if (options.receive_timestamps) {
+    setIntOption(fd_, SOL_SOCKET, SO_TIMESTAMPNS, "SO_TIMESTAMPNS", 1, report_.receive_timestamps);
+  }
   // The kernel doubles the request and clamps it to net.core.rmem_max: report what it kept.
   int effective = 0;
   socklen_t length = sizeof(effective);
@@ -278,10 +303,15 @@ UdpReceived UdpSocket::receive(std::span<std::byte> buffer, std::size_t min_size
     message.msg_namelen = sizeof(from);
     message.msg_iov = &chunk;
     message.msg_iovlen = 1;
+    // Room for the SO_TIMESTAMPNS stamp (the only control message this socket asks for).
+    alignas(cmsghdr) std::array<unsigned char, CMSG_SPACE(sizeof(timespec))> control{};
+    message.msg_control = control.data();
+    message.msg_controllen = control.size();
     // MSG_TRUNC: the return value is the full datagram length even when it did not fit.
     const ssize_t length = ::recvmsg(fd_, &message, MSG_DONTWAIT | MSG_TRUNC);
     if (length >= 0) {
       UdpReceived got{UdpStatus::kOk, static_cast<std::size_t>(length), toEndpoint(from)};
+      got.queued_ns = queuedFor(message);
       if (!accepts(got.source)) {
         ++counters_.wrong_source;
         ++drops;
@@ -318,6 +348,7 @@ UdpReceived UdpSocket::receive(std::span<std::byte> buffer, std::size_t min_size
       ++counters_.timeouts;
       return {UdpStatus::kTimeout, 0, {}};
     }
+    if (spin_wait_) continue;  // read again at once: the CPU stays awake
     const timespec left = difference(*deadline, now);
     pollfd readable{fd_, POLLIN, 0};
     if (::ppoll(&readable, 1, &left, nullptr) < 0) {

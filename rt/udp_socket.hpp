@@ -120,6 +120,16 @@ struct UdpOptions {
   std::optional<int> busy_poll_us;  ///< SO_BUSY_POLL [us]
   std::optional<int> tos;           ///< IP_TOS byte (DSCP << 2)
   std::optional<int> receive_buffer_bytes;  ///< SO_RCVBUF request [bytes]
+  /// SO_TIMESTAMPNS: the kernel stamps each datagram on arrival, and a receive reports how long
+  /// it waited queued (UdpReceived::queued_ns: the reader's wake-up latency plus any time it was
+  /// busy elsewhere), the one delay a thread's own clock cannot see. Linux turns stamping on
+  /// from a work queue just after the first socket asks: datagrams before that read ~0.
+  bool receive_timestamps = false;
+  /// Wait by re-reading the socket (non-blocking) until the deadline instead of sleeping in
+  /// ppoll(): the CPU then never idles, so a datagram never waits for it to wake from an idle
+  /// state (or, in a virtual machine, for the host to run a halted vCPU again). Burns the CPU:
+  /// for a thread on an isolated core.
+  bool spin_wait = false;
 };
 
 enum class OptionState : std::uint8_t { kNotRequested, kApplied, kFailed, kUnsupported };
@@ -135,6 +145,7 @@ struct UdpOptionReport {
   OptionOutcome busy_poll;
   OptionOutcome tos;
   OptionOutcome receive_buffer;
+  OptionOutcome receive_timestamps;
   int receive_buffer_bytes = 0;  ///< effective SO_RCVBUF (the kernel doubles and clamps) [bytes]
 };
 
@@ -167,6 +178,9 @@ struct UdpReceived {
   UdpStatus status = UdpStatus::kError;
   std::size_t size = 0;  ///< datagram length [bytes]; larger than the buffer when kOversize
   Ipv4Endpoint source;   ///< sender of the datagram (valid when size > 0)
+  /// [ns] from the kernel's arrival stamp to this call taking the datagram (CLOCK_REALTIME on
+  /// both ends); -1 without UdpOptions::receive_timestamps or a stamp.
+  std::int64_t queued_ns = -1;
 };
 
 /// Move-only owner of a non-blocking IPv4 UDP socket. open() is the set-up step; everything
@@ -238,6 +252,7 @@ class UdpSocket {
   std::optional<Ipv4Endpoint> peer_;
   std::optional<Ipv4Endpoint> allowed_source_;
   std::uint32_t max_drops_per_call_ = kDefaultMaxDropsPerCall;
+  bool spin_wait_ = false;
   UdpCounters counters_;
   UdpOptionReport report_;
   ErrorText error_;

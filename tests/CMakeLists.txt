@@ -185,7 +185,8 @@ gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
 
 # The firmware executable: its command line (firmware/app/firmware_options) and, on the process,
 # --help and the usage status of bad options.
-add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp)
+add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp
+                                      firmware/app/summary_json_test.cpp)
 target_link_libraries(firmware_options_tests PRIVATE firmware_app GTest::gtest GTest::gtest_main)
 softmpc_target(firmware_options_tests)
 gtest_discover_tests(firmware_options_tests DISCOVERY_TIMEOUT 60)

@@ -1,6 +1,7 @@
 #include "firmware/app/firmware.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <stdexcept>
 #include <thread>
 
@@ -38,6 +39,16 @@ std::unique_ptr<model::CoupledModel> firmwareModel() {
   return m;
 }
 
+/// The kernel limits SCHED_FIFO threads to sched_rt_runtime_us per period (-1: unlimited).
+bool rtThrottlingOn() {
+  std::FILE* f = std::fopen("/proc/sys/kernel/sched_rt_runtime_us", "r");
+  if (f == nullptr) return false;  // no such limit on this kernel
+  long runtime = -1;
+  const bool read = std::fscanf(f, "%ld", &runtime) == 1;
+  std::fclose(f);
+  return read && runtime >= 0;
+}
+
 }  // namespace
 
 Firmware::Firmware(const FirmwareOptions& options)
@@ -48,6 +59,8 @@ Firmware::Firmware(const FirmwareOptions& options)
       ring_(std::make_unique<LogRing>()),
       logger_(std::make_unique<Logger>(options.log_path)),
       cycle_times_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
+          static_cast<std::int64_t>(config::control::kPeriod * 1e9))),
+      receive_waits_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
           static_cast<std::int64_t>(config::control::kPeriod * 1e9))) {
   core_ = std::make_unique<ControlCore>(*model_, options_.task);
   worker_ = std::make_unique<PlannerWorker>(*model_, options_.task.path, options_.task.force);
@@ -146,6 +159,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
       continue;
     }
     const link::FriMonitoring& m = *r.monitoring;
+    if (r.queued_ns >= 0) receive_waits_->record(r.queued_ns);
     const std::int64_t t = robotTime(m, t_rx);
     if (first_t < 0) first_t = t;
     last_t = t;
@@ -192,6 +206,15 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
 
 FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   const rt::RtPolicy policy = options_.rt_policy;
+  // A SCHED_FIFO thread that never sleeps is stopped by the kernel's RT throttling for 50 ms of
+  // every second (sched_rt_runtime_us): the robot would see its client vanish. Refuse up front.
+  if (options_.fri.options.spin_wait && options_.realtime_threads && rtThrottlingOn()) {
+    summary_.error = true;
+    summary_.error_text =
+        "--spin-wait needs the kernel's RT throttling off (echo -1 > "
+        "/proc/sys/kernel/sched_rt_runtime_us) and an isolated control CPU";
+    return summary_;
+  }
   std::uint64_t planner_allocations = 0;
   rt::RtThread planner_thread;
   if (options_.planner == PlannerMode::kThread && offline_plan_ == nullptr) {
@@ -218,12 +241,19 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
     co.priority = config::firmware::kControlPriority;
     co.cpus = {config::firmware::kControlCpu};
     co.lock_memory = true;
+    co.require_rt_kernel = config::firmware::kRequireRtKernel;
   }
   co.stack_bytes = config::firmware::kThreadStackBytes;
   co.policy = policy;
   rt::RtThread control_thread;
   const rt::RtSetup setup = control_thread.start(co, [this, stop] { controlLoop(stop); });
   if (!setup.message.empty()) summary_.setup_messages += "control: " + setup.message;
+  summary_.rt_kernel = setup.rt_kernel;
+  if (options_.realtime_threads && !setup.rt_kernel && !co.require_rt_kernel) {
+    summary_.setup_messages += std::string(summary_.setup_messages.empty() ? "" : "; ") +
+                               "not a PREEMPT_RT kernel (" + rt::kernelDescription() +
+                               "): wake-up latency is not bounded";
+  }
   if (!setup.running()) {
     summary_.error = true;
     summary_.error_text = "the control thread did not start: " + setup.message;
@@ -256,6 +286,13 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   summary_.cycle_p50_us = static_cast<double>(cycle_times_->percentile(0.5)) * kUsPerNs;
   summary_.cycle_p99_us = static_cast<double>(cycle_times_->percentile(0.99)) * kUsPerNs;
   summary_.cycle_max_us = static_cast<double>(cycle_times_->max()) * kUsPerNs;
+  summary_.receive_waits = receive_waits_->count();
+  summary_.receive_waits_over_period = receive_waits_->misses();
+  if (summary_.receive_waits > 0) {
+    summary_.receive_wait_p50_us = static_cast<double>(receive_waits_->percentile(0.5)) * kUsPerNs;
+    summary_.receive_wait_p99_us = static_cast<double>(receive_waits_->percentile(0.99)) * kUsPerNs;
+    summary_.receive_wait_max_us = static_cast<double>(receive_waits_->max()) * kUsPerNs;
+  }
   summary_.fri = fri_.statistics();
   summary_.deadline_misses = summary_.fri.late + summary_.fri.missed;
   summary_.rdt = rdt_.statistics();
@@ -280,6 +317,12 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                s.cycle_p50_us, s.cycle_p99_us, s.cycle_max_us);
   std::fprintf(f, "  \"deadline_misses\": %llu,\n  \"allocations_after_init\": %llu,\n",
                u(s.deadline_misses), u(s.allocations_after_init));
+  std::fprintf(f, "  \"rt_kernel\": %s,\n", s.rt_kernel ? "true" : "false");
+  std::fprintf(f,
+               "  \"receive_wait_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f, "
+               "\"samples\": %llu, \"over_period\": %llu},\n",
+               s.receive_wait_p50_us, s.receive_wait_p99_us, s.receive_wait_max_us,
+               u(s.receive_waits), u(s.receive_waits_over_period));
   std::fprintf(f, "  \"log_records_dropped\": %llu,\n  \"faults\": \"%s\",\n",
                u(s.log_records_dropped), s.faults.c_str());
   std::fprintf(f, "  \"completed\": %s,\n  \"final_state\": \"%s\",\n  \"first_fault\": \"%s\",\n",

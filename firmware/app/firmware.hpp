@@ -60,6 +60,7 @@ struct FirmwareSummary {
   supervisor::Cause fault = supervisor::Cause::kNone;  ///< the first fault (kNone: none)
   std::string faults;          ///< every fault transition: "cause@t" separated by spaces
   std::string setup_messages;  ///< real-time set-up warnings or refusals
+  bool rt_kernel = false;      ///< the kernel is PREEMPT_RT
   TrackingStats stats;
   double mpc_rate_hz = 0.0;
   double solve_p50_ms = 0.0, solve_max_ms = 0.0;  ///< [ms] MPC solve wall time
@@ -68,6 +69,11 @@ struct FirmwareSummary {
   PlannerCounters planner;
   std::uint64_t cycles = 0;
   double cycle_p50_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
+  /// [us] how long each monitoring message waited in the kernel before the control thread took
+  /// it (its wake-up latency; kernel stamps, config::link::kFriReceiveTimestamps), and how many
+  /// waited a whole period or more: answers the robot sees late that the cycle time cannot show.
+  double receive_wait_p50_us = 0.0, receive_wait_p99_us = 0.0, receive_wait_max_us = 0.0;
+  std::uint64_t receive_waits = 0, receive_waits_over_period = 0;
   std::uint64_t deadline_misses = 0;  ///< FRI answers sent after their due time (wall)
   std::uint64_t allocations_after_init = 0;
   std::uint64_t log_records_dropped = 0;
@@ -115,6 +121,7 @@ class Firmware {
   std::unique_ptr<LogRing> ring_;
   std::unique_ptr<Logger> logger_;
   std::unique_ptr<rt::LatencyHistogram<kCycleHistogramBins>> cycle_times_;
+  std::unique_ptr<rt::LatencyHistogram<kCycleHistogramBins>> receive_waits_;
   link::FriClient fri_;
   link::RdtClient rdt_;
   std::atomic<bool> planner_stop_{false};

@@ -218,6 +218,10 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
       parsed.firmware.realtime_threads = false;
       continue;
     }
+    if (name == "--spin-wait") {
+      parsed.firmware.fri.options.spin_wait = true;
+      continue;
+    }
     std::string_view value;
     bool inline_value = false;
     if (const std::size_t eq = name.find('='); name.starts_with("--") && eq != name.npos) {
@@ -286,6 +290,9 @@ std::string firmwareCommandLineHelp() {
          (d.rt_policy == rt::RtPolicy::kEnforce ? "enforce" : "ignore") +
          ")\n"
          "  --no-rt-threads      ordinary threads: no SCHED_FIFO, pinning or memory locking\n"
+         "  --spin-wait          the control thread waits for the robot by re-reading its\n"
+         "                       socket, never sleeping (no idle wake-up; burns its core)" +
+         std::string(d.fri.options.spin_wait ? ", the default" : "") + "\n"
          "  --log PATH.csv       every control cycle\n"
          "  --json PATH          run summary\n"
          "  --pulsation-mm X     the surface's pulsation, a label for the summary\n"

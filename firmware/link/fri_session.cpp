@@ -230,6 +230,8 @@ FriClientConfig defaultFriClientConfig() noexcept {
   FriClientConfig config;
   config.local = *kLocal;
   config.robot = *kRobot;
+  config.options.receive_timestamps = config::link::kFriReceiveTimestamps;
+  config.options.spin_wait = config::link::kFriSpinWait;
   return config;
 }
 
@@ -253,6 +255,7 @@ FriReceived FriClient::receive(std::int64_t deadline_ns) noexcept {
   const rt::UdpReceived r = socket_.receiveUntil(rx_, toTimespec(deadline_ns));
   protocol_.setWrongSource(socket_.counters().wrong_source);
   FriReceived out;
+  out.queued_ns = r.queued_ns;
   switch (r.status) {
     case rt::UdpStatus::kOk: {
       const auto payload = Fri1Framing::unframe(std::span<const std::byte>(rx_.data(), r.size));

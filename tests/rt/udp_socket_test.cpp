@@ -46,6 +46,7 @@ constexpr std::chrono::milliseconds kSenderDelay{20};
 constexpr std::chrono::milliseconds kSignalInterval{20};
 constexpr std::chrono::milliseconds kShortTimeout{1};
 constexpr int kForeignCount = 5;
+constexpr int kStampProbes = 1000;  // of kShortTimeout each: a second for the kernel's switch
 constexpr int kPriority = 6;  // highest without CAP_NET_ADMIN
 constexpr int kTosLowDelay = IPTOS_LOWDELAY;
 constexpr int kReceiveBuffer = 1 << 18;  // [bytes]
@@ -349,6 +350,72 @@ TEST(UdpSocket, ASignalDuringTheWaitReturnsInterrupted) {
   sigaction(SIGUSR1, &previous, nullptr);
   EXPECT_EQ(got.status, UdpStatus::kInterrupted);
   EXPECT_EQ(receiver.counters().interrupted, 1U);
+}
+
+TEST(UdpSocket, KernelStampsTellHowLongADatagramWaitedQueued) {
+  UdpSocket stamped;
+  UdpSocket plain;
+  UdpSocket sender;
+  UdpSocketConfig config = on(kLoopback);
+  config.options.receive_timestamps = true;
+  openOrFail(stamped, config);
+  openOrFail(plain, on(kLoopback));
+  openOrFail(sender, on(kLoopback));
+  EXPECT_EQ(stamped.optionReport().receive_timestamps.state, OptionState::kApplied);
+  const Payload sent = pattern(kSeedAllowed);
+  Buffer buffer{};
+  // Linux switches arrival stamping on from a work queue shortly after the first socket asks
+  // (until then recvmsg stamps on reading, a wait of ~0): probe until the stamps are live.
+  bool live = false;
+  for (int probe = 0; probe < kStampProbes && !live; ++probe) {
+    ASSERT_EQ(sender.sendTo(sent, stamped.localEndpoint()), UdpStatus::kOk);
+    std::this_thread::sleep_for(kShortTimeout);
+    const rt::UdpReceived r = stamped.receiveFor(buffer, kGenerousWait);
+    ASSERT_EQ(r.status, UdpStatus::kOk);
+    live = r.queued_ns >= std::chrono::nanoseconds(kShortTimeout).count();
+  }
+  ASSERT_TRUE(live) << "the kernel never stamped an arrival";
+  ASSERT_EQ(sender.sendTo(sent, stamped.localEndpoint()), UdpStatus::kOk);
+  ASSERT_EQ(sender.sendTo(sent, plain.localEndpoint()), UdpStatus::kOk);
+  // Left queued for at least kSenderDelay: the stamp was taken on arrival, before the sleep.
+  std::this_thread::sleep_for(kSenderDelay);
+  const rt::UdpReceived got = stamped.receiveFor(buffer, kGenerousWait);
+  ASSERT_EQ(got.status, UdpStatus::kOk);
+  EXPECT_GE(got.queued_ns, std::chrono::nanoseconds(kSenderDelay).count());
+  // Received at once after arriving: a wait far below the one above.
+  ASSERT_EQ(sender.sendTo(sent, stamped.localEndpoint()), UdpStatus::kOk);
+  const rt::UdpReceived next = stamped.receiveFor(buffer, kGenerousWait);
+  ASSERT_EQ(next.status, UdpStatus::kOk);
+  EXPECT_GE(next.queued_ns, 0);
+  EXPECT_LT(next.queued_ns, got.queued_ns);
+  // Without the option there is no stamp.
+  const rt::UdpReceived unstamped = plain.receiveFor(buffer, kGenerousWait);
+  ASSERT_EQ(unstamped.status, UdpStatus::kOk);
+  EXPECT_EQ(unstamped.queued_ns, -1);
+}
+
+TEST(UdpSocket, SpinWaitDeliversWhatArrivesAndTimesOutNotBeforeTheDeadline) {
+  UdpSocket spinning;
+  UdpSocket sender;
+  UdpSocketConfig config = on(kLoopback);
+  config.options.spin_wait = true;
+  openOrFail(spinning, config);
+  openOrFail(sender, on(kLoopback));
+  Buffer buffer{};
+  const timespec deadline = monotonicAfter(kTimeout);
+  EXPECT_EQ(spinning.receiveUntil(buffer, deadline).status, UdpStatus::kTimeout);
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  EXPECT_TRUE(reached(now, deadline));
+  const Payload sent = pattern(kSeedAllowed);
+  std::thread later([&] {
+    std::this_thread::sleep_for(kSenderDelay);
+    EXPECT_EQ(sender.sendTo(sent, spinning.localEndpoint()), UdpStatus::kOk);
+  });
+  const rt::UdpReceived got = spinning.receiveFor(buffer, kGenerousWait);
+  later.join();
+  ASSERT_EQ(got.status, UdpStatus::kOk);
+  EXPECT_TRUE(std::equal(sent.begin(), sent.end(), buffer.begin()));
 }
 
 TEST(UdpSocket, BindingAPortInUseFailsWithErrnoText) {

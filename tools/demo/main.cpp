@@ -87,6 +87,7 @@ struct DemoOptions {
   std::string out_dir;
   std::string json_path;
   bool rt_threads = true;
+  bool spin_wait = false;
   bool lockstep = false;
   int sim_priority = kSimPriority;
   bool help = false;
@@ -114,6 +115,7 @@ std::string usage() {
          "                     answer and the planner runs inline at its configured rate in\n"
          "                     robot time (deterministic, immune to the machine's load)\n"
          "  --no-rt-threads    the firmware's threads without SCHED_FIFO, pinning, mlockall\n"
+         "  --spin-wait        the firmware's control thread never sleeps (firmware --spin-wait)\n"
          "  --sim-priority N   SCHED_FIFO priority of kuka_sim (default 60; 0: normal; falls\n"
          "                     back to normal scheduling if not permitted)\n"
          "  --help\n"
@@ -141,6 +143,10 @@ std::string parseDemoOptions(const std::vector<std::string_view>& tokens, DemoOp
     }
     if (name == "--no-rt-threads") {
       o.rt_threads = false;
+      continue;
+    }
+    if (name == "--spin-wait") {
+      o.spin_wait = true;
       continue;
     }
     if (name != "--task" && name != "--mode" && name != "--force" && name != "--pulsation-mm" &&
@@ -417,6 +423,7 @@ int main(int argc, char** argv) {
     fw_args.insert(fw_args.end(), {"--duration", format(*o.duration)});
   }
   if (!o.rt_threads) fw_args.emplace_back("--no-rt-threads");
+  if (o.spin_wait) fw_args.emplace_back("--spin-wait");
   app::FirmwareCommandLine checked;
   {
     const std::vector<std::string_view> fw_tokens(fw_args.begin() + 1, fw_args.end());

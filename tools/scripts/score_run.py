@@ -198,6 +198,12 @@ def print_table(result: dict, summary: dict, sim: dict) -> None:
               f"mpc={fmt(summary.get('mpc_rate_hz'), digits=1)} Hz "
               f"cycle p50/p99/max={us} us "
               f"deadline_misses={summary.get('deadline_misses', '-')}")
+        wait = summary.get("receive_wait_us")
+        if wait and wait.get("samples"):
+            waits = "/".join(fmt(wait.get(k), digits=1) for k in ("p50", "p99", "max"))
+            print(f"monitoring message queued before the control thread took it: "
+                  f"p50/p99/max={waits} us, {wait.get('over_period', '-')} of "
+                  f"{wait.get('samples')} a period or more")
     if sim:
         print(f"simulator: {fmt(sim.get('sim_seconds'), digits=2)} s simulated, "
               f"real-time factor {fmt(sim.get('real_time_factor'), digits=3)}, "
