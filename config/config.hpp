@@ -619,4 +619,35 @@ static_assert(kPulseFrequency > 0 && kPulseAmplitude >= 0 && kPadStiffness > 0 &
 
 }  // namespace sim
 
+// ---------------------------------------------------------------------------------------------
+// sysid: identification of the pad (tools/sysid, paper section VI-B): E from indentation by
+// non-linear least squares on the Hertz law, mu and k_d from sliding by robust least squares.
+// ---------------------------------------------------------------------------------------------
+namespace sysid {
+
+/// [N] a sample is in contact above this normal force: 10 sigma of the F/T noise (0.02 N), so
+/// the flat foot of the Hertz law, where the contact height is ill-determined, stays out.
+inline constexpr double kContactForce = 0.2;
+/// [-] fewer in-contact samples than this: the data has no contact to fit (a status).
+inline constexpr int kMinSamples = 20;
+/// [m/s] sliding samples below this speed are sticking, not sliding, and left out.
+inline constexpr double kMinSlidingSpeed = 0.002;
+/// [-] Levenberg-Marquardt iterations of the Hertz fit, and its relative step to stop.
+inline constexpr int kHertzIterations = 100;
+inline constexpr double kHertzTolerance = 1e-12;
+/// [-] Huber's tuning constant, in robust standard deviations (1.345: 95 % efficiency on
+/// Gaussian noise), its IRLS iterations and relative change to stop.
+inline constexpr double kHuberK = 1.345;
+inline constexpr int kIrlsIterations = 100;
+inline constexpr double kIrlsTolerance = 1e-10;
+/// [-] two-sided 95 % normal quantile of the confidence intervals (samples number hundreds).
+inline constexpr double kConfidenceZ = 1.959964;
+
+static_assert(kContactForce > 0 && kMinSamples >= 3 && kMinSlidingSpeed > 0, "sysid: data");
+static_assert(kHertzIterations > 0 && kHertzTolerance > 0 && kHuberK > 0 &&
+                  kIrlsIterations > 0 && kIrlsTolerance > 0 && kConfidenceZ > 0,
+              "sysid: fits");
+
+}  // namespace sysid
+
 }  // namespace config

@@ -106,6 +106,10 @@ add_executable(link_corpus_gen EXCLUDE_FROM_ALL firmware/link/make_corpus.cpp)
 target_link_libraries(link_corpus_gen PRIVATE fri_oracle)
 softmpc_target(link_corpus_gen)
 
+# The pad's identification fits (tools/sysid/fit) on synthetic data with known parameters.
+softmpc_test(sysid_tests tools/sysid_fit_test.cpp)
+target_link_libraries(sysid_tests PRIVATE sysid_fit)
+
 # The simulator's link sides (tools/kuka_sim) against the firmware's clients (issue 5).
 add_executable(sim_link_tests tools/kuka_sim_link_test.cpp)
 target_link_libraries(sim_link_tests PRIVATE kuka_sim_link firmware_link GTest::gtest

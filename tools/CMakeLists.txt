@@ -4,6 +4,12 @@ add_executable(model_demo model_demo.cpp)
 target_link_libraries(model_demo PRIVATE planner)
 softmpc_target(model_demo)
 
+# Identification of the pad from contact data (issue 7): the fits, pure functions of samples.
+add_library(sysid_fit STATIC sysid/fit.cpp)
+target_link_libraries(sysid_fit PUBLIC planner)
+target_include_directories(sysid_fit PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(sysid_fit)
+
 # Wake-up latency of our RT thread + periodic loop, side by side with cyclictest (issue 4).
 add_executable(rt_jitter rt_jitter/main.cpp rt_jitter/cyclictest.cpp rt_jitter/load.cpp)
 target_link_libraries(rt_jitter PRIVATE rt config)

@@ -1,0 +1,179 @@
+// The pad's identification fits (tools/sysid/fit) on synthetic data made from known parameters
+// with the Hertz and friction laws written out here (not the fit's own code), with noise and
+// outliers; each checked against the truth and against an independent estimator: a brute-force
+// grid over (E, offset) for the Hertz fit, ordinary least squares by QR for the friction fit.
+
+#include "tools/sysid/fit.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "config/config.hpp"
+
+namespace {
+
+constexpr double kR = 0.015;    // [m] tip radius
+constexpr double kNu = 0.49;    // [-]
+constexpr double kE = 50e3;     // [Pa] the truth
+constexpr double kMu = 0.4512;  // [-]
+constexpr double kKd = 13.13;   // [N s/m]
+constexpr double kNoise = 0.02;  // [N] sensor sigma
+constexpr double kOffset = 4e-4;  // [m] indentation already reached when contact is detected
+
+double hertzForce(double d, double E) {  // F = 4/3 E/(1-nu^2) sqrt(R) d^1.5
+  return d <= 0 ? 0.0 : 4.0 / 3.0 * E / (1.0 - kNu * kNu) * std::sqrt(kR) * std::pow(d, 1.5);
+}
+
+double frictionForce(double Fn, double v, double E, double mu, double kd) {
+  const double Es = E / (1.0 - kNu * kNu);
+  const double d = std::pow(9.0 * Fn * Fn / (16.0 * Es * Es * kR), 1.0 / 3.0);
+  const double a2 = kR * d;
+  return mu * Fn * (1.0 + (2.0 * kNu - 1.0) * 3.0 * a2 / (10.0 * kR * kR)) + kd * v;
+}
+
+/// Cyclic indentation to about 6 N: depths below the detected contact height, forces with noise.
+std::vector<sysid::IndentationSample> indentation(double noise, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, noise);
+  std::vector<sysid::IndentationSample> out;
+  constexpr int kSamples = 2000;
+  constexpr double kTrueMax = 6.5e-3;  // [m]
+  for (int i = 0; i < kSamples; ++i) {
+    const double phase = 2.0 * 3.14159265358979 * 3.0 * i / kSamples;  // three cycles
+    const double d_true = 0.5 * kTrueMax * (1.0 - std::cos(phase)) - 5e-4;  // some free air
+    out.push_back({d_true - kOffset, hertzForce(d_true, kE) + n(rng)});
+  }
+  return out;
+}
+
+std::vector<sysid::SlidingSample> sliding(double noise, double outlier_rate, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, noise);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<sysid::SlidingSample> out;
+  for (const double Fn : {1.0, 2.0, 3.0, 4.0, 5.0}) {
+    for (const double v : {0.005, 0.01, 0.02, 0.04}) {
+      for (int k = 0; k < 100; ++k) {
+        double f = frictionForce(Fn + n(rng), v, kE, kMu, kKd) + n(rng);
+        if (u(rng) < outlier_rate) f += 1.0 + 2.0 * u(rng);  // stick-slip bursts: one-sided
+        out.push_back({Fn + n(rng), v, f});
+      }
+    }
+  }
+  return out;
+}
+
+TEST(SysidHertz, RecoversTheModulusAndTheContactOffsetFromNoisyIndentation) {
+  const auto data = indentation(kNoise, 1);
+  const sysid::HertzFit fit = sysid::fitHertz(data, kR, kNu);
+  ASSERT_EQ(fit.status, sysid::FitStatus::kOk) << sysid::toString(fit.status);
+  EXPECT_NEAR(fit.young_modulus.value, kE, 0.01 * kE);
+  EXPECT_NEAR(fit.offset.value, kOffset, 2e-5);
+  // The truth inside a few half-widths, and the half-widths small but not zero.
+  EXPECT_LT(std::abs(fit.young_modulus.value - kE), 4 * fit.young_modulus.half_width);
+  EXPECT_GT(fit.young_modulus.half_width, 0.0);
+  EXPECT_LT(fit.young_modulus.half_width, 0.01 * kE);
+  EXPECT_GT(fit.r_squared, 0.999);
+  EXPECT_NEAR(fit.rms, kNoise, 0.2 * kNoise);
+}
+
+TEST(SysidHertz, IsTheLeastSquaresMinimumThatABruteForceGridFinds) {
+  const auto data = indentation(5 * kNoise, 2);
+  const sysid::HertzFit fit = sysid::fitHertz(data, kR, kNu);
+  ASSERT_EQ(fit.status, sysid::FitStatus::kOk);
+  const auto ssr = [&](double E, double off) {
+    double s = 0;
+    for (const auto& x : data) {
+      if (x.force < config::sysid::kContactForce || x.depth <= 0) continue;
+      const double r = x.force - hertzForce(x.depth + off, E);
+      s += r * r;
+    }
+    return s;
+  };
+  // Grid around the truth, refined twice: its minimum must not beat the fit's.
+  double best_E = kE, best_off = 0, best = std::numeric_limits<double>::infinity();
+  double span_E = 0.2 * kE, span_off = 1e-3;
+  for (int level = 0; level < 3; ++level) {
+    const double cE = best_E, cOff = best_off;
+    for (int i = -40; i <= 40; ++i) {
+      for (int j = -40; j <= 40; ++j) {
+        const double E = cE + span_E * i / 40.0, off = cOff + span_off * j / 40.0;
+        const double s = ssr(E, off);
+        if (s < best) {
+          best = s;
+          best_E = E;
+          best_off = off;
+        }
+      }
+    }
+    span_E /= 20.0;
+    span_off /= 20.0;
+  }
+  EXPECT_LE(ssr(fit.young_modulus.value, fit.offset.value), best * (1.0 + 1e-9));
+  EXPECT_NEAR(fit.young_modulus.value, best_E, 1e-3 * kE);
+  EXPECT_NEAR(fit.offset.value, best_off, 1e-6);
+}
+
+TEST(SysidHertz, FailsLoudlyOnDataWithoutContactOrWithNonFiniteSamples) {
+  std::vector<sysid::IndentationSample> air(500, {1e-3, 0.01});
+  EXPECT_EQ(sysid::fitHertz(air, kR, kNu).status, sysid::FitStatus::kNoContact);
+  EXPECT_EQ(sysid::fitHertz({}, kR, kNu).status, sysid::FitStatus::kNoContact);
+  auto data = indentation(kNoise, 3);
+  data[10].force = std::nan("");
+  EXPECT_EQ(sysid::fitHertz(data, kR, kNu).status, sysid::FitStatus::kNonFinite);
+  EXPECT_EQ(sysid::fitHertz(indentation(kNoise, 3), -kR, kNu).status,
+            sysid::FitStatus::kBadModel);
+  EXPECT_EQ(sysid::fitHertz(indentation(kNoise, 3), kR, 0.5).status,
+            sysid::FitStatus::kBadModel);
+}
+
+TEST(SysidFriction, RecoversMuAndDampingDespiteOutliers) {
+  const auto data = sliding(kNoise, 0.05, 4);
+  const sysid::FrictionFit fit = sysid::fitFriction(data, kR, kNu, kE);
+  ASSERT_EQ(fit.status, sysid::FitStatus::kOk) << sysid::toString(fit.status);
+  EXPECT_NEAR(fit.mu.value, kMu, 0.02 * kMu);
+  EXPECT_NEAR(fit.k_d.value, kKd, 0.05 * kKd);
+  EXPECT_GT(fit.downweighted, 0);
+  EXPECT_GT(fit.mu.half_width, 0.0);
+  EXPECT_GT(fit.r_squared, 0.5);
+  // Ordinary least squares is pulled by the one-sided outliers well beyond the robust fit.
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(data.size()), 2);
+  Eigen::VectorXd y(static_cast<Eigen::Index>(data.size()));
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    const double Fn = data[i].normal_force;
+    const double f0 = frictionForce(Fn, 0.0, kE, 1.0, 0.0);  // F_n times the size factor
+    X(static_cast<Eigen::Index>(i), 0) = f0;
+    X(static_cast<Eigen::Index>(i), 1) = data[i].speed;
+    y(static_cast<Eigen::Index>(i)) = data[i].friction;
+  }
+  const Eigen::Vector2d ols = X.colPivHouseholderQr().solve(y);
+  EXPECT_GT(std::abs(ols[0] - kMu), 3 * std::abs(fit.mu.value - kMu));
+}
+
+TEST(SysidFriction, EqualsOrdinaryLeastSquaresByQrOnCleanData) {
+  const auto data = sliding(0.0, 0.0, 5);
+  const sysid::FrictionFit fit = sysid::fitFriction(data, kR, kNu, kE);
+  ASSERT_EQ(fit.status, sysid::FitStatus::kOk);
+  EXPECT_NEAR(fit.mu.value, kMu, 1e-9);
+  EXPECT_NEAR(fit.k_d.value, kKd, 1e-7);
+  EXPECT_NEAR(fit.r_squared, 1.0, 1e-12);
+}
+
+TEST(SysidFriction, FailsLoudlyWithoutSlidingContact) {
+  std::vector<sysid::SlidingSample> still(500, {3.0, 0.0, 1.0});  // pressed, not sliding
+  EXPECT_EQ(sysid::fitFriction(still, kR, kNu, kE).status, sysid::FitStatus::kNoContact);
+  std::vector<sysid::SlidingSample> air(500, {0.0, 0.02, 0.0});
+  EXPECT_EQ(sysid::fitFriction(air, kR, kNu, kE).status, sysid::FitStatus::kNoContact);
+  auto data = sliding(kNoise, 0.0, 6);
+  data[3].speed = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(sysid::fitFriction(data, kR, kNu, kE).status, sysid::FitStatus::kNonFinite);
+  EXPECT_EQ(sysid::fitFriction(sliding(kNoise, 0.0, 6), kR, kNu, 0.0).status,
+            sysid::FitStatus::kBadModel);
+}
+
+}  // namespace

@@ -1,0 +1,240 @@
+#include "tools/sysid/fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "config/config.hpp"
+#include "planner/model/hertz.hpp"
+
+namespace sysid {
+
+namespace hz = planner::model::hertz;
+
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+using Mat2 = Eigen::Matrix2d;
+
+constexpr double kMadToSigma = 1.4826;  // median absolute deviation of a normal / sigma
+
+bool validModel(double R, double nu) noexcept {
+  return std::isfinite(R) && R > 0.0 && std::isfinite(nu) && nu >= 0.0 && nu < 0.5;
+}
+
+/// 1 - SSR / SST (0 when the data has no spread).
+double rSquared(double ssr, double sst) noexcept { return sst > 0.0 ? 1.0 - ssr / sst : 0.0; }
+
+/// Half-widths of the 95 % intervals from the covariance s^2 (A^T A)^-1 of a 2-parameter fit.
+Vec2 halfWidths(const Mat2& normal, double ssr, int n) noexcept {
+  const double s2 = ssr / static_cast<double>(n - 2);
+  const Mat2 cov = s2 * normal.inverse();
+  return config::sysid::kConfidenceZ * cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+}
+
+}  // namespace
+
+const char* toString(FitStatus status) noexcept {
+  switch (status) {
+    case FitStatus::kOk:
+      return "ok";
+    case FitStatus::kNoContact:
+      return "no_contact";
+    case FitStatus::kNonFinite:
+      return "non_finite";
+    case FitStatus::kBadModel:
+      return "bad_model";
+    case FitStatus::kDiverged:
+      return "diverged";
+  }
+  return "?";
+}
+
+HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
+                  double nu) noexcept {
+  HertzFit fit;
+  if (!validModel(tip_radius, nu)) {
+    fit.status = FitStatus::kBadModel;
+    return fit;
+  }
+  // F = c E s^(3/2), s = depth + offset; in the unknowns p = (E / E0, offset / R), scaled to
+  // order one so that the 2 x 2 normal equations stay well conditioned.
+  const double c = 4.0 / 3.0 * std::sqrt(tip_radius) / (1.0 - nu * nu);
+  double sum_fg = 0.0, sum_gg = 0.0, sum_f = 0.0;
+  for (const IndentationSample& s : samples) {
+    if (!std::isfinite(s.depth) || !std::isfinite(s.force)) {
+      fit.status = FitStatus::kNonFinite;
+      return fit;
+    }
+    if (s.force < config::sysid::kContactForce || s.depth <= 0.0) continue;
+    const double g = c * s.depth * std::sqrt(s.depth);
+    sum_fg += s.force * g;
+    sum_gg += g * g;
+    sum_f += s.force;
+    ++fit.samples;
+  }
+  if (fit.samples < config::sysid::kMinSamples || sum_gg <= 0.0) {
+    fit.status = FitStatus::kNoContact;
+    return fit;
+  }
+  const double E0 = sum_fg / sum_gg;  // the closed form at offset 0
+  const double mean_f = sum_f / fit.samples;
+  if (!(E0 > 0.0)) {
+    fit.status = FitStatus::kNoContact;
+    return fit;
+  }
+
+  struct Normal {
+    Mat2 JtJ = Mat2::Zero();
+    Vec2 Jtr = Vec2::Zero();
+    double ssr = 0.0, sst = 0.0;
+  };
+  const auto linearise = [&](const Vec2& p) {
+    Normal n;
+    const double E = p[0] * E0, offset = p[1] * tip_radius;
+    for (const IndentationSample& s : samples) {
+      if (s.force < config::sysid::kContactForce || s.depth <= 0.0) continue;
+      const double d = std::max(s.depth + offset, 0.0);
+      const double root = std::sqrt(d);
+      const double r = s.force - c * E * d * root;
+      // d F / d p: E0 c s^(3/2) and R 3/2 c E s^(1/2) (zero where the offset lifts it off).
+      const Vec2 J(E0 * c * d * root, tip_radius * 1.5 * c * E * root);
+      n.JtJ.noalias() += J * J.transpose();
+      n.Jtr.noalias() += J * r;
+      n.ssr += r * r;
+      n.sst += (s.force - mean_f) * (s.force - mean_f);
+    }
+    return n;
+  };
+
+  Vec2 p(1.0, 0.0);
+  Normal n = linearise(p);
+  double lambda = 1e-3;  // Levenberg-Marquardt damping, relative to diag(J^T J)
+  bool converged = false;
+  for (fit.iterations = 0; fit.iterations < config::sysid::kHertzIterations && !converged;
+       ++fit.iterations) {
+    Mat2 A = n.JtJ;
+    A.diagonal() *= 1.0 + lambda;
+    const Vec2 step = A.ldlt().solve(n.Jtr);
+    if (!step.allFinite()) {
+      fit.status = FitStatus::kNonFinite;
+      return fit;
+    }
+    const Vec2 trial = p + step;
+    const Normal m = linearise(trial);
+    if (m.ssr <= n.ssr) {
+      converged = step.norm() <= config::sysid::kHertzTolerance * (1.0 + p.norm()) ||
+                  n.ssr - m.ssr <= config::sysid::kHertzTolerance * n.ssr;
+      p = trial;
+      n = m;
+      lambda = std::max(lambda * 0.1, 1e-12);
+    } else {
+      lambda *= 10.0;
+      converged = lambda > 1e12;  // no descent left: at the minimum to rounding
+    }
+  }
+  if (!converged) {
+    fit.status = FitStatus::kDiverged;
+    return fit;
+  }
+  const Vec2 half = halfWidths(n.JtJ, n.ssr, fit.samples);
+  fit.young_modulus = {p[0] * E0, half[0] * E0};
+  fit.offset = {p[1] * tip_radius, half[1] * tip_radius};
+  fit.r_squared = rSquared(n.ssr, n.sst);
+  fit.rms = std::sqrt(n.ssr / fit.samples);
+  fit.status = fit.young_modulus.value > 0.0 ? FitStatus::kOk : FitStatus::kDiverged;
+  return fit;
+}
+
+FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radius, double nu,
+                        double young_modulus) {
+  FrictionFit fit;
+  if (!validModel(tip_radius, nu) || !std::isfinite(young_modulus) || young_modulus <= 0.0) {
+    fit.status = FitStatus::kBadModel;
+    return fit;
+  }
+  const double E_star = hz::effectiveModulus(young_modulus, nu);
+  // The regressors (F_n times the contact-size factor of mu, and v) of the samples used.
+  std::vector<Vec2> x;
+  std::vector<double> y;
+  x.reserve(samples.size());
+  y.reserve(samples.size());
+  for (const SlidingSample& s : samples) {
+    if (!std::isfinite(s.normal_force) || !std::isfinite(s.speed) || !std::isfinite(s.friction)) {
+      fit.status = FitStatus::kNonFinite;
+      return fit;
+    }
+    if (s.normal_force < config::sysid::kContactForce || s.speed < config::sysid::kMinSlidingSpeed) {
+      continue;
+    }
+    const double a = hz::contactRadius(hz::indentation(s.normal_force, E_star, tip_radius),
+                                       tip_radius);
+    x.emplace_back(s.normal_force * hz::frictionFactor(a, tip_radius, nu), s.speed);
+    y.push_back(s.friction);
+  }
+  fit.samples = static_cast<int>(y.size());
+  if (fit.samples < config::sysid::kMinSamples) {
+    fit.status = FitStatus::kNoContact;
+    return fit;
+  }
+
+  std::vector<double> w(y.size(), 1.0), abs_r(y.size());
+  Vec2 theta = Vec2::Zero();
+  Mat2 XtWX = Mat2::Zero();
+  bool converged = false;
+  for (fit.iterations = 1; fit.iterations <= config::sysid::kIrlsIterations; ++fit.iterations) {
+    XtWX.setZero();
+    Vec2 XtWy = Vec2::Zero();
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      XtWX.noalias() += w[i] * x[i] * x[i].transpose();
+      XtWy.noalias() += w[i] * x[i] * y[i];
+    }
+    const Vec2 next = XtWX.ldlt().solve(XtWy);
+    if (!next.allFinite()) {
+      fit.status = FitStatus::kNonFinite;
+      return fit;
+    }
+    const double change = (next - theta).norm();
+    theta = next;
+    // Huber's weights at k robust sigmas, the scale from the median absolute residual.
+    for (std::size_t i = 0; i < y.size(); ++i) abs_r[i] = std::abs(y[i] - x[i].dot(theta));
+    std::vector<double> sorted = abs_r;
+    const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+    std::nth_element(sorted.begin(), mid, sorted.end());
+    fit.scale = kMadToSigma * *mid;
+    const double k = config::sysid::kHuberK * fit.scale;
+    fit.downweighted = 0;
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      w[i] = abs_r[i] <= k || k <= 0.0 ? 1.0 : k / abs_r[i];
+      fit.downweighted += w[i] < 1.0;
+    }
+    if (change <= config::sysid::kIrlsTolerance * (1.0 + theta.norm())) {
+      converged = true;
+      break;
+    }
+  }
+  if (!converged) {
+    fit.status = FitStatus::kDiverged;
+    return fit;
+  }
+  double ssr = 0.0, wssr = 0.0, sst = 0.0, mean = 0.0;
+  for (const double v : y) mean += v;
+  mean /= static_cast<double>(y.size());
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const double r = y[i] - x[i].dot(theta);
+    ssr += r * r;
+    wssr += w[i] * r * r;
+    sst += (y[i] - mean) * (y[i] - mean);
+  }
+  // Intervals of the final weighted least-squares problem (weights held fixed).
+  const Vec2 half = halfWidths(XtWX, wssr, fit.samples);
+  fit.mu = {theta[0], half[0]};
+  fit.k_d = {theta[1], half[1]};
+  fit.r_squared = rSquared(ssr, sst);
+  fit.rms = std::sqrt(ssr / static_cast<double>(y.size()));
+  fit.status = FitStatus::kOk;
+  return fit;
+}
+
+}  // namespace sysid

@@ -1,0 +1,78 @@
+#pragma once
+// Identification of the pad from contact data (paper section VI-B, MODEL.md "System
+// identification"): Young's modulus E from indentation by non-linear least squares on the Hertz
+// law, and the friction coefficient mu and the viscous term k_d from sliding by robust (Huber)
+// least squares on the paper's friction law. Pure functions of the samples; SI units. Each fit
+// reports its estimates with 95 % confidence half-widths and R^2, or a status saying why not.
+
+#include <cstdint>
+#include <span>
+
+namespace sysid {
+
+enum class FitStatus : std::uint8_t {
+  kOk,
+  kNoContact,  ///< fewer than config::sysid::kMinSamples usable samples (no contact / sliding)
+  kNonFinite,  ///< a sample or a parameter is NaN or infinite
+  kBadModel,   ///< tip radius, Poisson ratio or modulus out of range
+  kDiverged,   ///< the iteration hit its cap without meeting its tolerance
+};
+
+[[nodiscard]] const char* toString(FitStatus status) noexcept;
+
+/// One indentation sample: how far the tip centre is below the height at which contact was
+/// detected [m] (the fit adds its own offset to it, see fitHertz) and the normal force [N].
+struct IndentationSample {
+  double depth = 0.0;
+  double force = 0.0;
+};
+
+/// One sliding sample: normal force [N], tangential speed of the contact point [m/s] and the
+/// friction force against it [N].
+struct SlidingSample {
+  double normal_force = 0.0;
+  double speed = 0.0;
+  double friction = 0.0;
+};
+
+/// An estimate and the half-width of its 95 % confidence interval.
+struct Estimate {
+  double value = 0.0;
+  double half_width = 0.0;
+};
+
+struct HertzFit {
+  FitStatus status = FitStatus::kNoContact;
+  Estimate young_modulus;  ///< E [Pa]
+  /// [m] true indentation = depth + offset: where the pad surface really was relative to the
+  /// detected first contact (the detection triggers after some indentation, so offset > 0).
+  Estimate offset;
+  double r_squared = 0.0;  ///< of the force, on the samples used
+  double rms = 0.0;        ///< [N] residual root mean square
+  int samples = 0;         ///< in contact (force >= config::sysid::kContactForce), used
+  int iterations = 0;
+};
+
+/// Fits F = 4/3 E / (1 - nu^2) sqrt(R) (depth + offset)^(3/2) over the samples in contact, by
+/// Levenberg-Marquardt on (E, offset) from the closed-form E at offset 0.
+[[nodiscard]] HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
+                                double nu) noexcept;
+
+struct FrictionFit {
+  FitStatus status = FitStatus::kNoContact;
+  Estimate mu;             ///< [-]
+  Estimate k_d;            ///< [N s/m]
+  double r_squared = 0.0;  ///< of the friction force, unweighted, on the samples used
+  double rms = 0.0;        ///< [N] unweighted residual root mean square
+  double scale = 0.0;      ///< [N] robust residual scale (1.4826 x median absolute residual)
+  int samples = 0;         ///< in contact and sliding (>= config::sysid::kMinSlidingSpeed), used
+  int downweighted = 0;    ///< of those, beyond Huber's threshold at the end (outliers)
+  int iterations = 0;
+};
+
+/// Fits F_f = mu F_n [1 + (2 nu - 1) 3 a^2 / (10 R^2)] + k_d v, a from F_n by the Hertz law
+/// with modulus E, by iteratively reweighted least squares with Huber's weights.
+[[nodiscard]] FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radius,
+                                      double nu, double young_modulus);
+
+}  // namespace sysid
