@@ -638,12 +638,47 @@ inline constexpr double kHertzTolerance = 1e-12;
 /// [-] Huber's tuning constant, in robust standard deviations (1.345: 95 % efficiency on
 /// Gaussian noise), its IRLS iterations and relative change to stop.
 inline constexpr double kHuberK = 1.345;
-inline constexpr int kIrlsIterations = 100;
-inline constexpr double kIrlsTolerance = 1e-10;
+inline constexpr int kIrlsIterations = 1000;
+inline constexpr double kIrlsTolerance = 1e-8;
 /// [-] two-sided 95 % normal quantile of the confidence intervals (samples number hundreds).
 inline constexpr double kConfidenceZ = 1.959964;
 
-static_assert(kContactForce > 0 && kMinSamples >= 3 && kMinSlidingSpeed > 0, "sysid: data");
+/// [rows] half-width of the central difference that gives the contact point's speed from a
+/// 1 kHz log: +-10 ms, long against the position noise, short against the slide's period.
+inline constexpr int kSpeedWindow = 10;
+/// [m] after the sliding direction reverses (or the tip stops), the contact sticks while the
+/// pad's surface shears (pre-sliding; the simulator's bristle alone takes mu F_n / 1e4 N/m,
+/// 0.2 mm at 5 N, but its contact also sticks now and then for a while after), so the friction
+/// law is fitted only after this much travel. Measured on the simulator's slide task (truth
+/// mu 0.4512, k_d 13.13): 2 mm gives mu -2.8 % and k_d +11 %, 5 mm -2.1 % / +9.4 %, 10 mm
+/// -0.9 % / +5.5 % (R^2 0.98).
+inline constexpr double kPreslidingTravel = 0.01;
+/// The firmware's `probe` task: cyclic indentation at the configured contact point, the
+/// desired force a sine between kProbeMeanForce -/+ kProbeForceAmplitude (released to a light
+/// touch, so the arm keeps contact and the pad's top is not lost), slow enough that the
+/// Hunt-Crossley damping stays a small part of the force.
+inline constexpr double kProbeMeanForce = 3.5;       ///< [N]
+inline constexpr double kProbeForceAmplitude = 3.0;  ///< [N] 0.5 .. 6.5 N
+inline constexpr double kProbeFrequency = 0.2;       ///< [Hz]
+inline constexpr int kProbeCycles = 3;               ///< [-] the task's default duration
+/// The firmware's `slide` task: the line there and back (config::task::kLineLength) at a
+/// faster period, so that its cosine speed profile spans 0 .. pi L / T, under a slow force sine
+/// of an incommensurate period, so that speeds and normal forces combine.
+inline constexpr double kSlidePeriod = 8.0;          ///< [s] there and back: up to 3.9 cm/s
+inline constexpr int kSlideCycles = 2;               ///< [-] the task's default duration
+inline constexpr double kSlideMeanForce = 3.5;       ///< [N]
+inline constexpr double kSlideForceAmplitude = 1.5;  ///< [N] 2 .. 5 N
+inline constexpr double kSlideForceFrequency = 0.07;  ///< [Hz]
+
+static_assert(kContactForce > 0 && kMinSamples >= 3 && kMinSlidingSpeed > 0 && kSpeedWindow >= 1 &&
+                  kPreslidingTravel >= 0,
+              "sysid: data");
+static_assert(kProbeMeanForce - kProbeForceAmplitude >= kContactForce && kProbeFrequency > 0 &&
+                  kProbeCycles >= 1,
+              "sysid: the probe keeps contact");
+static_assert(kSlidePeriod > 0 && kSlideCycles >= 1 && kSlideForceFrequency > 0 &&
+                  kSlideMeanForce - kSlideForceAmplitude >= kContactForce,
+              "sysid: the slide keeps contact");
 static_assert(kHertzIterations > 0 && kHertzTolerance > 0 && kHuberK > 0 &&
                   kIrlsIterations > 0 && kIrlsTolerance > 0 && kConfidenceZ > 0,
               "sysid: fits");

@@ -175,7 +175,7 @@ target_link_libraries(control_tests PRIVATE firmware_control kdl_reference)
 
 # The firmware closed loop against the simulator (issue 6).
 add_executable(closed_loop_tests firmware/app/closed_loop_test.cpp)
-target_link_libraries(closed_loop_tests PRIVATE firmware_app kuka_sim_cell GTest::gtest
+target_link_libraries(closed_loop_tests PRIVATE firmware_app kuka_sim_cell sysid_fit GTest::gtest
                                                 GTest::gtest_main)
 softmpc_target(closed_loop_tests)
 gtest_discover_tests(closed_loop_tests DISCOVERY_TIMEOUT 60)
@@ -202,7 +202,7 @@ function(softmpc_firmware_exit name status output)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/app/expect_exit.cmake)
 endfunction()
 softmpc_firmware_exit(Help 0 "usage: firmware.*--corrupt-plans-after" --help)
-softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight, line or a FILE.csv.*usage: firmware"
+softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight, line, probe, slide or a FILE.csv.*usage: firmware"
                       --task square)
 softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
                       "--duration: the offline modes optimise at most" --mode offline --duration 30)

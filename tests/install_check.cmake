@@ -22,7 +22,7 @@ if(NOT status EQUAL 0)
 endif()
 
 # What a customer deploys (README, "Deploying on the real cell").
-set(expected bin/firmware bin/kuka_sim bin/demo bin/rt_jitter
+set(expected bin/firmware bin/kuka_sim bin/demo bin/rt_jitter bin/sysid
              share/softmpc/scripts/score_run.py share/softmpc/model/iiwa14_kuka_sim.xml)
 file(GLOB config_headers RELATIVE "${SOURCE_DIR}/config" "${SOURCE_DIR}/config/*.hpp")
 if(NOT config_headers)
@@ -57,7 +57,7 @@ function(expect_success)
     message(FATAL_ERROR "`${command}` exited with ${status}:\n${out}${err}")
   endif()
 endfunction()
-foreach(program firmware kuka_sim demo rt_jitter)
+foreach(program firmware kuka_sim demo rt_jitter sysid)
   expect_success("${PREFIX}/bin/${program}" --help)
 endforeach()
 # The installed model is complete on its own: 10 lockstep periods (0.2 s of wall time) with no

@@ -5,10 +5,14 @@ target_link_libraries(model_demo PRIVATE planner)
 softmpc_target(model_demo)
 
 # Identification of the pad from contact data (issue 7): the fits, pure functions of samples.
-add_library(sysid_fit STATIC sysid/fit.cpp)
+add_library(sysid_fit STATIC sysid/fit.cpp sysid/log_samples.cpp)
 target_link_libraries(sysid_fit PUBLIC planner)
 target_include_directories(sysid_fit PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(sysid_fit)
+add_executable(sysid sysid/main.cpp)
+target_link_libraries(sysid PRIVATE sysid_fit)
+softmpc_target(sysid)
+install(TARGETS sysid RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Wake-up latency of our RT thread + periodic loop, side by side with cyclictest (issue 4).
 add_executable(rt_jitter rt_jitter/main.cpp rt_jitter/cyclictest.cpp rt_jitter/load.cpp)

@@ -64,8 +64,13 @@ std::string parseTask(std::string_view value, ref::PathKind& out) {
     out = ref::PathKind::kEight;
   } else if (value == "line") {
     out = ref::PathKind::kLine;
+  } else if (value == "probe") {
+    out = ref::PathKind::kProbe;
+  } else if (value == "slide") {
+    out = ref::PathKind::kSlide;
   } else {
-    return "--task: circle, eight, line or a FILE.csv, not '" + std::string(value) + "'";
+    return "--task: circle, eight, line, probe, slide or a FILE.csv, not '" + std::string(value) +
+           "'";
   }
   return {};
 }
@@ -246,7 +251,22 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   if (pending.path) task.path = ref::Path::fromConfig(*pending.path);
   if (pending.table) task.path = *pending.table;
   if (pending.force) task.force = ref::ForceProfile::fromConfig(*pending.force);
-  task.duration_s = pending.duration.value_or(task.path.period());
+  double duration = task.path.period();
+  if (pending.path && !pending.force) {
+    // The identification tasks bring their own force sine and length (config::sysid).
+    namespace id = config::sysid;
+    if (*pending.path == ref::PathKind::kProbe) {
+      task.force = ref::ForceProfile(ref::ForceProfileKind::kSine, id::kProbeMeanForce,
+                                     config::task::kForceRampTime, id::kProbeForceAmplitude,
+                                     id::kProbeFrequency);
+    } else if (*pending.path == ref::PathKind::kSlide) {
+      task.force = ref::ForceProfile(ref::ForceProfileKind::kSine, id::kSlideMeanForce,
+                                     config::task::kForceRampTime, id::kSlideForceAmplitude,
+                                     id::kSlideForceFrequency);
+    }
+  }
+  if (task.path.kind() == ref::PathKind::kSlide) duration *= config::sysid::kSlideCycles;
+  task.duration_s = pending.duration.value_or(duration);
   if (isOffline(task.mode) && task.duration_s > kOfflineMaxDuration + 1e-9) {
     return "--duration: the offline modes optimise at most " + std::to_string(kOfflineMaxDuration) +
            " s of task (config::offline::kKnots), not " + std::to_string(task.duration_s);
@@ -274,7 +294,10 @@ std::string firmwareCommandLineHelp() {
          "  --rdt-bind A[:P]     local RDT address (default " +
          formatEndpoint(d.rdt.local) +
          ", port 0: ephemeral)\n"
-         "  --task circle|eight|line|FILE.csv   reference path (default circle); a CSV of\n"
+         "  --task circle|eight|line|probe|slide|FILE.csv   reference path (default circle):\n"
+         "                       probe and slide identify the pad (tools/sysid): cyclic\n"
+         "                       indentation at the contact point, and the line at several\n"
+         "                       speeds under a slow force sine (config::sysid); a CSV of\n"
          "                       t,x,y rows: time [s] from 0, the in-plane position [m]\n"
          "                       from the configured contact point along the path axis and\n"
          "                       n x axis, closed (last row = first), run periodically\n"

@@ -32,7 +32,10 @@ Planar planarCurve(PathKind kind, double size, double th, double w) noexcept {
       return {size * s,      0.5 * size * s2, size * w * c,
               size * w * c2, -size * w2 * s,  -2.0 * size * w2 * s2};
     }
+    case PathKind::kProbe:
+      return {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     case PathKind::kLine:
+    case PathKind::kSlide:
     case PathKind::kTable:  // sampled from its spline, never here
       break;
   }
@@ -48,16 +51,22 @@ Path Path::fromConfig(PathKind kind) {
   namespace task = config::task;
   double size = task::kLineLength;
   double period = task::kLinePeriod;
-  if (kind == PathKind::kCircle) {
+  if (kind == PathKind::kSlide) {
+    period = config::sysid::kSlidePeriod;
+  } else if (kind == PathKind::kProbe) {
+    size = 1.0;  // a placeholder for the constructor's check: the probe stands still
+    period = config::sysid::kProbeCycles / config::sysid::kProbeFrequency;
+  } else if (kind == PathKind::kCircle) {
     size = task::kCircleRadius;
     period = task::kCirclePeriod;
   } else if (kind == PathKind::kEight) {
     size = task::kEightSize;
     period = task::kEightPeriod;
   }
-  return Path(kind, model::toEigen(config::contact::kPoint),
-              model::toEigen(config::contact::kNormal), model::toEigen(task::kPathAxis), size,
-              period);
+  Path p(kind, model::toEigen(config::contact::kPoint), model::toEigen(config::contact::kNormal),
+         model::toEigen(task::kPathAxis), size, period);
+  if (kind == PathKind::kProbe) p.size_ = 0.0;
+  return p;
 }
 
 Path::Path(PathKind kind, const Vec3& centre, const Vec3& surface_normal, const Vec3& axis,
@@ -119,9 +128,9 @@ PathSample Path::sample(double t) const noexcept {
   }
   const double cross = q.vx * q.ay - q.vy * q.ax;
   const double speed3 = out.speed * out.speed * out.speed;
-  out.kappa = (kind_ != PathKind::kLine && speed3 > 0.0) ? std::abs(cross) / speed3 : 0.0;
+  out.kappa = (!straight() && speed3 > 0.0) ? std::abs(cross) / speed3 : 0.0;
   out.tangent = tx * e1_ + ty * e2_;
-  if (kind_ == PathKind::kLine) {
+  if (straight() || kind_ == PathKind::kProbe) {
     out.normal = e2_;
   } else {
     // n x tangent = (-ty, tx) turns left; the centre of curvature is on the left where the

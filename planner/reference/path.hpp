@@ -13,6 +13,9 @@
 // The circle and the eight do not start at rest: blending in from rest is the supervisor's job.
 //   table:  p = c + x(t) e1 + y(t) e2                   the customer's timed points (a CSV), a
 //                                                        periodic cubic spline (periodic_spline)
+// And the identification tasks (config::sysid):
+//   probe:  p = c                                       at rest (tangent e1, normal e2)
+//   slide:  the line, of its own length and period
 
 #include <cstdint>
 #include <memory>
@@ -24,7 +27,7 @@ namespace planner::reference {
 
 using model::Vec3;
 
-enum class PathKind : std::uint8_t { kCircle, kEight, kLine, kTable };
+enum class PathKind : std::uint8_t { kCircle, kEight, kLine, kTable, kProbe, kSlide };
 
 /// The task's name on the command lines and in the summaries.
 [[nodiscard]] constexpr const char* toString(PathKind kind) noexcept {
@@ -37,6 +40,10 @@ enum class PathKind : std::uint8_t { kCircle, kEight, kLine, kTable };
       return "line";
     case PathKind::kTable:
       return "table";
+    case PathKind::kProbe:
+      return "probe";
+    case PathKind::kSlide:
+      return "slide";
   }
   return "unknown";
 }
@@ -59,7 +66,8 @@ struct PathSample {
 class Path {
  public:
   /// The configured task path: centre config::contact::kPoint, normal config::contact::kNormal,
-  /// axis config::task::kPathAxis, size and period from config::task.
+  /// axis config::task::kPathAxis, size and period from config::task (probe and slide:
+  /// config::sysid; the probe's period is its whole duration, kProbeCycles / kProbeFrequency).
   static Path fromConfig(PathKind kind);
 
   /// size: [m] radius of the circle, half-width a of the eight, full length L of the line.
@@ -83,7 +91,11 @@ class Path {
   [[nodiscard]] const Vec3& surfaceNormal() const noexcept { return n_; }  ///< unit
   [[nodiscard]] const Vec3& e1() const noexcept { return e1_; }
   [[nodiscard]] const Vec3& e2() const noexcept { return e2_; }
-  [[nodiscard]] double size() const noexcept { return size_; }      ///< [m] (table: 0)
+  [[nodiscard]] double size() const noexcept { return size_; }  ///< [m] (table, probe: 0)
+  /// The line and the slide: straight, curvature 0, in-plane normal e2.
+  [[nodiscard]] bool straight() const noexcept {
+    return kind_ == PathKind::kLine || kind_ == PathKind::kSlide;
+  }
   [[nodiscard]] double period() const noexcept { return period_; }  ///< [s]
 
  private:

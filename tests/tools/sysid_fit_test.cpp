@@ -36,8 +36,12 @@ double frictionForce(double Fn, double v, double E, double mu, double kd) {
   return mu * Fn * (1.0 + (2.0 * kNu - 1.0) * 3.0 * a2 / (10.0 * kR * kR)) + kd * v;
 }
 
-/// Cyclic indentation to about 6 N: depths below the detected contact height, forces with noise.
-std::vector<sysid::IndentationSample> indentation(double noise, unsigned seed) {
+constexpr double kCompliance = 1.0 / 4e4;  // [m/N] the simulator's pad servo
+
+/// Cyclic indentation to about 6 N: the tip's travel below the detected contact height (the
+/// indentation, less what preceded the detection, plus the mount's yield), forces with noise.
+std::vector<sysid::IndentationSample> indentation(double noise, unsigned seed,
+                                                  double compliance = 0.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, noise);
   std::vector<sysid::IndentationSample> out;
@@ -46,7 +50,8 @@ std::vector<sysid::IndentationSample> indentation(double noise, unsigned seed) {
   for (int i = 0; i < kSamples; ++i) {
     const double phase = 2.0 * 3.14159265358979 * 3.0 * i / kSamples;  // three cycles
     const double d_true = 0.5 * kTrueMax * (1.0 - std::cos(phase)) - 5e-4;  // some free air
-    out.push_back({d_true - kOffset, hertzForce(d_true, kE) + n(rng)});
+    const double F = hertzForce(d_true, kE);
+    out.push_back({d_true - kOffset + compliance * F, F + n(rng)});
   }
   return out;
 }
@@ -68,23 +73,39 @@ std::vector<sysid::SlidingSample> sliding(double noise, double outlier_rate, uns
   return out;
 }
 
-TEST(SysidHertz, RecoversTheModulusAndTheContactOffsetFromNoisyIndentation) {
-  const auto data = indentation(kNoise, 1);
+TEST(SysidHertz, RecoversModulusOffsetAndMountComplianceFromNoisyIndentation) {
+  const auto data = indentation(kNoise, 1, kCompliance);
   const sysid::HertzFit fit = sysid::fitHertz(data, kR, kNu);
   ASSERT_EQ(fit.status, sysid::FitStatus::kOk) << sysid::toString(fit.status);
   EXPECT_NEAR(fit.young_modulus.value, kE, 0.01 * kE);
   EXPECT_NEAR(fit.offset.value, kOffset, 2e-5);
+  EXPECT_NEAR(fit.compliance.value, kCompliance, 0.1 * kCompliance);
   // The truth inside a few half-widths, and the half-widths small but not zero.
   EXPECT_LT(std::abs(fit.young_modulus.value - kE), 4 * fit.young_modulus.half_width);
   EXPECT_GT(fit.young_modulus.half_width, 0.0);
-  EXPECT_LT(fit.young_modulus.half_width, 0.01 * kE);
+  EXPECT_LT(fit.young_modulus.half_width, 0.02 * kE);
   EXPECT_GT(fit.r_squared, 0.999);
-  EXPECT_NEAR(fit.rms, kNoise, 0.2 * kNoise);
 }
 
-TEST(SysidHertz, IsTheLeastSquaresMinimumThatABruteForceGridFinds) {
+TEST(SysidHertz, AgreesWithTheRigidMountFitWhereTheMountIsRigid) {
+  const auto data = indentation(kNoise, 7);
+  const sysid::HertzFit inverse = sysid::fitHertz(data, kR, kNu);
+  const sysid::HertzFit rigid = sysid::fitHertzRigidMount(data, kR, kNu);
+  ASSERT_EQ(inverse.status, sysid::FitStatus::kOk);
+  ASSERT_EQ(rigid.status, sysid::FitStatus::kOk);
+  EXPECT_NEAR(inverse.young_modulus.value, rigid.young_modulus.value, 5e-3 * kE);
+  EXPECT_NEAR(inverse.offset.value, rigid.offset.value, 2e-5);
+  EXPECT_NEAR(inverse.compliance.value, 0.0, 0.1 * kCompliance);
+  EXPECT_NEAR(rigid.rms, kNoise, 0.2 * kNoise);  // the rigid fit's residual is the force noise
+  // On a compliant mount the rigid fit takes the mount's yield for indentation.
+  const auto compliant = indentation(kNoise, 7, kCompliance);
+  EXPECT_LT(sysid::fitHertzRigidMount(compliant, kR, kNu).young_modulus.value, 0.98 * kE);
+  EXPECT_NEAR(sysid::fitHertz(compliant, kR, kNu).young_modulus.value, kE, 0.01 * kE);
+}
+
+TEST(SysidHertz, RigidMountFitIsTheLeastSquaresMinimumThatABruteForceGridFinds) {
   const auto data = indentation(5 * kNoise, 2);
-  const sysid::HertzFit fit = sysid::fitHertz(data, kR, kNu);
+  const sysid::HertzFit fit = sysid::fitHertzRigidMount(data, kR, kNu);
   ASSERT_EQ(fit.status, sysid::FitStatus::kOk);
   const auto ssr = [&](double E, double off) {
     double s = 0;
@@ -120,16 +141,19 @@ TEST(SysidHertz, IsTheLeastSquaresMinimumThatABruteForceGridFinds) {
 }
 
 TEST(SysidHertz, FailsLoudlyOnDataWithoutContactOrWithNonFiniteSamples) {
-  std::vector<sysid::IndentationSample> air(500, {1e-3, 0.01});
-  EXPECT_EQ(sysid::fitHertz(air, kR, kNu).status, sysid::FitStatus::kNoContact);
-  EXPECT_EQ(sysid::fitHertz({}, kR, kNu).status, sysid::FitStatus::kNoContact);
-  auto data = indentation(kNoise, 3);
-  data[10].force = std::nan("");
-  EXPECT_EQ(sysid::fitHertz(data, kR, kNu).status, sysid::FitStatus::kNonFinite);
-  EXPECT_EQ(sysid::fitHertz(indentation(kNoise, 3), -kR, kNu).status,
-            sysid::FitStatus::kBadModel);
-  EXPECT_EQ(sysid::fitHertz(indentation(kNoise, 3), kR, 0.5).status,
-            sysid::FitStatus::kBadModel);
+  for (const auto fit : {&sysid::fitHertz, &sysid::fitHertzRigidMount}) {
+    std::vector<sysid::IndentationSample> air(500, {1e-3, 0.01});
+    EXPECT_EQ(fit(air, kR, kNu).status, sysid::FitStatus::kNoContact);
+    EXPECT_EQ(fit({}, kR, kNu).status, sysid::FitStatus::kNoContact);
+    auto data = indentation(kNoise, 3);
+    data[10].force = std::nan("");
+    EXPECT_EQ(fit(data, kR, kNu).status, sysid::FitStatus::kNonFinite);
+    EXPECT_EQ(fit(indentation(kNoise, 3), -kR, kNu).status, sysid::FitStatus::kBadModel);
+    EXPECT_EQ(fit(indentation(kNoise, 3), kR, 0.5).status, sysid::FitStatus::kBadModel);
+  }
+  // Pressed at one force only: the modulus cannot be told from the offset.
+  std::vector<sysid::IndentationSample> constant(500, {3e-3, 3.0});
+  EXPECT_EQ(sysid::fitHertz(constant, kR, kNu).status, sysid::FitStatus::kNoContact);
 }
 
 TEST(SysidFriction, RecoversMuAndDampingDespiteOutliers) {

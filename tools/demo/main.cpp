@@ -81,7 +81,7 @@ void installSignalHandlers() {
 struct DemoOptions {
   std::string task = "circle";
   std::string mode = "mpc_fc";
-  std::string force = "constant";
+  std::string force;  // empty: the task's own profile (constant; probe and slide their sines)
   double pulsation_mm = kPaperPulsationMm;
   std::optional<double> duration;  // [s] of tracking (default: the path's period)
   std::string out_dir;
@@ -97,10 +97,10 @@ std::string usage() {
   return "usage: demo [options]\n"
          "The closed loop against the simulator: kuka_sim (real time, pulsing pad) and the\n"
          "firmware as two processes on loopback, then the run scored on the ground truth.\n"
-         "  --task circle|eight|line     (default circle)\n"
+         "  --task circle|eight|line|probe|slide|FILE.csv   (default circle)\n"
          "  --mode offline|offline_fc|mpc_fc   (default mpc_fc; the offline modes optimise\n"
          "                               the whole task once and do not replan)\n"
-         "  --force constant|ramp|sine   (default constant)\n"
+         "  --force constant|ramp|sine   (default: the task's, constant but for probe and slide)\n"
          "  --pulsation-mm X   pad pulsation amplitude at 1 Hz (default 3, the paper's; 0: "
          "static)\n"
          "  --duration S       seconds of tracking (default: one period of the path)\n"
@@ -407,8 +407,6 @@ int main(int argc, char** argv) {
                                    o.task,
                                    "--mode",
                                    o.mode,
-                                   "--force",
-                                   o.force,
                                    "--planner",
                                    o.lockstep ? "inline" : "thread",
                                    "--rt-policy",
@@ -421,6 +419,10 @@ int main(int argc, char** argv) {
                                    format(o.pulsation_mm)};
   if (o.duration) {
     fw_args.insert(fw_args.end(), {"--duration", format(*o.duration)});
+  }
+  if (!o.force.empty()) {
+    fw_args.emplace_back("--force");
+    fw_args.emplace_back(o.force);
   }
   if (!o.rt_threads) fw_args.emplace_back("--no-rt-threads");
   if (o.spin_wait) fw_args.emplace_back("--spin-wait");
@@ -540,7 +542,8 @@ int main(int argc, char** argv) {
 
   std::printf("\n");
   std::fflush(stdout);
-  const std::string title = "demo: " + o.task + ", " + o.mode + ", " + o.force + " force, pad " +
+  const std::string title = "demo: " + o.task + ", " + o.mode + ", " +
+                            (o.force.empty() ? std::string("task's") : o.force) + " force, pad " +
                             format(o.pulsation_mm) + " mm";
   const std::string& script = paths.scorer;
   Child scorer;

@@ -51,8 +51,8 @@ const char* toString(FitStatus status) noexcept {
   return "?";
 }
 
-HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
-                  double nu) noexcept {
+HertzFit fitHertzRigidMount(std::span<const IndentationSample> samples, double tip_radius,
+                            double nu) noexcept {
   HertzFit fit;
   if (!validModel(tip_radius, nu)) {
     fit.status = FitStatus::kBadModel;
@@ -144,6 +144,73 @@ HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
   fit.r_squared = rSquared(n.ssr, n.sst);
   fit.rms = std::sqrt(n.ssr / fit.samples);
   fit.status = fit.young_modulus.value > 0.0 ? FitStatus::kOk : FitStatus::kDiverged;
+  return fit;
+}
+
+HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
+                  double nu) noexcept {
+  HertzFit fit;
+  if (!validModel(tip_radius, nu)) {
+    fit.status = FitStatus::kBadModel;
+    return fit;
+  }
+  // depth = -offset + u h(F) + c F with h(F) = (9 F^2 / (16 R))^(1/3), u = E*^(-2/3): the
+  // normal equations of the three regressors (1, h / h_s, F / F_s), scaled to order one.
+  using Vec3d = Eigen::Vector3d;
+  using Mat3d = Eigen::Matrix3d;
+  constexpr double kForceScale = 1.0;  // [N]
+  const double h_scale = std::cbrt(9.0 / (16.0 * tip_radius));  // h at 1 N
+  Mat3d XtX = Mat3d::Zero();
+  Vec3d Xty = Vec3d::Zero();
+  double sum_y = 0.0, sum_yy = 0.0;
+  for (const IndentationSample& s : samples) {
+    if (!std::isfinite(s.depth) || !std::isfinite(s.force)) {
+      fit.status = FitStatus::kNonFinite;
+      return fit;
+    }
+    if (s.force < config::sysid::kContactForce) continue;
+    const Vec3d x(1.0, std::cbrt(9.0 * s.force * s.force / (16.0 * tip_radius)) / h_scale,
+                  s.force / kForceScale);
+    XtX.noalias() += x * x.transpose();
+    Xty.noalias() += x * s.depth;
+    sum_y += s.depth;
+    sum_yy += s.depth * s.depth;
+    ++fit.samples;
+  }
+  if (fit.samples < config::sysid::kMinSamples) {
+    fit.status = FitStatus::kNoContact;
+    return fit;
+  }
+  const Eigen::ColPivHouseholderQR<Mat3d> qr(XtX);
+  if (qr.rank() < 3) {
+    fit.status = FitStatus::kNoContact;  // the forces do not vary: nothing to tell E apart
+    return fit;
+  }
+  const Vec3d beta = qr.solve(Xty);
+  if (!beta.allFinite()) {
+    fit.status = FitStatus::kNonFinite;
+    return fit;
+  }
+  // SSR = y'y - 2 b'X'y + b'X'X b; SST about the mean.
+  const double n = fit.samples;
+  const double ssr = std::max(sum_yy - 2.0 * beta.dot(Xty) + beta.dot(XtX * beta), 0.0);
+  const double sst = sum_yy - sum_y * sum_y / n;
+  const Mat3d cov = ssr / (n - 3.0) * XtX.inverse();
+  const Vec3d half = config::sysid::kConfidenceZ * cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+  const double u = beta[1] / h_scale;  // E*^(-2/3)
+  if (!(u > 0.0)) {
+    fit.status = FitStatus::kDiverged;  // the depth does not grow with the force
+    return fit;
+  }
+  // E = (1 - nu^2) u^(-3/2); its interval by the delta method, |dE/du| = 3/2 E / u.
+  const double E = (1.0 - nu * nu) * std::pow(u, -1.5);
+  fit.young_modulus = {E, 1.5 * E / u * half[1] / h_scale};
+  fit.offset = {-beta[0], half[0]};
+  fit.compliance = {beta[2] / kForceScale, half[2] / kForceScale};
+  fit.r_squared = rSquared(ssr, sst);
+  fit.rms = std::sqrt(ssr / n);
+  fit.iterations = 1;
+  fit.status = FitStatus::kOk;
   return fit;
 }
 

@@ -47,16 +47,27 @@ struct HertzFit {
   /// [m] true indentation = depth + offset: where the pad surface really was relative to the
   /// detected first contact (the detection triggers after some indentation, so offset > 0).
   Estimate offset;
-  double r_squared = 0.0;  ///< of the force, on the samples used
-  double rms = 0.0;        ///< [N] residual root mean square
+  /// [m/N] the mount's compliance in series with the pad (fitHertz only; 0 in the rigid fit):
+  /// the pad's support and the arm yield a little under the force, and the tip travels that
+  /// much further than the indentation.
+  Estimate compliance;
+  double r_squared = 0.0;  ///< fitHertz: of the depth; fitHertzRigidMount: of the force
+  double rms = 0.0;        ///< residual root mean square: [m] fitHertz, [N] the rigid fit
   int samples = 0;         ///< in contact (force >= config::sysid::kContactForce), used
   int iterations = 0;
 };
 
-/// Fits F = 4/3 E / (1 - nu^2) sqrt(R) (depth + offset)^(3/2) over the samples in contact, by
-/// Levenberg-Marquardt on (E, offset) from the closed-form E at offset 0.
+/// Fits depth = (9 F^2 / (16 E*^2 R))^(1/3) + compliance F - offset, E* = E / (1 - nu^2): the
+/// Hertz law in its inverse form with the mount's series compliance, which is linear in
+/// (offset, E*^(-2/3), compliance) and so solved in closed form (least squares by QR).
 [[nodiscard]] HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
                                 double nu) noexcept;
+
+/// Fits F = 4/3 E* sqrt(R) (depth + offset)^(3/2) (a rigid mount) by Levenberg-Marquardt on
+/// (E, offset) from the closed-form E at offset 0. The independent estimator of the tests; on
+/// a compliant mount it reads the mount's travel as indentation and underestimates E.
+[[nodiscard]] HertzFit fitHertzRigidMount(std::span<const IndentationSample> samples,
+                                          double tip_radius, double nu) noexcept;
 
 struct FrictionFit {
   FitStatus status = FitStatus::kNoContact;

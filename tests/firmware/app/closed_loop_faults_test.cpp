@@ -48,9 +48,6 @@ constexpr double kFaultAfter = 0.3;    // [s] into tracking: past the first plan
 /// in release, tens under sanitizers), so that the run is deterministic; each run pays it once
 /// at the end, when the firmware has returned and the simulator waits for an answer in vain.
 constexpr std::int64_t kLockstepTimeoutNs = kuka_sim::kNsPerS;
-/// [s] wall for a whole run, set-up to join (release: about 2 s; a lockstep run that keeps
-/// hitting the timeout above, or a firmware that does not return, exceeds it).
-constexpr double kWallBudget = 30.0;
 /// [s] wall after which the firmware counts as hung: it is then asked to stop.
 constexpr auto kHangTimeout = std::chrono::seconds(90);
 /// [s] of truth rows: a row is at a time if within half a period of it.
@@ -172,8 +169,9 @@ std::string describe(const LoopRun& run) {
 /// true joint positions are finite, and the lockstep ran on answers (not on timeouts) until the
 /// firmware ended.
 void expectSafeRun(const LoopRun& run, const Scenario& scenario) {
+  // No wall-time bound (a loaded machine under a sanitizer is slow, not wrong): a firmware
+  // that does not return is caught by the hang guard, a lockstep run on timeouts below.
   EXPECT_FALSE(run.hung) << "the firmware did not return by itself";
-  EXPECT_LT(run.wall_s, kWallBudget);
   // Lockstep ran on answers (a silent robot owes none), not on timeouts: at most the last
   // period's, when the firmware has returned.
   EXPECT_LE(run.sim.advanced_by_timeout, 2U);

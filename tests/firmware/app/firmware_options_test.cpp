@@ -136,6 +136,33 @@ TEST(FirmwareOptions, OfflineModesTakeAtMostTheirPlansLength) {
   EXPECT_EQ(parse({"--duration", "25", "--mode", "mpc_fc"}, d), "");  // MPC: any length
 }
 
+// The identification tasks bring their own force sine and duration (config::sysid), unless
+// --force or --duration say otherwise.
+TEST(FirmwareOptions, ProbeAndSlideTasksTakeTheirForceSineAndLength) {
+  namespace id = config::sysid;
+  FirmwareCommandLine probe;
+  ASSERT_EQ(parse({"--task", "probe"}, probe), "");
+  const TaskSpec& p = probe.firmware.task;
+  EXPECT_EQ(p.path.kind(), ref::PathKind::kProbe);
+  EXPECT_DOUBLE_EQ(p.duration_s, id::kProbeCycles / id::kProbeFrequency);
+  const double quarter = 0.25 / id::kProbeFrequency;
+  EXPECT_NEAR(p.force.value(quarter), id::kProbeMeanForce + id::kProbeForceAmplitude, 1e-9);
+  EXPECT_NEAR(p.force.value(3 * quarter), id::kProbeMeanForce - id::kProbeForceAmplitude, 1e-9);
+
+  FirmwareCommandLine slide;
+  ASSERT_EQ(parse({"--task", "slide"}, slide), "");
+  const TaskSpec& s = slide.firmware.task;
+  EXPECT_EQ(s.path.kind(), ref::PathKind::kSlide);
+  EXPECT_DOUBLE_EQ(s.duration_s, id::kSlidePeriod * id::kSlideCycles);
+  EXPECT_NEAR(s.force.value(0.25 / id::kSlideForceFrequency),
+              id::kSlideMeanForce + id::kSlideForceAmplitude, 1e-9);
+
+  FirmwareCommandLine own;
+  ASSERT_EQ(parse({"--task", "probe", "--force", "constant", "--duration", "4"}, own), "");
+  EXPECT_DOUBLE_EQ(own.firmware.task.force.value(quarter), config::task::kNormalForce);
+  EXPECT_DOUBLE_EQ(own.firmware.task.duration_s, 4.0);
+}
+
 // A customer's path from a CSV (t,x,y in the surface plane): the configured circle written
 // as 101 rows is tracked as the circle; malformed files are refused with the row.
 TEST(FirmwareOptions, TaskFromACsvFile) {

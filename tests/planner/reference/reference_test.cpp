@@ -163,6 +163,39 @@ TEST(Path, ConfiguredPathsLieOnTheConfiguredSurfaceAroundTheContactPoint) {
   EXPECT_EQ(Path::fromConfig(PathKind::kLine).size(), config::task::kLineLength);
 }
 
+// The identification tasks' paths (config::sysid): the probe stands at the contact point, the
+// slide is the configured line at its own period.
+TEST(Path, ProbeStandsStillAtTheContactPointAndSlideIsTheLineAtItsOwnPeriod) {
+  const Path probe = Path::fromConfig(PathKind::kProbe);
+  EXPECT_STREQ(toString(probe.kind()), "probe");
+  EXPECT_DOUBLE_EQ(probe.period(), config::sysid::kProbeCycles / config::sysid::kProbeFrequency);
+  EXPECT_EQ(probe.size(), 0.0);
+  EXPECT_FALSE(probe.straight());
+  for (const double t : {0.0, 1.3, 7.77, 100.0}) {
+    const PathSample s = probe.sample(t);
+    EXPECT_TRUE(vecClose(s.p, toVec(config::contact::kPoint), 0, 0)) << t;
+    EXPECT_EQ(s.v.norm(), 0.0);
+    EXPECT_EQ(s.a.norm(), 0.0);
+    EXPECT_EQ(s.speed, 0.0);
+    EXPECT_EQ(s.kappa, 0.0);
+    EXPECT_TRUE(vecClose(s.tangent, probe.e1(), 0, 0));
+    EXPECT_TRUE(vecClose(s.normal, probe.e2(), 0, 0));
+  }
+  const Path slide = Path::fromConfig(PathKind::kSlide);
+  EXPECT_STREQ(toString(slide.kind()), "slide");
+  EXPECT_TRUE(slide.straight());
+  const Path line(PathKind::kLine, toVec(config::contact::kPoint), toVec(config::contact::kNormal),
+                  toVec(config::task::kPathAxis), config::task::kLineLength,
+                  config::sysid::kSlidePeriod);
+  for (const double t : {0.0, 0.9, 2.0, 5.5, 7.99}) {
+    const PathSample a = slide.sample(t), b = line.sample(t);
+    EXPECT_TRUE(vecClose(a.p, b.p, 1e-15, 0)) << t;
+    EXPECT_TRUE(vecClose(a.v, b.v, 1e-15, 0)) << t;
+    EXPECT_TRUE(vecClose(a.normal, b.normal, 0, 0)) << t;
+    EXPECT_EQ(a.kappa, 0.0);
+  }
+}
+
 TEST(Path, TiltedCircleFollowsTheClosedFormInItsPlaneAxes) {
   const double r = 0.03;
   const double T = 7.0;
