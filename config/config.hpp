@@ -664,10 +664,10 @@ inline constexpr int kProbeCycles = 3;               ///< [-] the task's default
 /// The firmware's `slide` task: the line there and back (config::task::kLineLength) at a
 /// faster period, so that its cosine speed profile spans 0 .. pi L / T, under a slow force sine
 /// of an incommensurate period, so that speeds and normal forces combine.
-inline constexpr double kSlidePeriod = 8.0;          ///< [s] there and back: up to 3.9 cm/s
-inline constexpr int kSlideCycles = 2;               ///< [-] the task's default duration
-inline constexpr double kSlideMeanForce = 3.5;       ///< [N]
-inline constexpr double kSlideForceAmplitude = 1.5;  ///< [N] 2 .. 5 N
+inline constexpr double kSlidePeriod = 8.0;           ///< [s] there and back: up to 3.9 cm/s
+inline constexpr int kSlideCycles = 2;                ///< [-] the task's default duration
+inline constexpr double kSlideMeanForce = 3.5;        ///< [N]
+inline constexpr double kSlideForceAmplitude = 1.5;   ///< [N] 2 .. 5 N
 inline constexpr double kSlideForceFrequency = 0.07;  ///< [Hz]
 
 static_assert(kContactForce > 0 && kMinSamples >= 3 && kMinSlidingSpeed > 0 && kSpeedWindow >= 1 &&
@@ -679,8 +679,8 @@ static_assert(kProbeMeanForce - kProbeForceAmplitude >= kContactForce && kProbeF
 static_assert(kSlidePeriod > 0 && kSlideCycles >= 1 && kSlideForceFrequency > 0 &&
                   kSlideMeanForce - kSlideForceAmplitude >= kContactForce,
               "sysid: the slide keeps contact");
-static_assert(kHertzIterations > 0 && kHertzTolerance > 0 && kHuberK > 0 &&
-                  kIrlsIterations > 0 && kIrlsTolerance > 0 && kConfidenceZ > 0,
+static_assert(kHertzIterations > 0 && kHertzTolerance > 0 && kHuberK > 0 && kIrlsIterations > 0 &&
+                  kIrlsTolerance > 0 && kConfidenceZ > 0,
               "sysid: fits");
 
 }  // namespace sysid

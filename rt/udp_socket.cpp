@@ -27,8 +27,8 @@ std::int64_t queuedFor(msghdr& message) noexcept {
     std::memcpy(&stamp, CMSG_DATA(c), sizeof(stamp));
     timespec now{};
     if (::clock_gettime(CLOCK_REALTIME, &now) != 0) return -1;
-    const std::int64_t queued = (now.tv_sec - stamp.tv_sec) * kNsPerSecond +
-                                (now.tv_nsec - stamp.tv_nsec);
+    const std::int64_t queued =
+        (now.tv_sec - stamp.tv_sec) * kNsPerSecond + (now.tv_nsec - stamp.tv_nsec);
     return queued >= 0 ? queued : 0;  // a clock step backwards is not a negative wait
   }
   return -1;

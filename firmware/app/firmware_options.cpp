@@ -315,7 +315,8 @@ std::string firmwareCommandLineHelp() {
          "  --no-rt-threads      ordinary threads: no SCHED_FIFO, pinning or memory locking\n"
          "  --spin-wait          the control thread waits for the robot by re-reading its\n"
          "                       socket, never sleeping (no idle wake-up; burns its core)" +
-         std::string(d.fri.options.spin_wait ? ", the default" : "") + "\n"
+         std::string(d.fri.options.spin_wait ? ", the default" : "") +
+         "\n"
          "  --log PATH.csv       every control cycle\n"
          "  --json PATH          run summary\n"
          "  --pulsation-mm X     the surface's pulsation, a label for the summary\n"

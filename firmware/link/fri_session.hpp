@@ -175,7 +175,8 @@ struct FriClientConfig {
 struct FriReceived {
   FriRxStatus status = FriRxStatus::kTimeout;
   const FriMonitoring* monitoring = nullptr;  ///< the accepted message when kMonitoring
-  std::int64_t queued_ns = -1;  ///< [ns] it waited in the kernel (-1: no stamps, see rt::UdpOptions)
+  std::int64_t queued_ns =
+      -1;  ///< [ns] it waited in the kernel (-1: no stamps, see rt::UdpOptions)
 };
 
 /// The FRI client over UDP. open() is the set-up step; everything after it is noexcept and

@@ -47,7 +47,7 @@ constexpr std::chrono::milliseconds kSignalInterval{20};
 constexpr std::chrono::milliseconds kShortTimeout{1};
 constexpr int kForeignCount = 5;
 constexpr int kStampProbes = 1000;  // of kShortTimeout each: a second for the kernel's switch
-constexpr int kPriority = 6;  // highest without CAP_NET_ADMIN
+constexpr int kPriority = 6;        // highest without CAP_NET_ADMIN
 constexpr int kTosLowDelay = IPTOS_LOWDELAY;
 constexpr int kReceiveBuffer = 1 << 18;  // [bytes]
 constexpr int kBusyPollUs = 50;

@@ -17,12 +17,12 @@
 
 namespace {
 
-constexpr double kR = 0.015;    // [m] tip radius
-constexpr double kNu = 0.49;    // [-]
-constexpr double kE = 50e3;     // [Pa] the truth
-constexpr double kMu = 0.4512;  // [-]
-constexpr double kKd = 13.13;   // [N s/m]
-constexpr double kNoise = 0.02;  // [N] sensor sigma
+constexpr double kR = 0.015;      // [m] tip radius
+constexpr double kNu = 0.49;      // [-]
+constexpr double kE = 50e3;       // [Pa] the truth
+constexpr double kMu = 0.4512;    // [-]
+constexpr double kKd = 13.13;     // [N s/m]
+constexpr double kNoise = 0.02;   // [N] sensor sigma
 constexpr double kOffset = 4e-4;  // [m] indentation already reached when contact is detected
 
 double hertzForce(double d, double E) {  // F = 4/3 E/(1-nu^2) sqrt(R) d^1.5
@@ -48,7 +48,7 @@ std::vector<sysid::IndentationSample> indentation(double noise, unsigned seed,
   constexpr int kSamples = 2000;
   constexpr double kTrueMax = 6.5e-3;  // [m]
   for (int i = 0; i < kSamples; ++i) {
-    const double phase = 2.0 * 3.14159265358979 * 3.0 * i / kSamples;  // three cycles
+    const double phase = 2.0 * 3.14159265358979 * 3.0 * i / kSamples;       // three cycles
     const double d_true = 0.5 * kTrueMax * (1.0 - std::cos(phase)) - 5e-4;  // some free air
     const double F = hertzForce(d_true, kE);
     out.push_back({d_true - kOffset + compliance * F, F + n(rng)});

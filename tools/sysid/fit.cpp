@@ -158,7 +158,7 @@ HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
   // normal equations of the three regressors (1, h / h_s, F / F_s), scaled to order one.
   using Vec3d = Eigen::Vector3d;
   using Mat3d = Eigen::Matrix3d;
-  constexpr double kForceScale = 1.0;  // [N]
+  constexpr double kForceScale = 1.0;                           // [N]
   const double h_scale = std::cbrt(9.0 / (16.0 * tip_radius));  // h at 1 N
   Mat3d XtX = Mat3d::Zero();
   Vec3d Xty = Vec3d::Zero();
@@ -232,11 +232,12 @@ FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radiu
       fit.status = FitStatus::kNonFinite;
       return fit;
     }
-    if (s.normal_force < config::sysid::kContactForce || s.speed < config::sysid::kMinSlidingSpeed) {
+    if (s.normal_force < config::sysid::kContactForce ||
+        s.speed < config::sysid::kMinSlidingSpeed) {
       continue;
     }
-    const double a = hz::contactRadius(hz::indentation(s.normal_force, E_star, tip_radius),
-                                       tip_radius);
+    const double a =
+        hz::contactRadius(hz::indentation(s.normal_force, E_star, tip_radius), tip_radius);
     x.emplace_back(s.normal_force * hz::frictionFactor(a, tip_radius, nu), s.speed);
     y.push_back(s.friction);
   }

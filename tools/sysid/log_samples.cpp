@@ -47,8 +47,8 @@ std::string readFirmwareLog(const std::string& path, LogColumns& out) {
     }
     return -1;
   };
-  const char* names[] = {"t",     "state", "force_x", "force_y", "force_z",
-                         "normal_force", "tip_x", "tip_y", "tip_z"};
+  const char* names[] = {"t",     "state", "force_x", "force_y", "force_z", "normal_force",
+                         "tip_x", "tip_y", "tip_z"};
   std::array<int, 9> col{};
   for (std::size_t i = 0; i < col.size(); ++i) {
     col[i] = column(names[i]);
@@ -112,11 +112,11 @@ std::vector<SlidingSample> slidingSamples(const LogColumns& log, const V3& n) {
     }
     const double dt = log.t[i + w] - log.t[i - w];
     if (!(dt > 0.0)) continue;
-    V3 v{(log.tip[i + w][0] - log.tip[i - w][0]) / dt,
-         (log.tip[i + w][1] - log.tip[i - w][1]) / dt,
+    V3 v{(log.tip[i + w][0] - log.tip[i - w][0]) / dt, (log.tip[i + w][1] - log.tip[i - w][1]) / dt,
          (log.tip[i + w][2] - log.tip[i - w][2]) / dt};
     const double vn = dot(v, n);
-    for (int k = 0; k < 3; ++k) v[static_cast<std::size_t>(k)] -= vn * n[static_cast<std::size_t>(k)];
+    for (int k = 0; k < 3; ++k)
+      v[static_cast<std::size_t>(k)] -= vn * n[static_cast<std::size_t>(k)];
     const double speed = std::sqrt(dot(v, v));
     // A stop or a turn by more than 90 degrees starts the pre-sliding again.
     if (speed < config::sysid::kMinSlidingSpeed || dot(v, last_v) < 0.0) {

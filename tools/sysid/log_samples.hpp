@@ -22,11 +22,11 @@ namespace sysid {
 
 /// The columns of a firmware log that the fits use, one entry per row.
 struct LogColumns {
-  std::vector<double> t;                   ///< [s] robot time
-  std::vector<std::string> state;          ///< supervisor state name
+  std::vector<double> t;                     ///< [s] robot time
+  std::vector<std::string> state;            ///< supervisor state name
   std::vector<std::array<double, 3>> force;  ///< [N] filtered contact force on the tool (world)
-  std::vector<double> normal_force;        ///< [N]
-  std::vector<std::array<double, 3>> tip;  ///< [m] contact point (world)
+  std::vector<double> normal_force;          ///< [N]
+  std::vector<std::array<double, 3>> tip;    ///< [m] contact point (world)
 };
 
 /// Reads a firmware log CSV; empty string on success, else what is wrong (file, column, row).

@@ -20,10 +20,10 @@
 
 #include "config/supervisor.hpp"
 #include "firmware/app/firmware.hpp"
-#include "tools/sysid/fit.hpp"
-#include "tools/sysid/log_samples.hpp"
 #include "tests/support/csv.hpp"
 #include "tools/kuka_sim/simulator.hpp"
+#include "tools/sysid/fit.hpp"
+#include "tools/sysid/log_samples.hpp"
 
 namespace {
 
@@ -192,28 +192,26 @@ kuka_sim::SimulatorOptions otherPad() {
 
 TEST(ClosedLoopSysid, ProbeLogGivesTheSimulatorsModulusWithinFivePercent) {
   const kuka_sim::SimulatorOptions sim = otherPad();
-  const LoopRun run = runClosedLoop(sim, config::sysid::kProbeCycles / config::sysid::kProbeFrequency,
-                                    "probe", RunMode::kMpcFc, [](TaskSpec& t) {
-                                      namespace id = config::sysid;
-                                      t.path = planner::reference::Path::fromConfig(
-                                          planner::reference::PathKind::kProbe);
-                                      t.force = planner::reference::ForceProfile(
-                                          planner::reference::ForceProfileKind::kSine,
-                                          id::kProbeMeanForce, config::task::kForceRampTime,
-                                          id::kProbeForceAmplitude, id::kProbeFrequency);
-                                    });
+  const LoopRun run = runClosedLoop(
+      sim, config::sysid::kProbeCycles / config::sysid::kProbeFrequency, "probe", RunMode::kMpcFc,
+      [](TaskSpec& t) {
+        namespace id = config::sysid;
+        t.path = planner::reference::Path::fromConfig(planner::reference::PathKind::kProbe);
+        t.force = planner::reference::ForceProfile(
+            planner::reference::ForceProfileKind::kSine, id::kProbeMeanForce,
+            config::task::kForceRampTime, id::kProbeForceAmplitude, id::kProbeFrequency);
+      });
   ASSERT_TRUE(run.firmware.completed) << run.firmware.faults;
   sysid::LogColumns log;
   ASSERT_EQ(sysid::readFirmwareLog(run.log_csv, log), "");
-  const sysid::HertzFit fit = sysid::fitHertz(
-      sysid::indentationSamples(log, {0.0, 0.0, 1.0}), config::robot::kTool.tip_radius,
-      config::contact::kPoisson);
+  const sysid::HertzFit fit =
+      sysid::fitHertz(sysid::indentationSamples(log, {0.0, 0.0, 1.0}),
+                      config::robot::kTool.tip_radius, config::contact::kPoisson);
   ASSERT_EQ(fit.status, sysid::FitStatus::kOk) << sysid::toString(fit.status);
   std::printf("probe: E %.1f +- %.1f Pa (truth %.1f), compliance %.3g m/N, R^2 %.5f\n",
               fit.young_modulus.value, fit.young_modulus.half_width, sim.surface.young_modulus,
               fit.compliance.value, fit.r_squared);
-  EXPECT_NEAR(fit.young_modulus.value, sim.surface.young_modulus,
-              0.05 * sim.surface.young_modulus);
+  EXPECT_NEAR(fit.young_modulus.value, sim.surface.young_modulus, 0.05 * sim.surface.young_modulus);
   EXPECT_GT(fit.r_squared, 0.99);
 }
 
