@@ -76,6 +76,10 @@ struct TaskSpec {
   RunMode mode = RunMode::kMpcFc;
 };
 
+/// The configured task of a path kind in mpc_fc: its path, its own force profile and length
+/// (constant force for one period; probe and slide: config::sysid's force sine and cycles).
+[[nodiscard]] TaskSpec configuredTask(planner::reference::PathKind kind);
+
 /// The run's score as the firmware measures it (forward kinematics of the measured joints, the
 /// F/T sensor): over the tracking phase the in-plane distance of the tip from the reference
 /// point of the same time and F_n - F_d; the largest |F_n| over the whole run.

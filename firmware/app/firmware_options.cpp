@@ -248,24 +248,18 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
     }
   }
   TaskSpec& task = parsed.firmware.task;
-  if (pending.path) task.path = ref::Path::fromConfig(*pending.path);
-  if (pending.table) task.path = *pending.table;
-  if (pending.force) task.force = ref::ForceProfile::fromConfig(*pending.force);
   double duration = task.path.period();
-  if (pending.path && !pending.force) {
-    // The identification tasks bring their own force sine and length (config::sysid).
-    namespace id = config::sysid;
-    if (*pending.path == ref::PathKind::kProbe) {
-      task.force = ref::ForceProfile(ref::ForceProfileKind::kSine, id::kProbeMeanForce,
-                                     config::task::kForceRampTime, id::kProbeForceAmplitude,
-                                     id::kProbeFrequency);
-    } else if (*pending.path == ref::PathKind::kSlide) {
-      task.force = ref::ForceProfile(ref::ForceProfileKind::kSine, id::kSlideMeanForce,
-                                     config::task::kForceRampTime, id::kSlideForceAmplitude,
-                                     id::kSlideForceFrequency);
-    }
+  if (pending.path) {
+    const RunMode mode = task.mode;
+    task = configuredTask(*pending.path);  // its own force profile and length
+    task.mode = mode;
+    duration = task.duration_s;
   }
-  if (task.path.kind() == ref::PathKind::kSlide) duration *= config::sysid::kSlideCycles;
+  if (pending.table) {
+    task.path = *pending.table;
+    duration = task.path.period();
+  }
+  if (pending.force) task.force = ref::ForceProfile::fromConfig(*pending.force);
   task.duration_s = pending.duration.value_or(duration);
   if (isOffline(task.mode) && task.duration_s > kOfflineMaxDuration + 1e-9) {
     return "--duration: the offline modes optimise at most " + std::to_string(kOfflineMaxDuration) +

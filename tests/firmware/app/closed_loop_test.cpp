@@ -192,15 +192,9 @@ kuka_sim::SimulatorOptions otherPad() {
 
 TEST(ClosedLoopSysid, ProbeLogGivesTheSimulatorsModulusWithinFivePercent) {
   const kuka_sim::SimulatorOptions sim = otherPad();
-  const LoopRun run = runClosedLoop(
-      sim, config::sysid::kProbeCycles / config::sysid::kProbeFrequency, "probe", RunMode::kMpcFc,
-      [](TaskSpec& t) {
-        namespace id = config::sysid;
-        t.path = planner::reference::Path::fromConfig(planner::reference::PathKind::kProbe);
-        t.force = planner::reference::ForceProfile(
-            planner::reference::ForceProfileKind::kSine, id::kProbeMeanForce,
-            config::task::kForceRampTime, id::kProbeForceAmplitude, id::kProbeFrequency);
-      });
+  const TaskSpec probe = configuredTask(planner::reference::PathKind::kProbe);
+  const LoopRun run = runClosedLoop(sim, probe.duration_s, "probe", RunMode::kMpcFc,
+                                    [&](TaskSpec& t) { t = probe; });
   ASSERT_TRUE(run.firmware.completed) << run.firmware.faults;
   sysid::LogColumns log;
   ASSERT_EQ(sysid::readFirmwareLog(run.log_csv, log), "");
@@ -217,15 +211,9 @@ TEST(ClosedLoopSysid, ProbeLogGivesTheSimulatorsModulusWithinFivePercent) {
 
 TEST(ClosedLoopSysid, SlideLogGivesTheSimulatorsFriction) {
   const kuka_sim::SimulatorOptions sim = otherPad();
-  const LoopRun run = runClosedLoop(
-      sim, config::sysid::kSlidePeriod * config::sysid::kSlideCycles, "slide", RunMode::kMpcFc,
-      [](TaskSpec& t) {
-        namespace id = config::sysid;
-        t.path = planner::reference::Path::fromConfig(planner::reference::PathKind::kSlide);
-        t.force = planner::reference::ForceProfile(
-            planner::reference::ForceProfileKind::kSine, id::kSlideMeanForce,
-            config::task::kForceRampTime, id::kSlideForceAmplitude, id::kSlideForceFrequency);
-      });
+  const TaskSpec slide = configuredTask(planner::reference::PathKind::kSlide);
+  const LoopRun run = runClosedLoop(sim, slide.duration_s, "slide", RunMode::kMpcFc,
+                                    [&](TaskSpec& t) { t = slide; });
   ASSERT_TRUE(run.firmware.completed) << run.firmware.faults;
   sysid::LogColumns log;
   ASSERT_EQ(sysid::readFirmwareLog(run.log_csv, log), "");
