@@ -211,6 +211,23 @@ softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
 add_test(NAME ScoreRun.ScoresASyntheticRun
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/score_run_test.py)
 
+# The paper's tracking grid, quick (tools/experiments/grid.py --quick): the 18 runs of the demo
+# in lockstep, 5 s each; every run completes, force control beats the open loop on force and
+# MPC + FC beats offline + FC on path and force under pulsation (10 % margin), mpc_fc meets
+# its targets. Label grid: not in the asan preset, whose closed-loop tests cover the same code.
+if(TARGET demo)
+  add_test(NAME ExperimentsGrid.QuickGridShowsThePapersOrdering
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/experiments/grid.py --quick
+                   --check --margin 0.1 --build-dir ${PROJECT_BINARY_DIR}
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/experiments_quick)
+  set_tests_properties(ExperimentsGrid.QuickGridShowsThePapersOrdering
+                       PROPERTIES LABELS grid PROCESSORS 2 TIMEOUT 900)
+endif()
+
+# The identification figure (tools/scripts/plot_sysid.py) from synthetic sysid --plot-data files.
+add_test(NAME PlotSysid.DrawsTheFitFigure
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_sysid_test.py)
+
 # The install target: `cmake --install` into an empty prefix puts every deployable part there
 # (bin/, share/softmpc/, include/softmpc/config) and the installed executables run.
 add_test(NAME Install.PutsTheDeployablePartsUnderThePrefix

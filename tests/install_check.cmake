@@ -23,7 +23,8 @@ endif()
 
 # What a customer deploys (README, "Deploying on the real cell").
 set(expected bin/firmware bin/kuka_sim bin/demo bin/rt_jitter bin/sysid
-             share/softmpc/scripts/score_run.py share/softmpc/model/iiwa14_kuka_sim.xml)
+             share/softmpc/scripts/score_run.py share/softmpc/scripts/grid.py
+             share/softmpc/model/iiwa14_kuka_sim.xml)
 file(GLOB config_headers RELATIVE "${SOURCE_DIR}/config" "${SOURCE_DIR}/config/*.hpp")
 if(NOT config_headers)
   message(FATAL_ERROR "install_check: no config/*.hpp under ${SOURCE_DIR}")

@@ -54,7 +54,8 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   # firmware, kuka_sim, the model and the scorer beside itself; in the build tree, through the
   # compile definitions above.
   install(TARGETS demo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  install(PROGRAMS scripts/score_run.py DESTINATION ${CMAKE_INSTALL_DATADIR}/softmpc/scripts)
+  install(PROGRAMS scripts/score_run.py experiments/grid.py
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/softmpc/scripts)
 endif()
 
 if(SOFTMPC_BUILD_BENCH)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <utility>
 
 #include "config/supervisor.hpp"
@@ -334,6 +335,12 @@ void ControlCore::fillRecord(const CycleInput& in, const control::ControlCommand
   toArray(force_.force(), r.force);
   r.normal_force = force_.normalForce();
   r.force_desired = law_in_.F_d;
+  if (tracking_ && sample_status_ != mpc::PlanSampleStatus::kNoPlan &&
+      sample_status_ != mpc::PlanSampleStatus::kNonFinite) {
+    toArray(model::Vec3(sample_.x.segment<3>(model::kStateF)), r.force_plan);
+  } else {
+    r.force_plan.fill(std::numeric_limits<double>::quiet_NaN());
+  }
   r.surface_offset = surface_offset_;
   toArray(data_.contact_pos, r.tip);
   toArray(tip_ref_, r.tip_ref);

@@ -54,9 +54,12 @@ struct LogRecord {
   std::array<double, 3> force{};      ///< [N] filtered contact force on the tool (world)
   double normal_force = 0.0;          ///< [N] n . force
   double force_desired = 0.0;         ///< [N]
-  double surface_offset = 0.0;        ///< [m] estimated surface displacement along n
-  std::array<double, 3> tip{};        ///< [m] contact point (world) from the measured q
-  std::array<double, 3> tip_ref{};    ///< [m] reference contact point (path or move)
+  /// [N] the contact force the plan predicts at this time (its state's F, world): the model's
+  /// normal force and friction beside the measured ones; NaN when no plan is followed.
+  std::array<double, 3> force_plan{};
+  double surface_offset = 0.0;      ///< [m] estimated surface displacement along n
+  std::array<double, 3> tip{};      ///< [m] contact point (world) from the measured q
+  std::array<double, 3> tip_ref{};  ///< [m] reference contact point (path or move)
   std::uint64_t plan_id = 0;
   std::int64_t plan_age_ns = 0;  ///< [ns] t - plan start (task time)
   std::int64_t compute_ns = 0;   ///< [ns] receive -> send of this cycle (wall)

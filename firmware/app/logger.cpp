@@ -30,7 +30,9 @@ const char* csvHeader() noexcept {
          "torque_limited,q1,q2,q3,q4,q5,q6,q7,qd1,qd2,qd3,qd4,qd5,qd6,qd7,"
          "q_cmd1,q_cmd2,q_cmd3,q_cmd4,q_cmd5,q_cmd6,q_cmd7,"
          "tau_cmd1,tau_cmd2,tau_cmd3,tau_cmd4,tau_cmd5,tau_cmd6,tau_cmd7,"
-         "force_x,force_y,force_z,normal_force,force_desired,tip_x,tip_y,tip_z,"
+         "force_x,force_y,force_z,normal_force,force_desired,force_plan_x,force_plan_y,force_plan_"
+         "z,"
+         "tip_x,tip_y,tip_z,"
          "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us\n";
 }
 
@@ -51,6 +53,7 @@ bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
   writeArray(r.tau_cmd, out);
   writeArray(r.force, out);
   std::fprintf(out, ",%.9g,%.9g", r.normal_force, r.force_desired);
+  writeArray(r.force_plan, out);
   writeArray(r.tip, out);
   writeArray(r.tip_ref, out);
   std::fprintf(out, ",%.9g", r.surface_offset);

@@ -2,12 +2,15 @@
 // with the Hertz and friction laws written out here (not the fit's own code), with noise and
 // outliers; each checked against the truth and against an independent estimator: a brute-force
 // grid over (E, offset) for the Hertz fit, ordinary least squares by QR for the friction fit.
+// The models' evaluations (hertzDepth, frictionForce, huberWeight: the plot's fitted curves)
+// against the same laws written out.
 
 #include "tools/sysid/fit.hpp"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -154,6 +157,69 @@ TEST(SysidHertz, FailsLoudlyOnDataWithoutContactOrWithNonFiniteSamples) {
   // Pressed at one force only: the modulus cannot be told from the offset.
   std::vector<sysid::IndentationSample> constant(500, {3e-3, 3.0});
   EXPECT_EQ(sysid::fitHertz(constant, kR, kNu).status, sysid::FitStatus::kNoContact);
+}
+
+TEST(SysidHertz, ModelDepthIsTheInverseLawWithTheMountsComplianceLessTheOffset) {
+  sysid::HertzFit fit;
+  fit.young_modulus.value = kE;
+  fit.offset.value = kOffset;
+  fit.compliance.value = kCompliance;
+  const double Es = kE / (1.0 - kNu * kNu);
+  for (const double F : {0.2, 1.0, 3.7, 6.5}) {
+    // depth = (9 F^2 / (16 E*^2 R))^(1/3) + compliance F - offset (fit.hpp's fitHertz).
+    const double closed_form =
+        std::pow(9.0 * F * F / (16.0 * Es * Es * kR), 1.0 / 3.0) + kCompliance * F - kOffset;
+    EXPECT_NEAR(sysid::hertzDepth(fit, F, kR, kNu), closed_form, 1e-12) << F;
+  }
+  EXPECT_DOUBLE_EQ(sysid::hertzDepth(fit, 0.0, kR, kNu), -kOffset);
+  // Rigid and without offset it inverts the forward law F = 4/3 E* sqrt(R) d^(3/2).
+  fit.offset.value = 0.0;
+  fit.compliance.value = 0.0;
+  for (const double F : {0.5, 2.0, 6.0}) {
+    EXPECT_NEAR(hertzForce(sysid::hertzDepth(fit, F, kR, kNu), kE), F, 1e-12 * F) << F;
+  }
+}
+
+TEST(SysidFriction, ModelForceIsTheFrictionLawAtTheSamplesNormalForceAndSpeed) {
+  sysid::FrictionFit fit;
+  fit.mu.value = kMu;
+  fit.k_d.value = kKd;
+  for (const double Fn : {0.3, 2.0, 5.5}) {
+    for (const double v : {0.0, 0.004, 0.05}) {
+      const sysid::SlidingSample s{Fn, v, 123.0};  // the measured friction plays no part
+      EXPECT_NEAR(sysid::frictionForce(fit, s, kR, kNu, kE), frictionForce(Fn, v, kE, kMu, kKd),
+                  1e-12)
+          << Fn << " " << v;
+    }
+  }
+}
+
+TEST(SysidFriction, FinalWeightsAreInTheUnitIntervalAndBelowOneForPlantedOutliers) {
+  auto data = sliding(kNoise, 0.0, 8);
+  constexpr std::size_t kEvery = 40;  // one planted outlier in 40 samples
+  constexpr double kBurst = 1.5;      // [N] some 50 robust sigmas
+  for (std::size_t i = 0; i < data.size(); i += kEvery) data[i].friction += kBurst;
+  data.push_back({3.0, 0.0, 1.0});  // sticking: left out of the fit
+  const sysid::FrictionFit fit = sysid::fitFriction(data, kR, kNu, kE);
+  ASSERT_EQ(fit.status, sysid::FitStatus::kOk) << sysid::toString(fit.status);
+  const sysid::SlidingSample sticking = data.back();
+  data.pop_back();
+  EXPECT_EQ(sysid::huberWeight(fit, sticking, kR, kNu, kE), 0.0);
+  int below_one = 0;
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    const double w = sysid::huberWeight(fit, data[i], kR, kNu, kE);
+    ASSERT_GT(w, 0.0) << i;
+    ASSERT_LE(w, 1.0) << i;
+    below_one += w < 1.0;
+    // Huber's weight min(1, k / |r|), k = kHuberK x the fit's scale, r from the law above.
+    const double r = data[i].friction - frictionForce(data[i].normal_force, data[i].speed, kE,
+                                                      fit.mu.value, fit.k_d.value);
+    EXPECT_NEAR(w, std::min(1.0, config::sysid::kHuberK * fit.scale / std::abs(r)), 1e-9) << i;
+    if (i % kEvery == 0) {
+      EXPECT_LT(w, 0.1) << i;
+    }
+  }
+  EXPECT_EQ(below_one, fit.downweighted);
 }
 
 TEST(SysidFriction, RecoversMuAndDampingDespiteOutliers) {

@@ -82,7 +82,10 @@ struct DemoOptions {
   std::string task = "circle";
   std::string mode = "mpc_fc";
   std::string force;  // empty: the task's own profile (constant; probe and slide their sines)
+  /// [mm] default: the paper's for the tracking tasks, 0 for probe and slide (the pad is
+  /// identified standing still, as in the paper's section VI-B).
   double pulsation_mm = kPaperPulsationMm;
+  bool pulsation_given = false;
   std::optional<double> duration;  // [s] of tracking (default: the path's period)
   std::string out_dir;
   std::string json_path;
@@ -102,7 +105,8 @@ std::string usage() {
          "                               the whole task once and do not replan)\n"
          "  --force constant|ramp|sine   (default: the task's, constant but for probe and slide)\n"
          "  --pulsation-mm X   pad pulsation amplitude at 1 Hz (default 3, the paper's; 0: "
-         "static)\n"
+         "static;\n"
+         "                     probe and slide default to 0: the pad is identified still)\n"
          "  --duration S       seconds of tracking (default: one period of the path)\n"
          "  --out DIR          results (default build/demo-<task>-<mode> in the source tree):\n"
          "                     truth.csv sim.json firmware.csv firmware.json score.json plot.png\n"
@@ -172,8 +176,11 @@ std::string parseDemoOptions(const std::vector<std::string_view>& tokens, DemoOp
     } else if (name == "--json") {
       o.json_path = value;
     } else if (name == "--pulsation-mm") {
-      if (std::string e = parseNumber(name, value, o.pulsation_mm); !e.empty()) return e;
-      if (!(o.pulsation_mm >= 0.0)) return "--pulsation-mm: must be >= 0";
+      double mm = 0.0;
+      if (std::string e = parseNumber(name, value, mm); !e.empty()) return e;
+      if (!(mm >= 0.0)) return "--pulsation-mm: must be >= 0";
+      o.pulsation_mm = mm;
+      o.pulsation_given = true;
     } else if (name == "--duration") {
       double d = 0.0;
       if (std::string e = parseNumber(name, value, d); !e.empty()) return e;
@@ -187,6 +194,7 @@ std::string parseDemoOptions(const std::vector<std::string_view>& tokens, DemoOp
       o.sim_priority = static_cast<int>(p);
     }
   }
+  if (!o.pulsation_given && (o.task == "probe" || o.task == "slide")) o.pulsation_mm = 0.0;
   return {};
 }
 

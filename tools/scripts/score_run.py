@@ -43,14 +43,17 @@ TRACK_STATE = "track"
 MM_PER_M = 1e3
 
 
-def read_csv(path: str, numeric: list[str], text: list[str] = ()) -> dict[str, np.ndarray]:
-    """The named columns of a CSV with a header: numeric ones as float arrays, text as lists."""
-    columns: dict[str, list] = {name: [] for name in [*numeric, *text]}
+def read_csv(path: str, numeric: list[str], text: list[str] = (),
+             optional: list[str] = ()) -> dict[str, np.ndarray]:
+    """The named columns of a CSV with a header: numeric ones as float arrays, text as lists;
+    the optional numeric ones only where the header has them."""
     with open(path, newline="") as f:
         reader = csv.reader(f)
         header = next(reader, None)
         if header is None:
             raise ValueError(f"{path}: empty")
+        numeric = [*numeric, *(name for name in optional if name in header)]
+        columns: dict[str, list] = {name: [] for name in [*numeric, *text]}
         missing = [name for name in columns if name not in header]
         if missing:
             raise ValueError(f"{path}: no column {', '.join(missing)}")
@@ -120,15 +123,19 @@ def score(truth: dict, fw: dict, n: np.ndarray, max_skew: float) -> tuple[dict, 
 
 
 def plot(path: str, fw: dict, joined: dict, n: np.ndarray, title: str) -> None:
-    """Top: the path in the surface plane (reference vs the true contact point) over the
-    tracking phase; bottom: the normal force against time (desired, true, measured)."""
+    """The paper's Figs. 8-9 layout. Top: the path in the surface plane (reference vs the true
+    contact point) over the tracking phase, and its two in-plane coordinates against time;
+    bottom: the normal and the frictional force against time, true (simulator), measured (F/T)
+    and predicted by the model (the plan's force state, firmware log force_plan_*), with the
+    desired normal force."""
     truth = joined["truth"]
     # In-plane axes: e1 = world x (or y if x is along n) projected onto the plane, e2 = n x e1.
     e1 = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = e1 - (e1 @ n) * n
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(n, e1)
-    fig, (ax_path, ax_force) = plt.subplots(2, 1, figsize=(8, 9), height_ratios=[1.2, 1])
+    fig, ((ax_path, ax_coord), (ax_force, ax_friction)) = plt.subplots(
+        2, 2, figsize=(14, 9), height_ratios=[1.2, 1])
     if joined["t"].size:
         ref = joined["tip_ref"]
         true = joined["contact"]
@@ -138,10 +145,20 @@ def plot(path: str, fw: dict, joined: dict, n: np.ndarray, title: str) -> None:
         ax_path.plot(MM_PER_M * (true - origin) @ e1, MM_PER_M * (true - origin) @ e2,
                      color="tab:red", linewidth=1.0, label="true contact point (simulator)")
         ax_path.set_aspect("equal", adjustable="datalim")
+        ts = joined["t"] - joined["t"][0]
+        for axis, name, colour in ((e1, "e1", "tab:red"), (e2, "e2", "tab:purple")):
+            ax_coord.plot(ts, MM_PER_M * (ref - origin) @ axis, "k--", linewidth=1.0)
+            ax_coord.plot(ts, MM_PER_M * (true - origin) @ axis, color=colour, linewidth=1.0,
+                          label=f"{name}: true (reference dashed)")
+        ax_coord.legend(fontsize=8, loc="best")
     ax_path.set_xlabel("in-plane e1 [mm] (about the reference's mean)")
     ax_path.set_ylabel("in-plane e2 [mm]")
     ax_path.set_title("path in the surface plane, tracking phase")
-    ax_path.grid(True, alpha=0.3)
+    ax_coord.set_xlabel("tracking time [s]")
+    ax_coord.set_ylabel("in-plane position [mm]")
+    ax_coord.set_title("tracked vs commanded, against time")
+    for ax in (ax_path, ax_coord):
+        ax.grid(True, alpha=0.3)
     if joined["t"].size:
         ax_path.legend(fontsize=8, loc="best")
     else:
@@ -150,22 +167,39 @@ def plot(path: str, fw: dict, joined: dict, n: np.ndarray, title: str) -> None:
     t0 = fw["t"][0] if fw["t"].size else 0.0
     match = joined["match"]
     ok = match >= 0
-    ax_force.plot(truth["t"][match[ok]] - t0, truth["normal_force"][match[ok]], color="tab:red",
-                  linewidth=1.0, label="true (simulator)")
+    t_truth = truth["t"][match[ok]] - t0
+    ax_force.plot(t_truth, truth["normal_force"][match[ok]], color="tab:red", linewidth=1.0,
+                  label="true (simulator)")
     ax_force.plot(fw["t"] - t0, fw["normal_force"], color="tab:blue", linewidth=0.8, alpha=0.7,
                   label="measured (firmware, F/T)")
     ax_force.plot(fw["t"] - t0, fw["force_desired"], "k--", linewidth=1.2, label="desired")
+    if "tangential_force" in truth:
+        ax_friction.plot(t_truth, truth["tangential_force"][match[ok]], color="tab:red",
+                         linewidth=1.0, label="true (simulator)")
+    if all(f"force_{a}" in fw for a in "xyz"):
+        measured = np.column_stack([fw[f"force_{a}"] for a in "xyz"])
+        ax_friction.plot(fw["t"] - t0, np.linalg.norm(in_plane(measured, n), axis=1),
+                         color="tab:blue", linewidth=0.8, alpha=0.7,
+                         label="measured (firmware, F/T)")
+    if all(f"force_plan_{a}" in fw for a in "xyz"):
+        planned = np.column_stack([fw[f"force_plan_{a}"] for a in "xyz"])
+        ax_force.plot(fw["t"] - t0, planned @ n, color="tab:green", linewidth=1.0,
+                      label="predicted (the plan's model)")
+        ax_friction.plot(fw["t"] - t0, np.linalg.norm(in_plane(planned, n), axis=1),
+                         color="tab:green", linewidth=1.0, label="predicted (the plan's model)")
     tracking = fw["state"] == TRACK_STATE
-    if np.any(tracking):
-        ts = fw["t"][tracking] - t0
-        ax_force.axvspan(ts[0], ts[-1], color="tab:green", alpha=0.08, label="tracking")
-    ax_force.set_xlabel("robot time since the firmware's first message [s]")
+    for ax in (ax_force, ax_friction):
+        if np.any(tracking):
+            ts = fw["t"][tracking] - t0
+            ax.axvspan(ts[0], ts[-1], color="tab:green", alpha=0.08, label="tracking")
+        ax.set_xlabel("robot time since the firmware's first message [s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
     ax_force.set_ylabel("normal force [N]")
-    ax_force.grid(True, alpha=0.3)
-    ax_force.legend(fontsize=8, loc="best")
+    ax_friction.set_ylabel("frictional (tangential) force [N]")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
@@ -259,10 +293,12 @@ def main() -> int:
     parser.add_argument("--title", default="closed loop against kuka_sim")
     args = parser.parse_args()
     try:
-        truth = read_csv(args.truth, ["t", "normal_force", "contact_x", "contact_y", "contact_z"])
+        truth = read_csv(args.truth, ["t", "normal_force", "contact_x", "contact_y", "contact_z"],
+                         optional=["tangential_force"])
         fw = read_csv(args.firmware,
                       ["t", "normal_force", "force_desired", "tip_ref_x", "tip_ref_y", "tip_ref_z"],
-                      ["state"])
+                      ["state"],
+                      optional=[f"force_{a}" for a in "xyz"] + [f"force_plan_{a}" for a in "xyz"])
         summary = load_json(args.firmware_json)
         sim = load_json(args.sim_json)
     except (OSError, ValueError) as e:

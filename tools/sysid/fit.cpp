@@ -23,6 +23,21 @@ bool validModel(double R, double nu) noexcept {
   return std::isfinite(R) && R > 0.0 && std::isfinite(nu) && nu >= 0.0 && nu < 0.5;
 }
 
+/// (9 F^2 / (16 R))^(1/3) [N^(2/3) m^(-1/3)], 0 for F <= 0: the Hertz indentation times
+/// E*^(2/3), so the inverse law's regressor of E*^(-2/3).
+double hertzShape(double F, double R) noexcept {
+  return F <= 0.0 ? 0.0 : std::cbrt(9.0 * F * F / (16.0 * R));
+}
+
+/// The friction law's regressors of (mu, k_d): F_n times the contact-size factor, and v.
+Vec2 frictionRegressors(const SlidingSample& s, double E_star, double R, double nu) noexcept {
+  const double a = hz::contactRadius(hz::indentation(s.normal_force, E_star, R), R);
+  return {s.normal_force * hz::frictionFactor(a, R, nu), s.speed};
+}
+
+/// Huber's weight of a residual |r| at the threshold k (k <= 0: no residual is beyond it).
+double huber(double abs_r, double k) noexcept { return abs_r <= k || k <= 0.0 ? 1.0 : k / abs_r; }
+
 /// 1 - SSR / SST (0 when the data has no spread).
 double rSquared(double ssr, double sst) noexcept { return sst > 0.0 ? 1.0 - ssr / sst : 0.0; }
 
@@ -34,6 +49,15 @@ Vec2 halfWidths(const Mat2& normal, double ssr, int n) noexcept {
 }
 
 }  // namespace
+
+bool inContact(const IndentationSample& s) noexcept {
+  return s.force >= config::sysid::kContactForce;
+}
+
+bool inSlidingContact(const SlidingSample& s) noexcept {
+  return s.normal_force >= config::sysid::kContactForce &&
+         s.speed >= config::sysid::kMinSlidingSpeed;
+}
 
 const char* toString(FitStatus status) noexcept {
   switch (status) {
@@ -67,7 +91,7 @@ HertzFit fitHertzRigidMount(std::span<const IndentationSample> samples, double t
       fit.status = FitStatus::kNonFinite;
       return fit;
     }
-    if (s.force < config::sysid::kContactForce || s.depth <= 0.0) continue;
+    if (!inContact(s) || s.depth <= 0.0) continue;
     const double g = c * s.depth * std::sqrt(s.depth);
     sum_fg += s.force * g;
     sum_gg += g * g;
@@ -94,7 +118,7 @@ HertzFit fitHertzRigidMount(std::span<const IndentationSample> samples, double t
     Normal n;
     const double E = p[0] * E0, offset = p[1] * tip_radius;
     for (const IndentationSample& s : samples) {
-      if (s.force < config::sysid::kContactForce || s.depth <= 0.0) continue;
+      if (!inContact(s) || s.depth <= 0.0) continue;
       const double d = std::max(s.depth + offset, 0.0);
       const double root = std::sqrt(d);
       const double r = s.force - c * E * d * root;
@@ -158,8 +182,8 @@ HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
   // normal equations of the three regressors (1, h / h_s, F / F_s), scaled to order one.
   using Vec3d = Eigen::Vector3d;
   using Mat3d = Eigen::Matrix3d;
-  constexpr double kForceScale = 1.0;                           // [N]
-  const double h_scale = std::cbrt(9.0 / (16.0 * tip_radius));  // h at 1 N
+  constexpr double kForceScale = 1.0;  // [N]
+  const double h_scale = hertzShape(kForceScale, tip_radius);
   Mat3d XtX = Mat3d::Zero();
   Vec3d Xty = Vec3d::Zero();
   double sum_y = 0.0, sum_yy = 0.0;
@@ -168,9 +192,8 @@ HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
       fit.status = FitStatus::kNonFinite;
       return fit;
     }
-    if (s.force < config::sysid::kContactForce) continue;
-    const Vec3d x(1.0, std::cbrt(9.0 * s.force * s.force / (16.0 * tip_radius)) / h_scale,
-                  s.force / kForceScale);
+    if (!inContact(s)) continue;
+    const Vec3d x(1.0, hertzShape(s.force, tip_radius) / h_scale, s.force / kForceScale);
     XtX.noalias() += x * x.transpose();
     Xty.noalias() += x * s.depth;
     sum_y += s.depth;
@@ -214,6 +237,12 @@ HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
   return fit;
 }
 
+double hertzDepth(const HertzFit& fit, double force, double tip_radius, double nu) noexcept {
+  const double E_star = hz::effectiveModulus(fit.young_modulus.value, nu);
+  return hertzShape(force, tip_radius) * std::pow(E_star, -2.0 / 3.0) +
+         fit.compliance.value * force - fit.offset.value;
+}
+
 FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radius, double nu,
                         double young_modulus) {
   FrictionFit fit;
@@ -232,13 +261,8 @@ FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radiu
       fit.status = FitStatus::kNonFinite;
       return fit;
     }
-    if (s.normal_force < config::sysid::kContactForce ||
-        s.speed < config::sysid::kMinSlidingSpeed) {
-      continue;
-    }
-    const double a =
-        hz::contactRadius(hz::indentation(s.normal_force, E_star, tip_radius), tip_radius);
-    x.emplace_back(s.normal_force * hz::frictionFactor(a, tip_radius, nu), s.speed);
+    if (!inSlidingContact(s)) continue;
+    x.push_back(frictionRegressors(s, E_star, tip_radius, nu));
     y.push_back(s.friction);
   }
   fit.samples = static_cast<int>(y.size());
@@ -274,7 +298,7 @@ FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radiu
     const double k = config::sysid::kHuberK * fit.scale;
     fit.downweighted = 0;
     for (std::size_t i = 0; i < y.size(); ++i) {
-      w[i] = abs_r[i] <= k || k <= 0.0 ? 1.0 : k / abs_r[i];
+      w[i] = huber(abs_r[i], k);
       fit.downweighted += w[i] < 1.0;
     }
     if (change <= config::sysid::kIrlsTolerance * (1.0 + theta.norm())) {
@@ -303,6 +327,19 @@ FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radiu
   fit.rms = std::sqrt(ssr / static_cast<double>(y.size()));
   fit.status = FitStatus::kOk;
   return fit;
+}
+
+double frictionForce(const FrictionFit& fit, const SlidingSample& s, double tip_radius, double nu,
+                     double young_modulus) noexcept {
+  const double E_star = hz::effectiveModulus(young_modulus, nu);
+  return frictionRegressors(s, E_star, tip_radius, nu).dot(Vec2(fit.mu.value, fit.k_d.value));
+}
+
+double huberWeight(const FrictionFit& fit, const SlidingSample& s, double tip_radius, double nu,
+                   double young_modulus) noexcept {
+  if (!inSlidingContact(s)) return 0.0;
+  const double r = s.friction - frictionForce(fit, s, tip_radius, nu, young_modulus);
+  return huber(std::abs(r), config::sysid::kHuberK * fit.scale);
 }
 
 }  // namespace sysid

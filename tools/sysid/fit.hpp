@@ -35,6 +35,11 @@ struct SlidingSample {
   double friction = 0.0;
 };
 
+/// The samples the fits use: in contact (force >= config::sysid::kContactForce; the rigid-mount
+/// fit also needs depth > 0), and for friction also sliding (>= config::sysid::kMinSlidingSpeed).
+[[nodiscard]] bool inContact(const IndentationSample& s) noexcept;
+[[nodiscard]] bool inSlidingContact(const SlidingSample& s) noexcept;
+
 /// An estimate and the half-width of its 95 % confidence interval.
 struct Estimate {
   double value = 0.0;
@@ -63,6 +68,13 @@ struct HertzFit {
 [[nodiscard]] HertzFit fitHertz(std::span<const IndentationSample> samples, double tip_radius,
                                 double nu) noexcept;
 
+/// The depth below the detected contact height [m] that fitHertz's model predicts for a normal
+/// force F >= 0 [N]: the law above with the fit's E, offset and compliance (the rigid fit's
+/// compliance is 0, so its F = 4/3 E* sqrt(R) (depth + offset)^(3/2) inverted). What fitHertz
+/// minimises is the measured depth less this.
+[[nodiscard]] double hertzDepth(const HertzFit& fit, double force, double tip_radius,
+                                double nu) noexcept;
+
 /// Fits F = 4/3 E* sqrt(R) (depth + offset)^(3/2) (a rigid mount) by Levenberg-Marquardt on
 /// (E, offset) from the closed-form E at offset 0. The independent estimator of the tests; on
 /// a compliant mount it reads the mount's travel as indentation and underestimates E.
@@ -85,5 +97,17 @@ struct FrictionFit {
 /// with modulus E, by iteratively reweighted least squares with Huber's weights.
 [[nodiscard]] FrictionFit fitFriction(std::span<const SlidingSample> samples, double tip_radius,
                                       double nu, double young_modulus);
+
+/// The friction force [N] that fitFriction's law, with the fit's mu and k_d, predicts at the
+/// sample's normal force and speed (its measured friction unused). tip_radius, nu and
+/// young_modulus: those the fit was given.
+[[nodiscard]] double frictionForce(const FrictionFit& fit, const SlidingSample& s,
+                                   double tip_radius, double nu, double young_modulus) noexcept;
+
+/// The sample's Huber weight at the end of fitFriction's iteration, in (0, 1] (< 1: beyond the
+/// threshold, counted in FrictionFit::downweighted), from the fit's mu, k_d and scale; 0 for a
+/// sample the fit leaves out (not in sliding contact).
+[[nodiscard]] double huberWeight(const FrictionFit& fit, const SlidingSample& s, double tip_radius,
+                                 double nu, double young_modulus) noexcept;
 
 }  // namespace sysid

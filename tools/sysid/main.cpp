@@ -3,14 +3,27 @@
 // k_d by the friction law; it prints the estimates with 95 % intervals and R^2, a block to
 // paste into config/config.hpp (config::contact), and with --json a summary.
 //
-//   sysid --probe PROBE.csv [--slide SLIDE.csv] [--json PATH]
+//   sysid --probe PROBE.csv [--slide SLIDE.csv] [--json PATH] [--plot-data DIR]
+//
+// --plot-data writes the samples each fit used beside its model's prediction (the paper's
+// Fig. 6 is drawn from them by tools/scripts/plot_sysid.py; this tool stays free of python):
+//   DIR/indentation.csv  depth_m (the tip's travel below the fitted first-contact height,
+//                        depth + offset), force_n (measured), depth_fit_m (the fitted law's
+//                        depth at the measured force, + offset: the fit minimises depth, not
+//                        force, residuals)
+//   DIR/sliding.csv      normal_force_n, speed_m_s, friction_n (measured), friction_fit_n (the
+//                        fitted law), weight (the final Huber weight, < 1: down-weighted)
+// (a fit not asked for removes its file from DIR, so that no stale one is drawn).
 //
 // The tip radius and the Poisson ratio are not identified: config::robot's tip and
 // config::contact::kPoisson (the paper's assumption too). Without --probe the friction fit
 // uses config::contact::kYoungModulus for the contact size.
 
 #include <cstdio>
+#include <filesystem>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include "config/config.hpp"
 #include "tools/sysid/fit.hpp"
@@ -23,18 +36,49 @@ constexpr int kExitError = 1;
 constexpr int kExitUsage = 2;
 
 const char* kUsage =
-    "usage: sysid --probe PROBE.csv [--slide SLIDE.csv] [--json PATH]\n"
-    "  PROBE.csv, SLIDE.csv: firmware --log files of the probe and slide tasks\n";
+    "usage: sysid --probe PROBE.csv [--slide SLIDE.csv] [--json PATH] [--plot-data DIR]\n"
+    "  PROBE.csv, SLIDE.csv: firmware --log files of the probe and slide tasks\n"
+    "  --plot-data DIR: DIR/indentation.csv and DIR/sliding.csv, the samples and the fits;\n"
+    "    draw them with tools/scripts/plot_sysid.py --data DIR [--json PATH] --out FIG.png\n";
 
 void printEstimate(const char* name, const sysid::Estimate& e, double scale, const char* unit) {
   std::printf("  %-4s = %.6g +- %.3g %s (95 %%)\n", name, e.value * scale, e.half_width * scale,
               unit);
 }
 
+/// DIR/indentation.csv: the samples fitHertz used, on the fitted surface height.
+bool writeIndentation(const std::string& path, std::span<const sysid::IndentationSample> samples,
+                      const sysid::HertzFit& fit, double R, double nu) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "depth_m,force_n,depth_fit_m\n");
+  const double offset = fit.offset.value;
+  for (const sysid::IndentationSample& s : samples) {
+    if (!sysid::inContact(s)) continue;
+    std::fprintf(f, "%.9g,%.9g,%.9g\n", s.depth + offset, s.force,
+                 sysid::hertzDepth(fit, s.force, R, nu) + offset);
+  }
+  return std::fclose(f) == 0;
+}
+
+/// DIR/sliding.csv: the samples fitFriction used, its prediction and final weight.
+bool writeSliding(const std::string& path, std::span<const sysid::SlidingSample> samples,
+                  const sysid::FrictionFit& fit, double R, double nu, double E) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "normal_force_n,speed_m_s,friction_n,friction_fit_n,weight\n");
+  for (const sysid::SlidingSample& s : samples) {
+    if (!sysid::inSlidingContact(s)) continue;
+    std::fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.17g\n", s.normal_force, s.speed, s.friction,
+                 sysid::frictionForce(fit, s, R, nu, E), sysid::huberWeight(fit, s, R, nu, E));
+  }
+  return std::fclose(f) == 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string probe_path, slide_path, json_path;
+  std::string probe_path, slide_path, json_path, plot_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -51,6 +95,8 @@ int main(int argc, char** argv) {
       slide_path = argv[++i];
     } else if (a == "--json") {
       json_path = argv[++i];
+    } else if (a == "--plot-data") {
+      plot_dir = argv[++i];
     } else {
       std::fprintf(stderr, "sysid: unknown option %s\n%s", a.c_str(), kUsage);
       return kExitUsage;
@@ -66,6 +112,7 @@ int main(int argc, char** argv) {
   const std::array<double, 3> n{normal.x, normal.y, normal.z};
 
   sysid::HertzFit hertz;
+  std::vector<sysid::IndentationSample> indentation;
   double E = config::contact::kYoungModulus;
   if (!probe_path.empty()) {
     sysid::LogColumns log;
@@ -73,7 +120,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "sysid: %s\n", error.c_str());
       return kExitError;
     }
-    hertz = sysid::fitHertz(sysid::indentationSamples(log, n), R, nu);
+    indentation = sysid::indentationSamples(log, n);
+    hertz = sysid::fitHertz(indentation, R, nu);
     if (hertz.status != sysid::FitStatus::kOk) {
       std::fprintf(stderr, "sysid: the Hertz fit of %s failed: %s\n", probe_path.c_str(),
                    sysid::toString(hertz.status));
@@ -87,13 +135,15 @@ int main(int argc, char** argv) {
     printEstimate("c", hertz.compliance, 1e6, "um/N (the mount's compliance)");
   }
   sysid::FrictionFit friction;
+  std::vector<sysid::SlidingSample> sliding;
   if (!slide_path.empty()) {
     sysid::LogColumns log;
     if (const std::string error = sysid::readFirmwareLog(slide_path, log); !error.empty()) {
       std::fprintf(stderr, "sysid: %s\n", error.c_str());
       return kExitError;
     }
-    friction = sysid::fitFriction(sysid::slidingSamples(log, n), R, nu, E);
+    sliding = sysid::slidingSamples(log, n);
+    friction = sysid::fitFriction(sliding, R, nu, E);
     if (friction.status != sysid::FitStatus::kOk) {
       std::fprintf(stderr, "sysid: the friction fit of %s failed: %s\n", slide_path.c_str(),
                    sysid::toString(friction.status));
@@ -146,6 +196,23 @@ int main(int argc, char** argv) {
     }
     std::fprintf(f, "}\n");
     std::fclose(f);
+  }
+
+  if (!plot_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(plot_dir, ec);
+    const std::filesystem::path dir(plot_dir);
+    const std::string indentation_csv = (dir / "indentation.csv").string();
+    const std::string sliding_csv = (dir / "sliding.csv").string();
+    // A fit not run removes its file: a stale one from an earlier run would be drawn as this.
+    if (!ec && probe_path.empty()) std::filesystem::remove(indentation_csv, ec);
+    if (!ec && slide_path.empty()) std::filesystem::remove(sliding_csv, ec);
+    if (ec ||
+        (!probe_path.empty() && !writeIndentation(indentation_csv, indentation, hertz, R, nu)) ||
+        (!slide_path.empty() && !writeSliding(sliding_csv, sliding, friction, R, nu, E))) {
+      std::fprintf(stderr, "sysid: cannot write the plot data to %s\n", plot_dir.c_str());
+      return kExitError;
+    }
   }
   return kExitOk;
 }
