@@ -653,6 +653,11 @@ inline constexpr int kSpeedWindow = 10;
 /// mu 0.4512, k_d 13.13): 2 mm gives mu -2.8 % and k_d +11 %, 5 mm -2.1 % / +9.4 %, 10 mm
 /// -0.9 % / +5.5 % (R^2 0.98).
 inline constexpr double kPreslidingTravel = 0.01;
+/// [-] steady sliding: rows whose contact-point speed differs from its reference's by more than
+/// this fraction are left out (a stick just released runs ahead, a sticking contact lags).
+/// Measured on the slide task (truth mu 0.4512, k_d 13.13): no limit mu -0.9 % / k_d +5.5 %,
+/// 0.5 +0.2 % / +1.8 %, 0.2 +0.8 % / -0.04 % (R^2 0.993), 0.05 +1.1 % / -0.7 %.
+inline constexpr double kSteadySlidingTolerance = 0.2;
 /// The firmware's `probe` task: cyclic indentation at the configured contact point, the
 /// desired force a sine between kProbeMeanForce -/+ kProbeForceAmplitude (released to a light
 /// touch, so the arm keeps contact and the pad's top is not lost), slow enough that the
@@ -671,7 +676,7 @@ inline constexpr double kSlideForceAmplitude = 1.5;   ///< [N] 2 .. 5 N
 inline constexpr double kSlideForceFrequency = 0.07;  ///< [Hz]
 
 static_assert(kContactForce > 0 && kMinSamples >= 3 && kMinSlidingSpeed > 0 && kSpeedWindow >= 1 &&
-                  kPreslidingTravel >= 0,
+                  kPreslidingTravel >= 0 && kSteadySlidingTolerance > 0,
               "sysid: data");
 static_assert(kProbeMeanForce - kProbeForceAmplitude >= kContactForce && kProbeFrequency > 0 &&
                   kProbeCycles >= 1,

@@ -107,7 +107,7 @@ target_link_libraries(link_corpus_gen PRIVATE fri_oracle)
 softmpc_target(link_corpus_gen)
 
 # The pad's identification fits (tools/sysid/fit) on synthetic data with known parameters.
-softmpc_test(sysid_tests tools/sysid_fit_test.cpp)
+softmpc_test(sysid_tests tools/sysid_fit_test.cpp tools/sysid_log_samples_test.cpp)
 target_link_libraries(sysid_tests PRIVATE sysid_fit)
 
 # The simulator's link sides (tools/kuka_sim) against the firmware's clients (issue 5).
@@ -223,6 +223,15 @@ if(TARGET demo)
   set_tests_properties(ExperimentsGrid.QuickGridShowsThePapersOrdering
                        PROPERTIES LABELS grid PROCESSORS 2 TIMEOUT 900)
 endif()
+
+# The grid's checks and tables (tools/experiments/grid.py) on synthetic rows with known verdicts.
+add_test(NAME ExperimentsGrid.ChecksAndTablesOfSyntheticRuns
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/grid_test.py)
+
+# The report (tools/report/report.py) from the checked-in outputs of a quick run
+# (tools/report/quick_run): it builds and every figure it names exists.
+add_test(NAME Report.BuildsFromTheCheckedInQuickRun
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/report_test.py)
 
 # The identification figure (tools/scripts/plot_sysid.py) from synthetic sysid --plot-data files.
 add_test(NAME PlotSysid.DrawsTheFitFigure

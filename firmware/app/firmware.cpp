@@ -1,10 +1,12 @@
 #include "firmware/app/firmware.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <thread>
 
+#include "planner/model/hertz.hpp"
 #include "planner/mpc/mpc_planner.hpp"
 #include "planner/mpc/task_posture.hpp"
 #include "rt/alloc_counter.hpp"
@@ -33,9 +35,18 @@ std::int64_t robotTime(const link::FriMonitoring& m, std::int64_t fallback_ns) n
 /// The planner's and the control core's model of the arm on the robot: in FRI torque mode the
 /// robot's own joint impedance damps every joint motion (-D_j qd, on the measured velocity),
 /// so the model carries D_j as viscous friction on top of the arm's own.
-std::unique_ptr<model::CoupledModel> firmwareModel() {
+std::unique_ptr<model::CoupledModel> firmwareModel(const PadMaterial& pad) {
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(pad.young_modulus) || !positive(pad.friction) || !positive(pad.damping)) {
+    throw std::runtime_error(
+        "firmware: the pad's modulus, friction and damping must be finite "
+        "and positive");
+  }
   auto m = std::make_unique<model::CoupledModel>(model::CoupledModel::fromConfig());
   m->robot.viscous += Eigen::Map<const model::VecQ>(config::control::kRobotJointDamping.data());
+  m->contact.E_star = model::hertz::effectiveModulus(pad.young_modulus, m->contact.nu);
+  m->contact.mu = pad.friction;
+  m->contact.k_d = pad.damping;
   return m;
 }
 
@@ -53,7 +64,7 @@ bool rtThrottlingOn() {
 
 Firmware::Firmware(const FirmwareOptions& options)
     : options_(options),
-      model_(firmwareModel()),
+      model_(firmwareModel(options.pad)),
       snapshots_(std::make_unique<rt::LatestValue<StateSnapshot>>()),
       plans_(std::make_unique<rt::LatestValue<MpcPlan>>()),
       ring_(std::make_unique<LogRing>()),
@@ -184,6 +195,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     snapshots_->publish();
     LogRecord record = out.record;
     record.compute_ns = compute;
+    record.queued_ns = r.queued_ns;
     if (!ring_->try_push(record)) ++summary_.log_records_dropped;
     if (out.transition) recordTransitions();
 

@@ -31,10 +31,20 @@ namespace firmware::app {
 
 enum class PlannerMode : std::uint8_t { kThread, kInline };
 
+/// The pad's material in the firmware's model (the planner's and the control core's): by
+/// default config::contact's; tools/sysid's identified values, to try them on the robot before
+/// they go into config. Each must be finite and positive (the constructor throws otherwise).
+struct PadMaterial {
+  double young_modulus = config::contact::kYoungModulus;  ///< [Pa] E
+  double friction = config::contact::kFriction;           ///< [-] mu
+  double damping = config::contact::kDamping;             ///< [N s/m] k_d
+};
+
 struct FirmwareOptions {
   link::FriClientConfig fri = link::defaultFriClientConfig();
   link::RdtClientConfig rdt = link::defaultRdtClientConfig();
   TaskSpec task;
+  PadMaterial pad;
   PlannerMode planner = PlannerMode::kThread;
   rt::RtPolicy rt_policy =
       config::firmware::kEnforceRealTime ? rt::RtPolicy::kEnforce : rt::RtPolicy::kIgnore;

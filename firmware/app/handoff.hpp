@@ -63,6 +63,9 @@ struct LogRecord {
   std::uint64_t plan_id = 0;
   std::int64_t plan_age_ns = 0;  ///< [ns] t - plan start (task time)
   std::int64_t compute_ns = 0;   ///< [ns] receive -> send of this cycle (wall)
+  /// [ns] how long the monitoring message waited queued in the kernel before the control thread
+  /// took it (the wake-up latency the robot sees and the cycle time does not); -1 unknown.
+  std::int64_t queued_ns = -1;
 };
 
 static_assert(std::is_trivially_copyable_v<LogRecord>, "the log ring copies bytes");

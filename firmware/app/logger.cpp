@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "firmware/link/fri_messages.hpp"
@@ -17,6 +18,7 @@ namespace {
 constexpr std::size_t kFileBufferBytes = std::size_t{1} << 20;
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr double kSecondsPerNs = 1e-9;
+constexpr double kUsPerNs = 1e-3;
 
 template <std::size_t N>
 void writeArray(const std::array<double, N>& values, std::FILE* out) noexcept {
@@ -33,7 +35,7 @@ const char* csvHeader() noexcept {
          "force_x,force_y,force_z,normal_force,force_desired,force_plan_x,force_plan_y,force_plan_"
          "z,"
          "tip_x,tip_y,tip_z,"
-         "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us\n";
+         "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us,queued_us\n";
 }
 
 bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
@@ -57,9 +59,11 @@ bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
   writeArray(r.tip, out);
   writeArray(r.tip_ref, out);
   std::fprintf(out, ",%.9g", r.surface_offset);
-  std::fprintf(out, ",%llu,%.6f,%.3f\n", static_cast<unsigned long long>(r.plan_id),
+  const double queued_us = r.queued_ns >= 0 ? static_cast<double>(r.queued_ns) * kUsPerNs
+                                            : std::numeric_limits<double>::quiet_NaN();
+  std::fprintf(out, ",%llu,%.6f,%.3f,%.3f\n", static_cast<unsigned long long>(r.plan_id),
                static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
-               static_cast<double>(r.compute_ns) * 1e-3);
+               static_cast<double>(r.compute_ns) * kUsPerNs, queued_us);
   return std::ferror(out) == 0;
 }
 

@@ -192,8 +192,13 @@ def markdown(rows: list[dict], results: list[dict], title: str) -> str:
             lines.append(f"| {MODE_LABEL[mode]} (`{mode}`) | " + " | ".join(cells) + " |")
         lines.append("")
     lines += ["## Checks", ""]
+    completion = [c for c in results if c["name"].endswith(": completed")]
     lines += [f"- {'pass' if c['passed'] else 'FAIL'}: {c['name']}: {c['detail']}"
-              for c in results]
+              for c in results if c not in completion]
+    faulted = [c for c in completion if not c["passed"]]
+    lines.append(f"- {'FAIL' if faulted else 'pass'}: {len(completion) - len(faulted)} of "
+                 f"{len(completion)} runs completed")
+    lines += [f"  - FAIL: {c['name']}: {c['detail']}" for c in faulted]
     lines += ["", "## Runs", "", "| run | completed | MPC [Hz] | cycle p99 [us] | wall [s] | "
               "figure |", "|---|---|---:|---:|---:|---|"]
     for r in rows:

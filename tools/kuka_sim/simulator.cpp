@@ -190,6 +190,7 @@ SimulatorSummary Simulator::summary() const noexcept {
   s.advanced_by_timeout = lockstep_.advancedByTimeout();
   s.skipped_periods = real_time_.skipped();
   s.link = link_.summary();
+  s.pad = plant_->surface();
   return s;
 }
 
@@ -228,6 +229,17 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
   std::fprintf(f, "  \"stiffness_jumped\": %s,\n  \"socket_error\": %s,\n  \"truth_rows\": %llu,\n",
                s.stiffness_jumped ? "true" : "false", s.socket_error ? "true" : "false",
                u(s.truth_rows));
+  std::fprintf(f,
+               "  \"pad\": {\"young_modulus_pa\": %.9g, \"poisson\": %.9g, \"friction\": %.9g, "
+               "\"damping\": %.9g, \"pulse_amplitude_m\": %.9g, \"pulse_frequency_hz\": %.9g, "
+               "\"uniform\": %s},\n",
+               s.pad.young_modulus, s.pad.poisson, s.pad.friction, s.pad.viscous,
+               s.pad.pulse_amplitude, s.pad.pulse_frequency,
+               s.pad.stiffness_map.grad_u == 0.0 && s.pad.stiffness_map.grad_v == 0.0 &&
+                       s.pad.stiffness_map.ripple == 0.0 && s.pad.friction_map.grad_u == 0.0 &&
+                       s.pad.friction_map.grad_v == 0.0 && s.pad.friction_map.ripple == 0.0
+                   ? "true"
+                   : "false");
   std::fprintf(f,
                "  \"ft\": {\"records_sent\": %llu, \"requests\": %llu, \"malformed_requests\": "
                "%llu, \"unsupported_requests\": %llu, \"biases\": %llu, \"streaming\": %s},\n",

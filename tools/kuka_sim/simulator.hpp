@@ -61,6 +61,9 @@ struct SimulatorSummary {
   std::uint64_t truth_rows = 0;
   bool stiffness_jumped = false;
   bool socket_error = false;
+  /// The pad at the end of the run (after a stiffness jump, the jumped one): the truth that
+  /// an identification from this run's logs is scored against.
+  SurfaceParams pad;
   SimLinkSummary link;
 };
 

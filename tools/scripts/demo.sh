@@ -9,4 +9,8 @@ cd "$(dirname "$0")/../.."
 tools/scripts/install_deps.sh
 cmake --preset release >/dev/null
 cmake --build --preset release --target demo firmware_main kuka_sim
-exec ./build/release/tools/demo "$@"
+status=0
+./build/release/tools/demo "$@" || status=$?
+echo "The paper's whole evaluation (identification, the 3 x 2 x 3 tracking grid, the solver"
+echo "comparison, timing) in one report: tools/report/run_all.sh [--quick] -> build/report/report.md"
+exit "$status"

@@ -10,7 +10,9 @@
 // Sliding: the tracking rows, with the contact point's tangential speed from a central
 // difference over config::sysid::kSpeedWindow rows, and the friction as the tangential part of
 // the measured contact force; rows within config::sysid::kPreslidingTravel of travel after a
-// stop or a reversal are left out (the contact still sticks there while the pad shears).
+// stop or a reversal are left out (the contact still sticks there while the pad shears), and so
+// are rows whose speed is off its reference's (the path's) by more than
+// config::sysid::kSteadySlidingTolerance: a stick just released, or a contact sticking.
 
 #include <array>
 #include <string>
@@ -22,11 +24,12 @@ namespace sysid {
 
 /// The columns of a firmware log that the fits use, one entry per row.
 struct LogColumns {
-  std::vector<double> t;                     ///< [s] robot time
-  std::vector<std::string> state;            ///< supervisor state name
-  std::vector<std::array<double, 3>> force;  ///< [N] filtered contact force on the tool (world)
-  std::vector<double> normal_force;          ///< [N]
-  std::vector<std::array<double, 3>> tip;    ///< [m] contact point (world)
+  std::vector<double> t;                       ///< [s] robot time
+  std::vector<std::string> state;              ///< supervisor state name
+  std::vector<std::array<double, 3>> force;    ///< [N] filtered contact force on the tool (world)
+  std::vector<double> normal_force;            ///< [N]
+  std::vector<std::array<double, 3>> tip;      ///< [m] contact point (world)
+  std::vector<std::array<double, 3>> tip_ref;  ///< [m] its reference (the task's path)
 };
 
 /// Reads a firmware log CSV; empty string on success, else what is wrong (file, column, row).

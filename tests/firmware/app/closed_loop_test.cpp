@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <fstream>
@@ -46,7 +47,8 @@ struct LoopRun {
 
 LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_seconds,
                       const std::string& name, RunMode mode = RunMode::kMpcFc,
-                      const std::function<void(TaskSpec&)>& task = {}) {
+                      const std::function<void(TaskSpec&)>& task = {},
+                      const PadMaterial& pad = {}) {
   sim_options.model_path = SOFTMPC_KUKA_SIM_MODEL;
   sim_options.link.robot = kLoopback;
   sim_options.link.sensor = kLoopback;
@@ -70,6 +72,7 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   fw.task.duration_s = track_seconds;
   fw.task.mode = mode;
   fw.log_path = prefix + "_firmware.csv";
+  fw.pad = pad;
   Firmware firmware(fw);
   sim.setClient(firmware.friEndpoint());
 
@@ -209,7 +212,7 @@ TEST(ClosedLoopSysid, ProbeLogGivesTheSimulatorsModulusWithinFivePercent) {
   EXPECT_GT(fit.r_squared, 0.99);
 }
 
-TEST(ClosedLoopSysid, SlideLogGivesTheSimulatorsFriction) {
+TEST(ClosedLoopSysid, SlideLogGivesTheSimulatorsFrictionWithinFivePercent) {
   const kuka_sim::SimulatorOptions sim = otherPad();
   const TaskSpec slide = configuredTask(planner::reference::PathKind::kSlide);
   const LoopRun run = runClosedLoop(sim, slide.duration_s, "slide", RunMode::kMpcFc,
@@ -224,11 +227,57 @@ TEST(ClosedLoopSysid, SlideLogGivesTheSimulatorsFriction) {
   std::printf("slide: mu %.4f +- %.4f (truth %.4f), k_d %.3f +- %.3f (truth %.3f), R^2 %.4f\n",
               fit.mu.value, fit.mu.half_width, sim.surface.friction, fit.k_d.value,
               fit.k_d.half_width, sim.surface.viscous, fit.r_squared);
+  // Within the issue's 5 % (measured -0.2 % and +2.3 % here; without the steady-sliding
+  // selection, config::sysid::kSteadySlidingTolerance, k_d read +13.5 %).
   EXPECT_NEAR(fit.mu.value, sim.surface.friction, 0.05 * sim.surface.friction);
-  // k_d: within 20 %, not the issue's 5 % (measured +13.5 % here, +5.5 % on the default pad):
-  // the slide's cosine speed profile puts its slow, partly sticking passes next to the fast
-  // ones, and the fit trades a lower mu for a higher k_d. Open in issue 7.
-  EXPECT_NEAR(fit.k_d.value, sim.surface.viscous, 0.20 * sim.surface.viscous);
+  EXPECT_NEAR(fit.k_d.value, sim.surface.viscous, 0.05 * sim.surface.viscous);
+  EXPECT_GT(fit.r_squared, 0.95);
+}
+
+// "Using the identified values in the planner does not degrade tracking" (issue 7): on the
+// other pad, the firmware's model with the values sysid identifies from the probe and slide
+// logs tracks the circle at least as well as with config::contact's (50 kPa, 0.45, 13: wrong
+// for this pad), within 10 % on path and force.
+TEST(ClosedLoopSysid, IdentifiedPadInTheModelDoesNotDegradeTracking) {
+  const kuka_sim::SimulatorOptions sim = otherPad();
+  const double R = config::robot::kTool.tip_radius, nu = config::contact::kPoisson;
+  const std::array<double, 3> n{0.0, 0.0, 1.0};
+  PadMaterial identified;
+  {
+    const TaskSpec probe = configuredTask(planner::reference::PathKind::kProbe);
+    const LoopRun run = runClosedLoop(sim, probe.duration_s, "id_probe", RunMode::kMpcFc,
+                                      [&](TaskSpec& t) { t = probe; });
+    sysid::LogColumns log;
+    ASSERT_EQ(sysid::readFirmwareLog(run.log_csv, log), "");
+    const sysid::HertzFit fit = sysid::fitHertz(sysid::indentationSamples(log, n), R, nu);
+    ASSERT_EQ(fit.status, sysid::FitStatus::kOk);
+    identified.young_modulus = fit.young_modulus.value;
+  }
+  {
+    const TaskSpec slide = configuredTask(planner::reference::PathKind::kSlide);
+    const LoopRun run = runClosedLoop(sim, slide.duration_s, "id_slide", RunMode::kMpcFc,
+                                      [&](TaskSpec& t) { t = slide; });
+    sysid::LogColumns log;
+    ASSERT_EQ(sysid::readFirmwareLog(run.log_csv, log), "");
+    const sysid::FrictionFit fit =
+        sysid::fitFriction(sysid::slidingSamples(log, n), R, nu, identified.young_modulus);
+    ASSERT_EQ(fit.status, sysid::FitStatus::kOk);
+    identified.friction = fit.mu.value;
+    identified.damping = fit.k_d.value;
+  }
+  const LoopRun nominal = runClosedLoop(sim, kTrackSeconds, "id_nominal");
+  const LoopRun tuned =
+      runClosedLoop(sim, kTrackSeconds, "id_tuned", RunMode::kMpcFc, {}, identified);
+  ASSERT_TRUE(nominal.firmware.completed) << nominal.firmware.faults;
+  ASSERT_TRUE(tuned.firmware.completed) << tuned.firmware.faults;
+  const TruthScore a = scoreTruth(nominal), b = scoreTruth(tuned);
+  const double path_a = nominal.firmware.stats.rmsePath(), path_b = tuned.firmware.stats.rmsePath();
+  std::printf("model E %.0f Pa, mu %.4f, k_d %.3f: path %.3f -> %.3f mm, force %.4f -> %.4f N\n",
+              identified.young_modulus, identified.friction, identified.damping, 1e3 * path_a,
+              1e3 * path_b, a.rmse_force, b.rmse_force);
+  EXPECT_EQ(b.out_of_contact, 0U);
+  EXPECT_LE(path_b, 1.1 * path_a);
+  EXPECT_LE(b.rmse_force, 1.1 * a.rmse_force);
 }
 
 }  // namespace
