@@ -163,19 +163,23 @@ def checks(rows: list[dict], margin: float) -> list[dict]:
     return out
 
 
-def cell(value: float, digits: int = 3) -> str:
-    return f"{value:.{digits}g}" if math.isfinite(value) else "-"
+def cell(value, digits: int = 3) -> str:
+    """A number to `digits` significant digits; NaN, None (JSON's null) and the rest: "-"."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return "-"
+    return f"{value:.{digits}g}"
 
 
-def markdown(rows: list[dict], results: list[dict], title: str) -> str:
+def tables_markdown(rows: list[dict], level: int = 2) -> list[str]:
+    """A table per surface in the paper's layout, the paper's values in parentheses."""
     tasks = [t for t in TASKS if any(r["task"] == t for r in rows)]
     modes = [m for m in MODES if any(r["mode"] == m for r in rows)]
-    lines = [f"# {title}", ""]
+    lines = []
     for surface, pulsation in SURFACES:
         if not any(r["surface"] == surface for r in rows):
             continue
         table = "III" if surface == "static" else "II"
-        lines += [f"## {surface.capitalize()} surface"
+        lines += ["#" * level + f" {surface.capitalize()} surface"
                   + (f" (pulsation {pulsation:g} mm at 1 Hz)" if pulsation else "")
                   + f": RMSE, ours (paper's Table {table} on its robot)", ""]
         header = "| mode |" + "".join(f" {t} path (m) | {t} force (N) |" for t in tasks)
@@ -191,7 +195,12 @@ def markdown(rows: list[dict], results: list[dict], title: str) -> str:
                 cells += [f"{path}{mark} ({paper[0]:g})", f"{force}{mark} ({paper[1]:g})"]
             lines.append(f"| {MODE_LABEL[mode]} (`{mode}`) | " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["## Checks", ""]
+    return lines
+
+
+def checks_markdown(results: list[dict], level: int = 2) -> list[str]:
+    """The ordering and target checks one by one, the completions in one line (and each fault)."""
+    lines = ["#" * level + " Checks", ""]
     completion = [c for c in results if c["name"].endswith(": completed")]
     lines += [f"- {'pass' if c['passed'] else 'FAIL'}: {c['name']}: {c['detail']}"
               for c in results if c not in completion]
@@ -199,7 +208,12 @@ def markdown(rows: list[dict], results: list[dict], title: str) -> str:
     lines.append(f"- {'FAIL' if faulted else 'pass'}: {len(completion) - len(faulted)} of "
                  f"{len(completion)} runs completed")
     lines += [f"  - FAIL: {c['name']}: {c['detail']}" for c in faulted]
-    lines += ["", "## Runs", "", "| run | completed | MPC [Hz] | cycle p99 [us] | wall [s] | "
+    return lines + [""]
+
+
+def markdown(rows: list[dict], results: list[dict], title: str) -> str:
+    lines = [f"# {title}", "", *tables_markdown(rows), *checks_markdown(results)]
+    lines += ["## Runs", "", "| run | completed | MPC [Hz] | cycle p99 [us] | wall [s] | "
               "figure |", "|---|---|---:|---:|---:|---|"]
     for r in rows:
         lines.append(f"| {r['task']} {r['surface']} {r['mode']} | "

@@ -18,6 +18,7 @@ usage: /usr/bin/python3 report.py --inputs DIR --out DIR [--title TEXT]
 exit status: 0 written, 1 no input at all, 2 bad arguments or unreadable input
 """
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -39,6 +40,17 @@ SURFACES = ("static", "pulsing")
 PAPER_SYSID = {"mu": 0.4512, "k_d": 13.1315, "r_squared": 0.9103}
 PAPER_MPC_SOLVE_MS = 150.0
 FIGURES = "figures"
+
+
+def load_grid_module():
+    """tools/experiments/grid.py, whose tables and checks the report shows (one layout)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, "..", "experiments", "grid.py")
+    sys.dont_write_bytecode = True  # no __pycache__ beside it in the source tree
+    spec = importlib.util.spec_from_file_location("grid", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def load_json(path: str) -> dict | None:
@@ -158,18 +170,11 @@ def grid_section(r: Report) -> bool:
     if grid is None:
         r.add("Not run (no grid/grid.json).", "")
         return False
-    md_path = os.path.join(grid_dir, "grid.md")
     r.add(f"{grid.get('title', '')}. Ours against the paper's values (in parentheses) on its "
           "robot; ours are the simulator's ground truth.", "")
-    if os.path.exists(md_path):
-        with open(md_path) as f:
-            body = f.read().split("\n")
-        # The grid's tables and checks, one heading level down; its run list links figures
-        # relative to the grid, so the report lists the runs itself below.
-        for line in body[1:]:
-            if line.startswith("## Runs"):
-                break
-            r.add("#" + line if line.startswith("#") else line)
+    layout = load_grid_module()
+    r.add(*layout.tables_markdown(grid.get("runs", []), level=3))
+    r.add(*layout.checks_markdown(grid.get("checks", []), level=3))
     grid_figure(r, grid)
     shown = 0
     for run in grid.get("runs", []):
