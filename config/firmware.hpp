@@ -18,6 +18,17 @@ inline constexpr int kControlCpu = 1;
 /// which then also stops every other FIFO thread on that CPU for 50 ms. 1..79: SCHED_FIFO.
 inline constexpr int kPlannerPriority = 0;
 inline constexpr int kPlannerCpu = 0;
+/// The logger thread (normal scheduling): off the control CPU. Its file writes run in the
+/// kernel, which on a kernel without full preemption (preempt=none, as on this project's VM)
+/// the control thread cannot preempt: a 1 MiB stdio flush there held each cycle ~2.5 ms.
+inline constexpr int kLoggerCpu = 0;
+/// Keep the control CPU out of its idle state with a SCHED_IDLE spinning thread there
+/// (rt::IdlePoller, the user-space `idle=poll` of that CPU): a packet that wakes a halted CPU
+/// waits for its idle exit first, milliseconds for a virtual machine's vCPU. It burns that
+/// core, which the control thread owns anyway (isolcpus on the real-time PC); the control
+/// thread preempts it at once. Measured on the 2-core VM, the six real-time mpc_fc runs all
+/// faulted on FRI quality without it and all completed with it. Off: --no-idle-poll.
+inline constexpr bool kIdlePollControlCpu = true;
 /// [B] stack of the real-time threads, prefaulted at start.
 inline constexpr std::size_t kThreadStackBytes = std::size_t{8} << 20;
 /// Enforce the real-time set-up (refuse to run without SCHED_FIFO and mlockall) by default: on
@@ -41,7 +52,9 @@ inline constexpr double kSessionStartTimeout = 30.0;
 static_assert(kControlPriority >= 1 && kControlPriority <= 99 && kPlannerPriority >= 0 &&
                   kPlannerPriority < kControlPriority,
               "firmware: the control thread outranks the planner");
-static_assert(kControlCpu >= 0 && kPlannerCpu >= 0, "firmware: CPUs");
+static_assert(kControlCpu >= 0 && kPlannerCpu >= 0 && kLoggerCpu >= 0, "firmware: CPUs");
+static_assert(kPlannerCpu != kControlCpu && kLoggerCpu != kControlCpu,
+              "firmware: the control thread has its CPU to itself");
 static_assert((kLogRingCapacity & (kLogRingCapacity - 1)) == 0 && kLogRingCapacity >= 1024,
               "firmware: log ring a power of two, >= 1 s of records");
 static_assert(kLoggerDrainPeriod > 0 &&

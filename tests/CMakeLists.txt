@@ -44,6 +44,7 @@ softmpc_rt_test(rt_tests
   rt/latency_histogram_test.cpp
   rt/periodic_loop_test.cpp
   rt/rt_thread_test.cpp
+  rt/idle_poller_test.cpp
 )
 
 softmpc_test(ocp_tests
@@ -187,10 +188,11 @@ target_link_libraries(closed_loop_faults_tests PRIVATE firmware_app kuka_sim_cel
 softmpc_target(closed_loop_faults_tests)
 gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
 
-# The firmware executable: its command line (firmware/app/firmware_options) and, on the process,
-# --help and the usage status of bad options.
+# The firmware executable: its command line (firmware/app/firmware_options), its summary, its
+# real-time set-up and, on the process, --help and the usage status of bad options.
 add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp
-                                      firmware/app/summary_json_test.cpp)
+                                      firmware/app/summary_json_test.cpp
+                                      firmware/app/firmware_setup_test.cpp)
 target_link_libraries(firmware_options_tests PRIVATE firmware_app GTest::gtest GTest::gtest_main)
 softmpc_target(firmware_options_tests)
 gtest_discover_tests(firmware_options_tests DISCOVERY_TIMEOUT 60)

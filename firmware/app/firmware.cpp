@@ -10,6 +10,7 @@
 #include "planner/mpc/mpc_planner.hpp"
 #include "planner/mpc/task_posture.hpp"
 #include "rt/alloc_counter.hpp"
+#include "rt/idle_poller.hpp"
 
 namespace firmware::app {
 
@@ -245,7 +246,29 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
     });
     if (!setup.message.empty()) summary_.setup_messages += "planner: " + setup.message + "; ";
   }
-  std::thread logger_thread([this] { logger_->run(*ring_, logger_stop_); });
+  rt::RtThreadOptions lo;
+  lo.name = "softmpc-logger";
+  if (options_.realtime_threads) lo.cpus = {config::firmware::kLoggerCpu};
+  lo.policy = rt::RtPolicy::kIgnore;  // unpinned, it still logs
+  rt::RtThread logger_thread;
+  const rt::RtSetup logger_setup =
+      logger_thread.start(lo, [this] { logger_->run(*ring_, logger_stop_); });
+  if (!logger_setup.message.empty()) {
+    summary_.setup_messages += "logger: " + logger_setup.message + "; ";
+  }
+  if (!logger_setup.running()) {
+    summary_.error = true;
+    summary_.error_text = "the logger thread did not start: " + logger_setup.message;
+    planner_stop_.store(true);
+    planner_thread.join();
+    return summary_;
+  }
+  rt::IdlePoller idle_poller;
+  if (options_.realtime_threads && options_.idle_poll) {
+    const rt::IdlePollerSetup idle = idle_poller.start(config::firmware::kControlCpu);
+    if (!idle.running) summary_.setup_messages += idle.message + "; ";
+    summary_.idle_poll = idle.running;
+  }
 
   rt::RtThreadOptions co;
   co.name = "softmpc-control";
@@ -272,6 +295,7 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   }
   control_thread.join();
 
+  idle_poller.stop();
   planner_stop_.store(true);
   planner_thread.join();
   logger_stop_.store(true, std::memory_order_release);
@@ -329,7 +353,8 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                s.cycle_p50_us, s.cycle_p99_us, s.cycle_max_us);
   std::fprintf(f, "  \"deadline_misses\": %llu,\n  \"allocations_after_init\": %llu,\n",
                u(s.deadline_misses), u(s.allocations_after_init));
-  std::fprintf(f, "  \"rt_kernel\": %s,\n", s.rt_kernel ? "true" : "false");
+  std::fprintf(f, "  \"rt_kernel\": %s,\n  \"idle_poll\": %s,\n", s.rt_kernel ? "true" : "false",
+               s.idle_poll ? "true" : "false");
   std::fprintf(f,
                "  \"receive_wait_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f, "
                "\"samples\": %llu, \"over_period\": %llu},\n",

@@ -51,6 +51,9 @@ struct FirmwareOptions {
   /// SCHED_FIFO, pinning and locked memory for the control and planner threads (config::
   /// firmware); off: ordinary threads (tests and demos on a shared machine).
   bool realtime_threads = true;
+  /// With realtime_threads: a SCHED_IDLE spinner keeps the control CPU awake
+  /// (config::firmware::kIdlePollControlCpu).
+  bool idle_poll = config::firmware::kIdlePollControlCpu;
   std::string log_path;  ///< CSV of every cycle ("" = none)
   double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
   double pulsation_mm = 0.0;  ///< label for the summary (the surface's, as the user knows it)
@@ -71,6 +74,7 @@ struct FirmwareSummary {
   std::string faults;          ///< every fault transition: "cause@t" separated by spaces
   std::string setup_messages;  ///< real-time set-up warnings or refusals
   bool rt_kernel = false;      ///< the kernel is PREEMPT_RT
+  bool idle_poll = false;      ///< the control CPU was kept out of idle (rt::IdlePoller)
   TrackingStats stats;
   double mpc_rate_hz = 0.0;
   double solve_p50_ms = 0.0, solve_max_ms = 0.0;  ///< [ms] MPC solve wall time

@@ -227,6 +227,10 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
       parsed.firmware.fri.options.spin_wait = true;
       continue;
     }
+    if (name == "--no-idle-poll") {
+      parsed.firmware.idle_poll = false;
+      continue;
+    }
     std::string_view value;
     bool inline_value = false;
     if (const std::size_t eq = name.find('='); name.starts_with("--") && eq != name.npos) {
@@ -311,6 +315,10 @@ std::string firmwareCommandLineHelp() {
          "                       socket, never sleeping (no idle wake-up; burns its core)" +
          std::string(d.fri.options.spin_wait ? ", the default" : "") +
          "\n"
+         "  --no-idle-poll       let the control CPU idle between cycles (default: a SCHED_IDLE\n"
+         "                       spinner keeps it awake, as idle=poll would" +
+         std::string(d.idle_poll ? "" : "; off by default") +
+         ")\n"
          "  --log PATH.csv       every control cycle\n"
          "  --json PATH          run summary\n"
          "  --pulsation-mm X     the surface's pulsation, a label for the summary\n"

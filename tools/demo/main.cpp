@@ -91,6 +91,7 @@ struct DemoOptions {
   std::string json_path;
   bool rt_threads = true;
   bool spin_wait = false;
+  bool idle_poll = true;
   bool lockstep = false;
   int sim_priority = kSimPriority;
   bool help = false;
@@ -120,6 +121,7 @@ std::string usage() {
          "                     robot time (deterministic, immune to the machine's load)\n"
          "  --no-rt-threads    the firmware's threads without SCHED_FIFO, pinning, mlockall\n"
          "  --spin-wait        the firmware's control thread never sleeps (firmware --spin-wait)\n"
+         "  --no-idle-poll     let the firmware's control CPU idle (firmware --no-idle-poll)\n"
          "  --sim-priority N   SCHED_FIFO priority of kuka_sim (default 60; 0: normal; falls\n"
          "                     back to normal scheduling if not permitted)\n"
          "  --help\n"
@@ -151,6 +153,10 @@ std::string parseDemoOptions(const std::vector<std::string_view>& tokens, DemoOp
     }
     if (name == "--spin-wait") {
       o.spin_wait = true;
+      continue;
+    }
+    if (name == "--no-idle-poll") {
+      o.idle_poll = false;
       continue;
     }
     if (name != "--task" && name != "--mode" && name != "--force" && name != "--pulsation-mm" &&
@@ -434,6 +440,7 @@ int main(int argc, char** argv) {
   }
   if (!o.rt_threads) fw_args.emplace_back("--no-rt-threads");
   if (o.spin_wait) fw_args.emplace_back("--spin-wait");
+  if (!o.idle_poll) fw_args.emplace_back("--no-idle-poll");
   app::FirmwareCommandLine checked;
   {
     const std::vector<std::string_view> fw_tokens(fw_args.begin() + 1, fw_args.end());

@@ -11,6 +11,7 @@
 #include <sys/types.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "config/config.hpp"
+#include "rt/idle_poller.hpp"
 #include "rt/periodic_loop.hpp"
 #include "rt/rt_thread.hpp"
 #include "tools/rt_jitter/cyclictest.hpp"
@@ -50,7 +52,8 @@ struct Options {
   rt::RtPolicy policy = rt::RtPolicy::kEnforce;
   bool mlock = false;
   bool require_rt_kernel = false;
-  int rounds = 1;  // ours then cyclictest, alternated this many times over the duration
+  bool idle_poll = false;  // a SCHED_IDLE spinner on each of --cpus (rt::IdlePoller)
+  int rounds = 1;          // ours then cyclictest, alternated this many times over the duration
 };
 
 void usage(std::FILE* to) {
@@ -59,8 +62,10 @@ void usage(std::FILE* to) {
       "usage: rt_jitter [--threads N] [--period-us US] [--priority P] [--duration-s S]\n"
       "                 [--cpus LIST] [--load-cpu K] [--load-mem M] [--mlock]\n"
       "                 [--policy enforce|ignore] [--require-rt-kernel] [--vs-cyclictest]\n"
-      "                 [--rounds R] [--json PATH]\n"
+      "                 [--rounds R] [--idle-poll] [--json PATH]\n"
       "--rounds R: alternate ours and cyclictest R times, each for duration / R\n"
+      "--idle-poll: keep each of --cpus out of idle with a SCHED_IDLE spinner, for both tools\n"
+      "             (what the firmware does on its control CPU)\n"
       "--policy: what to do if SCHED_FIFO, --cpus, --mlock or --require-rt-kernel cannot be had\n"
       "defaults: %d thread(s), %d us, priority %d, %.1f s; histogram %zu x 1 us\n",
       config::jitter::kThreads, config::jitter::kPeriodUs, config::jitter::kPriority,
@@ -135,6 +140,8 @@ std::optional<Options> parse(int argc, char** argv) {
       o.mlock = true;
     } else if (a == "--require-rt-kernel") {
       o.require_rt_kernel = true;
+    } else if (a == "--idle-poll") {
+      o.idle_poll = true;
     } else if (a == "--help" || a == "-h") {
       usage(stdout);
       std::exit(0);
@@ -225,6 +232,25 @@ int main(int argc, char** argv) {
       o.mlock ? "yes" : "no", o.policy == rt::RtPolicy::kEnforce ? "enforce" : "ignore");
   std::printf("# kernel %s (%s)\n", rt::kernelDescription().c_str(),
               rt::isPreemptRt() ? "PREEMPT_RT" : "not PREEMPT_RT");
+  if (o.idle_poll && o.cpus.empty()) {
+    std::fprintf(stderr, "rt_jitter: --idle-poll needs --cpus\n");
+    return 2;
+  }
+  std::vector<std::unique_ptr<rt::IdlePoller>> pollers;
+  if (o.idle_poll) {
+    std::vector<int> cpus = o.cpus;
+    std::sort(cpus.begin(), cpus.end());
+    cpus.erase(std::unique(cpus.begin(), cpus.end()), cpus.end());
+    for (const int cpu : cpus) {
+      pollers.push_back(std::make_unique<rt::IdlePoller>());
+      const rt::IdlePollerSetup setup = pollers.back()->start(cpu);
+      if (!setup.running) {
+        std::fprintf(stderr, "rt_jitter: %s\n", setup.message.c_str());
+        return 1;
+      }
+    }
+    std::printf("# idle poller on cpus %s\n", o.cpu_list.c_str());
+  }
 
   // Everything the threads touch exists (and is zeroed, so resident) before they start; the
   // loops' histograms accumulate over the rounds.
@@ -333,11 +359,11 @@ int main(int argc, char** argv) {
     std::fprintf(
         f,
         "{\"period_us\": %d, \"duration_s\": %g, \"threads\": %d, \"priority\": %d, "
-        "\"load_cpu\": %d, \"load_mem\": %d, \"mlock\": %s, \"rounds\": %d,\n \"ours\": %s,\n "
-        "\"cyclictest\": %s}\n",
+        "\"load_cpu\": %d, \"load_mem\": %d, \"mlock\": %s, \"idle_poll\": %s, \"rounds\": %d,\n "
+        "\"ours\": %s,\n \"cyclictest\": %s}\n",
         o.period_us, o.duration_s, o.threads, o.priority, o.load_cpu, o.load_mem,
-        o.mlock ? "true" : "false", o.rounds, jsonSummary(ours).c_str(),
-        jsonSummary(theirs).c_str());
+        o.mlock ? "true" : "false", o.idle_poll ? "true" : "false", o.rounds,
+        jsonSummary(ours).c_str(), jsonSummary(theirs).c_str());
     std::fclose(f);
   }
   return 0;

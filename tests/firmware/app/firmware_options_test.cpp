@@ -41,6 +41,7 @@ TEST(FirmwareOptions, DefaultsAreConfigs) {
   EXPECT_DOUBLE_EQ(o.task.duration_s, config::task::kCirclePeriod);
   EXPECT_EQ(o.planner, PlannerMode::kThread);
   EXPECT_TRUE(o.realtime_threads);
+  EXPECT_EQ(o.idle_poll, config::firmware::kIdlePollControlCpu);
   EXPECT_DOUBLE_EQ(o.session_timeout_s, config::firmware::kSessionStartTimeout);
   EXPECT_LT(o.corrupt_plans_after_s, 0.0);
   EXPECT_TRUE(o.log_path.empty());
@@ -69,6 +70,7 @@ TEST(FirmwareOptions, ParsesEveryOption) {
                                    "--rt-policy",
                                    "ignore",
                                    "--no-rt-threads",
+                                   "--no-idle-poll",
                                    "--log",
                                    "/tmp/fw.csv",
                                    "--json",
@@ -95,6 +97,7 @@ TEST(FirmwareOptions, ParsesEveryOption) {
   EXPECT_EQ(o.planner, PlannerMode::kInline);
   EXPECT_EQ(o.rt_policy, rt::RtPolicy::kIgnore);
   EXPECT_FALSE(o.realtime_threads);
+  EXPECT_FALSE(o.idle_poll);
   EXPECT_EQ(o.log_path, "/tmp/fw.csv");
   EXPECT_EQ(c.json_path, "/tmp/fw.json");
   EXPECT_DOUBLE_EQ(o.pulsation_mm, 3.0);
@@ -256,8 +259,9 @@ TEST(FirmwareOptions, HelpNamesEveryOption) {
   const std::string help = firmwareCommandLineHelp();
   for (const char* option :
        {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
-        "--duration", "--mode", "--planner", "--rt-policy", "--no-rt-threads", "--log", "--json",
-        "--pulsation-mm", "--session-timeout", "--corrupt-plans-after", "--help"}) {
+        "--duration", "--mode", "--planner", "--rt-policy", "--no-rt-threads", "--no-idle-poll",
+        "--log", "--json", "--pulsation-mm", "--session-timeout", "--corrupt-plans-after",
+        "--help"}) {
     EXPECT_NE(help.find(option), std::string::npos) << option;
   }
 }

@@ -38,7 +38,7 @@ TEST(SummaryJson, HoldsEveryFieldTheIssueNames) {
         "\"rmse_path_m\"", "\"rmse_force_n\"", "\"max_force_n\"", "\"mpc_rate_hz\": 123.00",
         "\"control_cycle_us\": {\"p50\"", "\"deadline_misses\": 7", "\"allocations_after_init\"",
         "\"log_records_dropped\"", "\"faults\": \"fri_quality@1.5\"", "\"rt_kernel\": false",
-        "\"receive_wait_us\": {\"p50\""}) {
+        "\"idle_poll\": false", "\"receive_wait_us\": {\"p50\""}) {
     EXPECT_NE(j.find(key), std::string::npos) << key << " missing in\n" << j;
   }
 }
