@@ -64,10 +64,12 @@ struct Decision {
   return {};
 }
 
+/// check_age false: the plan's age does not matter (the task has ended).
 [[nodiscard]] Decision planFault(const SupervisorInput& in, const SupervisorLimits& lim,
-                                 double in_state_s) noexcept {
+                                 double in_state_s, bool check_age) noexcept {
   if (!in.plan_valid) return {State::kFaultRetract, Cause::kPlanMissing, in_state_s};
   if (!in.plan_finite) return {State::kFaultRetract, Cause::kPlanNonFinite, in_state_s};
+  if (!check_age) return {};
   const double max_age = lim.plan_age_fraction * static_cast<double>(in.plan_horizon_ns);
   if (!(in.plan_horizon_ns > 0 && static_cast<double>(in.plan_age_ns) <= max_age)) {
     return {State::kFaultRetract, Cause::kPlanStale, nsToSeconds(in.plan_age_ns)};
@@ -205,7 +207,9 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
         }
         break;
       case State::kTrack:
-        d = planFault(in, lim, in_state_s);
+        // An ended task needs no more plan: the offline modes' whole-task plan ends exactly
+        // with it, and one skipped robot period steps past both ends at once.
+        d = planFault(in, lim, in_state_s, !in.task_complete);
         if (d.made()) break;
         if (in_state_ns >= lim.tracking_grace_ns &&
             !(in.tracking_error <= lim.max_tracking_error)) {

@@ -599,6 +599,37 @@ TEST(SimLink, FirmwareRdtClientStreamsBiasesAndSeesTheStall) {
   EXPECT_EQ(sim->summary().rdt.biases, 1U);
 }
 
+TEST(SimLink, RealTimeAnswersCountInThePeriodTheyArrivedIn) {
+  LoopbackRig rig;
+  const auto received = [&] { return rig.sim.robot().summary().commands_received; };
+  const auto answer = [&] {
+    const fl::FriReceived r = rig.client.receive(fl::FriClient::now() + kGenerousWaitNs);
+    ASSERT_EQ(r.status, fl::FriRxStatus::kMonitoring) << fl::toString(r.status);
+    ASSERT_EQ(rig.client.answer({.joint_torque = ramp(0.25)}), fl::FriTxStatus::kSent);
+  };
+  // The stamps are on from the first datagram that follows their set-up: let one pass.
+  (void)rig.sim.step(rig.plant, {}, 0, SimLink::wallNow(), false);
+  answer();
+  (void)rig.sim.step(rig.plant, {}, kPeriod, SimLink::wallNow() + kMs, false);
+  (void)rig.sim.step(rig.plant, {}, 2 * kPeriod, SimLink::wallNow() + kMs, false);
+  const std::uint64_t before = received();
+
+  // An answer in time for its period's deadline is taken in that period.
+  answer();
+  SimStep s = rig.sim.step(rig.plant, {}, 3 * kPeriod, SimLink::wallNow() + 2 * kMs, false);
+  EXPECT_EQ(s.datagrams, 1U);
+  EXPECT_EQ(received(), before + 1);
+  // One that arrives after its period's deadline is taken now but belongs to the next period.
+  answer();
+  const std::int64_t passed = SimLink::wallNow() - kMs;
+  s = rig.sim.step(rig.plant, {}, 4 * kPeriod, passed, false);
+  EXPECT_EQ(s.datagrams, 1U);
+  EXPECT_EQ(received(), before + 1);
+  s = rig.sim.step(rig.plant, {}, 5 * kPeriod, SimLink::wallNow() + kMs, false);
+  EXPECT_EQ(s.datagrams, 0U);
+  EXPECT_EQ(received(), before + 2);
+}
+
 TEST(SimLink, RealTimeStepWaitsOutItsDeadline) {
   auto sim = std::make_unique<SimLink>();
   ASSERT_EQ(sim->open(loopbackSimConfig()), rt::UdpStatus::kOk) << sim->errorText();

@@ -121,7 +121,8 @@ std::string usage() {
          "                     robot time (deterministic, immune to the machine's load)\n"
          "  --no-rt-threads    the firmware's threads without SCHED_FIFO, pinning, mlockall\n"
          "  --spin-wait        the firmware's control thread never sleeps (firmware --spin-wait)\n"
-         "  --no-idle-poll     let the firmware's control CPU idle (firmware --no-idle-poll)\n"
+         "  --no-idle-poll     let the firmware's control CPU idle (firmware --no-idle-poll;\n"
+         "                     always so in lockstep, where wake-up latency does not count)\n"
          "  --sim-priority N   SCHED_FIFO priority of kuka_sim (default 60; 0: normal; falls\n"
          "                     back to normal scheduling if not permitted)\n"
          "  --help\n"
@@ -440,7 +441,11 @@ int main(int argc, char** argv) {
   }
   if (!o.rt_threads) fw_args.emplace_back("--no-rt-threads");
   if (o.spin_wait) fw_args.emplace_back("--spin-wait");
-  if (!o.idle_poll) fw_args.emplace_back("--no-idle-poll");
+  // Lockstep waits on no clock, so the control CPU's wake-up latency is of no account there.
+  // Measured with the spinner on in lockstep: in two quick grids (--jobs 2: two runs side by
+  // side, each planning inline on the control CPU) three runs saw their simulator go quiet for
+  // the firmware's 50 ms receive timeout; without it none in three grids.
+  if (!o.idle_poll || o.lockstep) fw_args.emplace_back("--no-idle-poll");
   app::FirmwareCommandLine checked;
   {
     const std::vector<std::string_view> fw_tokens(fw_args.begin() + 1, fw_args.end());

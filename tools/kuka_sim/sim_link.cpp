@@ -2,6 +2,8 @@
 
 #include <time.h>
 
+#include <cerrno>
+
 #include <span>
 
 namespace kuka_sim {
@@ -12,6 +14,12 @@ namespace {
 
 timespec toTimespec(std::int64_t ns) noexcept {
   return {static_cast<time_t>(ns / kNsPerS), static_cast<long>(ns % kNsPerS)};
+}
+
+void sleepUntil(std::int64_t wall_ns) noexcept {
+  const timespec t = toTimespec(wall_ns);
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+  }
 }
 
 }  // namespace
@@ -55,6 +63,7 @@ rt::UdpStatus SimLink::open(const SimLinkConfig& config) noexcept {
   fri.peer = config.client;
   fri.allowed_source = rt::Ipv4Endpoint{config.client.address, 0};
   fri.options = config.options;
+  fri.options.receive_timestamps = true;  // which period a real-time answer arrived in
   if (fri_.open(fri) != rt::UdpStatus::kOk) {
     error_ = fri_.errorText();
     return rt::UdpStatus::kError;
@@ -131,7 +140,14 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
   // A silent robot's client has nothing to answer: lockstep then owes no wait (it only takes
   // what has come), and simulated time runs on at once instead of on wall timeouts.
   const bool nothing_owed = stop_on_answer && fri_out_->silent(sim_ns);
-  const timespec deadline = toTimespec(nothing_owed ? 0 : wall_deadline_ns);
+  // Real time: sleep out the period, then take what came. The robot's controller is another
+  // machine: a simulator blocked on its socket would instead be woken by every answer inside
+  // the firmware's own send (loopback delivers in the sender's system call), and that wake-up,
+  // an inter-processor interrupt on a virtual machine, is most of the firmware's measured
+  // cycle (p50 37 -> 15 us, p99 79 -> 27 us on the 2-core VM). The kernel's arrival stamp
+  // keeps each answer in the period it arrived in, however late this thread wakes.
+  if (!stop_on_answer) sleepUntil(wall_deadline_ns);
+  const timespec deadline = toTimespec(nothing_owed || !stop_on_answer ? 0 : wall_deadline_ns);
   for (;;) {
     out.answered = !robot_.answerExpected() || nothing_owed;
     if (stop_on_answer && out.answered && !nothing_owed) break;
@@ -148,7 +164,10 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
     ++out.datagrams;
     // An oversize datagram is cut to the buffer: the decoder then rejects it as malformed.
     const std::size_t size = r.status == rt::UdpStatus::kOversize ? rx_.size() : r.size;
-    fri_in_->push(std::span<const std::byte>(rx_.data(), size), sim_ns);
+    const bool next_period =
+        !stop_on_answer && r.queued_ns >= 0 && wallNow() - r.queued_ns > wall_deadline_ns;
+    fri_in_->push(std::span<const std::byte>(rx_.data(), size),
+                  next_period ? sim_ns + robot_.periodNs() : sim_ns);
     deliverCommands(sim_ns);
     if (out.datagrams >= max_drain_ && (!stop_on_answer || nothing_owed)) break;
   }

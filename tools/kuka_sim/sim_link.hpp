@@ -80,7 +80,9 @@ class SimLink {
   /// One period at simulated time sim_ns: sends the monitoring message and the F/T record when
   /// due (through the faults), takes RDT requests, then receives the client's datagrams until
   /// wall_deadline_ns [ns, CLOCK_MONOTONIC]; with stop_on_answer it returns as soon as the owed
-  /// answer has arrived (lockstep), else it waits out the deadline (real time).
+  /// answer has arrived (lockstep), else it sleeps to the deadline and then takes what came
+  /// (real time), an answer that arrived after the deadline (kernel stamp) counting in the next
+  /// period, as it would had this thread woken on time.
   SimStep step(const PlantState& plant, const firmware::link::Wrench& wrench, std::int64_t sim_ns,
                std::int64_t wall_deadline_ns, bool stop_on_answer) noexcept;
 

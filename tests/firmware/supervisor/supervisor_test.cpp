@@ -880,6 +880,25 @@ TEST(Supervisor, PlanAtTheEndOfItsHorizonIsStillValid) {
   EXPECT_EQ(run.sup.lastCause(), Cause::kPlanStale);
 }
 
+TEST(Supervisor, APlanThatEndsWithTheTaskDoesNotFaultItsCompletion) {
+  // The offline modes' plan covers the task exactly; a skipped robot period can take the task
+  // time past the end of both in one step. Completion wins; a broken plan still faults.
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.plan_age_ns = in.plan_horizon_ns + 2 * kMs;
+  in.task_complete = true;
+  EXPECT_EQ(run.step(in), State::kRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kTaskComplete);
+  EXPECT_FALSE(run.sup.faulted());
+
+  Rig broken;
+  ASSERT_TRUE(broken.driveTo(State::kTrack));
+  in.plan_finite = false;
+  EXPECT_EQ(broken.step(in), State::kFaultRetract);
+  EXPECT_EQ(broken.sup.lastCause(), Cause::kPlanNonFinite);
+}
+
 TEST(Supervisor, PlanAgeFractionComesFromTheLimits) {
   SupervisorLimits limits = SupervisorLimits::fromConfig();
   limits.plan_age_fraction = 0.5;
