@@ -5,11 +5,13 @@
 
 #include <array>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include "firmware/link/fri_session.hpp"
@@ -602,30 +604,32 @@ TEST(SimLink, FirmwareRdtClientStreamsBiasesAndSeesTheStall) {
 TEST(SimLink, RealTimeAnswersCountInThePeriodTheyArrivedIn) {
   LoopbackRig rig;
   const auto received = [&] { return rig.sim.robot().summary().commands_received; };
-  const auto answer = [&] {
+  const auto answer = [&](std::int64_t after_ns) {
     const fl::FriReceived r = rig.client.receive(fl::FriClient::now() + kGenerousWaitNs);
     ASSERT_EQ(r.status, fl::FriRxStatus::kMonitoring) << fl::toString(r.status);
+    std::this_thread::sleep_for(std::chrono::nanoseconds(after_ns));
     ASSERT_EQ(rig.client.answer({.joint_torque = ramp(0.25)}), fl::FriTxStatus::kSent);
   };
   // The stamps are on from the first datagram that follows their set-up: let one pass.
   (void)rig.sim.step(rig.plant, {}, 0, SimLink::wallNow(), false);
-  answer();
+  answer(0);
   (void)rig.sim.step(rig.plant, {}, kPeriod, SimLink::wallNow() + kMs, false);
-  (void)rig.sim.step(rig.plant, {}, 2 * kPeriod, SimLink::wallNow() + kMs, false);
   const std::uint64_t before = received();
 
-  // An answer in time for its period's deadline is taken in that period.
-  answer();
-  SimStep s = rig.sim.step(rig.plant, {}, 3 * kPeriod, SimLink::wallNow() + 2 * kMs, false);
+  // Before this period's message went out: taken in this period.
+  answer(0);
+  SimStep s = rig.sim.step(rig.plant, {}, 2 * kPeriod, SimLink::wallNow() + kMs, false);
   EXPECT_EQ(s.datagrams, 1U);
   EXPECT_EQ(received(), before + 1);
-  // One that arrives after its period's deadline is taken now but belongs to the next period.
-  answer();
-  const std::int64_t passed = SimLink::wallNow() - kMs;
-  s = rig.sim.step(rig.plant, {}, 4 * kPeriod, passed, false);
+
+  // Three periods after this period's message (the simulator sleeping far longer): taken now,
+  // counted in the next period, whenever this thread woke.
+  std::thread late([&] { answer(3 * kPeriod); });
+  s = rig.sim.step(rig.plant, {}, 3 * kPeriod, SimLink::wallNow() + 200 * kMs, false);
+  late.join();
   EXPECT_EQ(s.datagrams, 1U);
   EXPECT_EQ(received(), before + 1);
-  s = rig.sim.step(rig.plant, {}, 5 * kPeriod, SimLink::wallNow() + kMs, false);
+  s = rig.sim.step(rig.plant, {}, 4 * kPeriod, SimLink::wallNow() + kMs, false);
   EXPECT_EQ(s.datagrams, 0U);
   EXPECT_EQ(received(), before + 2);
 }

@@ -88,6 +88,7 @@ void SimLink::close() noexcept {
 void SimLink::sendFri(std::int64_t sim_ns) noexcept {
   while (const HeldDatagram* d = fri_out_->pop(sim_ns)) {
     if (fri_.send(d->view()) != rt::UdpStatus::kOk) ++send_errors_;
+    last_fri_send_wall_ns_ = wallNow();
   }
 }
 
@@ -144,8 +145,9 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
   // machine: a simulator blocked on its socket would instead be woken by every answer inside
   // the firmware's own send (loopback delivers in the sender's system call), and that wake-up,
   // an inter-processor interrupt on a virtual machine, is most of the firmware's measured
-  // cycle (p50 37 -> 15 us, p99 79 -> 27 us on the 2-core VM). The kernel's arrival stamp
-  // keeps each answer in the period it arrived in, however late this thread wakes.
+  // cycle (p50 37 -> 15 us, p99 79 -> 27 us on the 2-core VM). An answer counts in this
+  // period unless its kernel arrival stamp is more than a period after the last message sent,
+  // the robot's own measure: this thread waking late neither makes it late nor excuses it.
   if (!stop_on_answer) sleepUntil(wall_deadline_ns);
   const timespec deadline = toTimespec(nothing_owed || !stop_on_answer ? 0 : wall_deadline_ns);
   for (;;) {
@@ -164,8 +166,8 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
     ++out.datagrams;
     // An oversize datagram is cut to the buffer: the decoder then rejects it as malformed.
     const std::size_t size = r.status == rt::UdpStatus::kOversize ? rx_.size() : r.size;
-    const bool next_period =
-        !stop_on_answer && r.queued_ns >= 0 && wallNow() - r.queued_ns > wall_deadline_ns;
+    const bool next_period = !stop_on_answer && r.queued_ns >= 0 &&
+                             wallNow() - r.queued_ns - last_fri_send_wall_ns_ > robot_.periodNs();
     fri_in_->push(std::span<const std::byte>(rx_.data(), size),
                   next_period ? sim_ns + robot_.periodNs() : sim_ns);
     deliverCommands(sim_ns);

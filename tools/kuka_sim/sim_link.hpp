@@ -81,8 +81,8 @@ class SimLink {
   /// due (through the faults), takes RDT requests, then receives the client's datagrams until
   /// wall_deadline_ns [ns, CLOCK_MONOTONIC]; with stop_on_answer it returns as soon as the owed
   /// answer has arrived (lockstep), else it sleeps to the deadline and then takes what came
-  /// (real time), an answer that arrived after the deadline (kernel stamp) counting in the next
-  /// period, as it would had this thread woken on time.
+  /// (real time), an answer that arrived more than a period after the last message went out
+  /// (kernel stamp) counting in the next period.
   SimStep step(const PlantState& plant, const firmware::link::Wrench& wrench, std::int64_t sim_ns,
                std::int64_t wall_deadline_ns, bool stop_on_answer) noexcept;
 
@@ -111,6 +111,7 @@ class SimLink {
   rt::Ipv4Endpoint requester_;
   bool have_requester_ = false;
   std::uint32_t max_drain_ = config::sim_link::kMaxDrainPerPeriod;
+  std::int64_t last_fri_send_wall_ns_ = 0;  ///< [ns, CLOCK_MONOTONIC] the last FRI datagram out
   FriRobotSide robot_;
   RdtSensorSide sensor_;
   // Built in open() (they need the options); std::optional keeps them inline.
