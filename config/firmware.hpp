@@ -20,14 +20,15 @@ inline constexpr int kPlannerPriority = 0;
 inline constexpr int kPlannerCpu = 0;
 /// The logger thread (normal scheduling): off the control CPU. Its file writes run in the
 /// kernel, which on a kernel without full preemption (preempt=none, as on this project's VM)
-/// the control thread cannot preempt: a 1 MiB stdio flush there held each cycle ~2.5 ms.
+/// the control thread cannot preempt: a 1 MiB stdio flush there held a cycle ~2.5 ms every 2 s.
 inline constexpr int kLoggerCpu = 0;
 /// Keep the control CPU out of its idle state with a SCHED_IDLE spinning thread there
 /// (rt::IdlePoller, the user-space `idle=poll` of that CPU): a packet that wakes a halted CPU
 /// waits for its idle exit first, milliseconds for a virtual machine's vCPU. It burns that
 /// core, which the control thread owns anyway (isolcpus on the real-time PC); the control
-/// thread preempts it at once. Measured on the 2-core VM, the six real-time mpc_fc runs all
-/// faulted on FRI quality without it and all completed with it. Off: --no-idle-poll.
+/// thread preempts it at once. Measured on the 2-core VM: without it 4 to 6 of the six
+/// real-time mpc_fc runs faulted on FRI quality; with it they completed, but for host stalls
+/// beyond the robot's command timeout. Off: --no-idle-poll.
 inline constexpr bool kIdlePollControlCpu = true;
 /// [B] stack of the real-time threads, prefaulted at start.
 inline constexpr std::size_t kThreadStackBytes = std::size_t{8} << 20;

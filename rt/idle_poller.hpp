@@ -4,8 +4,8 @@
 // an idle CPU first waits for the CPU to leave its idle state. On bare metal that is the C-state
 // exit (kept short by holding /dev/cpu_dma_latency at 0); in a virtual machine an idle vCPU
 // halts and the host must reschedule it, which takes milliseconds on a shared host. Measured on
-// this project's 2-core VM with rt_jitter (1 ms, FIFO 80, pinned): p99.9 865-943 us and 10-15
-// misses in 15 s with the CPU left idle, 70-84 us and 0-2 misses with the poller on it.
+// this project's 2-core VM with rt_jitter (1 ms, FIFO 80, pinned, 15 s): p99.9 149-943 us and
+// 1-15 misses with the CPU left idle, 70-84 us and 0-2 misses with the poller on it.
 //
 // SCHED_IDLE: every other thread on the CPU preempts it (a real-time one at once, a normal one
 // at the next tick), so it only takes time nobody else wants, and it is not a real-time class,
@@ -19,6 +19,8 @@
 #include <atomic>
 #include <cstdint>
 #include <string>
+
+#include "rt/rt_thread.hpp"
 
 namespace rt {
 
@@ -42,23 +44,22 @@ class IdlePoller {
   /// Ends the loop and joins the thread; a no-op when not running.
   void stop() noexcept;
 
-  [[nodiscard]] bool running() const noexcept { return running_; }
+  [[nodiscard]] bool running() const noexcept { return thread_.joinable(); }
   /// Loop passes so far (relaxed), so that a test can see the thread spin.
   [[nodiscard]] std::uint64_t spins() const noexcept {
     return spins_.load(std::memory_order_relaxed);
   }
   /// The thread (valid while running()), for inspecting its policy and affinity.
-  [[nodiscard]] pthread_t nativeHandle() const noexcept { return thread_; }
+  [[nodiscard]] pthread_t nativeHandle() const noexcept { return thread_.nativeHandle(); }
 
  private:
-  static void* loop(void* self) noexcept;
+  void spin() noexcept;
   static constexpr int kPending = -1;
 
   std::atomic<int> policy_result_{kPending};  ///< the thread's sched_setscheduler: 0 or errno
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> spins_{0};
-  pthread_t thread_{};
-  bool running_ = false;
+  RtThread thread_;  ///< pinned by RtThread; it takes SCHED_IDLE itself (spin())
 };
 
 }  // namespace rt
