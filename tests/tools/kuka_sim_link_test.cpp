@@ -610,26 +610,30 @@ TEST(SimLink, RealTimeAnswersCountInThePeriodTheyArrivedIn) {
     std::this_thread::sleep_for(std::chrono::nanoseconds(after_ns));
     ASSERT_EQ(rig.client.answer({.joint_torque = ramp(0.25)}), fl::FriTxStatus::kSent);
   };
-  // The stamps are on from the first datagram that follows their set-up: let one pass.
+  // The stamps are on from the first datagram that follows their set-up: let one pass, and a
+  // period more to take it whichever period it fell in (a slow first answer, under asan, comes
+  // more than a period after its message).
   (void)rig.sim.step(rig.plant, {}, 0, SimLink::wallNow(), false);
   answer(0);
   (void)rig.sim.step(rig.plant, {}, kPeriod, SimLink::wallNow() + kMs, false);
+  (void)rig.sim.step(rig.plant, {}, 2 * kPeriod, SimLink::wallNow() + kMs, false);
   const std::uint64_t before = received();
+  ASSERT_EQ(before, 1U);
 
   // Before this period's message went out: taken in this period.
   answer(0);
-  SimStep s = rig.sim.step(rig.plant, {}, 2 * kPeriod, SimLink::wallNow() + kMs, false);
+  SimStep s = rig.sim.step(rig.plant, {}, 3 * kPeriod, SimLink::wallNow() + kMs, false);
   EXPECT_EQ(s.datagrams, 1U);
   EXPECT_EQ(received(), before + 1);
 
-  // Three periods after this period's message (the simulator sleeping far longer): taken now,
+  // Twenty periods after this period's message (the simulator sleeping far longer): taken now,
   // counted in the next period, whenever this thread woke.
-  std::thread late([&] { answer(3 * kPeriod); });
-  s = rig.sim.step(rig.plant, {}, 3 * kPeriod, SimLink::wallNow() + 200 * kMs, false);
+  std::thread late([&] { answer(20 * kPeriod); });
+  s = rig.sim.step(rig.plant, {}, 4 * kPeriod, SimLink::wallNow() + 200 * kMs, false);
   late.join();
   EXPECT_EQ(s.datagrams, 1U);
   EXPECT_EQ(received(), before + 1);
-  s = rig.sim.step(rig.plant, {}, 4 * kPeriod, SimLink::wallNow() + kMs, false);
+  s = rig.sim.step(rig.plant, {}, 5 * kPeriod, SimLink::wallNow() + kMs, false);
   EXPECT_EQ(s.datagrams, 0U);
   EXPECT_EQ(received(), before + 2);
 }
