@@ -16,7 +16,9 @@ endif()
 # The control loop's estimator and control law (firmware/control): pure units, no clock, no
 # heap in the loop, no exceptions.
 add_library(firmware_control STATIC control/estimator.cpp control/control_law.cpp
-                                    control/surface_tracker.cpp)
+                                    control/pressing_torque.cpp control/surface_tracker.cpp
+                                    control/surface_follower.cpp control/plan_tracker.cpp
+                                    control/tracking_stats.cpp)
 target_link_libraries(firmware_control PUBLIC planner config)
 target_include_directories(firmware_control PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_control)
@@ -26,6 +28,13 @@ add_library(firmware_motion STATIC motion/linear_motion.cpp)
 target_link_libraries(firmware_motion PUBLIC planner config)
 target_include_directories(firmware_motion PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_motion)
+
+# The supervisor's phases (firmware/phase): each makes the law's reference for its cycles from
+# what it needs, pure units over the control units and the moves.
+add_library(firmware_phase STATIC phase/moves.cpp phase/settle.cpp phase/track.cpp)
+target_link_libraries(firmware_phase PUBLIC firmware_control firmware_motion planner config)
+target_include_directories(firmware_phase PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(firmware_phase)
 
 add_library(firmware INTERFACE)
 target_link_libraries(firmware INTERFACE planner rt firmware_link firmware_motion)
@@ -39,13 +48,12 @@ target_include_directories(firmware_supervisor PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_supervisor)
 target_link_libraries(firmware INTERFACE firmware_supervisor)
 
-# The firmware's cycle, threads' work and logger (firmware/app): the control core (one cycle as
-# a pure function of what arrived), the planner worker, the CSV logger.
-add_library(firmware_app STATIC app/control_core.cpp app/planner_worker.cpp app/logger.cpp
-                            app/path_csv.cpp
-                            app/firmware.cpp)
-target_link_libraries(firmware_app PUBLIC firmware_control firmware_supervisor firmware_motion
-                                          firmware_link planner rt config)
+# The firmware's composition (firmware/app): the control core (one cycle composed of the pieces
+# above), the task it runs, the planner worker, the CSV logger and the threads that run them.
+add_library(firmware_app STATIC app/control_core.cpp app/task_spec.cpp app/planner_worker.cpp
+                            app/logger.cpp app/path_csv.cpp app/firmware.cpp)
+target_link_libraries(firmware_app PUBLIC firmware_phase firmware_control firmware_supervisor
+                                          firmware_motion firmware_link planner rt config)
 target_include_directories(firmware_app PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_app)
 target_link_libraries(firmware INTERFACE firmware_app)

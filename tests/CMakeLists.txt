@@ -171,8 +171,15 @@ softmpc_test(control_tests
   firmware/control/estimator_test.cpp
   firmware/control/control_law_test.cpp
   firmware/control/surface_tracker_test.cpp
+  firmware/control/surface_follower_test.cpp
+  firmware/control/plan_tracker_test.cpp
+  firmware/control/tracking_stats_test.cpp
 )
 target_link_libraries(control_tests PRIVATE firmware_control kdl_reference)
+
+# The supervisor's phases, each on its own.
+softmpc_test(phase_tests firmware/phase/phases_test.cpp)
+target_link_libraries(phase_tests PRIVATE firmware_phase)
 
 # The firmware closed loop against the simulator (issue 6).
 add_executable(closed_loop_tests firmware/app/closed_loop_test.cpp)

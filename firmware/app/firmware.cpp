@@ -334,7 +334,8 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   summary_.rdt = rdt_.statistics();
   summary_.allocations_after_init = control_allocations_ + planner_allocations;
   summary_.log_records_written = logger_->written();
-  summary_.plans_rejected = core_->plansRejected();
+  summary_.core = core_->counters();
+  summary_.plans_rejected = summary_.core.plans.rejected();
   return summary_;
 }
 

@@ -95,6 +95,7 @@ struct FirmwareSummary {
   link::FriStatistics fri;
   link::RdtStatistics rdt;
   std::uint64_t plans_rejected = 0;
+  CoreCounters core;  ///< what the control cycle's pieces reported (control_core.hpp)
   std::uint64_t receive_timeouts = 0;
   double sim_seconds = 0.0;  ///< [s] robot time from the first message to the last
   bool error = false;

@@ -169,13 +169,4 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
   return cmd_;
 }
 
-VecU ControlLaw::pressingTorque(const VecQ& q, double F_d, const Vec3& n) noexcept {
-  VecU tau = planner::model::gravityTorque(model_, data_, q);
-  planner::model::forwardKinematics(model_, data_, q);
-  Jp_ = planner::model::contactJacobian(model_, data_).topRows<3>();
-  const Vec3 F = F_d * n;
-  tau.noalias() -= Jp_.transpose() * F;
-  return tau;
-}
-
 }  // namespace firmware::control

@@ -110,11 +110,6 @@ class ControlLaw {
   /// One control cycle. Allocation-free.
   const ControlCommand& update(const ControlInput& in) noexcept;
 
-  /// [N m] G(q) - J_p^T (F_d n): the total torque that holds the arm still at q pressing with
-  /// F_d [N] along the unit normal n (modes without a plan: descend, settle). Uses the law's
-  /// workspace.
-  [[nodiscard]] VecU pressingTorque(const VecQ& q, double F_d, const Vec3& n) noexcept;
-
   /// Forgets the previous command (the next ramps up from 0), the force integrator and the
   /// force-control schedule.
   void reset() noexcept;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/motion/min_jerk.hpp"
 #include "planner/model/kinematics.hpp"
 
 namespace firmware::motion {
@@ -13,12 +14,6 @@ namespace model = planner::model;
 namespace {
 
 constexpr double kNsPerS = 1e9;
-
-/// Min-jerk position profile s(tau) in [0, 1] for tau in [0, 1].
-double minJerk(double tau) noexcept {
-  const double t = std::clamp(tau, 0.0, 1.0);
-  return t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
-}
 
 }  // namespace
 

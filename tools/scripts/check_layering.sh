@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The house plan's one-way doors (ARCHITECTURE.md): config includes nothing of ours; planner
 # only config; rt nothing robot-specific; firmware planner, rt and config; nothing includes
-# tools/ except tests. Fails on any include that goes the wrong way.
+# tools/ except tests; inside firmware/, the pure rooms (link, supervisor, motion, control,
+# phase) never include the composition (app). Fails on any include that goes the wrong way.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 fail=0
@@ -21,5 +22,11 @@ check config config
 check planner config planner
 check rt rt
 check firmware config planner rt firmware
+# Inside the firmware: the pure rooms never reach the composition (app) nor each other upwards.
+check firmware/link config rt firmware/link
+check firmware/supervisor config firmware/link firmware/supervisor
+check firmware/motion config planner firmware/motion
+check firmware/control config planner firmware/control
+check firmware/phase config planner firmware/control firmware/motion firmware/phase
 [ "$fail" -eq 0 ] && echo "layering: one-way includes hold"
 exit "$fail"

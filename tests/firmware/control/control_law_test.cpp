@@ -5,6 +5,7 @@
 // sequences.
 
 #include "firmware/control/control_law.hpp"
+#include "firmware/control/pressing_torque.hpp"
 
 #include <gtest/gtest.h>
 
@@ -228,13 +229,13 @@ TEST_F(ControlLawTest, FeedbackSwitchedOffAddsNothing) {
 }
 
 TEST_F(ControlLawTest, PressingTorqueIsGravityMinusTheContactForceTorque) {
-  ControlLaw law(model, ControlGains::fromConfig());
+  firmware::control::PressingTorque pressing(model);
   for (int s = 0; s < 20; ++s) {
     const VecQ q = sampler.position();
     const Vec3 n = randomVec3(rng, 1.0).normalized();
     const double F_d = 1.0 + s;
     const VecU expected = kdl.gravity(q) - kdl.contactJacobian(q).transpose() * (F_d * n);
-    EXPECT_LT((law.pressingTorque(q, F_d, n) - expected).cwiseAbs().maxCoeff(), kKdlTol);
+    EXPECT_LT((pressing(q, F_d, n) - expected).cwiseAbs().maxCoeff(), kKdlTol);
   }
 }
 
@@ -605,13 +606,14 @@ TEST_F(ControlLawTest, UpdateDoesNotAllocate) {
   in.has_gains = true;
   in.use_feedback = true;
   in.qd_ref.setConstant(0.01);
+  firmware::control::PressingTorque pressing_torque(model);
   VecU pressing = VecU::Zero();
   const std::uint64_t allocations = test_support::allocationsDuring([&] {
     for (int k = 0; k < 50; ++k) {
       in.t_ns = k * kMs;
       in.force_control = k < 40;
       (void)law.update(in);
-      pressing += law.pressingTorque(in.q, 3.0, n);
+      pressing += pressing_torque(in.q, 3.0, n);
     }
     in.u_ff[0] = kNaN;
     (void)law.update(in);

@@ -1,0 +1,66 @@
+#include "firmware/control/plan_tracker.hpp"
+
+#include <algorithm>
+#include <utility>
+
+namespace firmware::control {
+
+PlanTracker::PlanTracker() { setTracked(*active_, true); }
+
+template <int Knots>
+void PlanTracker::setTracked(const Plan<Knots>& plan, bool follow_surface) noexcept {
+  info_.id = plan.id;
+  info_.start_ns = plan.start_ns;
+  info_.end_ns = plan.endNs();
+  info_.surface_offset = plan.surface_offset;
+  info_.follow_surface = follow_surface;
+}
+
+void PlanTracker::trackFixed(const OfflinePlan* plan) noexcept {
+  fixed_ = plan;
+  if (fixed_ == nullptr) return;
+  setTracked(*fixed_, false);
+}
+
+PlanOffer PlanTracker::offer(const MpcPlan* plan) noexcept {
+  if (plan == nullptr) return PlanOffer::kNone;
+  ++counters_.offered;
+  if (fixed_ != nullptr) {
+    ++counters_.fixed_tracked;
+    return PlanOffer::kFixedTracked;
+  }
+  if (plan->id == 0 || plan->knots <= 0) {
+    ++counters_.empty;
+    return PlanOffer::kEmpty;
+  }
+  if (plan->id <= std::max(active_->id, pending_->id)) {
+    ++counters_.not_newer;
+    return PlanOffer::kNotNewer;
+  }
+  *pending_ = *plan;
+  ++counters_.accepted;
+  return PlanOffer::kPending;
+}
+
+bool PlanTracker::handOver(std::int64_t task_ns, bool tracking) noexcept {
+  if (fixed_ != nullptr || pending_->id <= active_->id) return false;
+  if (tracking && pending_->start_ns > task_ns) return false;
+  std::swap(active_, pending_);
+  setTracked(*active_, true);
+  ++counters_.handovers;
+  return true;
+}
+
+PlanSampleStatus PlanTracker::sample(std::int64_t task_ns) noexcept {
+  // The one place the source matters: the two plans differ in size.
+  status_ = fixed_ != nullptr ? samplePlan(*fixed_, task_ns, sample_)
+                              : samplePlan(*active_, task_ns, sample_);
+  return status_;
+}
+
+bool PlanTracker::usable() const noexcept {
+  return status_ == PlanSampleStatus::kOk || status_ == PlanSampleStatus::kBeforeStart ||
+         status_ == PlanSampleStatus::kExpired;
+}
+
+}  // namespace firmware::control

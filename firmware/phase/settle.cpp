@@ -1,0 +1,65 @@
+#include "firmware/phase/settle.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "config/motion.hpp"
+#include "config/supervisor.hpp"
+#include "firmware/motion/min_jerk.hpp"
+#include "planner/model/hertz.hpp"
+
+namespace firmware::phase {
+
+namespace hertz = planner::model::hertz;
+using motion::MotionStatus;
+
+namespace {
+constexpr double kSecondsPerNs = 1e-9;
+}  // namespace
+
+Settle::Settle(const planner::model::RobotModel& robot, double E_star, double R,
+               const Vec3& n) noexcept
+    : motion_(robot), E_star_(E_star), R_(R), n_(n) {}
+
+MotionStatus Settle::enter(const Cycle& c, const Vec3& from, double contact_force,
+                           double desired_force, double surface_offset,
+                           JointReference& ref) noexcept {
+  start_ns_ = c.t_ns;
+  from_force_ = std::max(contact_force, 0.0);
+  surface_offset_ = surface_offset;
+  ref.qd.setZero();
+  const Vec3 surface = c.tip + hertz::indentation(from_force_, E_star_, R_) * n_;
+  const Vec3 pressed = surface - hertz::indentation(std::max(desired_force, 0.0), E_star_, R_) * n_;
+  const double distance = std::max((pressed - from).norm(), config::motion::kReachTolerance);
+  return motion_.start(ref.q, pressed, n_, distance / config::motion::kPressTime,
+                       motion::Profile::kMinJerk, c.t_ns);
+}
+
+MotionStatus Settle::reference(const Cycle& c, double desired_force,
+                               control::PressingTorque& pressing, control::SurfaceFollower& surface,
+                               JointReference& ref, control::ControlInput& li,
+                               Vec3& tip_ref) noexcept {
+  const MotionStatus status = motion_.update(c.t_ns, c.dt, ref.q, ref.qd);
+  tip_ref = motion_.target();
+  const double tau =
+      static_cast<double>(c.t_ns - start_ns_) * kSecondsPerNs / config::motion::kPressTime;
+  li.F_d = from_force_ + (desired_force - from_force_) * motion::minJerk(tau);
+  li.q_ref = ref.q;
+  li.qd_ref = ref.qd;
+  li.u_ff = pressing(c.q, li.F_d, n_);
+  surface.follow(surface.offset() - surface_offset_, c.q, li);
+  li.force_control = true;
+  return status;
+}
+
+double Settle::settleForce(bool settling, const Cycle& c, double normal_force) noexcept {
+  if (settling && c.dt_measured) {
+    settle_force_ +=
+        -std::expm1(-c.dt / config::supervisor::kSettleFilterTime) * (normal_force - settle_force_);
+  } else {
+    settle_force_ = normal_force;  // from the force at contact on
+  }
+  return settle_force_;
+}
+
+}  // namespace firmware::phase

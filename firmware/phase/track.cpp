@@ -1,0 +1,29 @@
+#include "firmware/phase/track.hpp"
+
+#include "config/control.hpp"
+#include "firmware/phase/hold.hpp"
+
+namespace firmware::phase {
+
+Track::Track(const planner::reference::Path& path, bool force_control) noexcept
+    : path_(path), force_control_(force_control) {}
+
+void Track::reference(const Cycle& c, double task_s, double desired_force,
+                      const control::PlanTracker& plan, control::SurfaceFollower& surface,
+                      JointReference& ref, control::ControlInput& li, Vec3& tip_ref) noexcept {
+  if (!plan.usable()) {
+    standStill(c, ref, li, tip_ref);
+    return;
+  }
+  control::setReference(plan.lastSample(), li);
+  const control::TrackedPlanInfo& tracked = plan.tracked();
+  if (tracked.follow_surface) surface.follow(surface.offset() - tracked.surface_offset, c.q, li);
+  ref.q = li.q_ref;
+  ref.qd = li.qd_ref;
+  li.F_d = desired_force;
+  li.force_control = force_control_;
+  li.use_feedback = config::control::kUseFeedback;
+  tip_ref = path_.sample(task_s).p;
+}
+
+}  // namespace firmware::phase

@@ -1,0 +1,162 @@
+// The plan tracker against hand-built plans whose knots say which plan they came from: the
+// hand-over at the pending plan's start (and at once before tracking), the refusals counted by
+// reason, the fixed (offline) plan, and no heap in the cycle's calls.
+
+#include "firmware/control/plan_tracker.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <memory>
+
+#include "tests/support/no_alloc.hpp"
+
+namespace {
+
+using firmware::control::MpcPlan;
+using firmware::control::OfflinePlan;
+using firmware::control::PlanOffer;
+using firmware::control::PlanSampleStatus;
+using firmware::control::PlanTracker;
+
+constexpr std::int64_t kMs = 1'000'000;
+
+/// A plan whose every knot's first joint holds `mark`, starting at start_ns [ns] (task time).
+template <class P>
+std::unique_ptr<P> markedPlan(std::uint64_t id, std::int64_t start_ns, double mark,
+                              double surface_offset = 0.0) {
+  auto p = std::make_unique<P>();
+  p->id = id;
+  p->start_ns = start_ns;
+  p->knots = P::kKnots;
+  p->surface_offset = surface_offset;
+  for (auto& x : p->x) x.setConstant(mark);
+  for (auto& u : p->u) u.setConstant(mark);
+  return p;
+}
+
+double sampledMark(const PlanTracker& t) { return t.lastSample().x[0]; }
+
+TEST(PlanTracker, HasNoPlanUntilOneIsOffered) {
+  PlanTracker t;
+  EXPECT_EQ(t.sample(0), PlanSampleStatus::kNoPlan);
+  EXPECT_FALSE(t.usable());
+  EXPECT_EQ(t.tracked().id, 0U);
+  EXPECT_EQ(t.offer(nullptr), PlanOffer::kNone);
+  EXPECT_EQ(t.counters().offered, 0U);
+}
+
+TEST(PlanTracker, BeforeTrackingTheFirstPlanTakesOverAtOnce) {
+  PlanTracker t;
+  const auto p = markedPlan<MpcPlan>(1, 500 * kMs, 1.0, 0.002);
+  EXPECT_EQ(t.offer(p.get()), PlanOffer::kPending);
+  EXPECT_TRUE(t.handOver(0, /*tracking=*/false));
+  EXPECT_EQ(t.tracked().id, 1U);
+  EXPECT_EQ(t.tracked().start_ns, 500 * kMs);
+  EXPECT_EQ(t.tracked().end_ns, p->endNs());
+  EXPECT_DOUBLE_EQ(t.tracked().surface_offset, 0.002);
+  EXPECT_TRUE(t.tracked().follow_surface);
+  EXPECT_EQ(t.sample(0), PlanSampleStatus::kBeforeStart);
+  EXPECT_TRUE(t.usable());  // knot 0 held until the plan starts
+  EXPECT_DOUBLE_EQ(sampledMark(t), 1.0);
+}
+
+TEST(PlanTracker, WhileTrackingAPendingPlanWaitsForItsStart) {
+  PlanTracker t;
+  const auto first = markedPlan<MpcPlan>(1, 0, 1.0);
+  ASSERT_EQ(t.offer(first.get()), PlanOffer::kPending);
+  ASSERT_TRUE(t.handOver(0, true));
+  const auto second = markedPlan<MpcPlan>(2, 30 * kMs, 2.0);
+  ASSERT_EQ(t.offer(second.get()), PlanOffer::kPending);
+  for (std::int64_t now = 10 * kMs; now < 30 * kMs; now += kMs) {
+    EXPECT_FALSE(t.handOver(now, true)) << now;
+    EXPECT_EQ(t.sample(now), PlanSampleStatus::kOk);
+    EXPECT_DOUBLE_EQ(sampledMark(t), 1.0) << "the active plan until the pending one starts";
+  }
+  EXPECT_TRUE(t.handOver(30 * kMs, true));
+  EXPECT_EQ(t.sample(30 * kMs), PlanSampleStatus::kOk);
+  EXPECT_DOUBLE_EQ(sampledMark(t), 2.0);
+  EXPECT_EQ(t.tracked().id, 2U);
+  EXPECT_EQ(t.counters().handovers, 2U);
+  EXPECT_FALSE(t.handOver(40 * kMs, true)) << "nothing pending";
+}
+
+TEST(PlanTracker, RefusesEmptyAndOlderPlansAndCountsThem) {
+  PlanTracker t;
+  const auto p3 = markedPlan<MpcPlan>(3, 0, 3.0);
+  ASSERT_EQ(t.offer(p3.get()), PlanOffer::kPending);
+  ASSERT_TRUE(t.handOver(0, true));
+  const auto p2 = markedPlan<MpcPlan>(2, 0, 2.0);
+  EXPECT_EQ(t.offer(p2.get()), PlanOffer::kNotNewer);
+  EXPECT_EQ(t.offer(p3.get()), PlanOffer::kNotNewer);
+  auto empty = markedPlan<MpcPlan>(0, 0, 9.0);
+  EXPECT_EQ(t.offer(empty.get()), PlanOffer::kEmpty);
+  auto no_knots = markedPlan<MpcPlan>(7, 0, 9.0);
+  no_knots->knots = 0;
+  EXPECT_EQ(t.offer(no_knots.get()), PlanOffer::kEmpty);
+  // A pending plan raises the bar too: a plan between it and the active one is refused.
+  const auto p5 = markedPlan<MpcPlan>(5, 100 * kMs, 5.0);
+  EXPECT_EQ(t.offer(p5.get()), PlanOffer::kPending);
+  const auto p4 = markedPlan<MpcPlan>(4, 0, 4.0);
+  EXPECT_EQ(t.offer(p4.get()), PlanOffer::kNotNewer);
+  EXPECT_EQ(t.sample(10 * kMs), PlanSampleStatus::kOk);
+  EXPECT_DOUBLE_EQ(sampledMark(t), 3.0);
+  const auto& c = t.counters();
+  EXPECT_EQ(c.offered, 7U);
+  EXPECT_EQ(c.accepted, 2U);
+  EXPECT_EQ(c.not_newer, 3U);
+  EXPECT_EQ(c.empty, 2U);
+  EXPECT_EQ(c.rejected(), 5U);
+}
+
+TEST(PlanTracker, AnExpiredPlanIsHeldAtItsEndAndANonFiniteOneIsNotUsable) {
+  PlanTracker t;
+  auto p = markedPlan<MpcPlan>(1, 0, 1.0);
+  p->x.back().setConstant(4.0);
+  ASSERT_EQ(t.offer(p.get()), PlanOffer::kPending);
+  ASSERT_TRUE(t.handOver(0, true));
+  EXPECT_EQ(t.sample(p->endNs() + kMs), PlanSampleStatus::kExpired);
+  EXPECT_TRUE(t.usable());
+  EXPECT_DOUBLE_EQ(sampledMark(t), 4.0);
+  auto bad = markedPlan<MpcPlan>(2, 0, 1.0);
+  bad->x[3].setConstant(std::numeric_limits<double>::quiet_NaN());
+  ASSERT_EQ(t.offer(bad.get()), PlanOffer::kPending);
+  ASSERT_TRUE(t.handOver(0, true));
+  EXPECT_EQ(t.sample(3 * bad->dt_ns), PlanSampleStatus::kNonFinite);
+  EXPECT_FALSE(t.usable());
+  t.clearSample();
+  EXPECT_EQ(t.status(), PlanSampleStatus::kNoPlan);
+}
+
+TEST(PlanTracker, AFixedPlanIsTrackedAndOfferedPlansAreRefused) {
+  PlanTracker t;
+  const auto whole = markedPlan<OfflinePlan>(1, 0, 7.0);
+  t.trackFixed(whole.get());
+  EXPECT_EQ(t.tracked().id, 1U);
+  EXPECT_EQ(t.tracked().end_ns, whole->endNs());
+  EXPECT_FALSE(t.tracked().follow_surface) << "the offline modes are the paper's open loop";
+  const auto mpc = markedPlan<MpcPlan>(5, 0, 5.0);
+  EXPECT_EQ(t.offer(mpc.get()), PlanOffer::kFixedTracked);
+  EXPECT_FALSE(t.handOver(0, true));
+  EXPECT_EQ(t.sample(whole->endNs() / 2), PlanSampleStatus::kOk);
+  EXPECT_DOUBLE_EQ(sampledMark(t), 7.0);
+  EXPECT_EQ(t.counters().fixed_tracked, 1U);
+  EXPECT_EQ(t.counters().rejected(), 1U);
+}
+
+TEST(PlanTracker, OfferHandOverAndSampleDoNotAllocate) {
+  PlanTracker t;
+  const auto a = markedPlan<MpcPlan>(1, 0, 1.0);
+  const auto b = markedPlan<MpcPlan>(2, 20 * kMs, 2.0);
+  const std::uint64_t allocations = test_support::allocationsDuring([&] {
+    for (std::int64_t now = 0; now < 100 * kMs; now += kMs) {
+      (void)t.offer(now == 0 ? a.get() : (now == 10 * kMs ? b.get() : nullptr));
+      (void)t.handOver(now, true);
+      (void)t.sample(now);
+    }
+  });
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_EQ(t.tracked().id, 2U);
+}
+
+}  // namespace
