@@ -1,3 +1,9 @@
+// The FRI 1.x codec (fri_codec.hpp). About 800 lines in one file on purpose: both messages share
+// the field table and the strict decoding helpers (singular fields, enums in range, finite
+// doubles, nested lengths) that make a malformed datagram an error rather than undefined
+// behaviour; split by message, those helpers would become a header of their own that only this
+// codec uses.
+
 #include "firmware/link/fri_codec.hpp"
 
 #include <cmath>

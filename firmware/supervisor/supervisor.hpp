@@ -3,7 +3,9 @@
 // control thread steps once per cycle with what it measured, and that decides the mode the
 // control law runs in. No clock (time is passed in, [ns] on the control thread's clock), no
 // thread, no heap, no exceptions; every transition is kept in a fixed log the control thread
-// drains into its log ring.
+// drains into its log ring. (About 400 lines: the states, causes and their log names, the
+// input, the transition log and the limits are the supervisor's contract and stay together; the
+// machine itself is supervisor.cpp.)
 //
 //   WaitSession -> Approach -> Descend -> Settle -> Track -> Retract -> Done
 //                     |           |         |         |        |
