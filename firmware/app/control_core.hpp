@@ -76,6 +76,8 @@ class ControlCore {
  public:
   /// `model` must outlive the core. Allocates nothing after this.
   ControlCore(const planner::model::CoupledModel& model, const TaskSpec& task);
+  ControlCore(const ControlCore&) = delete;  // the phases hold references into it
+  ControlCore& operator=(const ControlCore&) = delete;
 
   /// One cycle. No heap.
   const CycleOutput& cycle(const CycleInput& in) noexcept;
