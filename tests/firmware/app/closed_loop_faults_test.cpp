@@ -31,6 +31,7 @@
 #include "config/supervisor.hpp"
 #include "firmware/app/firmware.hpp"
 #include "tests/support/csv.hpp"
+#include "tests/support/truth_score.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 
 namespace {
@@ -460,6 +461,13 @@ TEST(ClosedLoopFaults, ModerateStiffnessStepsNeverPressPastTwiceTheForceLimit) {
   }
 }
 
+// Bounds tied to what lockstep measures now (about 2x the RMSE, the peak + 10 %): over the last
+// second of tracking path 0.459 mm (asan 0.466) and force 0.0650 N (asan the same); the peak,
+// the step's own (the force doubles at constant indentation), 5.989 N in both builds.
+constexpr double kDoublingPathRmse = 0.9e-3;  // [m]
+constexpr double kDoublingForceRmse = 0.13;   // [N]
+constexpr double kDoublingPeakForce = 6.6;    // [N]
+
 TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl) {
   ASSERT_TRUE(std::isfinite(trackingStart()));
   const Scenario scenario = stiffnessJump("stiffness_double", 2.0);
@@ -467,25 +475,21 @@ TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl
   expectSafeRun(run, scenario);
   EXPECT_TRUE(run.firmware.completed) << describe(run);
   EXPECT_EQ(run.firmware.fault, sv::Cause::kNone) << describe(run);
-  // The force stays under the limit, and over the last second of tracking it is back to the
-  // accuracy of the static pad's run (closed_loop_test.cpp: RMSE < 0.5 N).
+  // The force stays under the step's own peak, and over the last second of tracking the loop
+  // is back within the bounds above, scored on the ground truth (test_support::scoreTruth).
   const double track_end = trackingStart() + kTrackSeconds;
-  const std::size_t t = run.truth.column("t"), f = run.truth.column("normal_force");
-  double peak = 0.0, sum2 = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
-    const double ti = run.truth.number(i, t), fi = run.truth.number(i, f);
-    peak = std::max(peak, fi);
-    if (ti > track_end - 1.0 && ti <= track_end) {
-      sum2 += (fi - config::task::kNormalForce) * (fi - config::task::kNormalForce);
-      ++n;
-    }
-  }
-  ASSERT_GT(n, 0U);
-  const double rmse = std::sqrt(sum2 / static_cast<double>(n));
-  std::printf("  2x stiffness: max true F %.3f N, last-second RMSE %.3f N\n", peak, rmse);
-  EXPECT_LT(peak, cfg::kForceLimit);
-  EXPECT_LT(rmse, 0.5);
+  const test_support::TruthScore last =
+      test_support::scoreTruth(run.log, run.truth, {0.0, 0.0, 1.0}, track_end - 1.0, track_end);
+  std::printf(
+      "  2x stiffness: max true F %.4f N; last second: %zu rows, path %.4f mm (max %.4f), "
+      "force RMSE %.4f N; firmware path %.4f mm force %.4f N\n",
+      last.max_force, last.rows, 1e3 * last.rmse_path, 1e3 * last.max_path_error, last.rmse_force,
+      1e3 * run.firmware.stats.rmsePath(), run.firmware.stats.rmseForce());
+  EXPECT_GT(last.rows, static_cast<std::size_t>(0.9 / config::sim::kTimeStep));
+  EXPECT_EQ(last.out_of_contact, 0U);
+  EXPECT_LT(last.max_force, kDoublingPeakForce);
+  EXPECT_LT(last.rmse_path, kDoublingPathRmse);
+  EXPECT_LT(last.rmse_force, kDoublingForceRmse);
 }
 
 TEST(ClosedLoopFaults, NonFinitePlansWhileTrackingRetractAndHoldWithPlanNonFinite) {

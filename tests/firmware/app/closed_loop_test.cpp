@@ -1,9 +1,10 @@
 // The firmware against the simulator, closed loop, in lockstep with the planner inline (the
 // planner at its configured rate in robot time, so the run is deterministic): a short circle
 // with mpc_fc on a static and on the paper's pulsing pad (3 mm at 1 Hz), scored on the
-// simulator's ground truth over the tracking phase (from the firmware's log): in contact all
-// along, under the force limit, path and force RMSE within the issue's loose CI bounds. The
-// faults are in closed_loop_faults_test.cpp.
+// simulator's ground truth over the tracking phase (tests/support/truth_score.hpp: the true
+// contact point against the firmware's reference, the true force against the desired): in
+// contact all along, path and force RMSE and the peak true force within bounds tied to what
+// each run measures now (see Bounds). The faults are in closed_loop_faults_test.cpp.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -22,6 +23,7 @@
 #include "config/supervisor.hpp"
 #include "firmware/app/firmware.hpp"
 #include "tests/support/csv.hpp"
+#include "tests/support/truth_score.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 #include "tools/sysid/fit.hpp"
 #include "tools/sysid/log_samples.hpp"
@@ -29,13 +31,11 @@
 namespace {
 
 using namespace firmware::app;
+using test_support::TruthScore;
 namespace sv = firmware::supervisor;
 
 constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
-constexpr double kTrackSeconds = 3.0;  // [s] of tracking: a few seconds of the circle
-// The issue's loose bounds for CI (the targets, met on the full 20 s paths: 2-3 mm, 0.1-0.3 N).
-constexpr double kMaxPathRmse = 5e-3;      // [m]
-constexpr double kMaxForceRmse = 0.5;      // [N]
+constexpr double kTrackSeconds = 3.0;      // [s] of tracking: a few seconds of the circle
 constexpr double kPaperPulsation = 0.003;  // [m] at config::sim::kPulseFrequency (1 Hz)
 
 struct LoopRun {
@@ -87,69 +87,72 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   return run;
 }
 
-/// The ground truth over the tracking phase (its times from the firmware's log).
-struct TruthScore {
-  std::size_t rows = 0;
-  std::size_t out_of_contact = 0;
-  double rmse_force = 0.0;  ///< [N] true F_n - F_d (constant profile: config::task)
-  double max_force = 0.0;   ///< [N] true F_n, the whole run
+/// What a run must achieve on the ground truth over the tracking phase (test_support's
+/// scoreTruth, as tools/scripts/score_run.py scores the demo).
+struct Bounds {
+  double path_rmse;   ///< [m] in-plane |true contact point - tip_ref|
+  double force_rmse;  ///< [N] true F_n - F_d
+  double peak_force;  ///< [N] true F_n, the whole run (the landing's overshoot included)
 };
 
 TruthScore scoreTruth(const LoopRun& run) {
-  const test_support::Csv log = test_support::readCsv(run.log_csv);
-  const test_support::Csv truth = test_support::readCsv(run.truth_csv);
-  TruthScore score;
-  if (log.rows.empty() || truth.rows.empty()) return score;
-  const std::size_t t = log.column("t"), state = log.column("state");
-  double from = -1.0, to = -1.0;
-  for (std::size_t i = 0; i < log.rows.size(); ++i) {
-    if (log.text(i, state) != "track") continue;
-    if (from < 0) from = log.number(i, t);
-    to = log.number(i, t);
-  }
-  const std::size_t tt = truth.column("t"), f = truth.column("normal_force");
-  const std::size_t contact = truth.column("in_contact");
-  double sum2 = 0.0;
-  for (std::size_t i = 0; i < truth.rows.size(); ++i) {
-    const double force = truth.number(i, f);
-    score.max_force = std::max(score.max_force, force);
-    const double time = truth.number(i, tt);
-    if (from < 0 || time < from || time > to) continue;
-    ++score.rows;
-    if (truth.text(i, contact) == "0") ++score.out_of_contact;
-    const double e = force - config::task::kNormalForce;
-    sum2 += e * e;
-  }
-  if (score.rows > 0) score.rmse_force = std::sqrt(sum2 / static_cast<double>(score.rows));
-  return score;
+  return test_support::scoreTruth(test_support::readCsv(run.log_csv),
+                                  test_support::readCsv(run.truth_csv));
 }
 
-void expectTracked(const LoopRun& run, double max_path_rmse = kMaxPathRmse,
-                   double max_force_rmse = kMaxForceRmse) {
+void printScores(const char* name, const LoopRun& run, const TruthScore& truth) {
+  const FirmwareSummary& s = run.firmware;
+  std::printf(
+      "%s: truth path %.4f mm (max %.4f) force %.4f N peak %.4f N; firmware path %.4f mm "
+      "force %.4f N max %.4f N; rows %zu unmatched %zu, cycles %llu plans %llu\n",
+      name, 1e3 * truth.rmse_path, 1e3 * truth.max_path_error, truth.rmse_force, truth.max_force,
+      1e3 * s.stats.rmsePath(), s.stats.rmseForce(), s.stats.max_force, truth.rows, truth.unmatched,
+      static_cast<unsigned long long>(s.cycles),
+      static_cast<unsigned long long>(s.planner.published));
+}
+
+// Each test's bounds, tied to what it measures in lockstep now: about 2x the larger RMSE of the
+// release and the asan build (the same figures run after run in release; asan's differ by up
+// to 50 %: other floating-point code, and 5-8 periods the simulator advanced on its 1 s
+// lockstep timeout when an inline solve took longer), so that noise cannot fail a test but a
+// regression does, and the measured peak + about 10 %. The peak is the landing's overshoot
+// (the same in both builds); the issue's later target is at most 10 % over F_d (3.3 N), so
+// these peak bounds tighten once the landing does. All on the truth (the firmware's own
+// figures: the printout).
+/// Static pad, mpc_fc: path 0.448 mm (asan 0.435), force 0.0190 N (asan 0.0280), peak 3.695 N.
+constexpr Bounds kStaticPad{0.9e-3, 0.05, 4.1};
+/// The paper's pulsing pad, mpc_fc: path 0.460 mm (asan 0.508), force 0.0958 N (asan 0.0984),
+/// peak 4.306 N.
+constexpr Bounds kPulsingPad{1.0e-3, 0.2, 4.75};
+/// offline_fc on the pulsing pad: path 3.888 mm (asan 3.901), force 0.537 N (asan 0.536),
+/// peak 4.306 N (the same landing as mpc_fc's). 1.5x, not 2x: 2x of an open loop's error
+/// would let through what the old bounds (10 mm, 1 N) already caught.
+constexpr Bounds kOfflineFc{6e-3, 0.8, 4.75};
+/// The other pad (otherPad()), mpc_fc, release only (the asan preset leaves ClosedLoopSysid
+/// out): with the nominal model path 0.475 mm, force 0.0303 N, peak 3.777 N; with the
+/// identified model 0.418-0.440 mm, 0.019-0.023 N, 3.73-3.74 N (the identified values vary
+/// with the probe's fit: E 40042 or 40720 Pa).
+constexpr Bounds kOtherPad{0.95e-3, 0.06, 4.15};
+
+void expectTracked(const LoopRun& run, const char* name, const Bounds& bounds) {
   const FirmwareSummary& s = run.firmware;
   EXPECT_TRUE(s.completed) << sv::toString(s.final_state) << " " << s.faults << " " << s.error_text;
   EXPECT_EQ(s.fault, sv::Cause::kNone) << s.faults;
   const TruthScore truth = scoreTruth(run);
-  std::printf(
-      "rmse path %.4f m force %.4f N (truth %.4f N) max %.3f N (truth %.3f N) samples "
-      "%llu cycles %llu plans %llu\n",
-      s.stats.rmsePath(), s.stats.rmseForce(), truth.rmse_force, s.stats.max_force, truth.max_force,
-      static_cast<unsigned long long>(s.stats.samples), static_cast<unsigned long long>(s.cycles),
-      static_cast<unsigned long long>(s.planner.published));
+  printScores(name, run, truth);
   std::printf("mpc solve p50 %.2f ms max %.2f ms\n", s.solve_p50_ms, s.solve_max_ms);
   std::printf("sim %.2f s in %.2f s wall, by timeout %llu, cycle p50 %.1f p99 %.1f max %.1f us\n",
               run.sim.sim_seconds, run.sim.wall_seconds,
               static_cast<unsigned long long>(run.sim.advanced_by_timeout), s.cycle_p50_us,
               s.cycle_p99_us, s.cycle_max_us);
-  // Path: the firmware's in-plane error of the measured tip (the arm's joint positions are the
-  // simulator's exactly; the contact point is their forward kinematics).
-  EXPECT_LT(s.stats.rmsePath(), max_path_rmse);
-  EXPECT_LT(s.stats.rmseForce(), max_force_rmse);
-  // Force and contact on the ground truth.
+  // Scored on the ground truth: the firmware's own figures (its forward kinematics of the
+  // measured joints, its filtered F/T) are printed above for comparison only.
   EXPECT_GT(truth.rows, static_cast<std::size_t>(0.9 * kTrackSeconds / config::sim::kTimeStep));
+  EXPECT_EQ(truth.unmatched, 0U) << "tracking cycles without a truth row of their time";
   EXPECT_EQ(truth.out_of_contact, 0U) << "the tool left the pad while tracking";
-  EXPECT_LT(truth.rmse_force, max_force_rmse);
-  EXPECT_LT(truth.max_force, config::supervisor::kForceLimit);
+  EXPECT_LT(truth.rmse_path, bounds.path_rmse);
+  EXPECT_LT(truth.rmse_force, bounds.force_rmse);
+  EXPECT_LT(truth.max_force, bounds.peak_force);
   EXPECT_EQ(s.allocations_after_init, 0U);
   EXPECT_EQ(s.log_records_dropped, 0U);
 }
@@ -157,14 +160,14 @@ void expectTracked(const LoopRun& run, double max_path_rmse = kMaxPathRmse,
 TEST(ClosedLoop, CircleOnAStaticPad) {
   kuka_sim::SimulatorOptions sim;
   sim.surface.pulse_amplitude = 0.0;
-  expectTracked(runClosedLoop(sim, kTrackSeconds, "static"));
+  expectTracked(runClosedLoop(sim, kTrackSeconds, "static"), "static", kStaticPad);
 }
 
 TEST(ClosedLoop, CircleOnThePaperPulsingPad) {
   kuka_sim::SimulatorOptions sim;
   sim.surface.pulse_amplitude = kPaperPulsation;
   sim.surface.pulse_frequency = config::sim::kPulseFrequency;
-  expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing"));
+  expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing"), "pulsing", kPulsingPad);
 }
 
 // The paper's open-loop case with force control: the whole task optimised once before the run
@@ -179,7 +182,7 @@ TEST(ClosedLoop, OfflineFcTracksTheWholeTaskPlanWithoutReplanning) {
   EXPECT_GT(s.offline_solve_s, 0.0);
   EXPECT_GT(s.offline_admm_iterations, 0);
   EXPECT_EQ(s.mode, RunMode::kOfflineFc);
-  expectTracked(run, 2.0 * kMaxPathRmse, 2.0 * kMaxForceRmse);
+  expectTracked(run, "offline_fc", kOfflineFc);
 }
 
 // Identification against the simulator (issue 7): the probe and slide tasks run closed loop on
@@ -271,12 +274,18 @@ TEST(ClosedLoopSysid, IdentifiedPadInTheModelDoesNotDegradeTracking) {
   ASSERT_TRUE(nominal.firmware.completed) << nominal.firmware.faults;
   ASSERT_TRUE(tuned.firmware.completed) << tuned.firmware.faults;
   const TruthScore a = scoreTruth(nominal), b = scoreTruth(tuned);
-  const double path_a = nominal.firmware.stats.rmsePath(), path_b = tuned.firmware.stats.rmsePath();
+  printScores("id_nominal", nominal, a);
+  printScores("id_tuned", tuned, b);
   std::printf("model E %.0f Pa, mu %.4f, k_d %.3f: path %.3f -> %.3f mm, force %.4f -> %.4f N\n",
-              identified.young_modulus, identified.friction, identified.damping, 1e3 * path_a,
-              1e3 * path_b, a.rmse_force, b.rmse_force);
-  EXPECT_EQ(b.out_of_contact, 0U);
-  EXPECT_LE(path_b, 1.1 * path_a);
+              identified.young_modulus, identified.friction, identified.damping, 1e3 * a.rmse_path,
+              1e3 * b.rmse_path, a.rmse_force, b.rmse_force);
+  for (const TruthScore* score : {&a, &b}) {
+    EXPECT_EQ(score->out_of_contact, 0U);
+    EXPECT_LT(score->rmse_path, kOtherPad.path_rmse);
+    EXPECT_LT(score->rmse_force, kOtherPad.force_rmse);
+    EXPECT_LT(score->max_force, kOtherPad.peak_force);
+  }
+  EXPECT_LE(b.rmse_path, 1.1 * a.rmse_path);
   EXPECT_LE(b.rmse_force, 1.1 * a.rmse_force);
 }
 
