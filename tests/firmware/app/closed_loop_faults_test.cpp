@@ -45,10 +45,14 @@ namespace cfg = config::supervisor;
 constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
 constexpr double kTrackSeconds = 2.0;  // [s] of tracking asked for: the faults come well before
 constexpr double kFaultAfter = 0.3;    // [s] into tracking: past the first plans, mid-circle
-/// [s] wall: the simulator waits this long for an answer. Far above an inline solve (a few ms
-/// in release, tens under sanitizers), so that the run is deterministic; each run pays it once
-/// at the end, when the firmware has returned and the simulator waits for an answer in vain.
-constexpr std::int64_t kLockstepTimeoutNs = kuka_sim::kNsPerS;
+/// [ns] wall: the simulator waits this long for an answer, and the firmware this long for a
+/// message before it calls the robot silent (the real robot's 50 ms, config::link, are for a
+/// robot that never stalls). Far above an inline solve (a few ms in release, up to about a
+/// second under sanitizers on a loaded machine) and above a thread's stall on a loaded machine
+/// (runs ended "robot silent" at a load of 10 on 2 cores), so that the run is deterministic; each
+/// run pays it once at the end, when the firmware has returned and the simulator waits for an
+/// answer in vain.
+constexpr std::int64_t kLockstepTimeoutNs = 3 * kuka_sim::kNsPerS;
 /// [s] wall after which the firmware counts as hung: it is then asked to stop.
 constexpr auto kHangTimeout = std::chrono::seconds(90);
 /// [s] of truth rows: a row is at a time if within half a period of it.
@@ -94,6 +98,8 @@ LoopRun runScenario(const Scenario& scenario) {
   fw.fri.robot = sim.robotEndpoint();
   fw.rdt.local = kLoopback;
   fw.rdt.sensor = sim.sensorEndpoint();
+  // A scenario of silence tests the robot's own timeout; the others wait out a loaded machine.
+  if (!scenario.faults.silence_at_s) fw.fri.receive_timeout_ns = kLockstepTimeoutNs;
   fw.planner = PlannerMode::kInline;
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine

@@ -35,6 +35,8 @@ using test_support::TruthScore;
 namespace sv = firmware::supervisor;
 
 constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
+/// [ns] wall that either side of the lockstep waits for the other (see runClosedLoop).
+constexpr std::int64_t kLockstepTimeoutNs = 3 * kuka_sim::kNsPerS;
 constexpr double kTrackSeconds = 3.0;      // [s] of tracking: a few seconds of the circle
 constexpr double kPaperPulsation = 0.003;  // [m] at config::sim::kPulseFrequency (1 Hz)
 
@@ -52,8 +54,10 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   sim_options.model_path = SOFTMPC_KUKA_SIM_MODEL;
   sim_options.link.robot = kLoopback;
   sim_options.link.sensor = kLoopback;
-  // The simulator waits for every answer, however long an inline solve takes (sanitizers).
-  sim_options.lockstep_timeout_ns = kuka_sim::kNsPerS;
+  // Robot time stands still while either side waits: the simulator for every answer, however
+  // long an inline solve takes (sanitizers), the firmware for every message, however long the
+  // simulator's thread is stalled (a loaded machine; the real robot's 50 ms would end the run).
+  sim_options.lockstep_timeout_ns = kLockstepTimeoutNs;
   // Per process: ctest runs the tests of this file in parallel processes.
   const std::string prefix =
       ::testing::TempDir() + "/closed_loop_" + std::to_string(::getpid()) + "_" + name;
@@ -65,6 +69,7 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   fw.fri.robot = sim.robotEndpoint();
   fw.rdt.local = kLoopback;
   fw.rdt.sensor = sim.sensorEndpoint();
+  fw.fri.receive_timeout_ns = kLockstepTimeoutNs;
   fw.planner = PlannerMode::kInline;
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine
