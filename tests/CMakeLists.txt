@@ -210,7 +210,9 @@ function(softmpc_firmware_exit name status output)
                    -DEXPECT_STATUS=${status} "-DEXPECT_OUTPUT=${output}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/app/expect_exit.cmake)
 endfunction()
-softmpc_firmware_exit(Help 0 "usage: firmware.*--corrupt-plans-after" --help)
+softmpc_firmware_exit(Help 0 "usage: firmware.*--session-timeout" --help)
+# The plan-corruption drill is a test seam (FirmwareOptions::plan_fault), not an option.
+softmpc_firmware_exit(RejectsTheFaultDrillOption 2 "--corrupt-plans-after" --corrupt-plans-after 1)
 softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight, line, probe, slide or a FILE.csv.*usage: firmware"
                       --task square)
 softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2

@@ -110,9 +110,7 @@ Firmware::Firmware(const FirmwareOptions& options)
                                planner::mpc::toString(first));
     }
   }
-  if (options_.corrupt_plans_after_s >= 0) {
-    worker_->corruptPlansFrom(planner::mpc::secondsToNs(options_.corrupt_plans_after_s));
-  }
+  worker_->setPlanFault(options_.plan_fault);
   if (fri_.open(options_.fri) != rt::UdpStatus::kOk) {
     throw std::runtime_error(std::string("firmware: FRI: ") + fri_.errorText());
   }

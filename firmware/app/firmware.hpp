@@ -57,8 +57,9 @@ struct FirmwareOptions {
   std::string log_path;  ///< CSV of every cycle ("" = none)
   double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
   double pulsation_mm = 0.0;  ///< label for the summary (the surface's, as the user knows it)
-  /// Fault drill: from this task time [s] on the planner publishes non-finite plans (< 0: off).
-  double corrupt_plans_after_s = -1.0;
+  /// Test seam of the plan-corruption drill (plan_fault.hpp): applied to every MPC plan after
+  /// the first before it is published. nullptr in production; no command-line option sets it.
+  PlanFault* plan_fault = nullptr;
 };
 
 /// [us] bins of the control cycle histogram.

@@ -184,9 +184,6 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
   if (name == "--session-timeout") {
     return parseInRange(name, value, 0.0, kMaxSessionTimeout, true, o.session_timeout_s);
   }
-  if (name == "--corrupt-plans-after") {
-    return parseInRange(name, value, 0.0, kMaxDuration, false, o.corrupt_plans_after_s);
-  }
   return "?";
 }
 
@@ -325,7 +322,6 @@ std::string firmwareCommandLineHelp() {
          "  --session-timeout S  wall seconds to wait for the robot session (default " +
          formatNumber(d.session_timeout_s) +
          ")\n"
-         "  --corrupt-plans-after S   fault drill: non-finite plans from task time S on\n"
          "  --help\n"
          "Exit status: 0 task completed, 1 set-up or run-time error, 2 bad command line,\n"
          "3 the run ended in a fault (hold) or was stopped.\n";

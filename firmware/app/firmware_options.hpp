@@ -1,7 +1,7 @@
 #pragma once
 // The firmware executable's command line (firmware/main.cpp): the FirmwareOptions fields a user
-// sets at the cell (addresses, task, mode, planner, real-time policy, log and summary paths, the
-// fault drill). Defaults are config/'s. Set-up code: allocates, no exceptions, never prints.
+// sets at the cell (addresses, task, mode, planner, real-time policy, log and summary paths).
+// Defaults are config/'s. Set-up code: allocates, no exceptions, never prints.
 
 #include <span>
 #include <string>

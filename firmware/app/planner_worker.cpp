@@ -3,7 +3,6 @@
 #include <time.h>
 
 #include <algorithm>
-#include <limits>
 #include <utility>
 
 namespace firmware::app {
@@ -46,9 +45,7 @@ MpcStatus PlannerWorker::prepare(const planner::mpc::PressedStart& start,
 }
 
 void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans, std::int64_t task_time_ns) noexcept {
-  if (corrupt_from_ns_ >= 0 && task_time_ns >= corrupt_from_ns_) {
-    for (auto& x : next_->x) x.setConstant(std::numeric_limits<double>::quiet_NaN());
-  }
+  if (fault_ != nullptr) fault_->apply(task_time_ns, *next_);
   plans.writeBuffer() = *next_;
   plans.publish();
   std::swap(current_, next_);

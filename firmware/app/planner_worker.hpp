@@ -15,6 +15,7 @@
 
 #include "config/config.hpp"
 #include "firmware/app/handoff.hpp"
+#include "firmware/app/plan_fault.hpp"
 #include "planner/mpc/mpc_planner.hpp"
 #include "rt/latency_histogram.hpp"
 #include "rt/latest_value.hpp"
@@ -67,9 +68,9 @@ class PlannerWorker {
   void run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
            const std::atomic<bool>& stop) noexcept;
 
-  /// Fault injection for tests and drills: from task time t_ns on, every published plan carries
-  /// NaN in its knots (as a broken solver would deliver); the control thread must reject it.
-  void corruptPlansFrom(std::int64_t t_ns) noexcept { corrupt_from_ns_ = t_ns; }
+  /// The fault drill's test seam: `fault` (nullptr: none, the product) sees every plan solved
+  /// from then on before it is published. Must outlive the worker's solves.
+  void setPlanFault(PlanFault* fault) noexcept { fault_ = fault; }
 
   [[nodiscard]] const PlannerCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const rt::LatencyHistogram<kSolveHistogramBins>& solveTimes() const noexcept {
@@ -90,7 +91,7 @@ class PlannerWorker {
       std::make_unique<rt::LatencyHistogram<kSolveHistogramBins>>();
   planner::mpc::MpcOutcome last_;
   PlannerCounters counters_;
-  std::int64_t corrupt_from_ns_ = -1;  // < 0: never
+  PlanFault* fault_ = nullptr;  // the test seam; nullptr in production
 };
 
 }  // namespace firmware::app

@@ -61,10 +61,25 @@ constexpr double kHalfPeriod = 0.5 * config::sim::kTimeStep;
 // ---------------------------------------------------------------------------------------------
 // One closed-loop run.
 
+/// The plan-corruption drill through the firmware's test seam (firmware/app/plan_fault.hpp):
+/// from task time `from_s` on, every published plan carries NaN in its knots, as a broken solver
+/// would deliver; the control thread must reject it.
+class NonFinitePlansFrom final : public firmware::app::PlanFault {
+ public:
+  explicit NonFinitePlansFrom(double from_s) : from_ns_(planner::mpc::secondsToNs(from_s)) {}
+  void apply(std::int64_t task_time_ns, planner::mpc::MpcPlan& plan) noexcept override {
+    if (task_time_ns < from_ns_) return;
+    for (auto& x : plan.x) x.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+
+ private:
+  std::int64_t from_ns_;
+};
+
 struct Scenario {
   std::string name;
   kuka_sim::FaultOptions faults;
-  double corrupt_plans_after_s = -1.0;  ///< [s] task time (FirmwareOptions)
+  double corrupt_plans_after_s = -1.0;  ///< [s] task time (NonFinitePlansFrom; < 0: off)
   /// Periods the simulator goes on for after the firmware has returned (the robot's own hold).
   int periods_after = 0;
 };
@@ -104,7 +119,8 @@ LoopRun runScenario(const Scenario& scenario) {
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine
   fw.task.duration_s = kTrackSeconds;
-  fw.corrupt_plans_after_s = scenario.corrupt_plans_after_s;
+  NonFinitePlansFrom corrupt(scenario.corrupt_plans_after_s);
+  if (scenario.corrupt_plans_after_s >= 0) fw.plan_fault = &corrupt;
   fw.log_path = prefix + "_firmware.csv";
   Firmware firmware(fw);
   sim.setClient(firmware.friEndpoint());

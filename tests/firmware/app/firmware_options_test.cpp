@@ -43,7 +43,7 @@ TEST(FirmwareOptions, DefaultsAreConfigs) {
   EXPECT_TRUE(o.realtime_threads);
   EXPECT_EQ(o.idle_poll, config::firmware::kIdlePollControlCpu);
   EXPECT_DOUBLE_EQ(o.session_timeout_s, config::firmware::kSessionStartTimeout);
-  EXPECT_LT(o.corrupt_plans_after_s, 0.0);
+  EXPECT_EQ(o.plan_fault, nullptr);  // the fault drill is a test seam, not an option
   EXPECT_TRUE(o.log_path.empty());
   EXPECT_TRUE(c.json_path.empty());
   EXPECT_FALSE(c.help);
@@ -79,8 +79,6 @@ TEST(FirmwareOptions, ParsesEveryOption) {
                                    "3",
                                    "--session-timeout",
                                    "5",
-                                   "--corrupt-plans-after",
-                                   "1.5",
                                    "--help"},
                                   c);
   ASSERT_EQ(error, "");
@@ -102,7 +100,6 @@ TEST(FirmwareOptions, ParsesEveryOption) {
   EXPECT_EQ(c.json_path, "/tmp/fw.json");
   EXPECT_DOUBLE_EQ(o.pulsation_mm, 3.0);
   EXPECT_DOUBLE_EQ(o.session_timeout_s, 5.0);
-  EXPECT_DOUBLE_EQ(o.corrupt_plans_after_s, 1.5);
   EXPECT_TRUE(c.help);
 }
 
@@ -225,7 +222,6 @@ TEST(FirmwareOptions, RejectsBadValuesNamingTheOptionAndLeavesTheOptionsUntouche
       {"--duration", "1e9"},
       {"--session-timeout", "0"},
       {"--pulsation-mm", "-1"},
-      {"--corrupt-plans-after", "x"},
       {"--log", ""},
       {"--json="},
   };
@@ -243,6 +239,8 @@ TEST(FirmwareOptions, RejectsUnknownOptionsAndMissingValues) {
   FirmwareCommandLine c;
   EXPECT_NE(parse({"--frobnicate"}, c).find("unknown option '--frobnicate'"), std::string::npos);
   EXPECT_NE(parse({"circle"}, c).find("unknown option"), std::string::npos);
+  // The plan-corruption drill left the command line: a customer cannot pass it to the robot.
+  EXPECT_NE(parse({"--corrupt-plans-after", "1"}, c).find("unknown option"), std::string::npos);
   EXPECT_NE(parse({"--task"}, c).find("--task: missing value"), std::string::npos);
   EXPECT_NE(parse({"--task", "eight", "--duration"}, c).find("missing value"), std::string::npos);
   EXPECT_EQ(c.firmware.task.path.kind(), ref::PathKind::kCircle);
@@ -260,8 +258,7 @@ TEST(FirmwareOptions, HelpNamesEveryOption) {
   for (const char* option :
        {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
         "--duration", "--mode", "--planner", "--rt-policy", "--no-rt-threads", "--no-idle-poll",
-        "--log", "--json", "--pulsation-mm", "--session-timeout", "--corrupt-plans-after",
-        "--help"}) {
+        "--log", "--json", "--pulsation-mm", "--session-timeout", "--help"}) {
     EXPECT_NE(help.find(option), std::string::npos) << option;
   }
 }
