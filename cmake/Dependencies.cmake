@@ -1,6 +1,11 @@
 # Third-party packages, all from Debian 12 (see README). Eigen is a system include so that its
 # own warnings never hide ours.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# CLI11 (libcli11-dev, header only): the command lines of the firmware and the tools
+# (firmware/setup). nlohmann-json (nlohmann-json3-dev, header only): the JSON they write and read
+# after or before a run. Neither is used on a control or planner loop.
+find_package(CLI11 2.1 REQUIRED CONFIG)
+find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 
 if(SOFTMPC_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -58,9 +58,20 @@ target_include_directories(firmware_app PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_app)
 target_link_libraries(firmware INTERFACE firmware_app)
 
+# The one command-line parser of the firmware and the tools (setup/command_line, on CLI11): set-up code only.
+add_library(firmware_setup STATIC setup/command_line.cpp)
+target_link_libraries(firmware_setup PRIVATE CLI11::CLI11)
+target_include_directories(firmware_setup PUBLIC ${PROJECT_SOURCE_DIR})
+softmpc_target(firmware_setup)
+# The JSON the firmware and the tools write and read outside the loops (setup/json.hpp).
+add_library(firmware_setup_json INTERFACE)
+target_link_libraries(firmware_setup_json INTERFACE nlohmann_json::nlohmann_json)
+target_include_directories(firmware_setup_json INTERFACE ${PROJECT_SOURCE_DIR})
+
 # The firmware's command line (app/firmware_options) and the executable `firmware` (main.cpp);
 # the target is firmware_main because the INTERFACE library above is called firmware.
 target_sources(firmware_app PRIVATE app/firmware_options.cpp)
+target_link_libraries(firmware_app PUBLIC firmware_setup PRIVATE firmware_setup_json)
 add_executable(firmware_main main.cpp)
 target_link_libraries(firmware_main PRIVATE firmware_app)
 set_target_properties(firmware_main PROPERTIES OUTPUT_NAME firmware)

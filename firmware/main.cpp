@@ -3,21 +3,21 @@
 // prints one ready line with the bound endpoints ("firmware ready fri=A:P rdt=A:P mode=...
 // task=..."), runs the task until it ends or SIGINT/SIGTERM (then the supervisor retracts),
 // writes --json and prints a one-line summary.
-// Exit status: 0 task completed, 1 set-up or run-time error, 2 bad command line, 3 the run ended
-// in a fault (hold) or was stopped before completing.
-
-#include <signal.h>
+// Exit status: 0 task completed, 1 set-up I/O or run-time error, 2 bad command line, 3 the run
+// ended in a fault (hold) or was stopped before completing, 4 bad configuration (refused at
+// set-up: task, plan, pad), 5 the robot unreachable (no session within --session-timeout).
 
 #include <atomic>
 #include <cstdio>
 #include <exception>
 #include <memory>
 #include <string>
-#include <string_view>
-#include <vector>
 
 #include "firmware/app/firmware.hpp"
 #include "firmware/app/firmware_options.hpp"
+#include "firmware/setup/command_line.hpp"
+#include "firmware/setup/setup_error.hpp"
+#include "rt/stop_signals.hpp"
 
 namespace {
 
@@ -25,21 +25,8 @@ namespace app = firmware::app;
 
 constexpr int kExitCompleted = 0;
 constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
 constexpr int kExitFault = 3;
 constexpr double kMmPerM = 1e3;
-
-std::atomic<bool> g_stop{false};
-
-extern "C" void onSignal(int /*signal*/) { g_stop.store(true, std::memory_order_relaxed); }
-
-void installSignalHandlers() {
-  struct sigaction action {};
-  action.sa_handler = onSignal;
-  sigemptyset(&action.sa_mask);
-  ::sigaction(SIGINT, &action, nullptr);
-  ::sigaction(SIGTERM, &action, nullptr);
-}
 
 bool writeJson(const app::FirmwareSummary& summary, const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "w");
@@ -52,21 +39,17 @@ bool writeJson(const app::FirmwareSummary& summary, const std::string& path) {
 
 int main(int argc, char** argv) {
   app::FirmwareCommandLine command_line;
-  const std::vector<std::string_view> tokens(argv + 1, argv + argc);
-  if (const std::string error = app::parseFirmwareCommandLine(tokens, command_line);
-      !error.empty()) {
-    std::fprintf(stderr, "firmware: %s\n%s", error.c_str(), app::firmwareCommandLineHelp().c_str());
-    return kExitUsage;
-  }
-  if (command_line.help) {
-    std::fputs(app::firmwareCommandLineHelp().c_str(), stdout);
-    return kExitCompleted;
+  const std::string error =
+      app::parseFirmwareCommandLine(firmware::setup::tokens(argc, argv), command_line);
+  if (const auto status = firmware::setup::finish("firmware", error, command_line.help,
+                                                  app::firmwareCommandLineHelp())) {
+    return *status;
   }
   const app::FirmwareOptions& options = command_line.firmware;
 
   app::FirmwareSummary summary;
   try {
-    installSignalHandlers();
+    rt::installStopSignals();
     const auto fw = std::make_unique<app::Firmware>(options);
     std::printf("firmware ready fri=%s rdt=%s robot=%s sensor=%s mode=%s task=%s duration=%g\n",
                 app::formatEndpoint(fw->friEndpoint()).c_str(),
@@ -75,7 +58,10 @@ int main(int argc, char** argv) {
                 app::formatEndpoint(options.rdt.sensor).c_str(), app::toString(options.task.mode),
                 planner::reference::toString(options.task.path.kind()), options.task.duration_s);
     std::fflush(stdout);
-    summary = fw->run(&g_stop);
+    summary = fw->run(&rt::stopRequested());
+  } catch (const firmware::setup::SetupError& e) {
+    std::fprintf(stderr, "firmware: %s: %s\n", firmware::setup::toString(e.kind()), e.what());
+    return firmware::setup::exitStatus(e.kind());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firmware: %s\n", e.what());
     return kExitError;
@@ -88,7 +74,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "firmware: cannot write %s\n", command_line.json_path.c_str());
     return kExitError;
   }
-  const bool stopped = g_stop.load(std::memory_order_relaxed);
+  const bool stopped = rt::stopRequested().load(std::memory_order_relaxed);
   std::printf(
       "firmware done completed=%s state=%s rmse_path=%.3f mm rmse_force=%.3f N max_force=%.3f N "
       "tracking=%llu samples mpc=%.1f Hz cycles=%llu p99=%.1f us misses=%llu faults=\"%s\"%s\n",
@@ -100,6 +86,12 @@ int main(int argc, char** argv) {
       stopped ? " (stopped by signal)" : "");
   std::fflush(stdout);
   if (summary.error) {
+    if (summary.robot_unreachable) {
+      std::fprintf(stderr, "firmware: unreachable: %s from %s within %g s\n",
+                   summary.error_text.c_str(), app::formatEndpoint(options.fri.robot).c_str(),
+                   options.session_timeout_s);
+      return firmware::setup::kExitUnreachable;
+    }
     std::fprintf(stderr, "firmware: %s\n", summary.error_text.c_str());
     return kExitError;
   }

@@ -70,6 +70,7 @@ softmpc_test(baseline_tests
 target_link_libraries(baseline_tests PRIVATE ipopt_baseline)
 softmpc_test(config_tests
   config/config_checks_test.cpp
+  config/time_test.cpp
 )
 
 # Link codecs (issue 5). libprotobuf, from a test-only .proto, is the oracle of the FRI codec;
@@ -200,7 +201,8 @@ gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
 add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp
                                       firmware/app/summary_json_test.cpp
                                       firmware/app/firmware_setup_test.cpp)
-target_link_libraries(firmware_options_tests PRIVATE firmware_app GTest::gtest GTest::gtest_main)
+target_link_libraries(firmware_options_tests PRIVATE firmware_app firmware_setup_json GTest::gtest
+                                             GTest::gtest_main)
 softmpc_target(firmware_options_tests)
 gtest_discover_tests(firmware_options_tests DISCOVERY_TIMEOUT 60)
 add_dependencies(firmware_options_tests firmware_main)
@@ -215,6 +217,12 @@ softmpc_firmware_exit(Help 0 "usage: firmware.*--session-timeout" --help)
 softmpc_firmware_exit(RejectsTheFaultDrillOption 2 "--corrupt-plans-after" --corrupt-plans-after 1)
 softmpc_firmware_exit(RejectsBadOptions 2 "--task: circle, eight, line, probe, slide or a FILE.csv.*usage: firmware"
                       --task square)
+# Set-up errors by kind (firmware/setup/setup_error.hpp): no robot session within the timeout is
+# an unreachable robot (5), not a bad configuration (4) nor another error (1).
+softmpc_firmware_exit(ReportsAnUnreachableRobot 5 "firmware: unreachable: no robot session"
+                      --robot 127.0.0.1:9 --sensor 127.0.0.1:9 --fri-bind 127.0.0.1:0
+                      --rdt-bind 127.0.0.1:0 --session-timeout 0.2 --planner inline
+                      --rt-policy ignore --no-rt-threads)
 softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
                       "--duration: the offline modes optimise at most" --mode offline --duration 30)
 

@@ -10,13 +10,13 @@ target_link_libraries(sysid_fit PUBLIC planner)
 target_include_directories(sysid_fit PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(sysid_fit)
 add_executable(sysid sysid/main.cpp)
-target_link_libraries(sysid PRIVATE sysid_fit)
+target_link_libraries(sysid PRIVATE sysid_fit firmware_setup firmware_setup_json)
 softmpc_target(sysid)
 install(TARGETS sysid RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Wake-up latency of our RT thread + periodic loop, side by side with cyclictest (issue 4).
 add_executable(rt_jitter rt_jitter/main.cpp rt_jitter/cyclictest.cpp rt_jitter/load.cpp)
-target_link_libraries(rt_jitter PRIVATE rt config)
+target_link_libraries(rt_jitter PRIVATE rt config firmware_setup firmware_setup_json)
 target_include_directories(rt_jitter PRIVATE ${PROJECT_SOURCE_DIR})
 softmpc_target(rt_jitter)
 install(TARGETS rt_jitter RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -34,7 +34,8 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
 
   # The paper's solver comparison (all five methods) and the MPC solve times.
   add_executable(to_benchmark to_benchmark/main.cpp)
-  target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline)
+  target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline firmware_setup
+                                             firmware_setup_json)
   target_compile_definitions(to_benchmark PRIVATE SOFTMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   softmpc_target(to_benchmark)
 

@@ -4,6 +4,6 @@
 # MuJoCo.
 add_library(kuka_sim_link STATIC kuka_sim/fri_robot_side.cpp kuka_sim/rdt_sensor_side.cpp
                                  kuka_sim/faults.cpp kuka_sim/sim_link.cpp)
-target_link_libraries(kuka_sim_link PUBLIC firmware_link rt config)
+target_link_libraries(kuka_sim_link PUBLIC firmware_link firmware_setup rt config)
 target_include_directories(kuka_sim_link PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(kuka_sim_link)

@@ -3,9 +3,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <stdexcept>
 #include <thread>
 
+#include "config/time.hpp"
+#include "firmware/setup/json.hpp"
+#include "firmware/setup/setup_error.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/mpc/mpc_planner.hpp"
 #include "planner/mpc/task_posture.hpp"
@@ -19,7 +21,8 @@ using supervisor::SupervisorState;
 
 namespace {
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
+using config::time::kNsPerSecond;
+using config::time::secondsToNsTruncated;
 constexpr double kUsPerNs = 1e-3;
 /// [s] robot time the loop goes on after Done or Hold, so that the robot sees the hold command
 /// settle and the logger gets the end of the run.
@@ -27,7 +30,7 @@ constexpr double kLingerTime = 0.2;
 
 std::int64_t robotTime(const link::FriMonitoring& m, std::int64_t fallback_ns) noexcept {
   if (m.monitor_data && m.monitor_data->timestamp && m.monitor_data->timestamp->sec) {
-    return static_cast<std::int64_t>(*m.monitor_data->timestamp->sec) * kNsPerS +
+    return static_cast<std::int64_t>(*m.monitor_data->timestamp->sec) * kNsPerSecond +
            static_cast<std::int64_t>(m.monitor_data->timestamp->nanosec.value_or(0));
   }
   return fallback_ns;
@@ -39,9 +42,10 @@ std::int64_t robotTime(const link::FriMonitoring& m, std::int64_t fallback_ns) n
 std::unique_ptr<model::CoupledModel> firmwareModel(const PadMaterial& pad) {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(pad.young_modulus) || !positive(pad.friction) || !positive(pad.damping)) {
-    throw std::runtime_error(
-        "firmware: the pad's modulus, friction and damping must be finite "
-        "and positive");
+    throw setup::SetupError(setup::SetupFault::kConfiguration, "pad material",
+                            "modulus, friction and damping must be finite and positive",
+                            std::to_string(pad.young_modulus) + ", " +
+                                std::to_string(pad.friction) + ", " + std::to_string(pad.damping));
   }
   auto m = std::make_unique<model::CoupledModel>(model::CoupledModel::fromConfig());
   m->robot.viscous += Eigen::Map<const model::VecQ>(config::control::kRobotJointDamping.data());
@@ -71,21 +75,26 @@ Firmware::Firmware(const FirmwareOptions& options)
       ring_(std::make_unique<LogRing>()),
       logger_(std::make_unique<Logger>(options.log_path)),
       cycle_times_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
-          static_cast<std::int64_t>(config::control::kPeriod * 1e9))),
+          secondsToNsTruncated(config::control::kPeriod))),
       receive_waits_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
-          static_cast<std::int64_t>(config::control::kPeriod * 1e9))) {
+          secondsToNsTruncated(config::control::kPeriod))) {
   core_ = std::make_unique<ControlCore>(*model_, options_.task);
   worker_ = std::make_unique<PlannerWorker>(*model_, options_.task.path, options_.task.force);
   const auto start = planner::mpc::pressedStart(
       *model_, options_.task.path.sample(0.0).p, options_.task.force.value(0.0),
       Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data()));
-  if (!start) throw std::runtime_error("firmware: the task's start is out of reach");
+  if (!start) {
+    throw setup::SetupError(setup::SetupFault::kConfiguration, "task", "the start is out of reach",
+                            planner::reference::toString(options_.task.path.kind()));
+  }
   if (isOffline(options_.task.mode)) {
     // The paper's open-loop case: the whole task optimised once by the ADMM (a cold solve with
     // the offline caps from the pressed start), tracked without replanning.
     if (options_.task.duration_s > kOfflineMaxDuration + 1e-9) {
-      throw std::runtime_error("firmware: the offline modes optimise at most " +
-                               std::to_string(kOfflineMaxDuration) + " s of task");
+      throw setup::SetupError(setup::SetupFault::kConfiguration, "task",
+                              "the offline modes optimise at most " +
+                                  std::to_string(kOfflineMaxDuration) + " s of task",
+                              std::to_string(options_.task.duration_s));
     }
     offline_plan_ = std::make_unique<planner::mpc::OfflinePlan>();
     const auto t0 = std::chrono::steady_clock::now();
@@ -98,24 +107,28 @@ Firmware::Firmware(const FirmwareOptions& options)
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     summary_.offline_admm_iterations = outcome.info.iterations;
     if (outcome.status != MpcStatus::kPublished) {
-      throw std::runtime_error(std::string("firmware: the offline optimisation failed: ") +
-                               planner::mpc::toString(outcome.status));
+      throw setup::SetupError(setup::SetupFault::kConfiguration, "offline plan",
+                              "the optimisation of the task failed",
+                              planner::mpc::toString(outcome.status));
     }
     offline_plan_->source = planner::mpc::PlanSource::kOffline;
     core_->useOfflinePlan(offline_plan_.get());
   } else {
     const MpcStatus first = worker_->prepare(*start, *plans_);
     if (first != MpcStatus::kPublished) {
-      throw std::runtime_error(std::string("firmware: the first plan failed: ") +
-                               planner::mpc::toString(first));
+      throw setup::SetupError(setup::SetupFault::kConfiguration, "first plan",
+                              "the solve from the task's start failed",
+                              planner::mpc::toString(first));
     }
   }
   worker_->setPlanFault(options_.plan_fault);
   if (fri_.open(options_.fri) != rt::UdpStatus::kOk) {
-    throw std::runtime_error(std::string("firmware: FRI: ") + fri_.errorText());
+    throw setup::SetupError(setup::SetupFault::kIo, "FRI socket", fri_.errorText(),
+                            formatEndpoint(options_.fri.local));
   }
   if (rdt_.open(options_.rdt) != rt::UdpStatus::kOk) {
-    throw std::runtime_error(std::string("firmware: RDT: ") + rdt_.errorText());
+    throw setup::SetupError(setup::SetupFault::kIo, "RDT socket", rdt_.errorText(),
+                            formatEndpoint(options_.rdt.local));
   }
   summary_.mode = options_.task.mode;
   summary_.task = planner::reference::toString(options_.task.path.kind());
@@ -135,9 +148,9 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   rt::AllocationScope allocations;
   const std::int64_t receive_timeout = options_.fri.receive_timeout_ns;
   const std::int64_t session_deadline =
-      link::FriClient::now() + static_cast<std::int64_t>(options_.session_timeout_s * 1e9);
-  const std::int64_t inline_period = static_cast<std::int64_t>(1e9 / config::mpc::kMinRate);
-  const std::int64_t linger = static_cast<std::int64_t>(kLingerTime * 1e9);
+      link::FriClient::now() + secondsToNsTruncated(options_.session_timeout_s);
+  const std::int64_t inline_period = config::time::periodNs(config::mpc::kMinRate);
+  const std::int64_t linger = secondsToNsTruncated(kLingerTime);
   std::int64_t last_inline_solve = 0;
   std::int64_t first_t = -1, last_t = 0, ended_at = -1;
   bool streaming = false;
@@ -161,6 +174,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
         summary_.error = true;
         summary_.error_text =
             fri_.protocol().hasMonitoring() ? "the robot went silent" : "no robot session";
+        summary_.robot_unreachable = !fri_.protocol().hasMonitoring();
         // The supervisor is never stepped again: the loss is the run's fault (the robot holds
         // the arm itself when its commands stop).
         robot_lost_ = fri_.protocol().hasMonitoring();
@@ -212,7 +226,8 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     }
   }
   control_allocations_ = allocations.count();
-  summary_.sim_seconds = first_t >= 0 ? static_cast<double>(last_t - first_t) * 1e-9 : 0.0;
+  summary_.sim_seconds =
+      first_t >= 0 ? static_cast<double>(last_t - first_t) * config::time::kSecondsPerNs : 0.0;
 }
 
 FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
@@ -338,52 +353,56 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
 }
 
 bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
-  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  std::fprintf(f, "{\n  \"task\": \"%s\",\n  \"mode\": \"%s\",\n  \"pulsation_mm\": %.3f,\n",
-               s.task.c_str(), toString(s.mode), s.pulsation_mm);
-  std::fprintf(f, "  \"rmse_path_m\": %.6f,\n  \"rmse_force_n\": %.6f,\n  \"max_force_n\": %.4f,\n",
-               s.stats.rmsePath(), s.stats.rmseForce(), s.stats.max_force);
-  std::fprintf(f, "  \"mpc_rate_hz\": %.2f,\n", s.mpc_rate_hz);
-  std::fprintf(f, "  \"mpc_solve_ms\": {\"p50\": %.3f, \"max\": %.3f},\n", s.solve_p50_ms,
-               s.solve_max_ms);
-  std::fprintf(f, "  \"offline_solve_s\": %.3f,\n  \"offline_admm_iterations\": %d,\n",
-               s.offline_solve_s, s.offline_admm_iterations);
-  std::fprintf(f, "  \"control_cycle_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f},\n",
-               s.cycle_p50_us, s.cycle_p99_us, s.cycle_max_us);
-  std::fprintf(f, "  \"deadline_misses\": %llu,\n  \"allocations_after_init\": %llu,\n",
-               u(s.deadline_misses), u(s.allocations_after_init));
-  std::fprintf(f, "  \"rt_kernel\": %s,\n  \"idle_poll\": %s,\n", s.rt_kernel ? "true" : "false",
-               s.idle_poll ? "true" : "false");
-  std::fprintf(f,
-               "  \"receive_wait_us\": {\"p50\": %.2f, \"p99\": %.2f, \"max\": %.2f, "
-               "\"samples\": %llu, \"over_period\": %llu},\n",
-               s.receive_wait_p50_us, s.receive_wait_p99_us, s.receive_wait_max_us,
-               u(s.receive_waits), u(s.receive_waits_over_period));
-  std::fprintf(f, "  \"log_records_dropped\": %llu,\n  \"faults\": \"%s\",\n",
-               u(s.log_records_dropped), s.faults.c_str());
-  std::fprintf(f, "  \"completed\": %s,\n  \"final_state\": \"%s\",\n  \"first_fault\": \"%s\",\n",
-               s.completed ? "true" : "false", supervisor::toString(s.final_state),
-               supervisor::toString(s.fault));
-  std::fprintf(f, "  \"tracking_samples\": %llu,\n  \"cycles\": %llu,\n  \"sim_seconds\": %.3f,\n",
-               u(s.stats.samples), u(s.cycles), s.sim_seconds);
-  std::fprintf(f,
-               "  \"planner\": {\"solves\": %llu, \"published\": %llu, \"deadline\": %llu, "
-               "\"failed\": %llu, \"non_finite\": %llu, \"rejected\": %llu},\n",
-               u(s.planner.solves), u(s.planner.published), u(s.planner.deadline),
-               u(s.planner.failed), u(s.planner.non_finite), u(s.plans_rejected));
-  std::fprintf(f,
-               "  \"fri\": {\"received\": %llu, \"answered\": %llu, \"late\": %llu, \"missed\": "
-               "%llu, \"lost\": %llu, \"malformed\": %llu, \"wrong_source\": %llu, "
-               "\"receive_timeouts\": %llu},\n",
-               u(s.fri.received), u(s.fri.answered), u(s.fri.late), u(s.fri.missed), u(s.fri.lost),
-               u(s.fri.malformed), u(s.fri.wrong_source), u(s.receive_timeouts));
-  std::fprintf(f,
-               "  \"ft\": {\"records\": %llu, \"superseded\": %llu, \"malformed\": %llu, "
-               "\"unhealthy\": %llu},\n",
-               u(s.rdt.records), u(s.rdt.superseded), u(s.rdt.malformed), u(s.rdt.unhealthy));
-  std::fprintf(f, "  \"log_records_written\": %llu,\n  \"error\": \"%s\"\n}\n",
-               u(s.log_records_written), s.error_text.c_str());
-  return std::ferror(f) == 0;
+  using setup::rounded;
+  setup::Json j;
+  j["task"] = s.task;
+  j["mode"] = toString(s.mode);
+  j["pulsation_mm"] = rounded(s.pulsation_mm, 3);
+  j["rmse_path_m"] = rounded(s.stats.rmsePath(), 6);
+  j["rmse_force_n"] = rounded(s.stats.rmseForce(), 6);
+  j["max_force_n"] = rounded(s.stats.max_force, 4);
+  j["mpc_rate_hz"] = rounded(s.mpc_rate_hz, 2);
+  j["mpc_solve_ms"] = {{"p50", rounded(s.solve_p50_ms, 3)}, {"max", rounded(s.solve_max_ms, 3)}};
+  j["offline_solve_s"] = rounded(s.offline_solve_s, 3);
+  j["offline_admm_iterations"] = s.offline_admm_iterations;
+  j["control_cycle_us"] = {{"p50", rounded(s.cycle_p50_us, 2)},
+                           {"p99", rounded(s.cycle_p99_us, 2)},
+                           {"max", rounded(s.cycle_max_us, 2)}};
+  j["deadline_misses"] = s.deadline_misses;
+  j["allocations_after_init"] = s.allocations_after_init;
+  j["rt_kernel"] = s.rt_kernel;
+  j["idle_poll"] = s.idle_poll;
+  j["receive_wait_us"] = {{"p50", rounded(s.receive_wait_p50_us, 2)},
+                          {"p99", rounded(s.receive_wait_p99_us, 2)},
+                          {"max", rounded(s.receive_wait_max_us, 2)},
+                          {"samples", s.receive_waits},
+                          {"over_period", s.receive_waits_over_period}};
+  j["log_records_dropped"] = s.log_records_dropped;
+  j["faults"] = s.faults;
+  j["completed"] = s.completed;
+  j["final_state"] = supervisor::toString(s.final_state);
+  j["first_fault"] = supervisor::toString(s.fault);
+  j["tracking_samples"] = s.stats.samples;
+  j["cycles"] = s.cycles;
+  j["sim_seconds"] = rounded(s.sim_seconds, 3);
+  j["planner"] = {{"solves", s.planner.solves},         {"published", s.planner.published},
+                  {"deadline", s.planner.deadline},     {"failed", s.planner.failed},
+                  {"non_finite", s.planner.non_finite}, {"rejected", s.plans_rejected}};
+  j["fri"] = {{"received", s.fri.received},
+              {"answered", s.fri.answered},
+              {"late", s.fri.late},
+              {"missed", s.fri.missed},
+              {"lost", s.fri.lost},
+              {"malformed", s.fri.malformed},
+              {"wrong_source", s.fri.wrong_source},
+              {"receive_timeouts", s.receive_timeouts}};
+  j["ft"] = {{"records", s.rdt.records},
+             {"superseded", s.rdt.superseded},
+             {"malformed", s.rdt.malformed},
+             {"unhealthy", s.rdt.unhealthy}};
+  j["log_records_written"] = s.log_records_written;
+  j["error"] = s.error_text;
+  return setup::writeJson(j, f);
 }
 
 }  // namespace firmware::app

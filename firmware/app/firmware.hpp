@@ -101,6 +101,9 @@ struct FirmwareSummary {
   double sim_seconds = 0.0;  ///< [s] robot time from the first message to the last
   bool error = false;
   std::string error_text;
+  /// The error is that no robot session began within the session timeout: the robot (or the
+  /// address it was looked for at) cannot be reached (setup::SetupFault::kUnreachable).
+  bool robot_unreachable = false;
 };
 
 /// Writes the summary as JSON (the fields first, then the counters). False on I/O error.
@@ -109,7 +112,8 @@ bool writeSummaryJson(const FirmwareSummary& summary, std::FILE* out);
 class Firmware {
  public:
   /// Set-up: model, task postures, the first plan (a cold solve), sockets, log file. Throws
-  /// std::runtime_error with the reason.
+  /// setup::SetupError (firmware/setup/setup_error.hpp): kConfiguration for a pad, task or plan
+  /// that cannot work, kIo for a socket or the log file.
   explicit Firmware(const FirmwareOptions& options);
   ~Firmware();
   Firmware(const Firmware&) = delete;

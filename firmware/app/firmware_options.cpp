@@ -10,6 +10,7 @@
 
 #include "config/config.hpp"
 #include "firmware/app/path_csv.hpp"
+#include "firmware/setup/command_line.hpp"
 
 namespace firmware::app {
 
@@ -76,29 +77,21 @@ std::string parseTask(std::string_view value, ref::PathKind& out) {
 }
 
 std::string parseForce(std::string_view value, ref::ForceProfileKind& out) {
-  if (value == "constant") {
-    out = ref::ForceProfileKind::kConstant;
-  } else if (value == "ramp") {
-    out = ref::ForceProfileKind::kRamp;
-  } else if (value == "sine") {
-    out = ref::ForceProfileKind::kSine;
-  } else {
-    return "--force: constant, ramp or sine, not '" + std::string(value) + "'";
-  }
-  return {};
+  return setup::parseChoice("--force", value,
+                            std::array<std::pair<std::string_view, ref::ForceProfileKind>, 3>{
+                                {{"constant", ref::ForceProfileKind::kConstant},
+                                 {"ramp", ref::ForceProfileKind::kRamp},
+                                 {"sine", ref::ForceProfileKind::kSine}}},
+                            out);
 }
 
 std::string parseMode(std::string_view value, RunMode& out) {
-  if (value == "offline") {
-    out = RunMode::kOffline;
-  } else if (value == "offline_fc") {
-    out = RunMode::kOfflineFc;
-  } else if (value == "mpc_fc") {
-    out = RunMode::kMpcFc;
-  } else {
-    return "--mode: offline, offline_fc or mpc_fc, not '" + std::string(value) + "'";
-  }
-  return {};
+  return setup::parseChoice(
+      "--mode", value,
+      std::array<std::pair<std::string_view, RunMode>, 3>{{{"offline", RunMode::kOffline},
+                                                           {"offline_fc", RunMode::kOfflineFc},
+                                                           {"mpc_fc", RunMode::kMpcFc}}},
+      out);
 }
 
 /// What the parse collects before it builds the task (the path and the profile are built once,
@@ -110,7 +103,7 @@ struct Pending {
   std::optional<double> duration;
 };
 
-/// Options taking a value; "?" when the name is not one.
+/// Options taking a value.
 std::string parseValued(std::string_view name, std::string_view value, FirmwareCommandLine& c,
                         Pending& p) {
   FirmwareOptions& o = c.firmware;
@@ -151,24 +144,18 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
   }
   if (name == "--mode") return parseMode(value, o.task.mode);
   if (name == "--planner") {
-    if (value == "thread") {
-      o.planner = PlannerMode::kThread;
-    } else if (value == "inline") {
-      o.planner = PlannerMode::kInline;
-    } else {
-      return "--planner: thread or inline, not '" + std::string(value) + "'";
-    }
-    return {};
+    return setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, PlannerMode>, 2>{
+            {{"thread", PlannerMode::kThread}, {"inline", PlannerMode::kInline}}},
+        o.planner);
   }
   if (name == "--rt-policy") {
-    if (value == "enforce") {
-      o.rt_policy = rt::RtPolicy::kEnforce;
-    } else if (value == "ignore") {
-      o.rt_policy = rt::RtPolicy::kIgnore;
-    } else {
-      return "--rt-policy: enforce or ignore, not '" + std::string(value) + "'";
-    }
-    return {};
+    return setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, rt::RtPolicy>, 2>{
+            {{"enforce", rt::RtPolicy::kEnforce}, {"ignore", rt::RtPolicy::kIgnore}}},
+        o.rt_policy);
   }
   if (name == "--log") {
     o.log_path = std::string(value);
@@ -184,7 +171,7 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
   if (name == "--session-timeout") {
     return parseInRange(name, value, 0.0, kMaxSessionTimeout, true, o.session_timeout_s);
   }
-  return "?";
+  return "unknown option '" + std::string(name) + "'";  // not in the list of parse...()
 }
 
 std::string formatNumber(double value) {
@@ -196,58 +183,23 @@ std::string formatNumber(double value) {
 
 }  // namespace
 
-std::string parseEndpoint(std::string_view name, std::string_view text, rt::Ipv4Endpoint& out) {
-  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseEndpoint(text, out.port);
-  if (!parsed) {
-    return std::string(name) + ": not an IPv4 address with an optional port (0-65535): '" +
-           std::string(text) + "'";
-  }
-  out = *parsed;
-  return {};
-}
-
 std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
                                      FirmwareCommandLine& out) {
   FirmwareCommandLine parsed = out;
   Pending pending;
-  for (std::size_t i = 0; i < tokens.size(); ++i) {
-    std::string_view name = tokens[i];
-    if (name == "--help" || name == "-h") {
-      parsed.help = true;
-      continue;
-    }
-    if (name == "--no-rt-threads") {
-      parsed.firmware.realtime_threads = false;
-      continue;
-    }
-    if (name == "--spin-wait") {
-      parsed.firmware.fri.options.spin_wait = true;
-      continue;
-    }
-    if (name == "--no-idle-poll") {
-      parsed.firmware.idle_poll = false;
-      continue;
-    }
-    std::string_view value;
-    bool inline_value = false;
-    if (const std::size_t eq = name.find('='); name.starts_with("--") && eq != name.npos) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-      inline_value = true;
-    }
-    FirmwareCommandLine scratch;  // tells whether the name is known without touching `parsed`
-    Pending scratch_pending;
-    if (parseValued(name, "", scratch, scratch_pending) == "?") {
-      return "unknown option '" + std::string(tokens[i]) + "'";
-    }
-    if (!inline_value) {
-      if (i + 1 >= tokens.size()) return std::string(name) + ": missing value";
-      value = tokens[++i];
-    }
-    if (std::string error = parseValued(name, value, parsed, pending); !error.empty()) {
-      return error;
-    }
+  setup::CommandLine cl;
+  for (const char* name : {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind",
+                           "--task", "--force", "--duration", "--mode", "--planner", "--rt-policy",
+                           "--log", "--json", "--pulsation-mm", "--session-timeout"}) {
+    cl.option(name, [name, &parsed, &pending](std::string_view value) {
+      return parseValued(name, value, parsed, pending);
+    });
   }
+  cl.flag("--no-rt-threads", [&parsed] { parsed.firmware.realtime_threads = false; });
+  cl.flag("--spin-wait", [&parsed] { parsed.firmware.fri.options.spin_wait = true; });
+  cl.flag("--no-idle-poll", [&parsed] { parsed.firmware.idle_poll = false; });
+  if (std::string error = cl.parse(tokens); !error.empty()) return error;
+  parsed.help = parsed.help || cl.help();
   TaskSpec& task = parsed.firmware.task;
   double duration = task.path.period();
   if (pending.path) {
@@ -323,8 +275,9 @@ std::string firmwareCommandLineHelp() {
          formatNumber(d.session_timeout_s) +
          ")\n"
          "  --help\n"
-         "Exit status: 0 task completed, 1 set-up or run-time error, 2 bad command line,\n"
-         "3 the run ended in a fault (hold) or was stopped.\n";
+         "Exit status: 0 task completed, 1 set-up I/O or run-time error, 2 bad command line,\n"
+         "3 the run ended in a fault (hold) or was stopped, 4 bad configuration (task, plan,\n"
+         "pad), 5 the robot unreachable (no session within --session-timeout).\n";
 }
 
 }  // namespace firmware::app

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "firmware/app/firmware.hpp"
+#include "firmware/setup/command_line.hpp"
 #include "rt/udp_socket.hpp"
 
 namespace firmware::app {
@@ -29,8 +30,7 @@ struct FirmwareCommandLine {
 [[nodiscard]] std::string firmwareCommandLineHelp();
 
 /// "a.b.c.d" or "a.b.c.d:port" (without the port `out.port` is kept). Empty on success.
-[[nodiscard]] std::string parseEndpoint(std::string_view name, std::string_view text,
-                                        rt::Ipv4Endpoint& out);
+using setup::parseEndpoint;
 
 using rt::formatEndpoint;
 

@@ -5,9 +5,10 @@
 #include <cerrno>
 #include <cstring>
 #include <limits>
-#include <stdexcept>
 
+#include "config/time.hpp"
 #include "firmware/link/fri_messages.hpp"
+#include "firmware/setup/setup_error.hpp"
 #include "firmware/supervisor/supervisor.hpp"
 
 namespace firmware::app {
@@ -16,8 +17,8 @@ namespace {
 
 /// [B] stdio buffer of the log file.
 constexpr std::size_t kFileBufferBytes = std::size_t{1} << 20;
-constexpr std::int64_t kNsPerS = 1'000'000'000;
-constexpr double kSecondsPerNs = 1e-9;
+using config::time::kNsPerSecond;
+using config::time::kSecondsPerNs;
 constexpr double kUsPerNs = 1e-3;
 
 template <std::size_t N>
@@ -71,8 +72,8 @@ Logger::Logger(const std::string& path) {
   if (path.empty()) return;
   file_ = std::fopen(path.c_str(), "w");
   if (file_ == nullptr) {
-    throw std::runtime_error("firmware: cannot write the log " + path + ": " +
-                             std::strerror(errno));
+    throw setup::SetupError(setup::SetupFault::kIo, "log file",
+                            std::string("cannot write: ") + std::strerror(errno), path);
   }
   buffer_ = std::make_unique<char[]>(kFileBufferBytes);
   std::setvbuf(file_, buffer_.get(), _IOFBF, kFileBufferBytes);
@@ -101,10 +102,11 @@ std::uint64_t Logger::drain(LogRing& ring) noexcept {
 }
 
 void Logger::run(LogRing& ring, const std::atomic<bool>& stop) noexcept {
-  const auto period = static_cast<std::int64_t>(config::firmware::kLoggerDrainPeriod * 1e9);
+  const auto period = config::time::secondsToNsTruncated(config::firmware::kLoggerDrainPeriod);
   while (!stop.load(std::memory_order_acquire)) {
     (void)drain(ring);
-    timespec t{static_cast<time_t>(period / kNsPerS), static_cast<long>(period % kNsPerS)};
+    timespec t{static_cast<time_t>(period / kNsPerSecond),
+               static_cast<long>(period % kNsPerSecond)};
     ::nanosleep(&t, nullptr);
   }
   (void)drain(ring);

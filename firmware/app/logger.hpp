@@ -25,7 +25,7 @@ bool writeCsvRow(const LogRecord& record, std::FILE* out) noexcept;
 class Logger {
  public:
   /// Opens `path` for writing ("" = no file: records are drained and dropped, counted as
-  /// discarded). Throws std::runtime_error when the file cannot be created.
+  /// discarded). Throws setup::SetupError (kIo) when the file cannot be created.
   explicit Logger(const std::string& path);
   ~Logger();
   Logger(const Logger&) = delete;

@@ -5,20 +5,20 @@
 #include <algorithm>
 #include <utility>
 
+#include "config/time.hpp"
+
 namespace firmware::app {
 
 namespace {
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
+using config::time::kNsPerSecond;
+using config::time::periodNs;
 /// [ns] the idle poll of the planner thread while there is nothing to solve.
 constexpr std::int64_t kIdlePollNs = 500'000;
 
-std::int64_t periodNs(double rate_hz) noexcept {
-  return rate_hz > 0 ? static_cast<std::int64_t>(1e9 / rate_hz) : 0;
-}
-
 void sleepUntil(std::int64_t wall_ns) noexcept {
-  const timespec t{static_cast<time_t>(wall_ns / kNsPerS), static_cast<long>(wall_ns % kNsPerS)};
+  const timespec t{static_cast<time_t>(wall_ns / kNsPerSecond),
+                   static_cast<long>(wall_ns % kNsPerSecond)};
   while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) != 0) {
   }
 }
@@ -28,7 +28,7 @@ void sleepUntil(std::int64_t wall_ns) noexcept {
 std::int64_t PlannerWorker::wallNow() noexcept {
   timespec t{};
   ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * kNsPerS + t.tv_nsec;
+  return static_cast<std::int64_t>(t.tv_sec) * kNsPerSecond + t.tv_nsec;
 }
 
 PlannerWorker::PlannerWorker(const planner::model::CoupledModel& model,

@@ -10,7 +10,7 @@ namespace firmware::link {
 
 namespace {
 
-constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
+using config::time::kNsPerSecond;
 
 bool isCommanding(SessionState state) noexcept {
   return state == SessionState::kCommandingWait || state == SessionState::kCommandingActive;
@@ -25,8 +25,7 @@ bool allFinite(const std::array<double, N>& values) noexcept {
 }
 
 timespec toTimespec(std::int64_t ns) noexcept {
-  return {static_cast<time_t>(ns / kNanosecondsPerSecond),
-          static_cast<long>(ns % kNanosecondsPerSecond)};
+  return {static_cast<time_t>(ns / kNsPerSecond), static_cast<long>(ns % kNsPerSecond)};
 }
 
 }  // namespace
@@ -248,7 +247,7 @@ rt::UdpStatus FriClient::open(const FriClientConfig& config) noexcept {
 std::int64_t FriClient::now() noexcept {
   timespec t{};
   ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * kNanosecondsPerSecond + t.tv_nsec;
+  return static_cast<std::int64_t>(t.tv_sec) * kNsPerSecond + t.tv_nsec;
 }
 
 FriReceived FriClient::receive(std::int64_t deadline_ns) noexcept {

@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "config/config.hpp"
+#include "config/time.hpp"
 #include "firmware/link/fri_codec.hpp"
 #include "firmware/link/fri_framing.hpp"
 #include "firmware/link/fri_messages.hpp"
@@ -23,8 +24,8 @@ namespace firmware::link {
 
 /// [ns] config::link::kFriReceiveTimeout.
 inline constexpr std::int64_t kFriReceiveTimeoutNs =
-    static_cast<std::int64_t>(config::link::kFriReceiveTimeout * 1e9);
-inline constexpr std::int64_t kNanosecondsPerMillisecond = 1'000'000;
+    config::time::secondsToNsTruncated(config::link::kFriReceiveTimeout);
+inline constexpr std::int64_t kNanosecondsPerMillisecond = config::time::kNsPerMs;
 /// Number of FriDecodeError values (kOk included), for per-kind counters.
 inline constexpr std::size_t kFriDecodeErrorCount =
     static_cast<std::size_t>(FriDecodeError::kNonFinite) + 1;

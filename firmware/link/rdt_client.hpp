@@ -16,6 +16,7 @@
 #include <span>
 
 #include "config/config.hpp"
+#include "config/time.hpp"
 #include "firmware/link/rdt_codec.hpp"
 #include "rt/udp_socket.hpp"
 
@@ -23,7 +24,7 @@ namespace firmware::link {
 
 /// [ns] config::link::kFtStaleTimeout.
 inline constexpr std::int64_t kFtStaleTimeoutNs =
-    static_cast<std::int64_t>(config::link::kFtStaleTimeout * 1e9);
+    config::time::secondsToNsTruncated(config::link::kFtStaleTimeout);
 
 /// What one datagram was.
 enum class RdtRxStatus : std::uint8_t {

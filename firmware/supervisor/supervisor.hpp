@@ -45,22 +45,14 @@
 #include <cstdint>
 
 #include "config/supervisor.hpp"
+#include "config/time.hpp"
 #include "firmware/link/fri_messages.hpp"
 
 namespace firmware::supervisor {
 
-inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
-
-/// [ns] of a time in seconds, rounded to the nearest nanosecond.
-[[nodiscard]] constexpr std::int64_t secondsToNs(double seconds) noexcept {
-  return static_cast<std::int64_t>(seconds * static_cast<double>(kNsPerSecond) +
-                                   (seconds >= 0 ? 0.5 : -0.5));
-}
-
-/// [s] of a duration in nanoseconds.
-[[nodiscard]] constexpr double nsToSeconds(std::int64_t ns) noexcept {
-  return static_cast<double>(ns) / static_cast<double>(kNsPerSecond);
-}
+using config::time::kNsPerSecond;
+using config::time::nsToSeconds;  // [s] of a duration in nanoseconds (config/time.hpp)
+using config::time::secondsToNs;  // [ns] of a time in seconds, rounded
 
 enum class SupervisorState : std::uint8_t {
   kWaitSession,   ///< waiting for FRI COMMANDING_ACTIVE and fresh F/T data; nothing commanded

@@ -178,7 +178,7 @@ class MpcPlanner {
   }
 
   bool sample(std::int64_t t_start_ns, double surface_offset = 0.0) noexcept {
-    const double t0 = static_cast<double>(t_start_ns) / static_cast<double>(kNsPerSecond);
+    const double t0 = config::time::nsToSeconds(t_start_ns);
     if (reference::sampleHorizon(path_, force_, t0, model_.dt, ref_) !=
         reference::ReferenceStatus::kOk) {
       return false;

@@ -15,6 +15,7 @@
 #include <cstdint>
 
 #include "config/config.hpp"
+#include "config/time.hpp"
 #include "planner/model/types.hpp"
 
 namespace planner::mpc {
@@ -29,13 +30,8 @@ using model::VecX;
 using FeedbackGain = Eigen::Matrix<double, kNu, kNx>;
 
 inline constexpr int kMpcKnots = config::horizon::kKnots;
-inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
-
-/// [ns] of a time in seconds, rounded.
-[[nodiscard]] constexpr std::int64_t secondsToNs(double seconds) noexcept {
-  return static_cast<std::int64_t>(seconds * static_cast<double>(kNsPerSecond) +
-                                   (seconds >= 0 ? 0.5 : -0.5));
-}
+using config::time::kNsPerSecond;
+using config::time::secondsToNs;  // [ns] of a time in seconds, rounded (config/time.hpp)
 
 /// What produced a plan (the planner's solve status as the control thread needs it).
 enum class PlanSource : std::uint8_t {

@@ -207,7 +207,7 @@ TEST(FriRobotSide, SilentClientEndsCommandingAndHoldsWithinTheTimeout) {
     ++periods;
   }
   const std::int64_t took = s.now_ - silent_from;
-  const std::int64_t timeout = secondsToNs(config::sim_link::kCommandTimeout);
+  const std::int64_t timeout = secondsToNsTruncated(config::sim_link::kCommandTimeout);
   EXPECT_GE(took, timeout);
   EXPECT_LE(took, timeout + 2 * kPeriod);
   EXPECT_TRUE(s.robot_.holdRequested());
@@ -552,7 +552,7 @@ TEST(SimLink, FirmwareFriClientReachesCommandingActiveAndIgnoresOtherSources) {
   EXPECT_TRUE(rig->sim.robot().holdRequested());
   EXPECT_EQ(rig->sim.robot().summary().last_end, CommandingEnd::kTimeout);
   EXPECT_LE(rig->clock.simNow() - silent_from,
-            secondsToNs(config::sim_link::kCommandTimeout) + 2 * kPeriod);
+            secondsToNsTruncated(config::sim_link::kCommandTimeout) + 2 * kPeriod);
   EXPECT_GE(rig->clock.advancedByTimeout(), 5U);
 }
 

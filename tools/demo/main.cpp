@@ -25,18 +25,23 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "firmware/app/firmware_options.hpp"
+#include "firmware/setup/command_line.hpp"
+#include "firmware/setup/setup_error.hpp"
+#include "rt/stop_signals.hpp"
 
 namespace {
 
@@ -44,7 +49,6 @@ namespace app = firmware::app;
 
 constexpr int kExitOk = 0;
 constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
 constexpr int kExitFault = 3;
 constexpr int kExitScoreNothing = 1;  // score_run.py: no tracking phase joined to the truth
 constexpr double kMetresPerMm = 1e-3;
@@ -65,18 +69,6 @@ constexpr double kLockstepTimeout = 1.0;
 constexpr std::size_t kReadChunk = 4096;
 /// Debian's interpreter, where python3-numpy and python3-matplotlib are installed.
 constexpr const char* kPython = "/usr/bin/python3";
-
-std::atomic<int> g_signals{0};
-
-extern "C" void onSignal(int /*signal*/) { g_signals.fetch_add(1, std::memory_order_relaxed); }
-
-void installSignalHandlers() {
-  struct sigaction action {};
-  action.sa_handler = onSignal;
-  sigemptyset(&action.sa_mask);
-  ::sigaction(SIGINT, &action, nullptr);
-  ::sigaction(SIGTERM, &action, nullptr);
-}
 
 struct DemoOptions {
   std::string task = "circle";
@@ -141,67 +133,58 @@ std::string parseNumber(std::string_view name, std::string_view text, double& ou
   return {};
 }
 
-std::string parseDemoOptions(const std::vector<std::string_view>& tokens, DemoOptions& o) {
-  for (std::size_t i = 0; i < tokens.size(); ++i) {
-    const std::string_view name = tokens[i];
-    if (name == "--help" || name == "-h") {
-      o.help = true;
-      continue;
+std::string parseDemoOptions(std::span<const std::string_view> tokens, DemoOptions& o) {
+  DemoOptions parsed = o;
+  firmware::setup::CommandLine cl;
+  auto text = [&cl](const char* name, std::string& out) {
+    cl.option(name, [&out](std::string_view value) {
+      out = value;
+      return std::string();
+    });
+  };
+  text("--task", parsed.task);
+  text("--mode", parsed.mode);
+  text("--force", parsed.force);
+  text("--out", parsed.out_dir);
+  text("--json", parsed.json_path);
+  cl.option("--clock", [&parsed](std::string_view value) {
+    return firmware::setup::parseChoice(
+        "--clock", value,
+        std::array<std::pair<std::string_view, bool>, 2>{{{"realtime", false}, {"lockstep", true}}},
+        parsed.lockstep);
+  });
+  cl.option("--pulsation-mm", [&parsed](std::string_view value) {
+    double mm = 0.0;
+    if (std::string e = parseNumber("--pulsation-mm", value, mm); !e.empty()) return e;
+    if (!(mm >= 0.0)) return std::string("--pulsation-mm: must be >= 0");
+    parsed.pulsation_mm = mm;
+    parsed.pulsation_given = true;
+    return std::string();
+  });
+  cl.option("--duration", [&parsed](std::string_view value) {
+    double d = 0.0;
+    std::string e = parseNumber("--duration", value, d);
+    if (e.empty()) parsed.duration = d;
+    return e;
+  });
+  cl.option("--sim-priority", [&parsed](std::string_view value) {
+    double p = 0.0;
+    if (std::string e = parseNumber("--sim-priority", value, p); !e.empty()) return e;
+    if (p < 0 || p > kMaxPriority || p != static_cast<int>(p)) {
+      return std::string("--sim-priority: an integer in [0, 99]");
     }
-    if (name == "--no-rt-threads") {
-      o.rt_threads = false;
-      continue;
-    }
-    if (name == "--spin-wait") {
-      o.spin_wait = true;
-      continue;
-    }
-    if (name == "--no-idle-poll") {
-      o.idle_poll = false;
-      continue;
-    }
-    if (name != "--task" && name != "--mode" && name != "--force" && name != "--pulsation-mm" &&
-        name != "--duration" && name != "--out" && name != "--json" && name != "--sim-priority" &&
-        name != "--clock") {
-      return "unknown option '" + std::string(name) + "'";
-    }
-    if (i + 1 >= tokens.size()) return std::string(name) + ": missing value";
-    const std::string_view value = tokens[++i];
-    if (name == "--task") {
-      o.task = value;
-    } else if (name == "--mode") {
-      o.mode = value;
-    } else if (name == "--force") {
-      o.force = value;
-    } else if (name == "--clock") {
-      if (value != "realtime" && value != "lockstep") {
-        return "--clock: realtime or lockstep, not '" + std::string(value) + "'";
-      }
-      o.lockstep = value == "lockstep";
-    } else if (name == "--out") {
-      o.out_dir = value;
-    } else if (name == "--json") {
-      o.json_path = value;
-    } else if (name == "--pulsation-mm") {
-      double mm = 0.0;
-      if (std::string e = parseNumber(name, value, mm); !e.empty()) return e;
-      if (!(mm >= 0.0)) return "--pulsation-mm: must be >= 0";
-      o.pulsation_mm = mm;
-      o.pulsation_given = true;
-    } else if (name == "--duration") {
-      double d = 0.0;
-      if (std::string e = parseNumber(name, value, d); !e.empty()) return e;
-      o.duration = d;
-    } else {
-      double p = 0.0;
-      if (std::string e = parseNumber(name, value, p); !e.empty()) return e;
-      if (p < 0 || p > kMaxPriority || p != static_cast<int>(p)) {
-        return "--sim-priority: an integer in [0, 99]";
-      }
-      o.sim_priority = static_cast<int>(p);
-    }
+    parsed.sim_priority = static_cast<int>(p);
+    return std::string();
+  });
+  cl.flag("--no-rt-threads", [&parsed] { parsed.rt_threads = false; });
+  cl.flag("--spin-wait", [&parsed] { parsed.spin_wait = true; });
+  cl.flag("--no-idle-poll", [&parsed] { parsed.idle_poll = false; });
+  if (std::string error = cl.parse(tokens); !error.empty()) return error;
+  parsed.help = parsed.help || cl.help();
+  if (!parsed.pulsation_given && (parsed.task == "probe" || parsed.task == "slide")) {
+    parsed.pulsation_mm = 0.0;
   }
-  if (!o.pulsation_given && (o.task == "probe" || o.task == "slide")) o.pulsation_mm = 0.0;
+  o = parsed;
   return {};
 }
 
@@ -364,6 +347,18 @@ void forwardLines(Child& child) {
   std::fflush(stdout);
 }
 
+/// Stops the simulator (SIGTERM), forwarding its last lines; its exit status.
+int stopSimulator(Child& sim) {
+  sim.signal(SIGTERM);
+  while (!sim.eof()) {
+    pollfd p{sim.fd(), POLLIN, 0};
+    if (::poll(&p, 1, kPollPeriodMs) > 0) (void)sim.read();
+    forwardLines(sim);
+  }
+  forwardLines(sim);
+  return sim.wait();
+}
+
 std::string format(double v) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.6g", v);
@@ -396,141 +391,98 @@ Paths findPaths() {
           std::string(SOFTMPC_SOURCE_DIR) + "/build"};
 }
 
-}  // namespace
+/// The files of one run, in the --out folder.
+struct RunFiles {
+  std::string truth, sim_json, fw_csv, fw_json;
+  explicit RunFiles(const std::string& dir)
+      : truth(dir + "/truth.csv"),
+        sim_json(dir + "/sim.json"),
+        fw_csv(dir + "/firmware.csv"),
+        fw_json(dir + "/firmware.json") {}
+};
 
-int main(int argc, char** argv) {
-  DemoOptions o;
-  const std::vector<std::string_view> tokens(argv + 1, argv + argc);
-  if (const std::string error = parseDemoOptions(tokens, o); !error.empty()) {
-    std::fprintf(stderr, "demo: %s\n%s", error.c_str(), usage().c_str());
-    return kExitUsage;
-  }
-  if (o.help) {
-    std::fputs(usage().c_str(), stdout);
-    return kExitOk;
-  }
-  const Paths paths = findPaths();
-  if (o.out_dir.empty()) o.out_dir = paths.out_root + "/demo-" + o.task + "-" + o.mode;
-  if (o.json_path.empty()) o.json_path = o.out_dir + "/summary.json";
-  const std::string truth = o.out_dir + "/truth.csv", sim_json = o.out_dir + "/sim.json";
-  const std::string fw_csv = o.out_dir + "/firmware.csv", fw_json = o.out_dir + "/firmware.json";
-
-  // The firmware's command line, checked here with the firmware's own parser before anything
-  // starts (the endpoints are placeholders until the simulator is up).
-  std::vector<std::string> fw_args{paths.firmware,
-                                   "--task",
-                                   o.task,
-                                   "--mode",
-                                   o.mode,
-                                   "--planner",
-                                   o.lockstep ? "inline" : "thread",
-                                   "--rt-policy",
-                                   "ignore",
-                                   "--log",
-                                   fw_csv,
-                                   "--json",
-                                   fw_json,
-                                   "--pulsation-mm",
-                                   format(o.pulsation_mm)};
-  if (o.duration) {
-    fw_args.insert(fw_args.end(), {"--duration", format(*o.duration)});
-  }
-  if (!o.force.empty()) {
-    fw_args.emplace_back("--force");
-    fw_args.emplace_back(o.force);
-  }
-  if (!o.rt_threads) fw_args.emplace_back("--no-rt-threads");
-  if (o.spin_wait) fw_args.emplace_back("--spin-wait");
+/// The firmware's command line but for the endpoints (known once the simulator is up), checked
+/// with the firmware's own parser before anything starts. Error text, empty on success.
+std::string firmwareArgs(const DemoOptions& o, const Paths& paths, const RunFiles& files,
+                         std::vector<std::string>& args, app::FirmwareCommandLine& checked) {
+  args = {paths.firmware,
+          "--task",
+          o.task,
+          "--mode",
+          o.mode,
+          "--planner",
+          o.lockstep ? "inline" : "thread",
+          "--rt-policy",
+          "ignore",
+          "--log",
+          files.fw_csv,
+          "--json",
+          files.fw_json,
+          "--pulsation-mm",
+          format(o.pulsation_mm)};
+  if (o.duration) args.insert(args.end(), {"--duration", format(*o.duration)});
+  if (!o.force.empty()) args.insert(args.end(), {"--force", o.force});
+  if (!o.rt_threads) args.emplace_back("--no-rt-threads");
+  if (o.spin_wait) args.emplace_back("--spin-wait");
   // Lockstep waits on no clock, so the control CPU's wake-up latency is of no account there.
   // Measured with the spinner on in lockstep: in two quick grids (--jobs 2: two runs side by
   // side, each planning inline on the control CPU) three runs saw their simulator go quiet for
   // the firmware's 50 ms receive timeout; without it none in three grids.
-  if (!o.idle_poll || o.lockstep) fw_args.emplace_back("--no-idle-poll");
-  app::FirmwareCommandLine checked;
-  {
-    const std::vector<std::string_view> fw_tokens(fw_args.begin() + 1, fw_args.end());
-    if (const std::string error = app::parseFirmwareCommandLine(fw_tokens, checked);
-        !error.empty()) {
-      std::fprintf(stderr, "demo: %s\n%s", error.c_str(), usage().c_str());
-      return kExitUsage;
-    }
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(o.out_dir, ec);
-  if (ec) {
-    std::fprintf(stderr, "demo: cannot create %s: %s\n", o.out_dir.c_str(), ec.message().c_str());
-    return kExitError;
-  }
-  const std::uint16_t port = pickFreePort();
-  if (port == 0) {
-    std::fprintf(stderr, "demo: no free loopback UDP port: %s\n", std::strerror(errno));
-    return kExitError;
-  }
-  installSignalHandlers();
+  if (!o.idle_poll || o.lockstep) args.emplace_back("--no-idle-poll");
+  const std::vector<std::string_view> tokens(args.begin() + 1, args.end());
+  return app::parseFirmwareCommandLine(tokens, checked);
+}
 
-  const std::string client = "127.0.0.1:" + std::to_string(port);
-  const double sim_duration = checked.firmware.task.duration_s + kSimMargin;
-  std::vector<std::string> sim_args{paths.kuka_sim,
-                                    "--clock",
-                                    o.lockstep ? "lockstep" : "realtime",
-                                    "--robot",
-                                    "127.0.0.1:0",
-                                    "--sensor",
-                                    "127.0.0.1:0",
-                                    "--client",
-                                    client,
-                                    "--pulse-amplitude",
-                                    format(o.pulsation_mm * kMetresPerMm),
-                                    "--duration",
-                                    format(sim_duration),
-                                    "--truth",
-                                    truth,
-                                    "--json",
-                                    sim_json};
-  if (o.lockstep) sim_args.insert(sim_args.end(), {"--lockstep-timeout", format(kLockstepTimeout)});
-  if (!paths.model.empty()) sim_args.insert(sim_args.end(), {"--model", paths.model});
-  Child sim;
-  std::string error = sim.spawn(sim_args, true, o.sim_priority);
+/// Step 1: kuka_sim, with `client` as the firmware's FRI address, up to its ready line; its
+/// robot and sensor endpoints into `robot` and `sensor`. Empty on success, else the reason (the
+/// simulator is then stopped).
+std::string startSimulator(const DemoOptions& o, const Paths& paths, const RunFiles& files,
+                           double duration_s, const std::string& client, Child& sim,
+                           std::string& robot, std::string& sensor) {
+  std::vector<std::string> args{paths.kuka_sim,
+                                "--clock",
+                                o.lockstep ? "lockstep" : "realtime",
+                                "--robot",
+                                "127.0.0.1:0",
+                                "--sensor",
+                                "127.0.0.1:0",
+                                "--client",
+                                client,
+                                "--pulse-amplitude",
+                                format(o.pulsation_mm * kMetresPerMm),
+                                "--duration",
+                                format(duration_s),
+                                "--truth",
+                                files.truth,
+                                "--json",
+                                files.sim_json};
+  if (o.lockstep) args.insert(args.end(), {"--lockstep-timeout", format(kLockstepTimeout)});
+  if (!paths.model.empty()) args.insert(args.end(), {"--model", paths.model});
+  std::string error = sim.spawn(args, true, o.sim_priority);
   if (!error.empty() && o.sim_priority > 0) {
     std::fprintf(stderr, "demo: kuka_sim at SCHED_FIFO %d: %s; normal scheduling\n", o.sim_priority,
                  error.c_str());
-    error = sim.spawn(sim_args, true);
+    error = sim.spawn(args, true);
   }
-  if (!error.empty()) {
-    std::fprintf(stderr, "demo: cannot start kuka_sim: %s\n", error.c_str());
-    return kExitError;
-  }
-  const std::optional<std::string> sim_ready = waitForLine(sim, "kuka_sim ready", kReadyTimeoutMs);
-  const std::string robot = sim_ready ? field(*sim_ready, "robot") : "";
-  const std::string sensor = sim_ready ? field(*sim_ready, "sensor") : "";
+  if (!error.empty()) return "cannot start kuka_sim: " + error;
+  const std::optional<std::string> ready = waitForLine(sim, "kuka_sim ready", kReadyTimeoutMs);
+  robot = ready ? field(*ready, "robot") : "";
+  sensor = ready ? field(*ready, "sensor") : "";
   if (robot.empty() || sensor.empty()) {
-    std::fprintf(stderr, "demo: kuka_sim did not report its endpoints\n");
-    sim.signal(SIGTERM);
-    (void)sim.wait();
-    return kExitError;
+    stopSimulator(sim);
+    return "kuka_sim did not report its endpoints";
   }
-  std::printf("%s\n", sim_ready->c_str());
+  std::printf("%s\n", ready->c_str());
   std::fflush(stdout);
-  if (g_signals.load(std::memory_order_relaxed) > 0) {  // stopped before the firmware started
-    sim.signal(SIGTERM);
-    (void)sim.wait();
-    return kExitFault;
-  }
+  return {};
+}
 
-  fw_args.insert(fw_args.begin() + 1, {"--robot", robot, "--sensor", sensor, "--fri-bind", client,
-                                       "--rdt-bind", "127.0.0.1:0"});
-  Child fw;
-  if (error = fw.spawn(fw_args, true); !error.empty()) {
-    std::fprintf(stderr, "demo: cannot start the firmware: %s\n", error.c_str());
-    sim.signal(SIGTERM);
-    (void)sim.wait();
-    return kExitError;
-  }
-
-  // Until the firmware ends: forward both children's lines; pass a Ctrl-C on to the firmware.
+/// Step 2: the firmware until it exits, both children's lines forwarded, a Ctrl-C passed on to
+/// the firmware (it retracts and ends the run). Its exit status.
+int runFirmware(Child& fw, Child& sim) {
   int forwarded_signals = 0;
   while (!fw.eof()) {
-    const int signals = g_signals.load(std::memory_order_relaxed);
+    const int signals = rt::stopSignalCount();
     if (signals > forwarded_signals) {
       forwarded_signals = signals;
       std::printf("demo: stop requested: the firmware retracts and ends the run\n");
@@ -545,32 +497,23 @@ int main(int argc, char** argv) {
     forwardLines(fw);
     forwardLines(sim);
   }
-  const int fw_status = fw.wait();
-  sim.signal(SIGTERM);
-  while (!sim.eof()) {
-    pollfd p{sim.fd(), POLLIN, 0};
-    if (::poll(&p, 1, kPollPeriodMs) > 0) (void)sim.read();
-    forwardLines(sim);
-  }
-  forwardLines(sim);
-  const int sim_status = sim.wait();
-  if (sim_status != 0) std::fprintf(stderr, "demo: kuka_sim exited with %d\n", sim_status);
-  if (fw_status != kExitOk && fw_status != kExitFault) {
-    std::fprintf(stderr, "demo: the firmware failed (exit %d); not scored\n", fw_status);
-    return kExitError;
-  }
+  return fw.wait();
+}
 
+/// Step 3: scores the run on the ground truth and plots it (tools/scripts/score_run.py). The
+/// demo's exit status.
+int scoreAndPlot(const DemoOptions& o, const Paths& paths, const RunFiles& files, int fw_status) {
   std::printf("\n");
   std::fflush(stdout);
   const std::string title = "demo: " + o.task + ", " + o.mode + ", " +
                             (o.force.empty() ? std::string("task's") : o.force) + " force, pad " +
                             format(o.pulsation_mm) + " mm";
-  const std::string& script = paths.scorer;
   Child scorer;
-  error = scorer.spawn(
-      {kPython, script, "--truth", truth, "--firmware", fw_csv, "--firmware-json", fw_json,
-       "--sim-json", sim_json, "--out-dir", o.out_dir, "--json", o.json_path, "--title", title},
-      false);
+  const std::string error =
+      scorer.spawn({kPython, paths.scorer, "--truth", files.truth, "--firmware", files.fw_csv,
+                    "--firmware-json", files.fw_json, "--sim-json", files.sim_json, "--out-dir",
+                    o.out_dir, "--json", o.json_path, "--title", title},
+                   false);
   if (!error.empty()) {
     std::fprintf(stderr, "demo: cannot run the scorer: %s\n", error.c_str());
     return kExitError;
@@ -585,4 +528,72 @@ int main(int argc, char** argv) {
     return kExitError;
   }
   return fw_status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  DemoOptions o;
+  const std::string parse_error = parseDemoOptions(firmware::setup::tokens(argc, argv), o);
+  if (const auto status = firmware::setup::finish("demo", parse_error, o.help, usage())) {
+    return *status;
+  }
+  const Paths paths = findPaths();
+  if (o.out_dir.empty()) o.out_dir = paths.out_root + "/demo-" + o.task + "-" + o.mode;
+  if (o.json_path.empty()) o.json_path = o.out_dir + "/summary.json";
+  const RunFiles files(o.out_dir);
+  std::vector<std::string> fw_args;
+  app::FirmwareCommandLine checked;
+  if (const std::string error = firmwareArgs(o, paths, files, fw_args, checked); !error.empty()) {
+    std::fprintf(stderr, "demo: %s\n%s", error.c_str(), usage().c_str());
+    return firmware::setup::kExitUsage;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(o.out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "demo: cannot create %s: %s\n", o.out_dir.c_str(), ec.message().c_str());
+    return kExitError;
+  }
+  const std::uint16_t port = pickFreePort();
+  if (port == 0) {
+    std::fprintf(stderr, "demo: no free loopback UDP port: %s\n", std::strerror(errno));
+    return kExitError;
+  }
+  rt::installStopSignals();
+
+  const std::string client = "127.0.0.1:" + std::to_string(port);
+  Child sim;
+  std::string robot, sensor;
+  if (const std::string error =
+          startSimulator(o, paths, files, checked.firmware.task.duration_s + kSimMargin, client,
+                         sim, robot, sensor);
+      !error.empty()) {
+    std::fprintf(stderr, "demo: %s\n", error.c_str());
+    return kExitError;
+  }
+  if (rt::stopSignalCount() > 0) {  // stopped before the firmware started
+    stopSimulator(sim);
+    return kExitFault;
+  }
+
+  fw_args.insert(fw_args.begin() + 1, {"--robot", robot, "--sensor", sensor, "--fri-bind", client,
+                                       "--rdt-bind", "127.0.0.1:0"});
+  Child fw;
+  if (const std::string error = fw.spawn(fw_args, true); !error.empty()) {
+    std::fprintf(stderr, "demo: cannot start the firmware: %s\n", error.c_str());
+    stopSimulator(sim);
+    return kExitError;
+  }
+  const int fw_status = runFirmware(fw, sim);
+  const int sim_status = stopSimulator(sim);
+  if (sim_status != 0) std::fprintf(stderr, "demo: kuka_sim exited with %d\n", sim_status);
+  if (fw_status != kExitOk && fw_status != kExitFault) {
+    const char* why = fw_status == firmware::setup::kExitConfiguration ? "refused its configuration"
+                      : fw_status == firmware::setup::kExitUnreachable
+                          ? "could not reach the simulated robot"
+                          : "failed";
+    std::fprintf(stderr, "demo: the firmware %s (exit %d); not scored\n", why, fw_status);
+    return kExitError;
+  }
+  return scoreAndPlot(o, paths, files, fw_status);
 }

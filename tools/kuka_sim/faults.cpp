@@ -15,8 +15,8 @@ constexpr unsigned kBitsPerByte = 8;
 
 bool inWindow(const std::optional<double>& at_s, double for_s, std::int64_t now_ns) noexcept {
   if (!at_s) return false;
-  const std::int64_t start = secondsToNs(*at_s);
-  return now_ns >= start && (for_s <= 0.0 || now_ns < start + secondsToNs(for_s));
+  const std::int64_t start = secondsToNsTruncated(*at_s);
+  return now_ns >= start && (for_s <= 0.0 || now_ns < start + secondsToNsTruncated(for_s));
 }
 
 }  // namespace
@@ -61,7 +61,7 @@ std::size_t DatagramFaults::held() const noexcept {
 
 bool DatagramFaults::silent(std::int64_t now_ns) const noexcept {
   return stream_ == FaultStream::kFriOut && options_.silence_at_s &&
-         now_ns >= secondsToNs(*options_.silence_at_s);
+         now_ns >= secondsToNsTruncated(*options_.silence_at_s);
 }
 
 void DatagramFaults::push(std::span<const std::byte> datagram, std::int64_t now_ns) noexcept {
@@ -83,7 +83,8 @@ void DatagramFaults::push(std::span<const std::byte> datagram, std::int64_t now_
     }
     if (options_.burst_length > 0) {
       bool start = false;
-      if (options_.burst_at_s && !burst_at_done_ && now_ns >= secondsToNs(*options_.burst_at_s)) {
+      if (options_.burst_at_s && !burst_at_done_ &&
+          now_ns >= secondsToNsTruncated(*options_.burst_at_s)) {
         burst_at_done_ = true;
         start = true;
       } else {
@@ -230,7 +231,7 @@ std::string parseOne(std::string_view name, std::string_view value, FaultOptions
     return error;
   }
   if (name == "--fault-seed") return parseNumber(name, value, o.seed);
-  return "?";  // not a fault option
+  return "unknown option '" + std::string(name) + "'";  // not in addFaultOptions' list
 }
 
 }  // namespace
@@ -244,32 +245,36 @@ std::string faultOptionsHelp() {
          "  --fault-seed S\n";
 }
 
+void addFaultOptions(firmware::setup::CommandLine& cl, FaultOptions& out) {
+  for (const char* name :
+       {"--drop-rate", "--burst", "--burst-rate", "--burst-at", "--delay", "--delay-rate",
+        "--duplicate-rate", "--reorder-rate", "--corrupt-rate", "--corrupt-bits", "--truncate-rate",
+        "--fault-streams", "--ft-stall-at", "--ft-stall-for", "--stop-at", "--stiffness-jump-at",
+        "--stiffness-factor", "--fault-seed"}) {
+    cl.option(name, [name, &out](std::string_view value) { return parseOne(name, value, out); });
+  }
+}
+
+std::string checkFaultOptions(const FaultOptions& o) {
+  if (o.burst_at_s && o.burst_length == 0) return "--burst-at needs --burst K";
+  if (o.burst_rate > 0.0 && o.burst_length == 0) return "--burst-rate needs --burst K";
+  return {};
+}
+
 std::string parseFaultOptions(std::span<const std::string_view> tokens, FaultOptions& out,
                               std::vector<std::string_view>* rest) {
   FaultOptions parsed = out;
-  for (std::size_t i = 0; i < tokens.size(); ++i) {
-    std::string_view name = tokens[i];
-    std::string_view value;
-    bool inline_value = false;
-    if (const std::size_t eq = name.find('='); name.starts_with("--") && eq != name.npos) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-      inline_value = true;
-    }
-    FaultOptions scratch;  // parsing into a scratch copy tells whether the name is known
-    if (parseOne(name, "", scratch) == "?") {
-      if (rest == nullptr) return "unknown option '" + std::string(tokens[i]) + "'";
-      rest->push_back(tokens[i]);
-      continue;
-    }
-    if (!inline_value) {
-      if (i + 1 >= tokens.size()) return std::string(name) + ": missing value";
-      value = tokens[++i];
-    }
-    if (std::string error = parseOne(name, value, parsed); !error.empty()) return error;
+  firmware::setup::CommandLine cl;
+  addFaultOptions(cl, parsed);
+  std::vector<std::string_view> others;
+  if (std::string error = cl.parse(tokens, rest != nullptr ? &others : nullptr); !error.empty()) {
+    return error;
   }
-  if (parsed.burst_at_s && parsed.burst_length == 0) return "--burst-at needs --burst K";
-  if (parsed.burst_rate > 0.0 && parsed.burst_length == 0) return "--burst-rate needs --burst K";
+  if (std::string error = checkFaultOptions(parsed); !error.empty()) return error;
+  if (rest != nullptr) {
+    if (cl.help()) rest->emplace_back("--help");  // not ours: the caller's
+    for (const std::string_view token : others) rest->push_back(token);
+  }
   out = parsed;
   return {};
 }

@@ -20,6 +20,7 @@
 
 #include "config/config.hpp"
 #include "firmware/link/fri_messages.hpp"
+#include "firmware/setup/command_line.hpp"
 #include "tools/kuka_sim/rdt_sensor_side.hpp"
 
 namespace kuka_sim {
@@ -129,6 +130,11 @@ class DatagramFaults {
 [[nodiscard]] std::string parseFaultOptions(std::span<const std::string_view> tokens,
                                             FaultOptions& out,
                                             std::vector<std::string_view>* rest = nullptr);
+/// The fault options on a command line (each value checked as parseFaultOptions does), for a
+/// program's own parser; checkFaultOptions() after the parse.
+void addFaultOptions(firmware::setup::CommandLine& cl, FaultOptions& out);
+/// The checks across fault options (a burst needs its length). Empty when they hold.
+[[nodiscard]] std::string checkFaultOptions(const FaultOptions& options);
 /// The option names parseFaultOptions() knows, for --help.
 [[nodiscard]] std::string faultOptionsHelp();
 

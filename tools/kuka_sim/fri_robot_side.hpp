@@ -25,6 +25,7 @@
 #include <span>
 
 #include "config/config.hpp"
+#include "config/time.hpp"
 #include "firmware/link/fri_codec.hpp"
 #include "firmware/link/fri_messages.hpp"
 
@@ -35,17 +36,15 @@ using firmware::link::ConnectionQuality;
 using firmware::link::JointValues;
 using firmware::link::SessionState;
 
-inline constexpr std::int64_t kNsPerMs = 1'000'000;
-inline constexpr std::int64_t kNsPerS = 1'000'000'000;
-
-[[nodiscard]] constexpr std::int64_t secondsToNs(double seconds) noexcept {
-  return static_cast<std::int64_t>(seconds * static_cast<double>(kNsPerS));
-}
+using config::time::kNsPerMs;
+using config::time::secondsToNsTruncated;  // the simulator's clocks truncate (config/time.hpp)
+inline constexpr std::int64_t kNsPerS = config::time::kNsPerSecond;
 
 struct FriRobotOptions {
-  std::uint32_t send_period_ms = config::sim_link::kSendPeriodMs;                    ///< [ms]
-  std::uint32_t receive_multiplier = config::sim_link::kReceiveMultiplier;           ///< [-]
-  std::int64_t command_timeout_ns = secondsToNs(config::sim_link::kCommandTimeout);  ///< [ns]
+  std::uint32_t send_period_ms = config::sim_link::kSendPeriodMs;           ///< [ms]
+  std::uint32_t receive_multiplier = config::sim_link::kReceiveMultiplier;  ///< [-]
+  std::int64_t command_timeout_ns =
+      secondsToNsTruncated(config::sim_link::kCommandTimeout);  ///< [ns]
   std::uint32_t commanding_entry_count = config::sim_link::kCommandingEntryCount;
   double excellent = config::sim_link::kQualityExcellent;  ///< [-] on-time fraction
   double good = config::sim_link::kQualityGood;

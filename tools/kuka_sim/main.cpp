@@ -4,16 +4,14 @@
 // (unless --quiet), runs until --duration or SIGINT/SIGTERM, and writes --json and --truth.
 // Exit status: 0 done, 1 run-time error, 2 bad command line.
 
-#include <signal.h>
-
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <string>
-#include <string_view>
-#include <vector>
 
+#include "firmware/setup/command_line.hpp"
+#include "rt/stop_signals.hpp"
 #include "tools/kuka_sim/options.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 
@@ -21,20 +19,6 @@ namespace {
 
 constexpr double kProgressPeriod = 1.0;  // [s] simulated
 constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
-
-std::atomic<bool> g_stop{false};
-
-extern "C" void onSignal(int /*signal*/) { g_stop.store(true, std::memory_order_relaxed); }
-
-void installSignalHandlers() {
-  struct sigaction action {};
-  action.sa_handler = onSignal;
-  sigemptyset(&action.sa_mask);
-  // No SA_RESTART: a signal cuts the socket wait short, so the stop is seen within a period.
-  ::sigaction(SIGINT, &action, nullptr);
-  ::sigaction(SIGTERM, &action, nullptr);
-}
 
 void printProgress(const kuka_sim::Simulator& sim) {
   const kuka_sim::SimLinkSummary link = sim.link().summary();
@@ -52,17 +36,14 @@ void printProgress(const kuka_sim::Simulator& sim) {
 int main(int argc, char** argv) {
   kuka_sim::CommandLine command_line;
   command_line.simulator.model_path = SOFTMPC_KUKA_SIM_MODEL;
-  const std::vector<std::string_view> tokens(argv + 1, argv + argc);
-  if (const std::string error = kuka_sim::parseCommandLine(tokens, command_line); !error.empty()) {
-    std::fprintf(stderr, "kuka_sim: %s\n%s", error.c_str(), kuka_sim::commandLineHelp().c_str());
-    return kExitUsage;
-  }
-  if (command_line.help) {
-    std::fputs(kuka_sim::commandLineHelp().c_str(), stdout);
-    return 0;
+  const std::string error =
+      kuka_sim::parseCommandLine(firmware::setup::tokens(argc, argv), command_line);
+  if (const auto status = firmware::setup::finish("kuka_sim", error, command_line.help,
+                                                  kuka_sim::commandLineHelp())) {
+    return *status;
   }
   try {
-    installSignalHandlers();
+    rt::installStopSignals();  // a signal cuts the socket wait short: seen within a period
     kuka_sim::Simulator sim{command_line.simulator};
     std::printf("kuka_sim ready robot=%s sensor=%s client=%s clock=%s duration=%g\n",
                 kuka_sim::formatEndpoint(sim.robotEndpoint()).c_str(),
@@ -73,7 +54,7 @@ int main(int argc, char** argv) {
 
     double next_progress = kProgressPeriod;
     bool socket_ok = true;
-    while (!sim.finished() && !g_stop.load(std::memory_order_relaxed)) {
+    while (!sim.finished() && !rt::stopRequested().load(std::memory_order_relaxed)) {
       socket_ok = sim.step();
       if (!socket_ok) break;
       if (!command_line.quiet && sim.simTime() >= next_progress) {

@@ -1,8 +1,10 @@
 #include "tools/kuka_sim/options.hpp"
 
+#include <array>
 #include <cmath>
 #include <numbers>
-#include <vector>
+#include <string_view>
+#include <utility>
 
 #include "tools/kuka_sim/cli_parse.hpp"
 #include "tools/kuka_sim/faults.hpp"
@@ -63,7 +65,7 @@ std::string parseGains(std::string_view name, std::string_view text, JointVector
   return {};
 }
 
-/// Options taking a value; "?" when the name is not one.
+/// Options taking a value.
 std::string parseValued(std::string_view name, std::string_view value, CommandLine& c) {
   SimulatorOptions& o = c.simulator;
   SurfaceParams& s = o.surface;
@@ -74,31 +76,25 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
     return {};
   }
   if (name == "--clock") {
-    if (value == "lockstep") {
-      o.clock = ClockKind::kLockstep;
-    } else if (value == "realtime") {
-      o.clock = ClockKind::kRealTime;
-    } else {
-      return "--clock: lockstep or realtime, not '" + std::string(value) + "'";
-    }
-    return {};
+    return firmware::setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, ClockKind>, 2>{
+            {{"lockstep", ClockKind::kLockstep}, {"realtime", ClockKind::kRealTime}}},
+        o.clock);
   }
   if (name == "--lockstep-timeout") {
     double t = 0.0;
     std::string error = parseInRange(name, value, kMinLockstepTimeout, kMaxLockstepTimeout, t);
-    if (error.empty()) o.lockstep_timeout_ns = secondsToNs(t);
+    if (error.empty()) o.lockstep_timeout_ns = secondsToNsTruncated(t);
     return error;
   }
   if (name == "--duration") return parseTime(name, value, o.duration_s);
   if (name == "--mode") {
-    if (value == "torque") {
-      fri.command_mode = ClientCommandMode::kTorque;
-    } else if (value == "position") {
-      fri.command_mode = ClientCommandMode::kPosition;
-    } else {
-      return "--mode: torque or position, not '" + std::string(value) + "'";
-    }
-    return {};
+    return firmware::setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, ClientCommandMode>, 2>{
+            {{"torque", ClientCommandMode::kTorque}, {"position", ClientCommandMode::kPosition}}},
+        fri.command_mode);
   }
   if (name == "--robot") return parseEndpoint(name, value, o.link.robot);
   if (name == "--client") return parseEndpoint(name, value, o.link.client);
@@ -113,7 +109,7 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
   if (name == "--command-timeout") {
     double t = 0.0;
     std::string error = parseInRange(name, value, kMinCommandTimeout, kMaxCommandTimeout, t);
-    if (error.empty()) fri.command_timeout_ns = secondsToNs(t);
+    if (error.empty()) fri.command_timeout_ns = secondsToNsTruncated(t);
     return error;
   }
   if (name == "--rdt-rate") return parseInRange(name, value, kMinRdtRate, kMaxRdtRate, rdt.rate_hz);
@@ -165,58 +161,59 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
     c.json_path = std::string(value);
     return {};
   }
-  return "?";
+  return "unknown option '" + std::string(name) + "'";  // not in parseCommandLine's list
 }
 
 }  // namespace
 
-std::string parseEndpoint(std::string_view name, std::string_view text, rt::Ipv4Endpoint& out) {
-  const std::optional<rt::Ipv4Endpoint> parsed = rt::parseEndpoint(text, out.port);
-  if (!parsed) {
-    return std::string(name) + ": not an IPv4 address with an optional port (0-65535): '" +
-           std::string(text) + "'";
-  }
-  out = *parsed;
-  return {};
-}
-
 std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLine& out) {
   CommandLine parsed = out;
-  std::vector<std::string_view> rest;
-  if (std::string error = parseFaultOptions(tokens, parsed.simulator.link.faults, &rest);
-      !error.empty()) {
+  firmware::setup::CommandLine cl;
+  for (const char* name : {"--model",
+                           "--clock",
+                           "--lockstep-timeout",
+                           "--duration",
+                           "--mode",
+                           "--robot",
+                           "--client",
+                           "--sensor",
+                           "--send-period-ms",
+                           "--receive-multiplier",
+                           "--command-timeout",
+                           "--rdt-rate",
+                           "--force-noise",
+                           "--torque-noise",
+                           "--noise-seed",
+                           "--joint-stiffness",
+                           "--joint-damping",
+                           "--young",
+                           "--poisson",
+                           "--friction",
+                           "--viscous",
+                           "--hunt-crossley",
+                           "--bristle",
+                           "--tilt-deg",
+                           "--normal",
+                           "--stiffness-map",
+                           "--friction-map",
+                           "--pulse-amplitude",
+                           "--pulse-frequency",
+                           "--start-q",
+                           "--start-clearance",
+                           "--truth",
+                           "--truth-every",
+                           "--json"}) {
+    cl.option(name,
+              [name, &parsed](std::string_view value) { return parseValued(name, value, parsed); });
+  }
+  cl.flag("--quiet", [&parsed] { parsed.quiet = true; });
+  cl.flag("--recommand", [&parsed] { parsed.simulator.link.fri.recommand = true; });
+  addFaultOptions(cl, parsed.simulator.link.faults);
+  if (std::string error = cl.parse(tokens); !error.empty()) return error;
+  if (std::string error = checkFaultOptions(parsed.simulator.link.faults); !error.empty()) {
     return error;
   }
-  for (std::size_t i = 0; i < rest.size(); ++i) {
-    std::string_view name = rest[i];
-    if (name == "--help" || name == "-h") {
-      parsed.help = true;
-      continue;
-    }
-    if (name == "--quiet") {
-      parsed.quiet = true;
-      continue;
-    }
-    if (name == "--recommand") {
-      parsed.simulator.link.fri.recommand = true;
-      continue;
-    }
-    std::string_view value;
-    bool inline_value = false;
-    if (const std::size_t eq = name.find('='); name.starts_with("--") && eq != name.npos) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-      inline_value = true;
-    }
-    CommandLine scratch;  // tells whether the name is known without touching `parsed`
-    if (parseValued(name, "", scratch) == "?")
-      return "unknown option '" + std::string(rest[i]) + "'";
-    if (!inline_value) {
-      if (i + 1 >= rest.size()) return std::string(name) + ": missing value";
-      value = rest[++i];
-    }
-    if (std::string error = parseValued(name, value, parsed); !error.empty()) return error;
-  }
+  parsed.help = parsed.help || cl.help();
   out = parsed;
   return {};
 }

@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "firmware/setup/command_line.hpp"
 #include "rt/udp_socket.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 
@@ -27,8 +28,7 @@ struct CommandLine {
 [[nodiscard]] std::string commandLineHelp();
 
 /// "a.b.c.d:port" (port optional: keeps `out.port`). Empty on success.
-[[nodiscard]] std::string parseEndpoint(std::string_view name, std::string_view text,
-                                        rt::Ipv4Endpoint& out);
+using firmware::setup::parseEndpoint;
 using rt::formatEndpoint;
 
 }  // namespace kuka_sim

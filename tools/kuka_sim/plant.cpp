@@ -1,13 +1,17 @@
 #include "tools/kuka_sim/plant.hpp"
 
+#include "firmware/setup/setup_error.hpp"
+
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 
 namespace kuka_sim {
 namespace {
+
+using firmware::setup::SetupError;
+using firmware::setup::SetupFault;
 
 constexpr double kTwoPi = 2.0 * config::kPi;
 constexpr int kErrorLength = 1000;  // MuJoCo's XML error buffer [chars]
@@ -42,7 +46,7 @@ double norm(const double* a) { return std::sqrt(dot(a, a)); }
 
 int requireId(const mjModel* m, mjtObj type, const char* name) {
   const int id = mj_name2id(m, type, name);
-  if (id < 0) throw std::runtime_error(std::string("kuka_sim model: missing ") + name);
+  if (id < 0) throw SetupError(SetupFault::kConfiguration, "kuka_sim model", "missing", name);
   return id;
 }
 
@@ -62,17 +66,19 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
     : surface_(surface), options_(options) {
   char error[kErrorLength] = "";
   m_ = mj_loadXML(model_path.c_str(), nullptr, error, kErrorLength);
-  if (m_ == nullptr) throw std::runtime_error("kuka_sim model " + model_path + ": " + error);
+  if (m_ == nullptr)
+    throw SetupError(SetupFault::kConfiguration, "kuka_sim model", error, model_path);
   d_ = mj_makeData(m_);
   scratch_ = mj_makeData(m_);
   if (d_ == nullptr || scratch_ == nullptr) {
     mj_deleteData(d_);
     mj_deleteModel(m_);
-    throw std::runtime_error("kuka_sim: mj_makeData failed");
+    throw SetupError(SetupFault::kIo, "kuka_sim model", "mj_makeData failed", model_path);
   }
   try {
     if (std::abs(m_->opt.timestep - kDt) > kModelTolerance * kDt) {
-      throw std::runtime_error("kuka_sim model: timestep differs from config::sim::kTimeStep");
+      throw SetupError(SetupFault::kConfiguration, "kuka_sim model",
+                       "timestep differs from config::sim::kTimeStep");
     }
     tool_body_ = requireId(m_, mjOBJ_BODY, "tool");
     pad_body_ = requireId(m_, mjOBJ_BODY, "platform");
@@ -101,7 +107,8 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
     const auto& tool = config::robot::kTool;
     if (std::abs(tip_radius_ - tool.tip_radius) > kModelTolerance ||
         std::abs(m_->body_mass[tool_body_] - tool.mass) > kModelTolerance) {
-      throw std::runtime_error("kuka_sim model: tool differs from config::robot::kTool");
+      throw SetupError(SetupFault::kConfiguration, "kuka_sim model",
+                       "tool differs from config::robot::kTool");
     }
     pad_mass_ = m_->body_subtreemass[pad_body_] + m_->dof_armature[pad_dof_];
 
@@ -115,17 +122,21 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
     const auto& p_s = config::contact::kPoint;
     if (std::abs(face[0] - p_s.x) + std::abs(face[1] - p_s.y) + std::abs(face[2] - p_s.z) >
         kModelTolerance) {
-      throw std::runtime_error("kuka_sim model: pad top differs from config::contact::kPoint");
+      throw SetupError(SetupFault::kConfiguration, "kuka_sim model",
+                       "pad top differs from config::contact::kPoint");
     }
     double n[3] = {surface_.normal[0], surface_.normal[1], surface_.normal[2]};
     const double n_len = norm(n);
     const double z[3] = {n0[2], n0[5], n0[8]};
-    if (!(n_len > 0)) throw std::invalid_argument("kuka_sim: surface normal of zero length");
+    if (!(n_len > 0))
+      throw SetupError(SetupFault::kConfiguration, "kuka_sim surface", "normal of zero length");
     for (double& c : n) c /= n_len;
     double axis[3];
     cross(z, n, axis);
     const double s = norm(axis), c = dot(z, n);
-    if (c <= 0) throw std::invalid_argument("kuka_sim: surface tilted by 90 degrees or more");
+    if (c <= 0)
+      throw SetupError(SetupFault::kConfiguration, "kuka_sim surface",
+                       "tilted by 90 degrees or more");
     if (s > 0) {
       const double angle = std::atan2(s, c);
       const double q_tilt[4] = {std::cos(angle / 2), std::sin(angle / 2) * axis[0] / s,
@@ -406,7 +417,8 @@ JointVector Plant::postureForTip(const Vec3& tip_center, const JointVector& seed
     const double scale = step_max > kIkMaxStep ? kIkMaxStep / step_max : 1.0;
     for (int i = 0; i < kNq; ++i) q[i] += scale * dq[i];
   }
-  throw std::runtime_error("kuka_sim: postureForTip did not converge");
+  throw SetupError(SetupFault::kConfiguration, "kuka_sim start posture",
+                   "postureForTip did not converge");
 }
 
 }  // namespace kuka_sim

@@ -131,7 +131,7 @@ class SimLink {
 /// wall timeout has passed with no answer.
 class LockstepClock {
  public:
-  LockstepClock(std::int64_t period_ns, std::int64_t wall_timeout_ns = secondsToNs(
+  LockstepClock(std::int64_t period_ns, std::int64_t wall_timeout_ns = secondsToNsTruncated(
                                             config::sim_link::kLockstepWallTimeout)) noexcept
       : period_ns_(period_ns), wall_timeout_ns_(wall_timeout_ns) {}
 

@@ -1,5 +1,8 @@
 #include "tools/kuka_sim/simulator.hpp"
 
+#include "firmware/setup/json.hpp"
+#include "firmware/setup/setup_error.hpp"
+
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -8,12 +11,11 @@ namespace kuka_sim {
 
 namespace {
 
+using firmware::setup::SetupError;
+using firmware::setup::SetupFault;
+
 /// [bytes] stdio buffer of the ground-truth log: about 2 s of rows at 1 kHz between writes.
 constexpr std::size_t kTruthBufferBytes = std::size_t{1} << 20;
-
-double nsToSeconds(std::int64_t ns) noexcept {
-  return static_cast<double>(ns) / static_cast<double>(kNsPerS);
-}
 
 JointVector abovePad(const Plant& plant, const SimulatorOptions& options) {
   if (options.start_q) return *options.start_q;
@@ -47,28 +49,33 @@ const char* toString(ClockKind clock) noexcept {
 
 Simulator::Simulator(const SimulatorOptions& options)
     : options_(options),
-      lockstep_(secondsToNs(config::sim::kTimeStep), options.lockstep_timeout_ns),
-      real_time_(secondsToNs(config::sim::kTimeStep)) {
+      lockstep_(secondsToNsTruncated(config::sim::kTimeStep), options.lockstep_timeout_ns),
+      real_time_(secondsToNsTruncated(config::sim::kTimeStep)) {
   // The FRI period is the plant step: one monitoring message per step.
   if (static_cast<std::int64_t>(options_.link.fri.send_period_ms) * kNsPerMs !=
-      secondsToNs(config::sim::kTimeStep)) {
-    throw std::runtime_error("kuka_sim: sendPeriod must equal the plant step (" +
-                             std::to_string(config::sim::kTimeStep * 1e3) + " ms)");
+      secondsToNsTruncated(config::sim::kTimeStep)) {
+    throw SetupError(SetupFault::kConfiguration, "kuka_sim FRI",
+                     "sendPeriod must equal the plant step (" +
+                         std::to_string(config::sim::kTimeStep * 1e3) + " ms)",
+                     std::to_string(options_.link.fri.send_period_ms) + " ms");
   }
-  if (options_.truth_every < 1) throw std::runtime_error("kuka_sim: truth decimation < 1");
+  if (options_.truth_every < 1) {
+    throw SetupError(SetupFault::kConfiguration, "kuka_sim truth", "decimation < 1",
+                     std::to_string(options_.truth_every));
+  }
   plant_ = std::make_unique<Plant>(options_.model_path, options_.surface, options_.plant);
   q0_ = abovePad(*plant_, options_);
   plant_->reset(q0_);
   command_.mode = ControlMode::kPosition;
   command_.q_cmd = q0_;
   if (link_.open(options_.link) != rt::UdpStatus::kOk) {
-    throw std::runtime_error(std::string("kuka_sim: ") + link_.errorText());
+    throw SetupError(SetupFault::kIo, "kuka_sim sockets", link_.errorText());
   }
   if (!options_.truth_csv.empty()) {
     truth_ = std::fopen(options_.truth_csv.c_str(), "w");
     if (truth_ == nullptr) {
-      throw std::runtime_error("kuka_sim: cannot write " + options_.truth_csv + ": " +
-                               std::strerror(errno));
+      throw SetupError(SetupFault::kIo, "kuka_sim truth",
+                       std::string("cannot write: ") + std::strerror(errno), options_.truth_csv);
     }
     // A fully buffered stream in our own buffer: the loop's rows never reach the heap and
     // reach the disk a megabyte at a time.
@@ -186,7 +193,7 @@ SimulatorSummary Simulator::finish() noexcept {
 SimulatorSummary Simulator::summary() const noexcept {
   SimulatorSummary s = counters_;
   s.sim_seconds = simTime();
-  s.wall_seconds = started_ ? nsToSeconds(wall_last_ns_ - wall_start_ns_) : 0.0;
+  s.wall_seconds = started_ ? config::time::nsToSeconds(wall_last_ns_ - wall_start_ns_) : 0.0;
   s.advanced_by_timeout = lockstep_.advancedByTimeout();
   s.skipped_periods = real_time_.skipped();
   s.link = link_.summary();
@@ -195,66 +202,68 @@ SimulatorSummary Simulator::summary() const noexcept {
 }
 
 bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
+  using firmware::setup::rounded;
   const FriRobotSummary& fri = s.link.fri;
   const RdtSensorSummary& rdt = s.link.rdt;
   const FaultCounters& faults = s.link.faults;
   const double factor = s.wall_seconds > 0.0 ? s.sim_seconds / s.wall_seconds : 0.0;
-  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  std::fprintf(f, "{\n  \"clock\": \"%s\",\n", toString(s.clock));
-  std::fprintf(f, "  \"sim_seconds\": %.6f,\n  \"wall_seconds\": %.6f,\n", s.sim_seconds,
-               s.wall_seconds);
-  std::fprintf(f, "  \"real_time_factor\": %.3f,\n", factor);
-  std::fprintf(f, "  \"periods\": %llu,\n  \"commanded_periods\": %llu,\n", u(s.periods),
-               u(s.commanded_periods));
-  std::fprintf(f, "  \"held_periods\": %llu,\n  \"torque_limited_periods\": %llu,\n",
-               u(s.held_periods), u(s.torque_limited_periods));
-  std::fprintf(f, "  \"advanced_by_timeout\": %llu,\n  \"skipped_periods\": %llu,\n",
-               u(s.advanced_by_timeout), u(s.skipped_periods));
-  std::fprintf(f, "  \"packets_sent\": %llu,\n  \"commands_received\": %llu,\n",
-               u(fri.packets_sent), u(fri.commands_received));
-  std::fprintf(f, "  \"commands_applied\": %llu,\n  \"late\": %llu,\n  \"lost\": %llu,\n",
-               u(fri.commands_applied), u(fri.late), u(fri.lost));
-  std::fprintf(f, "  \"lost_commands\": %llu,\n  \"malformed\": %llu,\n", u(fri.lost_commands),
-               u(fri.malformed));
-  std::fprintf(f, "  \"wrong_identifier\": %llu,\n  \"stale\": %llu,\n", u(fri.wrong_identifier),
-               u(fri.stale));
-  std::fprintf(f, "  \"missing_data\": %llu,\n  \"wrong_source\": %llu,\n", u(fri.missing_data),
-               u(s.link.wrong_source));
-  std::fprintf(f, "  \"send_errors\": %llu,\n  \"session_transitions\": %llu,\n",
-               u(s.link.send_errors), u(fri.session_transitions));
-  std::fprintf(f, "  \"commanding_ends\": %llu,\n  \"last_commanding_end\": \"%s\",\n",
-               u(fri.commanding_ends), toString(fri.last_end));
-  std::fprintf(f, "  \"final_session_state\": \"%s\",\n  \"final_quality\": \"%s\",\n",
-               toString(fri.session_state), toString(fri.quality));
-  std::fprintf(f, "  \"stiffness_jumped\": %s,\n  \"socket_error\": %s,\n  \"truth_rows\": %llu,\n",
-               s.stiffness_jumped ? "true" : "false", s.socket_error ? "true" : "false",
-               u(s.truth_rows));
-  std::fprintf(f,
-               "  \"pad\": {\"young_modulus_pa\": %.9g, \"poisson\": %.9g, \"friction\": %.9g, "
-               "\"damping\": %.9g, \"pulse_amplitude_m\": %.9g, \"pulse_frequency_hz\": %.9g, "
-               "\"uniform\": %s},\n",
-               s.pad.young_modulus, s.pad.poisson, s.pad.friction, s.pad.viscous,
-               s.pad.pulse_amplitude, s.pad.pulse_frequency,
-               s.pad.stiffness_map.grad_u == 0.0 && s.pad.stiffness_map.grad_v == 0.0 &&
-                       s.pad.stiffness_map.ripple == 0.0 && s.pad.friction_map.grad_u == 0.0 &&
-                       s.pad.friction_map.grad_v == 0.0 && s.pad.friction_map.ripple == 0.0
-                   ? "true"
-                   : "false");
-  std::fprintf(f,
-               "  \"ft\": {\"records_sent\": %llu, \"requests\": %llu, \"malformed_requests\": "
-               "%llu, \"unsupported_requests\": %llu, \"biases\": %llu, \"streaming\": %s},\n",
-               u(rdt.records_sent), u(rdt.requests), u(rdt.malformed_requests),
-               u(rdt.unsupported_requests), u(rdt.biases), rdt.streaming ? "true" : "false");
-  std::fprintf(f, "  \"faults_injected\": %llu,\n", u(faults.injected()));
-  std::fprintf(f,
-               "  \"faults\": {\"dropped\": %llu, \"burst_dropped\": %llu, \"bursts\": %llu, "
-               "\"delayed\": %llu, \"duplicated\": %llu, \"reordered\": %llu, \"corrupted\": "
-               "%llu, \"truncated\": %llu, \"stalled\": %llu, \"silenced\": %llu, \"overflow\": "
-               "%llu}\n}\n",
-               u(faults.dropped), u(faults.burst_dropped), u(faults.bursts), u(faults.delayed),
-               u(faults.duplicated), u(faults.reordered), u(faults.corrupted), u(faults.truncated),
-               u(faults.stalled), u(faults.silenced), u(faults.overflow));
-  return std::ferror(f) == 0;
+  const auto g9 = [](double v) { return firmware::setup::significant(v, 9); };
+  const SurfaceParams& pad = s.pad;
+  const bool uniform = pad.stiffness_map.grad_u == 0.0 && pad.stiffness_map.grad_v == 0.0 &&
+                       pad.stiffness_map.ripple == 0.0 && pad.friction_map.grad_u == 0.0 &&
+                       pad.friction_map.grad_v == 0.0 && pad.friction_map.ripple == 0.0;
+  firmware::setup::Json j;
+  j["clock"] = toString(s.clock);
+  j["sim_seconds"] = rounded(s.sim_seconds, 6);
+  j["wall_seconds"] = rounded(s.wall_seconds, 6);
+  j["real_time_factor"] = rounded(factor, 3);
+  j["periods"] = s.periods;
+  j["commanded_periods"] = s.commanded_periods;
+  j["held_periods"] = s.held_periods;
+  j["torque_limited_periods"] = s.torque_limited_periods;
+  j["advanced_by_timeout"] = s.advanced_by_timeout;
+  j["skipped_periods"] = s.skipped_periods;
+  j["packets_sent"] = fri.packets_sent;
+  j["commands_received"] = fri.commands_received;
+  j["commands_applied"] = fri.commands_applied;
+  j["late"] = fri.late;
+  j["lost"] = fri.lost;
+  j["lost_commands"] = fri.lost_commands;
+  j["malformed"] = fri.malformed;
+  j["wrong_identifier"] = fri.wrong_identifier;
+  j["stale"] = fri.stale;
+  j["missing_data"] = fri.missing_data;
+  j["wrong_source"] = s.link.wrong_source;
+  j["send_errors"] = s.link.send_errors;
+  j["session_transitions"] = fri.session_transitions;
+  j["commanding_ends"] = fri.commanding_ends;
+  j["last_commanding_end"] = toString(fri.last_end);
+  j["final_session_state"] = toString(fri.session_state);
+  j["final_quality"] = toString(fri.quality);
+  j["stiffness_jumped"] = s.stiffness_jumped;
+  j["socket_error"] = s.socket_error;
+  j["truth_rows"] = s.truth_rows;
+  j["pad"] = {{"young_modulus_pa", g9(pad.young_modulus)},
+              {"poisson", g9(pad.poisson)},
+              {"friction", g9(pad.friction)},
+              {"damping", g9(pad.viscous)},
+              {"pulse_amplitude_m", g9(pad.pulse_amplitude)},
+              {"pulse_frequency_hz", g9(pad.pulse_frequency)},
+              {"uniform", uniform}};
+  j["ft"] = {{"records_sent", rdt.records_sent},
+             {"requests", rdt.requests},
+             {"malformed_requests", rdt.malformed_requests},
+             {"unsupported_requests", rdt.unsupported_requests},
+             {"biases", rdt.biases},
+             {"streaming", rdt.streaming}};
+  j["faults_injected"] = faults.injected();
+  j["faults"] = {{"dropped", faults.dropped},       {"burst_dropped", faults.burst_dropped},
+                 {"bursts", faults.bursts},         {"delayed", faults.delayed},
+                 {"duplicated", faults.duplicated}, {"reordered", faults.reordered},
+                 {"corrupted", faults.corrupted},   {"truncated", faults.truncated},
+                 {"stalled", faults.stalled},       {"silenced", faults.silenced},
+                 {"overflow", faults.overflow}};
+  return firmware::setup::writeJson(j, f);
 }
 
 }  // namespace kuka_sim

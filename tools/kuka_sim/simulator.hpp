@@ -40,7 +40,7 @@ struct SimulatorOptions {
   SimOptions plant;
   SimLinkConfig link = defaultSimLinkConfig();
   ClockKind clock = ClockKind::kLockstep;
-  std::int64_t lockstep_timeout_ns = secondsToNs(config::sim_link::kLockstepWallTimeout);
+  std::int64_t lockstep_timeout_ns = secondsToNsTruncated(config::sim_link::kLockstepWallTimeout);
   double duration_s = 0.0;                                ///< [s] simulated; 0 = until stopped
   std::optional<JointVector> start_q;                     ///< [rad] else the posture above the pad
   double start_clearance = config::sim::kStartClearance;  ///< [m]
@@ -74,7 +74,8 @@ bool writeSummaryJson(const SimulatorSummary& summary, std::FILE* out);
 class Simulator {
  public:
   /// Loads the model, puts the arm at its start posture and binds both sockets. Throws
-  /// std::runtime_error with the reason (model, posture, socket, log file).
+  /// firmware::setup::SetupError with the reason: kConfiguration for the model, the
+  /// posture or a setting, kIo for a socket or the truth file.
   explicit Simulator(const SimulatorOptions& options);
   ~Simulator();
   Simulator(const Simulator&) = delete;

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -20,12 +21,16 @@
 #include <cstring>
 #include <memory>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
-#include <type_traits>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "config/config.hpp"
+#include "firmware/setup/command_line.hpp"
+#include "firmware/setup/json.hpp"
 #include "rt/idle_poller.hpp"
 #include "rt/periodic_loop.hpp"
 #include "rt/rt_thread.hpp"
@@ -56,9 +61,10 @@ struct Options {
   int rounds = 1;          // ours then cyclictest, alternated this many times over the duration
 };
 
-void usage(std::FILE* to) {
-  std::fprintf(
-      to,
+std::string usage() {
+  std::array<char, 1024> text{};
+  std::snprintf(
+      text.data(), text.size(),
       "usage: rt_jitter [--threads N] [--period-us US] [--priority P] [--duration-s S]\n"
       "                 [--cpus LIST] [--load-cpu K] [--load-mem M] [--mlock]\n"
       "                 [--policy enforce|ignore] [--require-rt-kernel] [--vs-cyclictest]\n"
@@ -70,6 +76,7 @@ void usage(std::FILE* to) {
       "defaults: %d thread(s), %d us, priority %d, %.1f s; histogram %zu x 1 us\n",
       config::jitter::kThreads, config::jitter::kPeriodUs, config::jitter::kPriority,
       config::jitter::kDurationS, config::jitter::kHistogramBins);
+  return text.data();
 }
 
 std::optional<std::vector<int>> parseCpuList(const std::string& list) {
@@ -88,72 +95,59 @@ std::optional<std::vector<int>> parseCpuList(const std::string& list) {
   return cpus;
 }
 
-std::optional<Options> parse(int argc, char** argv) {
-  Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    auto number = [&](auto& out) {
-      const char* v = value();
-      if (v == nullptr) return false;
-      char* end = nullptr;
-      const double d = std::strtod(v, &end);
-      if (end == v || *end != '\0') return false;
-      out = static_cast<std::remove_reference_t<decltype(out)>>(d);
-      return true;
-    };
-    bool ok = true;
-    if (a == "--threads") {
-      ok = number(o.threads) && o.threads >= 1;
-    } else if (a == "--period-us") {
-      ok = number(o.period_us) && o.period_us > 0;
-    } else if (a == "--priority") {
-      ok = number(o.priority) && o.priority >= 0 && o.priority <= 99;
-    } else if (a == "--duration-s") {
-      ok = number(o.duration_s) && o.duration_s > 0;
-    } else if (a == "--rounds") {
-      ok = number(o.rounds) && o.rounds >= 1;
-    } else if (a == "--load-cpu") {
-      ok = number(o.load_cpu) && o.load_cpu >= 0;
-    } else if (a == "--load-mem") {
-      ok = number(o.load_mem) && o.load_mem >= 0;
-    } else if (a == "--cpus") {
-      const char* v = value();
-      const auto cpus = v ? parseCpuList(v) : std::nullopt;
-      ok = cpus.has_value();
-      if (ok) {
-        o.cpus = *cpus;
-        o.cpu_list = v;
-      }
-    } else if (a == "--json") {
-      const char* v = value();
-      ok = v != nullptr;
-      if (ok) o.json_path = v;
-    } else if (a == "--policy") {
-      const char* v = value();
-      const std::string p = v ? v : "";
-      ok = p == "enforce" || p == "ignore";
-      o.policy = p == "ignore" ? rt::RtPolicy::kIgnore : rt::RtPolicy::kEnforce;
-    } else if (a == "--vs-cyclictest") {
-      o.vs_cyclictest = true;
-    } else if (a == "--mlock") {
-      o.mlock = true;
-    } else if (a == "--require-rt-kernel") {
-      o.require_rt_kernel = true;
-    } else if (a == "--idle-poll") {
-      o.idle_poll = true;
-    } else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      std::exit(0);
-    } else {
-      ok = false;
+/// A number (strtod, as the tool always read them) that `valid` accepts, into `out`.
+template <class T, class Valid>
+firmware::setup::ValueParser number(const char* name, T& out, Valid valid) {
+  return [name, &out, valid](std::string_view text) {
+    const std::string v(text);
+    char* end = nullptr;
+    const double d = std::strtod(v.c_str(), &end);
+    const auto value = static_cast<T>(d);
+    if (v.empty() || *end != '\0' || !valid(value)) {
+      return std::string(name) + ": bad value '" + v + "'";
     }
-    if (!ok) {
-      std::fprintf(stderr, "rt_jitter: bad or incomplete option %s\n", a.c_str());
-      return std::nullopt;
-    }
-  }
-  return o;
+    out = value;
+    return std::string();
+  };
+}
+
+std::string parse(std::span<const std::string_view> tokens, Options& out, bool& help) {
+  Options o = out;
+  firmware::setup::CommandLine cl;
+  cl.option("--threads", number("--threads", o.threads, [](int v) { return v >= 1; }));
+  cl.option("--period-us", number("--period-us", o.period_us, [](int v) { return v > 0; }));
+  cl.option("--priority",
+            number("--priority", o.priority, [](int v) { return v >= 0 && v <= 99; }));
+  cl.option("--duration-s", number("--duration-s", o.duration_s, [](double v) { return v > 0; }));
+  cl.option("--rounds", number("--rounds", o.rounds, [](int v) { return v >= 1; }));
+  cl.option("--load-cpu", number("--load-cpu", o.load_cpu, [](int v) { return v >= 0; }));
+  cl.option("--load-mem", number("--load-mem", o.load_mem, [](int v) { return v >= 0; }));
+  cl.option("--cpus", [&o](std::string_view v) {
+    const auto cpus = parseCpuList(std::string(v));
+    if (!cpus) return "--cpus: not a CPU list (0,2-3): '" + std::string(v) + "'";
+    o.cpus = *cpus;
+    o.cpu_list = v;
+    return std::string();
+  });
+  cl.option("--json", [&o](std::string_view v) {
+    o.json_path = v;
+    return std::string();
+  });
+  cl.option("--policy", [&o](std::string_view v) {
+    return firmware::setup::parseChoice(
+        "--policy", v,
+        std::array<std::pair<std::string_view, rt::RtPolicy>, 2>{
+            {{"enforce", rt::RtPolicy::kEnforce}, {"ignore", rt::RtPolicy::kIgnore}}},
+        o.policy);
+  });
+  cl.flag("--vs-cyclictest", [&o] { o.vs_cyclictest = true; });
+  cl.flag("--mlock", [&o] { o.mlock = true; });
+  cl.flag("--require-rt-kernel", [&o] { o.require_rt_kernel = true; });
+  cl.flag("--idle-poll", [&o] { o.idle_poll = true; });
+  if (std::string error = cl.parse(tokens); !error.empty()) return error;
+  help = cl.help();
+  out = o;
+  return {};
 }
 
 // Holds /dev/cpu_dma_latency at 0 us while open, keeping the CPUs out of deep C-states, as
@@ -199,26 +193,22 @@ void printSummary(const char* who, const Summary& s) {
               s.p999_us, s.max_us, static_cast<unsigned long long>(s.misses));
 }
 
-std::string jsonSummary(const std::optional<Summary>& s) {
-  if (!s) return "null";
-  char buf[256];
-  std::snprintf(buf, sizeof(buf),
-                "{\"min_us\": %.3f, \"avg_us\": %.3f, \"p99_us\": %.3f, \"p999_us\": %.3f, "
-                "\"max_us\": %.3f, \"misses\": %llu}",
-                s->min_us, s->avg_us, s->p99_us, s->p999_us, s->max_us,
-                static_cast<unsigned long long>(s->misses));
-  return buf;
+firmware::setup::Json jsonSummary(const std::optional<Summary>& s) {
+  using firmware::setup::rounded;
+  if (!s) return nullptr;
+  return {{"min_us", rounded(s->min_us, 3)}, {"avg_us", rounded(s->avg_us, 3)},
+          {"p99_us", rounded(s->p99_us, 3)}, {"p999_us", rounded(s->p999_us, 3)},
+          {"max_us", rounded(s->max_us, 3)}, {"misses", s->misses}};
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::optional<Options> parsed = parse(argc, argv);
-  if (!parsed) {
-    usage(stderr);
-    return 2;
-  }
-  const Options& o = *parsed;
+  Options o;
+  bool help = false;
+  const std::string error = parse(firmware::setup::tokens(argc, argv), o, help);
+  if (const auto status = firmware::setup::finish("rt_jitter", error, help, usage()))
+    return *status;
   const auto loops = static_cast<std::uint64_t>(std::llround(o.duration_s * 1e6 / o.period_us));
 
   // The load process first: fork before any thread or memory lock of ours exists.
@@ -356,15 +346,23 @@ int main(int argc, char** argv) {
                    std::strerror(errno));
       return 1;
     }
-    std::fprintf(
-        f,
-        "{\"period_us\": %d, \"duration_s\": %g, \"threads\": %d, \"priority\": %d, "
-        "\"load_cpu\": %d, \"load_mem\": %d, \"mlock\": %s, \"idle_poll\": %s, \"rounds\": %d,\n "
-        "\"ours\": %s,\n \"cyclictest\": %s}\n",
-        o.period_us, o.duration_s, o.threads, o.priority, o.load_cpu, o.load_mem,
-        o.mlock ? "true" : "false", o.idle_poll ? "true" : "false", o.rounds,
-        jsonSummary(ours).c_str(), jsonSummary(theirs).c_str());
-    std::fclose(f);
+    firmware::setup::Json j;
+    j["period_us"] = o.period_us;
+    j["duration_s"] = o.duration_s;
+    j["threads"] = o.threads;
+    j["priority"] = o.priority;
+    j["load_cpu"] = o.load_cpu;
+    j["load_mem"] = o.load_mem;
+    j["mlock"] = o.mlock;
+    j["idle_poll"] = o.idle_poll;
+    j["rounds"] = o.rounds;
+    j["ours"] = jsonSummary(ours);
+    j["cyclictest"] = jsonSummary(theirs);
+    const bool written = firmware::setup::writeJson(j, f);
+    if (std::fclose(f) != 0 || !written) {
+      std::fprintf(stderr, "rt_jitter: cannot write %s\n", o.json_path.c_str());
+      return 1;
+    }
   }
   return 0;
 }

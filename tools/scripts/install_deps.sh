@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(build-essential cmake g++ libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
           liborocos-kdl-dev coinor-libipopt-dev libboost-dev pkg-config clang-format clang-tidy
           python3-matplotlib rt-tests protobuf-compiler libprotobuf-dev clang
-          libmujoco-dev libqhull-dev)
+          libmujoco-dev libqhull-dev libcli11-dev nlohmann-json3-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

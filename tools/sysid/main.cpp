@@ -22,10 +22,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
 #include "config/config.hpp"
+#include "firmware/setup/command_line.hpp"
+#include "firmware/setup/json.hpp"
 #include "tools/sysid/fit.hpp"
 #include "tools/sysid/log_samples.hpp"
 
@@ -33,7 +36,7 @@ namespace {
 
 constexpr int kExitOk = 0;
 constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
+constexpr int kExitUsage = firmware::setup::kExitUsage;
 
 const char* kUsage =
     "usage: sysid --probe PROBE.csv [--slide SLIDE.csv] [--json PATH] [--plot-data DIR]\n"
@@ -79,28 +82,20 @@ bool writeSliding(const std::string& path, std::span<const sysid::SlidingSample>
 
 int main(int argc, char** argv) {
   std::string probe_path, slide_path, json_path, plot_dir;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return kExitOk;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "sysid: %s needs a value\n%s", a.c_str(), kUsage);
-      return kExitUsage;
-    }
-    if (a == "--probe") {
-      probe_path = argv[++i];
-    } else if (a == "--slide") {
-      slide_path = argv[++i];
-    } else if (a == "--json") {
-      json_path = argv[++i];
-    } else if (a == "--plot-data") {
-      plot_dir = argv[++i];
-    } else {
-      std::fprintf(stderr, "sysid: unknown option %s\n%s", a.c_str(), kUsage);
-      return kExitUsage;
-    }
+  firmware::setup::CommandLine cl;
+  auto path = [&cl](const char* name, std::string& out) {
+    cl.option(name, [&out](std::string_view value) {
+      out = value;
+      return std::string();
+    });
+  };
+  path("--probe", probe_path);
+  path("--slide", slide_path);
+  path("--json", json_path);
+  path("--plot-data", plot_dir);
+  const std::string parse_error = cl.parse(firmware::setup::tokens(argc, argv));
+  if (const auto status = firmware::setup::finish("sysid", parse_error, cl.help(), kUsage)) {
+    return *status;
   }
   if (probe_path.empty() && slide_path.empty()) {
     std::fprintf(stderr, "%s", kUsage);
@@ -169,33 +164,34 @@ int main(int argc, char** argv) {
   }
 
   if (!json_path.empty()) {
-    std::FILE* f = std::fopen(json_path.c_str(), "w");
-    if (f == nullptr) {
+    using firmware::setup::rounded;
+    using firmware::setup::significant;
+    firmware::setup::Json j = firmware::setup::Json::object();
+    if (!probe_path.empty()) {
+      j["hertz"] = {{"young_modulus_pa", significant(hertz.young_modulus.value, 9)},
+                    {"young_modulus_ci95", significant(hertz.young_modulus.half_width, 6)},
+                    {"offset_m", significant(hertz.offset.value, 9)},
+                    {"offset_ci95", significant(hertz.offset.half_width, 6)},
+                    {"compliance_m_per_n", significant(hertz.compliance.value, 6)},
+                    {"compliance_ci95", significant(hertz.compliance.half_width, 6)},
+                    {"r_squared", rounded(hertz.r_squared, 6)},
+                    {"rms_m", significant(hertz.rms, 6)},
+                    {"samples", hertz.samples}};
+    }
+    if (!slide_path.empty()) {
+      j["friction"] = {{"mu", significant(friction.mu.value, 9)},
+                       {"mu_ci95", significant(friction.mu.half_width, 6)},
+                       {"k_d", significant(friction.k_d.value, 9)},
+                       {"k_d_ci95", significant(friction.k_d.half_width, 6)},
+                       {"r_squared", rounded(friction.r_squared, 6)},
+                       {"rms_n", significant(friction.rms, 6)},
+                       {"samples", friction.samples},
+                       {"downweighted", friction.downweighted}};
+    }
+    if (!firmware::setup::writeJsonFile(j, json_path)) {
       std::fprintf(stderr, "sysid: cannot write %s\n", json_path.c_str());
       return kExitError;
     }
-    std::fprintf(f, "{");
-    if (!probe_path.empty()) {
-      std::fprintf(f,
-                   "\"hertz\": {\"young_modulus_pa\": %.9g, \"young_modulus_ci95\": %.6g, "
-                   "\"offset_m\": %.9g, \"offset_ci95\": %.6g, \"compliance_m_per_n\": %.6g, "
-                   "\"compliance_ci95\": %.6g, \"r_squared\": %.6f, \"rms_m\": %.6g, "
-                   "\"samples\": %d}",
-                   hertz.young_modulus.value, hertz.young_modulus.half_width, hertz.offset.value,
-                   hertz.offset.half_width, hertz.compliance.value, hertz.compliance.half_width,
-                   hertz.r_squared, hertz.rms, hertz.samples);
-    }
-    if (!slide_path.empty()) {
-      std::fprintf(f,
-                   "%s\"friction\": {\"mu\": %.9g, \"mu_ci95\": %.6g, \"k_d\": %.9g, "
-                   "\"k_d_ci95\": %.6g, \"r_squared\": %.6f, \"rms_n\": %.6g, \"samples\": %d, "
-                   "\"downweighted\": %d}",
-                   probe_path.empty() ? "" : ", ", friction.mu.value, friction.mu.half_width,
-                   friction.k_d.value, friction.k_d.half_width, friction.r_squared, friction.rms,
-                   friction.samples, friction.downweighted);
-    }
-    std::fprintf(f, "}\n");
-    std::fclose(f);
   }
 
   if (!plot_dir.empty()) {

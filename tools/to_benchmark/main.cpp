@@ -29,8 +29,12 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <type_traits>
 #include <vector>
 
+#include "firmware/setup/command_line.hpp"
+#include "firmware/setup/json.hpp"
 #include "planner/ocp/penalty_problem.hpp"
 #include "tools/baselines/ipopt_collocation.hpp"
 #include "tools/reference/mpc_loop.hpp"
@@ -283,6 +287,12 @@ MpcFigures runMpc(int solves) {
   return f;
 }
 
+const char* const kUsage =
+    "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]\n"
+    "                    [--admm-iterations N] [--ddp-iterations N] [--methods A,B]\n"
+    "                    [--circle-period S] [--rho-joint R] [--rho-torque R] [--rho-lambda R]\n"
+    "                    [--relaxation A] [--residual-balancing]\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -291,68 +301,51 @@ int main(int argc, char** argv) {
   int mpc_solves = 1000;
   std::string only;  // comma-separated method names; empty: all five
   solver::AdmmSettings admm_settings;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "to_benchmark: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
+  {
+    firmware::setup::CommandLine cl;
+    auto text = [&cl](const char* name, std::string& out) {
+      cl.option(name, [&out](std::string_view v) {
+        out = v;
+        return std::string();
+      });
     };
-    if (a == "--csv") {
-      csv_path = value();
-    } else if (a == "--png") {
-      png_path = value();
-    } else if (a == "--json") {
-      json_path = value();
-    } else if (a == "--mpc") {
-      mpc = true;
-    } else if (a == "--admm-iterations" || a == "--ddp-iterations") {
-      const int n = std::atoi(value().c_str());
-      if (n <= 0) {
-        std::fprintf(stderr, "to_benchmark: %s must be positive\n", a.c_str());
-        return 2;
-      }
-      (a == "--admm-iterations" ? admm_settings.max_iterations : admm_settings.ddp_iterations) = n;
-    } else if (a == "--rho-joint" || a == "--rho-torque" || a == "--rho-lambda") {
-      const double r = std::atof(value().c_str());
-      if (!(r > 0)) {
-        std::fprintf(stderr, "to_benchmark: %s must be positive\n", a.c_str());
-        return 2;
-      }
-      (a == "--rho-joint"    ? admm_settings.rho_joint
-       : a == "--rho-torque" ? admm_settings.rho_torque
-                             : admm_settings.rho_lambda) = r;
-    } else if (a == "--circle-period") {
-      g_circle_period = std::atof(value().c_str());
-      if (!(g_circle_period > 0)) {
-        std::fprintf(stderr, "to_benchmark: --circle-period must be positive\n");
-        return 2;
-      }
-    } else if (a == "--relaxation") {
-      admm_settings.relaxation = std::atof(value().c_str());
-      if (!(admm_settings.relaxation > 0 && admm_settings.relaxation < 2)) {
-        std::fprintf(stderr, "to_benchmark: --relaxation must be in (0, 2)\n");
-        return 2;
-      }
-    } else if (a == "--residual-balancing") {
-      admm_settings.residual_balancing = true;
-    } else if (a == "--methods") {
-      only = "," + value() + ",";
-    } else if (a == "--mpc-solves") {
-      mpc_solves = std::atoi(value().c_str());
-      if (mpc_solves <= 0) {
-        std::fprintf(stderr, "to_benchmark: --mpc-solves must be positive\n");
-        return 2;
-      }
-    } else {
-      std::fprintf(stderr,
-                   "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] "
-                   "[--mpc-solves N] [--admm-iterations N] [--ddp-iterations N] [--methods A,B] "
-                   "[--circle-period S] [--rho-joint R] [--rho-torque R] [--rho-lambda R] "
-                   "[--relaxation A] [--residual-balancing]\n");
-      return 2;
+    /// A positive number read as atoi / atof always read it.
+    auto positive = [&cl](const char* name, auto& out) {
+      cl.option(name, [name, &out](std::string_view v) {
+        const std::string t(v);
+        const auto value = static_cast<std::remove_reference_t<decltype(out)>>(
+            std::is_integral_v<std::remove_reference_t<decltype(out)>> ? std::atoi(t.c_str())
+                                                                       : std::atof(t.c_str()));
+        if (!(value > 0)) return std::string(name) + " must be positive";
+        out = value;
+        return std::string();
+      });
+    };
+    text("--csv", csv_path);
+    text("--png", png_path);
+    text("--json", json_path);
+    cl.flag("--mpc", [&mpc] { mpc = true; });
+    positive("--admm-iterations", admm_settings.max_iterations);
+    positive("--ddp-iterations", admm_settings.ddp_iterations);
+    positive("--rho-joint", admm_settings.rho_joint);
+    positive("--rho-torque", admm_settings.rho_torque);
+    positive("--rho-lambda", admm_settings.rho_lambda);
+    positive("--circle-period", g_circle_period);
+    cl.option("--relaxation", [&admm_settings](std::string_view v) {
+      const double a = std::atof(std::string(v).c_str());
+      if (!(a > 0 && a < 2)) return std::string("--relaxation must be in (0, 2)");
+      admm_settings.relaxation = a;
+      return std::string();
+    });
+    cl.flag("--residual-balancing", [&admm_settings] { admm_settings.residual_balancing = true; });
+    cl.option("--methods", [&only](std::string_view v) {
+      only = "," + std::string(v) + ",";
+      return std::string();
+    });
+    positive("--mpc-solves", mpc_solves);
+    const std::string error = cl.parse(firmware::setup::tokens(argc, argv));
+    if (const auto status = firmware::setup::finish("to_benchmark", error, cl.help(), kUsage)) {
+      return *status;
     }
   }
 
@@ -405,9 +398,11 @@ int main(int argc, char** argv) {
 
   std::printf("%-18s %-10s %10s %12s %12s %10s %12s %12s  %s\n", "method", "converged", "time_s",
               "t_resid_s", "t_feas_s", "ddp_its", "final_cost", "final_resid", "status");
-  std::string json = "{\"problem\": {\"N\": " + std::to_string(kN) +
-                     ", \"dt\": " + number(task.m.dt) +
-                     ", \"initial_cost\": " + number(initial_cost) + "},\n \"methods\": [";
+  using firmware::setup::significant;
+  const auto g6 = [](double v) { return significant(v, 6); };  // "%.6g"; non-finite: null
+  firmware::setup::Json json;
+  json["problem"] = {{"N", kN}, {"dt", g6(task.m.dt)}, {"initial_cost", g6(initial_cost)}};
+  json["methods"] = firmware::setup::Json::array();
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const Method& m = methods[i];
     const Summary s = summarise(m);
@@ -415,19 +410,18 @@ int main(int argc, char** argv) {
                 s.converged ? "yes" : "no", number(s.time_s).c_str(),
                 number(s.time_to_residual_s).c_str(), number(s.time_to_feasible_s).c_str(),
                 m.ddp_iterations, m.final_cost, m.final_residual, m.status.c_str());
-    json +=
-        std::string(i ? ",\n  " : "\n  ") + "{\"name\": \"" + m.name +
-        "\", \"converged\": " + (s.converged ? "true" : "false") +
-        ", \"time_s\": " + number(s.time_s) +
-        ", \"time_to_residual_s\": " + number(s.time_to_residual_s) +
-        ", \"time_to_feasible_s\": " + number(s.time_to_feasible_s) +
-        ", \"ddp_iterations\": " + std::to_string(s.converged ? s.iterations : m.ddp_iterations) +
-        ", \"total_ddp_iterations\": " + std::to_string(m.ddp_iterations) +
-        ", \"final_cost\": " + number(m.final_cost) +
-        ", \"final_cost_rollout\": " + number(m.final_cost_rollout) +
-        ", \"final_residual\": " + number(m.final_residual) + ", \"status\": \"" + m.status + "\"}";
+    json["methods"].push_back({{"name", m.name},
+                               {"converged", s.converged},
+                               {"time_s", g6(s.time_s)},
+                               {"time_to_residual_s", g6(s.time_to_residual_s)},
+                               {"time_to_feasible_s", g6(s.time_to_feasible_s)},
+                               {"ddp_iterations", s.converged ? s.iterations : m.ddp_iterations},
+                               {"total_ddp_iterations", m.ddp_iterations},
+                               {"final_cost", g6(m.final_cost)},
+                               {"final_cost_rollout", g6(m.final_cost_rollout)},
+                               {"final_residual", g6(m.final_residual)},
+                               {"status", m.status}});
   }
-  json += "]";
   if (mpc) {
     const MpcFigures f = runMpc(mpc_solves);
     std::printf(
@@ -435,23 +429,18 @@ int main(int argc, char** argv) {
         "median %.2e, max %.2e; dual median %.2e; failures %d\n",
         f.solves, f.median_ms, f.p99_ms, f.max_ms, f.primal_median, f.primal_max, f.dual_median,
         f.failures);
-    json += ",\n \"mpc\": {\"solves\": " + std::to_string(f.solves) +
-            ", \"median_ms\": " + number(f.median_ms) + ", \"p99_ms\": " + number(f.p99_ms) +
-            ", \"max_ms\": " + number(f.max_ms) +
-            ", \"primal_median\": " + number(f.primal_median) +
-            ", \"primal_max\": " + number(f.primal_max) +
-            ", \"dual_median\": " + number(f.dual_median) +
-            ", \"failures\": " + std::to_string(f.failures) + "}";
+    json["mpc"] = {{"solves", f.solves},
+                   {"median_ms", g6(f.median_ms)},
+                   {"p99_ms", g6(f.p99_ms)},
+                   {"max_ms", g6(f.max_ms)},
+                   {"primal_median", g6(f.primal_median)},
+                   {"primal_max", g6(f.primal_max)},
+                   {"dual_median", g6(f.dual_median)},
+                   {"failures", f.failures}};
   }
-  json += "}\n";
-  if (!json_path.empty()) {
-    std::FILE* j = std::fopen(json_path.c_str(), "w");
-    if (j == nullptr) {
-      std::fprintf(stderr, "to_benchmark: cannot write %s\n", json_path.c_str());
-      return 1;
-    }
-    std::fputs(json.c_str(), j);
-    std::fclose(j);
+  if (!json_path.empty() && !firmware::setup::writeJsonFile(json, json_path)) {
+    std::fprintf(stderr, "to_benchmark: cannot write %s\n", json_path.c_str());
+    return 1;
   }
   if (!png_path.empty()) {
     const std::string cmd = std::string("/usr/bin/python3 ") + SOFTMPC_SOURCE_DIR +

@@ -8,10 +8,14 @@
 
 #include "config/firmware.hpp"
 #include "firmware/app/firmware.hpp"
+#include "firmware/setup/setup_error.hpp"
+#include "rt/udp_socket.hpp"
 
 namespace {
 
 using namespace firmware::app;
+using firmware::setup::SetupError;
+using firmware::setup::SetupFault;
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 constexpr bool kSanitized = true;
@@ -61,6 +65,73 @@ TEST(FirmwareSetup, OrdinaryThreadsNeverPollTheCpu) {
   const FirmwareSummary s = runWithoutARobot(false, true);
   EXPECT_FALSE(s.completed);
   EXPECT_FALSE(s.idle_poll);
+}
+
+// Set-up errors say which kind they are (firmware/setup/setup_error.hpp): the firmware's main
+// maps them to distinct exit statuses and the demo to distinct messages.
+TEST(FirmwareSetup, NoRobotSessionIsAnUnreachableRobot) {
+  const FirmwareSummary s = runWithoutARobot(false, false);
+  EXPECT_TRUE(s.error);
+  EXPECT_TRUE(s.robot_unreachable) << s.error_text;
+  EXPECT_EQ(s.error_text, "no robot session");
+}
+
+SetupFault setupFaultOf(const FirmwareOptions& fw, std::string& what) {
+  try {
+    Firmware firmware(fw);
+  } catch (const SetupError& e) {
+    what = e.what();
+    return e.kind();
+  }
+  ADD_FAILURE() << "no SetupError";
+  return SetupFault::kIo;
+}
+
+FirmwareOptions loopbackOptions() {
+  FirmwareOptions fw;
+  fw.fri.local = kLoopback;
+  fw.rdt.local = kLoopback;
+  fw.planner = PlannerMode::kInline;
+  fw.rt_policy = rt::RtPolicy::kIgnore;
+  fw.realtime_threads = false;
+  return fw;
+}
+
+TEST(FirmwareSetup, ABadPadIsABadConfigurationNamingTheComponentAndValue) {
+  FirmwareOptions fw = loopbackOptions();
+  fw.pad.young_modulus = -1.0;
+  std::string what;
+  EXPECT_EQ(setupFaultOf(fw, what), SetupFault::kConfiguration);
+  EXPECT_NE(what.find("pad material"), std::string::npos) << what;
+  EXPECT_NE(what.find("-1"), std::string::npos) << what;
+  EXPECT_EQ(firmware::setup::exitStatus(SetupFault::kConfiguration),
+            firmware::setup::kExitConfiguration);
+}
+
+TEST(FirmwareSetup, AnFriPortInUseIsAnIoError) {
+  rt::UdpSocket taken;
+  rt::UdpSocketConfig config;
+  config.local = kLoopback;
+  ASSERT_EQ(taken.open(config), rt::UdpStatus::kOk);
+  FirmwareOptions fw = loopbackOptions();
+  fw.fri.local = taken.localEndpoint();
+  std::string what;
+  EXPECT_EQ(setupFaultOf(fw, what), SetupFault::kIo);
+  EXPECT_NE(what.find("FRI socket"), std::string::npos) << what;
+  EXPECT_NE(what.find(rt::formatEndpoint(taken.localEndpoint())), std::string::npos) << what;
+}
+
+TEST(SetupError, WhatNamesTheComponentTheProblemAndTheValue) {
+  const SetupError e(SetupFault::kUnreachable, "robot", "no answer", "10.0.0.7:30200");
+  EXPECT_STREQ(e.what(), "robot: no answer ('10.0.0.7:30200')");
+  EXPECT_EQ(e.component(), "robot");
+  EXPECT_EQ(e.problem(), "no answer");
+  EXPECT_EQ(e.value(), "10.0.0.7:30200");
+  EXPECT_STREQ(SetupError(SetupFault::kIo, "log file", "cannot write").what(),
+               "log file: cannot write");
+  EXPECT_EQ(firmware::setup::exitStatus(SetupFault::kUnreachable),
+            firmware::setup::kExitUnreachable);
+  EXPECT_EQ(firmware::setup::exitStatus(SetupFault::kIo), firmware::setup::kExitError);
 }
 
 }  // namespace

@@ -4,14 +4,17 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "firmware/app/firmware.hpp"
+#include "firmware/setup/json.hpp"
 #include "rt/rt_thread.hpp"
 
 namespace {
 
 using firmware::app::FirmwareSummary;
+using firmware::setup::Json;
 
 std::string written(const FirmwareSummary& s) {
   std::FILE* f = std::tmpfile();
@@ -32,15 +35,60 @@ TEST(SummaryJson, HoldsEveryFieldTheIssueNames) {
   s.mpc_rate_hz = 123.0;
   s.deadline_misses = 7;
   s.faults = "fri_quality@1.5";
-  const std::string j = written(s);
-  for (const char* key :
-       {"\"task\": \"circle\"", "\"mode\": \"mpc_fc\"", "\"pulsation_mm\": 3.000",
-        "\"rmse_path_m\"", "\"rmse_force_n\"", "\"max_force_n\"", "\"mpc_rate_hz\": 123.00",
-        "\"control_cycle_us\": {\"p50\"", "\"deadline_misses\": 7", "\"allocations_after_init\"",
-        "\"log_records_dropped\"", "\"faults\": \"fri_quality@1.5\"", "\"rt_kernel\": false",
-        "\"idle_poll\": false", "\"receive_wait_us\": {\"p50\""}) {
-    EXPECT_NE(j.find(key), std::string::npos) << key << " missing in\n" << j;
+  s.cycle_p50_us = 12.3456;  // written to 2 places, as it always was ("%.2f")
+  const std::string text = written(s);
+  const Json j = Json::parse(text);
+  EXPECT_EQ(j.at("task"), "circle");
+  EXPECT_EQ(j.at("mode"), "mpc_fc");
+  EXPECT_DOUBLE_EQ(j.at("pulsation_mm").get<double>(), 3.0);
+  EXPECT_DOUBLE_EQ(j.at("mpc_rate_hz").get<double>(), 123.0);
+  EXPECT_DOUBLE_EQ(j.at("control_cycle_us").at("p50").get<double>(), 12.35);
+  EXPECT_EQ(j.at("deadline_misses"), 7);
+  EXPECT_EQ(j.at("faults"), "fri_quality@1.5");
+  EXPECT_EQ(j.at("rt_kernel"), false);
+  EXPECT_EQ(j.at("idle_poll"), false);
+  for (const char* key : {"rmse_path_m",
+                          "rmse_force_n",
+                          "max_force_n",
+                          "mpc_solve_ms",
+                          "offline_solve_s",
+                          "offline_admm_iterations",
+                          "allocations_after_init",
+                          "receive_wait_us",
+                          "log_records_dropped",
+                          "completed",
+                          "final_state",
+                          "first_fault",
+                          "tracking_samples",
+                          "cycles",
+                          "sim_seconds",
+                          "planner",
+                          "fri",
+                          "ft",
+                          "log_records_written",
+                          "error"}) {
+    EXPECT_TRUE(j.contains(key)) << key << " missing in\n" << text;
   }
+  EXPECT_EQ(j.begin().key(), "task");  // the issue's fields first, in the order written
+}
+
+// An error text is whatever the set-up or a link reported: quotes, newlines, backslashes and
+// control characters must come back as they went in, in valid JSON.
+TEST(SummaryJson, ErrorTextWithQuotesNewlinesAndBackslashesRoundTrips) {
+  FirmwareSummary s;
+  s.error = true;
+  s.error_text = "FRI: cannot bind \"127.0.0.1:30200\"\n\tC:\\path\\ \x01 end";
+  s.faults = "force_limit@1.0 \"quoted\"";
+  const Json j = Json::parse(written(s));  // throws on invalid JSON
+  EXPECT_EQ(j.at("error").get<std::string>(), s.error_text);
+  EXPECT_EQ(j.at("faults").get<std::string>(), s.faults);
+}
+
+TEST(SummaryJson, NonFiniteFiguresAreNull) {
+  FirmwareSummary s;
+  s.mpc_rate_hz = std::numeric_limits<double>::quiet_NaN();
+  const Json j = Json::parse(written(s));
+  EXPECT_TRUE(j.at("mpc_rate_hz").is_null());
 }
 
 TEST(SummaryJson, ReportsWhetherTheKernelIsPreemptRt) {
