@@ -183,10 +183,13 @@ ModelStatus continuousDynamics(const CoupledModel& model, CoupledData& data, con
   return ModelStatus::kOk;
 }
 
-ModelStatus step(const CoupledModel& model, CoupledData& data, const VecX& x, const VecU& u,
-                 VecX& x_next) noexcept {
+namespace {
+
+/// The step itself, shared by step() and stepLinearization(): the free motion, the friction
+/// solve, the next state; `sol` for the derivatives.
+ModelStatus solveStep(const CoupledModel& model, CoupledData& data, const VecX& x, const VecU& u,
+                      FrictionSolution& sol, VecX& x_next) noexcept {
   if (!finite(x, u)) return ModelStatus::kNonFinite;
-  FrictionSolution sol;
   ModelStatus st = solveFree(model, data, x, u);
   if (st == ModelStatus::kOk) st = solveFriction(model, data, x, sol);
   if (st != ModelStatus::kOk) return st;
@@ -194,14 +197,20 @@ ModelStatus step(const CoupledModel& model, CoupledData& data, const VecX& x, co
   return ModelStatus::kOk;
 }
 
+}  // namespace
+
+ModelStatus step(const CoupledModel& model, CoupledData& data, const VecX& x, const VecU& u,
+                 VecX& x_next) noexcept {
+  FrictionSolution sol;
+  return solveStep(model, data, x, u, sol, x_next);
+}
+
 ModelStatus stepLinearization(const CoupledModel& model, CoupledData& data, const VecX& x,
                               const VecU& u, VecX& x_next, MatXX& A, MatXU& B) noexcept {
-  if (!finite(x, u)) return ModelStatus::kNonFinite;
   FrictionSolution sol;
-  ModelStatus st = solveFree(model, data, x, u);
-  if (st == ModelStatus::kOk) st = solveFriction(model, data, x, sol);
-  if (st != ModelStatus::kOk) return st;
-  writeNextState(model, data, x, x_next);
+  if (const ModelStatus st = solveStep(model, data, x, u, sol, x_next); st != ModelStatus::kOk) {
+    return st;
+  }
 
   // Derivatives of the arm at the solved acceleration, for the force F_arm it felt.
   RobotData& rd = data.robot;

@@ -53,57 +53,47 @@ const std::array<State, kStates>& states() {
   return table;
 }
 
-void modelRnea(benchmark::State& state) {
+/// Times `call(model, data, s)` per call over the state table, the robot model and its data
+/// built once: each benchmark below is the call and what it keeps alive.
+template <class Call>
+void perState(benchmark::State& state, Call call) {
   const pm::RobotModel model = pm::RobotModel::fromConfig();
   pm::RobotData data{model};
   const auto& table = states();
   std::size_t k = 0;
   bench::perCall(state, [&] {
-    const State& s = table[k++ & (kStates - 1)];
+    call(model, data, table[k++ & (kStates - 1)]);
+    benchmark::ClobberMemory();
+  });
+}
+
+void modelRnea(benchmark::State& state) {
+  perState(state, [](const pm::RobotModel& model, pm::RobotData& data, const State& s) {
     const pm::VecQ& tau = pm::rnea(model, data, s.q, s.qd, s.qdd);
     benchmark::DoNotOptimize(tau.data());
-    benchmark::ClobberMemory();
   });
 }
 
 void modelMassMatrix(benchmark::State& state) {
-  const pm::RobotModel model = pm::RobotModel::fromConfig();
-  pm::RobotData data{model};
-  const auto& table = states();
-  std::size_t k = 0;
-  bench::perCall(state, [&] {
-    const State& s = table[k++ & (kStates - 1)];
+  perState(state, [](const pm::RobotModel& model, pm::RobotData& data, const State& s) {
     const pm::MatQ& M = pm::massMatrix(model, data, s.q);
     benchmark::DoNotOptimize(M.data());
-    benchmark::ClobberMemory();
   });
 }
 
 void modelForwardDynamics(benchmark::State& state) {
-  const pm::RobotModel model = pm::RobotModel::fromConfig();
-  pm::RobotData data{model};
-  const auto& table = states();
-  std::size_t k = 0;
-  bench::perCall(state, [&] {
-    const State& s = table[k++ & (kStates - 1)];
+  perState(state, [](const pm::RobotModel& model, pm::RobotData& data, const State& s) {
     pm::ModelStatus status = pm::forwardDynamics(model, data, s.q, s.qd, s.tau, s.F);
     benchmark::DoNotOptimize(status);
     benchmark::DoNotOptimize(data.qdd.data());
-    benchmark::ClobberMemory();
   });
 }
 
 void modelForwardDynamicsDerivatives(benchmark::State& state) {
-  const pm::RobotModel model = pm::RobotModel::fromConfig();
-  pm::RobotData data{model};
-  const auto& table = states();
-  std::size_t k = 0;
-  bench::perCall(state, [&] {
-    const State& s = table[k++ & (kStates - 1)];
+  perState(state, [](const pm::RobotModel& model, pm::RobotData& data, const State& s) {
     pm::ModelStatus status = pm::forwardDynamicsDerivatives(model, data, s.q, s.qd, s.tau, s.F);
     benchmark::DoNotOptimize(status);
     benchmark::DoNotOptimize(data.dqdd_dq.data());
-    benchmark::ClobberMemory();
   });
 }
 
