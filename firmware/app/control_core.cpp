@@ -5,16 +5,16 @@
 #include <limits>
 
 #include "config/control.hpp"
+#include "config/time.hpp"
 #include "planner/model/kinematics.hpp"
 
 namespace firmware::app {
 
 namespace model = planner::model;
 namespace mpc = planner::mpc;
+using config::time::kSecondsPerNs;
 
 namespace {
-
-constexpr double kSecondsPerNs = 1e-9;
 
 control::SurfaceTrackerParams surfaceParams(const model::CoupledModel& model) noexcept {
   control::SurfaceTrackerParams p;

@@ -199,6 +199,8 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     in.plan = plans_->fetch() ? &plans_->front() : nullptr;
     in.stop_requested = stopping;
     const CycleOutput& out = core_->cycle(in);
+    // A failed send is counted by the protocol (FriStatistics), and the robot counts the
+    // missing answer against the connection's quality, which the supervisor watches.
     if (fri_.protocol().answerDue()) (void)fri_.answer(out.set_point);
     const std::int64_t compute = link::FriClient::now() - t_rx;
     cycle_times_->record(compute);
@@ -216,6 +218,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
         out.snapshot.tracking && t - last_inline_solve >= inline_period) {
       last_inline_solve = t;
       // Robot time stands still while we solve (lockstep): the budget is wall time, generous.
+      // Its status is counted by the worker (PlannerCounters, the summary's planner).
       (void)worker_->solveOnce(out.snapshot, link::FriClient::now() + inline_period * 100, *plans_);
     }
 
@@ -400,6 +403,23 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
              {"superseded", s.rdt.superseded},
              {"malformed", s.rdt.malformed},
              {"unhealthy", s.rdt.unhealthy}};
+  const CoreCounters& c = s.core;
+  j["core"] = {{"no_position", c.no_position},
+               {"joints_rejected", c.joints_rejected},
+               {"joint_resets", c.joint_resets},
+               {"force_rejected", c.force_rejected},
+               {"force_resets", c.force_resets},
+               {"surface_rejected", c.surface_rejected},
+               {"motion_refused", c.motion_refused},
+               {"law_holds", c.law_holds},
+               {"retract_reanchors", c.retract_reanchors},
+               {"plans",
+                {{"offered", c.plans.offered},
+                 {"accepted", c.plans.accepted},
+                 {"empty", c.plans.empty},
+                 {"not_newer", c.plans.not_newer},
+                 {"fixed_tracked", c.plans.fixed_tracked},
+                 {"handovers", c.plans.handovers}}}};
   j["log_records_written"] = s.log_records_written;
   j["error"] = s.error_text;
   return setup::writeJson(j, f);

@@ -99,7 +99,7 @@ void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestVal
       continue;  // and take the snapshot that is newest then
     }
     last_start = now;
-    (void)solveOnce(snapshot, now + budget, plans);
+    (void)solveOnce(snapshot, now + budget, plans);  // its status is counted in counters_
   }
 }
 

@@ -4,18 +4,13 @@
 #include <algorithm>
 #include <cmath>
 
-#include "firmware/motion/min_jerk.hpp"
+#include "config/time.hpp"
 #include "planner/model/kinematics.hpp"
+#include "planner/reference/min_jerk.hpp"
 
 namespace firmware::motion {
 
 namespace model = planner::model;
-
-namespace {
-
-constexpr double kNsPerS = 1e9;
-
-}  // namespace
 
 LinearMotion::LinearMotion(const model::RobotModel& robot) noexcept : robot_(robot), data_(robot) {}
 
@@ -46,9 +41,10 @@ MotionStatus LinearMotion::update(std::int64_t t_ns, double dt_s, VecQ& q_ref,
                                   VecQ& qd_ref) noexcept {
   if (status_ == MotionStatus::kIdle || status_ == MotionStatus::kNonFinite) return status_;
   if (!q_ref.allFinite() || !std::isfinite(dt_s) || !(dt_s > 0)) return MotionStatus::kNonFinite;
-  const double elapsed = static_cast<double>(t_ns - t0_ns_) / kNsPerS;
+  const double elapsed = config::time::nsToSeconds(t_ns - t0_ns_);
   const double tau = duration_s_ > 0 ? elapsed / duration_s_ : 1.0;
-  const double s = profile_ == Profile::kMinJerk ? minJerk(tau) : std::clamp(tau, 0.0, 1.0);
+  const double s =
+      profile_ == Profile::kMinJerk ? planner::reference::minJerk(tau) : std::clamp(tau, 0.0, 1.0);
   travelled_ = s * length_;
   target_ = from_ + travelled_ * direction_;
 

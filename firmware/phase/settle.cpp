@@ -5,17 +5,15 @@
 
 #include "config/motion.hpp"
 #include "config/supervisor.hpp"
-#include "firmware/motion/min_jerk.hpp"
+#include "config/time.hpp"
 #include "planner/model/hertz.hpp"
+#include "planner/reference/min_jerk.hpp"
 
 namespace firmware::phase {
 
 namespace hertz = planner::model::hertz;
+using config::time::kSecondsPerNs;
 using motion::MotionStatus;
-
-namespace {
-constexpr double kSecondsPerNs = 1e-9;
-}  // namespace
 
 Settle::Settle(const planner::model::RobotModel& robot, double E_star, double R,
                const Vec3& n) noexcept
@@ -43,7 +41,7 @@ MotionStatus Settle::reference(const Cycle& c, double desired_force,
   tip_ref = motion_.target();
   const double tau =
       static_cast<double>(c.t_ns - start_ns_) * kSecondsPerNs / config::motion::kPressTime;
-  li.F_d = from_force_ + (desired_force - from_force_) * motion::minJerk(tau);
+  li.F_d = from_force_ + (desired_force - from_force_) * planner::reference::minJerk(tau);
   li.q_ref = ref.q;
   li.qd_ref = ref.qd;
   li.u_ff = pressing(c.q, li.F_d, n_);

@@ -2,7 +2,8 @@
 # The house plan's one-way doors (ARCHITECTURE.md): config includes nothing of ours; planner
 # only config; rt nothing robot-specific; firmware planner, rt and config; nothing includes
 # tools/ except tests; inside firmware/, the pure rooms (link, supervisor, motion, control,
-# phase) never include the composition (app). Fails on any include that goes the wrong way.
+# phase, setup) never include the composition (app). Fails on any include that goes the wrong
+# way.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 fail=0
@@ -28,5 +29,6 @@ check firmware/supervisor config firmware/link firmware/supervisor
 check firmware/motion config planner firmware/motion
 check firmware/control config planner firmware/control
 check firmware/phase config planner firmware/control firmware/motion firmware/phase
+check firmware/setup config rt firmware/setup
 [ "$fail" -eq 0 ] && echo "layering: one-way includes hold"
 exit "$fail"
