@@ -1,7 +1,7 @@
 #pragma once
-// Validity of configuration values, as constexpr predicates: config.hpp static_asserts each
-// group with them, so that an invalid value fails to compile (tests/config mutate the real
-// header to prove it).
+// Validity of configuration values, as constexpr predicates: the config headers static_assert
+// each group with them, so that an invalid value fails to compile (tests/config mutate the real
+// headers to prove it).
 
 #include <array>
 #include <cstddef>

@@ -1,13 +1,15 @@
 #pragma once
 // control: the firmware's low-level loop (firmware/control): its period, the estimator's
 // filters and tare, the admittance force control (paper eq. 12, at the paper's 100 Hz), the
-// joint feedback and the torque limits. Same rules as config.hpp: SI units, every group
+// joint feedback, the surface following and the command limits: rates [Hz], gains [-],
+// [1/s], [N m/rad], forces [N], times [s]. As in every config header: SI units, every group
 // checked by static_asserts so that an invalid value fails to compile.
 
 #include <array>
 
 #include "config/checks.hpp"
-#include "config/config.hpp"
+#include "config/link.hpp"
+#include "config/robot.hpp"
 
 namespace config::control {
 
@@ -63,8 +65,8 @@ inline constexpr double kForceCorrectionMax = 5.0;
 // ---------------------------------------------------------------------------------------------
 
 /// Default of the control law's feedback switch. Off: in FRI torque mode the robot itself adds
-/// a joint impedance K_j (q_cmd - q) - D_j qd about q_cmd = q_plan (MODEL.md), which is the
-/// feedback; on, fb adds to it.
+/// a joint impedance K_j (q_cmd - q) - D_j qd about q_cmd = q_plan (../shared/MODEL.md), which
+/// is the feedback; on, fb adds to it.
 inline constexpr bool kUseFeedback = false;
 /// With feedback on: use the plan's iLQR gains du = K (x_plan - x) when the plan has them...
 inline constexpr bool kUsePlanGains = true;
@@ -72,7 +74,7 @@ inline constexpr bool kUsePlanGains = true;
 /// model and step, so a scale below 1 trades tracking for robustness).
 inline constexpr double kPlanGainScale = 1.0;
 /// ... else the joint PD Kp (q_ref - q) + Kd (qd_ref - qd): half of the soft impedance a
-/// Sunrise torque application sets (config::sim::kJointStiffness), since it adds to it.
+/// Sunrise torque application sets (config::link::kFriJointStiffness), since it adds to it.
 /// [N m/rad] and [N m s/rad].
 inline constexpr std::array<double, robot::kNq> kJointStiffness{100, 100, 75, 75, 25, 15, 15};
 inline constexpr std::array<double, robot::kNq> kJointDamping{10, 10, 5, 5, 2, 1, 1};
@@ -110,9 +112,9 @@ inline constexpr double kSurfaceMaxCoast = 0.3;
 inline constexpr double kSurfaceVelocityFeedForward = 1.0;
 inline constexpr double kSurfaceAccelerationFeedForward = 1.0;
 /// [N m s/rad] D_j, the joint damping of the robot's own impedance in FRI torque mode (what the
-/// Sunrise FRI application sets; kuka_sim's config::sim::kJointDamping): the velocity
-/// feed-forward cancels it along the surface-following motion.
-inline constexpr std::array<double, robot::kNq> kRobotJointDamping = sim::kJointDamping;
+/// Sunrise FRI application sets, config::link::kFriJointDamping; kuka_sim emulates the same):
+/// the velocity feed-forward cancels it along the surface-following motion.
+inline constexpr std::array<double, robot::kNq> kRobotJointDamping = link::kFriJointDamping;
 
 // ---------------------------------------------------------------------------------------------
 // Limits of the command.
@@ -139,8 +141,7 @@ constexpr int roundNonNegative(double x) {
 inline constexpr int kForceControlDecimation =
     roundNonNegative(1.0 / (kPeriod * kForceControlRate));
 
-static_assert(kPeriod > 0 &&
-                  kPeriod == 1e-3 * sim_link::kSendPeriodMs * sim_link::kReceiveMultiplier,
+static_assert(kPeriod > 0 && kPeriod == 1e-3 * link::kFriSendPeriodMs * link::kFriReceiveMultiplier,
               "control: the period is the FRI answer period (sendPeriod x receiveMultiplier)");
 static_assert(kVelocityCutoff > 0 && kVelocityCutoff < 0.5 / kPeriod && kForceCutoff > 0 &&
                   kForceCutoff < 0.5 / kPeriod,

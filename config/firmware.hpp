@@ -1,10 +1,9 @@
 #pragma once
-// firmware: the controller process (firmware/app): its threads, rings and addresses. The link
-// addresses and ports are config::link's (config.hpp).
+// firmware: the controller process (firmware/app): its threads' priorities [-] and CPUs, stacks
+// [B], the log ring [records] and its drain [s], the session start timeout [s]. The link
+// addresses and ports are config::link's (link.hpp).
 
 #include <cstddef>
-
-#include "config/config.hpp"
 
 namespace config::firmware {
 

@@ -1,8 +1,7 @@
 #pragma once
 // motion: the firmware's moves outside tracking (approach, descent, retract), as straight tip
-// lines at bounded speed with the tool held normal to the surface (firmware/motion).
-
-#include "config/config.hpp"
+// lines at bounded speed with the tool held normal to the surface (firmware/motion): heights
+// and distances [m], speeds [m/s], [rad/s], times [s].
 
 namespace config::motion {
 

@@ -1,11 +1,17 @@
 #pragma once
 // supervisor: the thresholds of the firmware's safety supervisor (firmware/supervisor), in SI
-// units, checked by static_asserts against the robot, contact and task of config.hpp. Heights
-// and distances are those of the tool's contact point (tip centre - R n) relative to the task's
-// surface point config::contact::kPoint: height along the normal n, offset in the plane.
+// units ([N], [s], [m], [rad]), checked by static_asserts against the robot, contact and task
+// (robot.hpp, contact.hpp, task.hpp). Heights and distances are those of the tool's contact
+// point (tip centre - R n) relative to the task's surface point config::contact::kPoint: height
+// along the normal n, offset in the plane.
 
-#include "config/config.hpp"
+#include <cstdint>
+
+#include "config/contact.hpp"
 #include "config/motion.hpp"
+#include "config/robot.hpp"
+#include "config/task.hpp"
+#include "config/types.hpp"
 
 namespace config::supervisor {
 
@@ -64,10 +70,11 @@ inline constexpr double kMaxTrackingError = 0.02;
 inline constexpr double kTrackingGraceTime = 0.5;
 
 // Links and plan.
-/// [-] lowest acceptable FRI ConnectionQuality while commanding, as its wire value (0 POOR,
-/// 1 FAIR, 2 GOOD, 3 EXCELLENT; config knows nothing of firmware/link): GOOD, as KUKA requires
-/// for commanding.
-inline constexpr int kMinFriQuality = 2;
+/// FRI's ConnectionQuality grades with their wire values (config knows nothing of
+/// firmware/link, whose link::ConnectionQuality has the same values).
+enum class FriQuality : std::uint8_t { kPoor = 0, kFair = 1, kGood = 2, kExcellent = 3 };
+/// The lowest acceptable FRI quality while commanding: GOOD, as KUKA requires for commanding.
+inline constexpr FriQuality kMinFriQuality = FriQuality::kGood;
 /// [-] a plan older than this fraction of its horizon is stale (1: the plan has run out).
 inline constexpr double kPlanAgeFraction = 1.0;
 
@@ -112,8 +119,6 @@ static_assert(kMaxPlaneOffset > task::kLineLength && kMaxPlaneOffset > task::kCi
 static_assert(kJointLimitMargin > 0 && 2 * kJointLimitMargin < smallestJointRange(),
               "supervisor: joint-limit margin positive and leaving each joint room to move");
 static_assert(kMaxTrackingError > 0, "supervisor: tracking error bound positive");
-static_assert(kMinFriQuality >= 0 && kMinFriQuality <= 3,
-              "supervisor: FRI quality 0 (POOR) .. 3 (EXCELLENT)");
 static_assert(kPlanAgeFraction > 0 && kPlanAgeFraction <= 1,
               "supervisor: plan age fraction in (0, 1]");
 

@@ -119,26 +119,8 @@ target_link_libraries(sim_link_tests PRIVATE kuka_sim_link firmware_link GTest::
 softmpc_target(sim_link_tests)
 gtest_discover_tests(sim_link_tests DISCOVERY_TIMEOUT 60)
 
-# Mutations of the real config/config.hpp that must fail to compile (one per kind of value).
-function(softmpc_config_rejects name from to expect)
-  add_test(NAME ConfigHeader.Rejects${name}
-           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/config_mutations/${name}
-                   -DCXX=${CMAKE_CXX_COMPILER} "-DFROM=${from}" "-DTO=${to}" "-DEXPECT=${expect}"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/config/compile_fail.cmake)
-endfunction()
-softmpc_config_rejects(PoissonRatioOfOneHalf "kPoisson = 0.49;" "kPoisson = 0.5;" "nu < 0.5")
-softmpc_config_rejects(NonPositiveModulus "kYoungModulus = 50e3;" "kYoungModulus = -50e3;" "E > 0")
-softmpc_config_rejects(UnorderedJointLimits "deg(-120), deg(120), deg(85)"
-                       "deg(130), deg(120), deg(85)" "robot: masses, inertias and limits")
-softmpc_config_rejects(MasslessLink "6.35, {0.0003" "0.0, {0.0003" "robot: masses")
-softmpc_config_rejects(ZeroTipRadius ".tip_radius = 0.015," ".tip_radius = 0.0,"
-                       "tip radius positive")
-softmpc_config_rejects(NonUnitNormal "kNormal{0.0, 0.0, 1.0}" "kNormal{0.0, 0.0, 2.0}" "n. = 1")
-softmpc_config_rejects(ZeroTimeStep "kDt = 0.02;" "kDt = 0.0;" "horizon")
-softmpc_config_rejects(MalformedRobotAddress "192.170.10.2" "192.170.10.256" "link: addresses")
-softmpc_config_rejects(ZeroCountsPerForce "kCountsPerForce = 1e6;" "kCountsPerForce = 0.0;"
-                       "link: counts per unit")
+# Mutations of the real configuration headers that must fail to compile (one per check).
+include(config/mutations.cmake)
 
 # The simulator's MuJoCo plant (tools/kuka_sim/plant.*) against closed forms (issue 5).
 add_executable(sim_tests tools/kuka_sim_plant_test.cpp)

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "config/config.hpp"
+#include "config/task.hpp"
 #include "planner/model/coupled_dynamics.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"

@@ -24,6 +24,7 @@
 
 #include <cstdint>
 
+#include "config/contact.hpp"
 #include "config/control.hpp"
 #include "firmware/control/plan.hpp"
 #include "planner/model/robot_model.hpp"

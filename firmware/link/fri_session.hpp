@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <optional>
 
-#include "config/config.hpp"
+#include "config/link.hpp"
 #include "config/time.hpp"
 #include "firmware/link/fri_codec.hpp"
 #include "firmware/link/fri_framing.hpp"

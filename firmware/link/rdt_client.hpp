@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <span>
 
-#include "config/config.hpp"
+#include "config/link.hpp"
 #include "config/time.hpp"
 #include "firmware/link/rdt_codec.hpp"
 #include "rt/udp_socket.hpp"

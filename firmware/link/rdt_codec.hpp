@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <span>
 
-#include "config/config.hpp"
+#include "config/link.hpp"
 
 namespace firmware::link {
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "config/contact.hpp"
 #include "planner/model/hertz.hpp"
 
 namespace planner::model {

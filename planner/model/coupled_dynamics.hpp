@@ -22,7 +22,8 @@
 // continuous model, F_t - Phi(F_n, v_c) is invariant: a consistent state stays consistent.
 // The Jacobians are exact: the implicit function theorem on the Newton residual.
 
-#include "config/config.hpp"
+#include "config/ocp.hpp"
+#include "config/planner.hpp"
 #include "planner/model/contact_model.hpp"
 #include "planner/model/robot_model.hpp"
 

@@ -2,6 +2,8 @@
 
 #include <Eigen/Geometry>
 
+#include "config/contact.hpp"
+
 namespace planner::model {
 namespace {
 

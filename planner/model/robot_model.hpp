@@ -11,7 +11,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 #include "planner/model/spatial.hpp"
 #include "planner/model/types.hpp"
 

@@ -4,7 +4,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 
 namespace planner::model {
 

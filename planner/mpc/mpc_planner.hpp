@@ -69,13 +69,14 @@ struct MpcOutcome {
 
 [[nodiscard]] constexpr solver::AdmmVariant variantFromConfig() noexcept {
   switch (config::mpc::kVariant) {
-    case 1:
-      return solver::AdmmVariant::k3Sequential;
-    case 2:
-      return solver::AdmmVariant::k2Sequential;
-    default:
+    case config::mpc::AdmmVariant::k3BlockConsensus:
       return solver::AdmmVariant::k3Consensus;
+    case config::mpc::AdmmVariant::k3BlockSequential:
+      return solver::AdmmVariant::k3Sequential;
+    case config::mpc::AdmmVariant::k2BlockSequential:
+      return solver::AdmmVariant::k2Sequential;
   }
+  return solver::AdmmVariant::k3Consensus;
 }
 
 /// The ADMM settings of one firmware MPC solve: AdmmSettings::mpc() with config::mpc's caps.

@@ -14,7 +14,7 @@
 #include <array>
 #include <cstdint>
 
-#include "config/config.hpp"
+#include "config/planner.hpp"
 #include "config/time.hpp"
 #include "planner/model/types.hpp"
 

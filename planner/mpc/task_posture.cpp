@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "config/solver.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/model/kinematics.hpp"

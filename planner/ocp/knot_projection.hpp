@@ -8,6 +8,7 @@
 
 #include <array>
 
+#include "config/solver.hpp"
 #include "planner/ocp/projection.hpp"
 
 namespace planner::ocp {

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "config/solver.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/kinematics.hpp"
 

@@ -4,7 +4,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "config/config.hpp"
+#include "config/task.hpp"
 
 namespace planner::reference {
 

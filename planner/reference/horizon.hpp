@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "config/config.hpp"
+#include "config/planner.hpp"
 #include "planner/reference/force_profile.hpp"
 #include "planner/reference/path.hpp"
 

@@ -7,6 +7,9 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "config/contact.hpp"
+#include "config/task.hpp"
+
 namespace planner::reference {
 
 namespace {

@@ -33,7 +33,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "config/config.hpp"
+#include "config/solver.hpp"
 #include "planner/solver/augmented_problem.hpp"
 #include "planner/solver/differential_ik.hpp"
 #include "planner/solver/ilqr.hpp"

@@ -22,7 +22,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "config/config.hpp"
+#include "config/solver.hpp"
 
 namespace planner::solver {
 

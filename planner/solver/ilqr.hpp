@@ -27,7 +27,7 @@
 #include <cstdint>
 #include <limits>
 
-#include "config/config.hpp"
+#include "config/solver.hpp"
 
 namespace planner::solver {
 

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 #include "planner/model/types.hpp"
 
 namespace test_support {

@@ -21,7 +21,10 @@
 #include <thread>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/robot.hpp"
+#include "config/tools/sim.hpp"
+#include "config/tools/sim_link.hpp"
 #include "firmware/link/rdt_client.hpp"
 #include "rt/alloc_counter.hpp"
 #include "tools/kuka_sim/options.hpp"

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "config/task.hpp"
 #include "rt/alloc_counter.hpp"
 
 namespace {

@@ -16,7 +16,7 @@
 #include <random>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/tools/sysid.hpp"
 
 namespace {
 

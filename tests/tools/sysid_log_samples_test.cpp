@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/tools/sysid.hpp"
 
 namespace {
 

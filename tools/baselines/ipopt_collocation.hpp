@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "config/tools/ipopt.hpp"
 #include "planner/model/contact_constraint.hpp"
 #include "planner/model/continuous_linearization.hpp"
 #include "planner/ocp/cost.hpp"

@@ -11,7 +11,7 @@
 #include <random>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 #include "tools/bench/per_call.hpp"
 #include "tools/reference/kdl_chain.hpp"
 

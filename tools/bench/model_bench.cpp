@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <random>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 #include "planner/model/coupled_dynamics.hpp"
 #include "planner/model/dynamics.hpp"
 #include "tools/bench/per_call.hpp"

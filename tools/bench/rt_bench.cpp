@@ -16,7 +16,7 @@
 #include <string>
 #include <thread>
 
-#include "config/config.hpp"
+#include "config/planner.hpp"
 #include "planner/model/types.hpp"
 #include "rt/latest_value.hpp"
 #include "rt/spsc_ring.hpp"

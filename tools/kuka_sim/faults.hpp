@@ -18,7 +18,7 @@
 #include <string_view>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/tools/sim_link.hpp"
 #include "firmware/link/fri_messages.hpp"
 #include "firmware/setup/command_line.hpp"
 #include "tools/kuka_sim/rdt_sensor_side.hpp"

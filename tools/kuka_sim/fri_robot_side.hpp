@@ -24,8 +24,8 @@
 #include <cstdint>
 #include <span>
 
-#include "config/config.hpp"
 #include "config/time.hpp"
+#include "config/tools/sim_link.hpp"
 #include "firmware/link/fri_codec.hpp"
 #include "firmware/link/fri_messages.hpp"
 

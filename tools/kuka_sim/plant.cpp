@@ -15,7 +15,7 @@ using firmware::setup::SetupFault;
 
 constexpr double kTwoPi = 2.0 * config::kPi;
 constexpr int kErrorLength = 1000;  // MuJoCo's XML error buffer [chars]
-// Set-up checks of the model against config/config.hpp.
+// Set-up checks of the model against config/robot.hpp and config/contact.hpp.
 constexpr double kModelTolerance = 1e-9;  // [m], [kg]
 // postureForTip: damped least squares.
 constexpr int kIkIterations = 500;
@@ -102,7 +102,7 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
     ft_force_adr_ = m_->sensor_adr[force_sensor];
     ft_torque_adr_ = m_->sensor_adr[torque_sensor];
 
-    // The model must be the robot of config/config.hpp (the planner plans for that one).
+    // The model must be the robot of config/robot.hpp (the planner plans for that one).
     tip_radius_ = *block(m_->geom_size, 3, tip_geom);
     const auto& tool = config::robot::kTool;
     if (std::abs(tip_radius_ - tool.tip_radius) > kModelTolerance ||

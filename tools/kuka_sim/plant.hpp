@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/robot.hpp"
+#include "config/tools/sim.hpp"
 
 struct mjModel_;
 struct mjData_;

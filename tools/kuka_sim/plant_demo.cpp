@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "config/task.hpp"
 #include "tools/kuka_sim/plant.hpp"
 
 namespace {

@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <span>
 
-#include "config/config.hpp"
+#include "config/tools/sim_link.hpp"
 #include "firmware/link/rdt_codec.hpp"
 
 namespace kuka_sim {

@@ -20,7 +20,7 @@
 #include <cstdint>
 #include <optional>
 
-#include "config/config.hpp"
+#include "config/tools/sim_link.hpp"
 #include "firmware/link/rdt_codec.hpp"
 #include "rt/udp_socket.hpp"
 #include "tools/kuka_sim/faults.hpp"

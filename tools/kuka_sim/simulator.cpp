@@ -7,6 +7,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "config/task.hpp"
+
 namespace kuka_sim {
 
 namespace {

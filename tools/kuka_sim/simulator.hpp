@@ -20,7 +20,8 @@
 #include <optional>
 #include <string>
 
-#include "config/config.hpp"
+#include "config/tools/sim.hpp"
+#include "config/tools/sim_link.hpp"
 #include "rt/udp_socket.hpp"
 #include "tools/kuka_sim/plant.hpp"
 #include "tools/kuka_sim/sim_link.hpp"

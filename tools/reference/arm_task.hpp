@@ -6,6 +6,8 @@
 #include <Eigen/Dense>
 #include <memory>
 
+#include "config/solver.hpp"
+#include "config/task.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/model/kinematics.hpp"

@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <string>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 
 namespace reference {
 namespace {

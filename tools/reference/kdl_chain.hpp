@@ -25,7 +25,7 @@
 #include <kdl/jntarray.hpp>
 #include <kdl/jntspaceinertiamatrix.hpp>
 
-#include "config/config.hpp"
+#include "config/robot.hpp"
 
 namespace reference {
 

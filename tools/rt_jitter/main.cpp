@@ -28,7 +28,7 @@
 #include <utility>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/tools/jitter.hpp"
 #include "firmware/setup/command_line.hpp"
 #include "firmware/setup/json.hpp"
 #include "rt/idle_poller.hpp"

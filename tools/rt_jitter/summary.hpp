@@ -4,7 +4,7 @@
 
 #include <cstdint>
 
-#include "config/config.hpp"
+#include "config/tools/jitter.hpp"
 #include "rt/latency_histogram.hpp"
 
 namespace rt_jitter {

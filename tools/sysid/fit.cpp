@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/tools/sysid.hpp"
 #include "planner/model/hertz.hpp"
 
 namespace sysid {

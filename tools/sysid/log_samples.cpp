@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "config/config.hpp"
+#include "config/tools/sysid.hpp"
 
 namespace sysid {
 

@@ -1,7 +1,7 @@
 // sysid: identifies the pad from firmware logs (paper section VI-B). The `probe` task's log
 // gives E (and the true first-contact height) by the Hertz law, the `slide` task's log mu and
 // k_d by the friction law; it prints the estimates with 95 % intervals and R^2, a block to
-// paste into config/config.hpp (config::contact), and with --json a summary.
+// paste into config/contact.hpp (config::contact), and with --json a summary.
 //
 //   sysid --probe PROBE.csv [--slide SLIDE.csv] [--json PATH] [--plot-data DIR]
 //
@@ -26,7 +26,8 @@
 #include <system_error>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/robot.hpp"
 #include "firmware/setup/command_line.hpp"
 #include "firmware/setup/json.hpp"
 #include "tools/sysid/fit.hpp"
@@ -151,7 +152,7 @@ int main(int argc, char** argv) {
     printEstimate("k_d", friction.k_d, 1.0, "N s/m");
   }
 
-  std::printf("\n// config/config.hpp, namespace config::contact (identified by tools/sysid)\n");
+  std::printf("\n// config/contact.hpp, namespace config::contact (identified by tools/sysid)\n");
   if (!probe_path.empty()) {
     std::printf("inline constexpr double kYoungModulus = %.6g;  ///< [Pa] +- %.3g, R^2 %.4f\n",
                 hertz.young_modulus.value, hertz.young_modulus.half_width, hertz.r_squared);

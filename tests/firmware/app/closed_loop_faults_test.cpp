@@ -26,9 +26,13 @@
 #include <thread>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/link.hpp"
 #include "config/motion.hpp"
+#include "config/planner.hpp"
 #include "config/supervisor.hpp"
+#include "config/task.hpp"
+#include "config/tools/sim.hpp"
+#include "config/tools/sim_link.hpp"
 #include "firmware/app/firmware.hpp"
 #include "tests/support/csv.hpp"
 #include "tests/support/truth_score.hpp"

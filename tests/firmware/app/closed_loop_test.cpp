@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "config/supervisor.hpp"
+#include "config/tools/sim.hpp"
 #include "firmware/app/firmware.hpp"
 #include "tests/support/csv.hpp"
 #include "tests/support/truth_score.hpp"

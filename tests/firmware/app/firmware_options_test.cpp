@@ -14,7 +14,9 @@
 #include <string_view>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/firmware.hpp"
+#include "config/link.hpp"
+#include "config/task.hpp"
 
 namespace {
 

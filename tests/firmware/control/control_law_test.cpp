@@ -18,7 +18,11 @@
 #include <random>
 #include <utility>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/control.hpp"
+#include "config/robot.hpp"
+#include "config/task.hpp"
+#include "config/tools/sim.hpp"
 #include "planner/model/kinematics.hpp"
 #include "tests/support/no_alloc.hpp"
 #include "tests/support/state_sampler.hpp"

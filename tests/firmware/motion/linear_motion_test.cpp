@@ -5,6 +5,7 @@
 
 #include <kdl/chainfksolverpos_recursive.hpp>
 
+#include "config/task.hpp"
 #include "firmware/motion/linear_motion.hpp"
 #include "planner/mpc/task_posture.hpp"
 #include "tests/support/no_alloc.hpp"

@@ -9,7 +9,8 @@
 #include <numbers>
 #include <random>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/robot.hpp"
 #include "planner/model/hertz.hpp"
 #include "tests/support/no_alloc.hpp"
 
@@ -167,7 +168,7 @@ TEST(Smoothing, SmoothPositiveApproachesMaxOfForceAndZero) {
 }
 
 TEST(Smoothing, SmoothedLawIsWithinOnePercentOfExactInTheWorkingRange) {
-  // config.hpp promises 1 % for F_n >= 0.5 N and |v_t| >= 0.01 m/s; checked on [0.5, 6] N x
+  // config/contact.hpp promises 1 % for F_n >= 0.5 N and |v_t| >= 0.01 m/s; checked on [0.5, 6] N x
   // [0.01, 0.2] m/s, on the whole vector (relative to the exact magnitude) and on the Coulomb
   // part alone, and for the stiffness and indentation.
   const ContactModel m = ContactModel::fromConfig();

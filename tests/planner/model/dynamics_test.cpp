@@ -19,7 +19,8 @@
 #include <limits>
 #include <random>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/robot.hpp"
 #include "planner/model/kinematics.hpp"
 #include "tests/support/no_alloc.hpp"
 #include "tests/support/state_sampler.hpp"

@@ -12,7 +12,8 @@
 #include <kdl/jntarrayvel.hpp>
 #include <random>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/robot.hpp"
 #include "tests/support/no_alloc.hpp"
 #include "tests/support/state_sampler.hpp"
 #include "tools/reference/kdl_chain.hpp"

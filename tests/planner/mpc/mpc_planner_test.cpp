@@ -7,6 +7,8 @@
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <memory>
 
+#include "config/contact.hpp"
+#include "config/task.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/kinematics.hpp"
 #include "planner/mpc/mpc_planner.hpp"

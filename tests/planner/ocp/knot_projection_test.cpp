@@ -9,6 +9,7 @@
 
 #include <random>
 
+#include "config/task.hpp"
 #include "tests/support/no_alloc.hpp"
 
 namespace {

@@ -13,7 +13,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "config/config.hpp"
+#include "config/contact.hpp"
+#include "config/planner.hpp"
+#include "config/task.hpp"
 #include "planner/reference/force_profile.hpp"
 #include "planner/reference/horizon.hpp"
 #include "planner/reference/path.hpp"

@@ -12,6 +12,7 @@
 #include <memory>
 #include <random>
 
+#include "config/task.hpp"
 #include "planner/model/kinematics.hpp"
 #include "planner/ocp/pose_residual.hpp"
 #include "tests/support/no_alloc.hpp"

@@ -12,7 +12,7 @@
      - Motors have no ctrlrange: the plant clamps to config::robot tau_max itself.
      - Sensors: force/torque at the "ft" site (flange/tool interface) only.
      Geometry and masses of the arm, tool and pad are unchanged (the plant checks tip radius,
-     tool mass and pad top against config/config.hpp at load). -->
+     tool mass and pad top against config/robot.hpp and contact.hpp at load). -->
 <mujoco model="iiwa14_kuka_sim">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="Euler" cone="elliptic" solver="Newton"

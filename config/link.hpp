@@ -1,0 +1,101 @@
+#pragma once
+// link: the robot and sensor links on their real wire formats (firmware/link,
+// ../shared/WIRE.md): UDP addresses and ports, what the Sunrise application sets (FRI period
+// [ms], joint impedance [N m/rad], [N m s/rad]), timeouts [s], the F/T sensor's calibration
+// [counts/N], [counts/(N m)] and how old its data may get [s].
+
+#include <array>
+#include <cstddef>
+
+#include "config/checks.hpp"
+#include "config/robot.hpp"
+
+namespace config::link {
+
+/// True if text is a dotted quad "a.b.c.d" with each part 0..255 (the layering keeps config
+/// free of rt/, so this does not use rt::parseIpv4; the link checks it again at start-up).
+template <std::size_t N>
+constexpr bool dottedQuad(const char (&text)[N]) {
+  int parts = 0;
+  int digits = 0;
+  int value = 0;
+  for (std::size_t i = 0; i + 1 < N; ++i) {
+    const char c = text[i];
+    if (c == '.') {
+      if (digits == 0) return false;
+      ++parts;
+      digits = 0;
+      value = 0;
+    } else if (c >= '0' && c <= '9') {
+      value = value * 10 + (c - '0');
+      if (++digits > 3 || value > 255) return false;
+    } else {
+      return false;
+    }
+  }
+  return digits > 0 && parts == 3 && text[N - 1] == '\0';
+}
+
+/// What the Sunrise application on the controller sets (README, "Deploying on the real cell"):
+/// the firmware assumes these, and kuka_sim plays a controller set so. FRI sendPeriod [ms] and
+/// receiveMultiplier [-]: config::control::kPeriod is their product.
+inline constexpr int kFriSendPeriodMs = 1;
+inline constexpr int kFriReceiveMultiplier = 1;
+/// The joint impedance K_j (q_cmd - q) - D_j qd of the JointImpedanceControlMode the robot adds
+/// about the command in FRI torque mode: soft, so that the torque overlay (the planner's) does
+/// the work. [N m/rad] K_j and [N m s/rad] D_j (Sunrise's setDamping takes a ratio: measure D_j
+/// on the arm at the ratio chosen and enter it here).
+inline constexpr std::array<double, robot::kNq> kFriJointStiffness{200, 200, 150, 150, 50, 30, 30};
+inline constexpr std::array<double, robot::kNq> kFriJointDamping{20, 20, 10, 10, 4, 2, 2};
+
+/// KUKA FRI 1.x: the client binds kFriLocalPort and talks to the controller (its KONI port).
+inline constexpr char kRobotAddress[] = "192.170.10.2";  ///< KUKA's default KONI address
+inline constexpr char kFriBindAddress[] = "0.0.0.0";     ///< local interface of the client
+inline constexpr int kFriRobotPort = 30200;              ///< FRI default, both ends
+inline constexpr int kFriLocalPort = 30200;
+/// [s] no monitoring message for this long: the link reports the robot lost (5 periods at the
+/// slowest sendPeriod of 10 ms; KUKA's torque example wants a command at least every 5 ms).
+inline constexpr double kFriReceiveTimeout = 0.05;
+/// Kernel arrival stamps on the FRI socket (SO_TIMESTAMPNS): the firmware then reports how long
+/// each monitoring message waited before the control thread took it (its wake-up latency, which
+/// the robot counts against the answer but the thread's own clock cannot see).
+inline constexpr bool kFriReceiveTimestamps = true;
+/// The control thread waits for the robot's message by re-reading the socket instead of
+/// sleeping (rt::UdpOptions::spin_wait; firmware --spin-wait): no wake-up from an idle CPU, at
+/// the price of its whole core. Off by default: right for an isolated core only.
+inline constexpr bool kFriSpinWait = false;
+
+/// ATI Net F/T box, RDT over UDP.
+inline constexpr char kSensorAddress[] = "192.168.1.1";  ///< ATI's factory default
+inline constexpr int kRdtPort = 49152;                   ///< RDT port, fixed by ATI
+/// [counts/N], [counts/(N m)] from the box's calibration page (1e6 is the common default).
+inline constexpr double kCountsPerForce = 1e6;
+inline constexpr double kCountsPerTorque = 1e6;
+/// [-] RDT sample count of the start request (0 = stream until stopped).
+inline constexpr int kRdtSampleCount = 0;
+/// [s] F/T data older than this is stale (a supervisor fault): 10 samples at the typical
+/// 1 kHz, short against the contact dynamics the force loop reacts to.
+inline constexpr double kFtStaleTimeout = 0.01;
+/// [-] RDT datagrams one poll drains at most (the newest kept, the rest superseded): bounds the
+/// cost of a flood to one cycle (about a microsecond each); 64 covers 7 kHz streaming polled at
+/// 1 kHz with a 9 ms stall queued.
+inline constexpr int kRdtMaxDrainPerPoll = 64;
+
+static_assert(dottedQuad(kRobotAddress) && dottedQuad(kFriBindAddress) &&
+                  dottedQuad(kSensorAddress),
+              "link: addresses must be dotted quads a.b.c.d with parts 0..255");
+static_assert((kFriSendPeriodMs == 1 || kFriSendPeriodMs == 2 || kFriSendPeriodMs == 5 ||
+               kFriSendPeriodMs == 10) &&
+                  kFriReceiveMultiplier >= 1,
+              "link: FRI sendPeriod of 1, 2, 5 or 10 ms, receiveMultiplier >= 1");
+static_assert(allNonNegative(kFriJointStiffness) && allNonNegative(kFriJointDamping),
+              "link: the robot's joint impedance non-negative");
+static_assert(kFriRobotPort > 0 && kFriRobotPort <= 65535 && kFriLocalPort > 0 &&
+                  kFriLocalPort <= 65535 && kRdtPort > 0 && kRdtPort <= 65535,
+              "link: ports in 1..65535");
+static_assert(kCountsPerForce > 0 && kCountsPerTorque > 0, "link: counts per unit positive");
+static_assert(kRdtSampleCount >= 0, "link: RDT sample count >= 0 (0 = infinite)");
+static_assert(kFriReceiveTimeout > 0 && kFtStaleTimeout > 0, "link: timeouts positive");
+static_assert(kRdtMaxDrainPerPoll >= 1, "link: an RDT poll drains at least one datagram");
+
+}  // namespace config::link

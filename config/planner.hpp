@@ -1,0 +1,72 @@
+#pragma once
+// planner: when and how far the planner plans, in SI units: the horizon's knot spacing [s]
+// and knots [-] (config::horizon), the whole-task plan of the offline modes (config::offline)
+// and the asynchronous MPC of the firmware's planner thread: solve delay [s], rates [Hz], caps
+// [-] and ADMM variant (config::mpc). The solvers' own settings are in config/solver.hpp.
+
+#include "config/checks.hpp"
+
+// ---------------------------------------------------------------------------------------------
+// horizon: the planner's time grid.
+// ---------------------------------------------------------------------------------------------
+namespace config::horizon {
+
+inline constexpr double kDt = 0.02;  ///< [s] planner knot spacing (paper: 0.02 s)
+inline constexpr int kKnots = 50;    ///< [-] N, knots over the horizon (paper: 1 s)
+
+static_assert(validHorizon(kDt, kKnots), "horizon: dt and N positive");
+
+}  // namespace config::horizon
+
+// ---------------------------------------------------------------------------------------------
+// offline: the paper's open-loop case (firmware modes offline and offline_fc): the whole task
+// optimised once by the ADMM before the run, then executed without replanning.
+// ---------------------------------------------------------------------------------------------
+namespace config::offline {
+
+/// [-] knots of the whole-task plan: 20 s at horizon::kDt, the paper's tasks (a task of the
+/// offline modes may be at most this long).
+inline constexpr int kKnots = 1000;
+/// [-] ADMM iterations of that solve (DDP iterations per ADMM iteration: config::admm's):
+/// each costs ~70 ms on the 1000 knots here.
+inline constexpr int kAdmmIterations = 30;
+
+static_assert(kKnots >= horizon::kKnots && kAdmmIterations > 0,
+              "offline: the whole task is at least one horizon; iterations positive");
+
+}  // namespace config::offline
+
+// ---------------------------------------------------------------------------------------------
+// mpc: the asynchronous receding-horizon planner (planner/mpc, run by the firmware's planner
+// thread; paper Fig. 5).
+// ---------------------------------------------------------------------------------------------
+namespace config::mpc {
+
+/// [s] a plan starts this long after the measurement it was solved from (the expected solve
+/// time; the control thread drops the knots already past). A warm MPC solve takes ~2.3 ms here.
+inline constexpr double kExpectedSolveTime = 0.005;
+/// [Hz] the planner replans at least this often; a solve longer than 1 / kMinRate is stopped,
+/// discarded and counted (the last good plan goes on). Paper: 5 Hz; ours: 50 Hz or more.
+inline constexpr double kMinRate = 50.0;
+/// [Hz] and at most this often (0: as fast as it can); spares the planner's core on a fast PC.
+inline constexpr double kMaxRate = 200.0;
+/// [-] caps of one MPC solve in the firmware: ADMM iterations, DDP iterations per ADMM
+/// iteration. config::admm's MPC caps (4 x 1, the solver benchmark's) keep the open-loop
+/// receding-horizon test on the nominal model on the path, but not the closed loop on the
+/// simulator: with one DDP iteration per ADMM iteration each plan moves too little towards the
+/// measured state and the redundant joints drift until a fault (measured on the 3 N circle:
+/// 4 x 1, 6 x 2 and 20 x 1 fault within 2-3 s; 2 x 3, 3 x 2, 3 x 3 and 1 x 5 track with a
+/// force RMSE of 0.05-0.08 N). 3 x 3 leaves a margin on both.
+inline constexpr int kAdmmIterations = 3;
+inline constexpr int kDdpIterations = 3;
+/// The ADMM variant of the MPC: the paper's 3-block consensus, 3-block sequential or 2-block
+/// sequential (planner/solver/admm.hpp).
+enum class AdmmVariant { k3BlockConsensus, k3BlockSequential, k2BlockSequential };
+inline constexpr AdmmVariant kVariant = AdmmVariant::k3BlockConsensus;
+
+static_assert(kExpectedSolveTime >= 0 && kExpectedSolveTime < horizon::kDt * horizon::kKnots,
+              "mpc: the solve delay fits in the horizon");
+static_assert(kMinRate > 0 && (kMaxRate == 0 || kMaxRate >= kMinRate), "mpc: rates");
+static_assert(kAdmmIterations >= 1 && kDdpIterations >= 1, "mpc: solve caps");
+
+}  // namespace config::mpc

@@ -1,0 +1,57 @@
+#pragma once
+// sim: the MuJoCo plant of tools/kuka_sim (plant.hpp): the FRI torque-mode emulation (joint
+// gains [N m/rad], [N m s/rad]), the explicit contact law's extra parameters beyond
+// config::contact ([s/m], [N/m]), the pad's pulsing [Hz], [m] and servo [N/m], [N s/m], the
+// step [s] and the start [m]. A tool's settings: the firmware never includes this.
+
+#include <array>
+
+#include "config/checks.hpp"
+#include "config/link.hpp"
+#include "config/robot.hpp"
+
+namespace config::sim {
+
+inline constexpr double kTimeStep = 0.001;  ///< [s] plant step = FRI sendPeriod (1 ms)
+
+/// Joint impedance about q_cmd in FRI torque mode: the Sunrise application's (config::link).
+/// [N m/rad] K_j and [N m s/rad] D_j.
+inline constexpr std::array<double, robot::kNq> kJointStiffness = link::kFriJointStiffness;
+inline constexpr std::array<double, robot::kNq> kJointDamping = link::kFriJointDamping;
+/// Position mode: a stiff PD about q_cmd (plus gravity), standing in for KUKA's position servo.
+/// [N m/rad] and [N m s/rad]; explicit at 1 ms with the 0.05 kg m^2 armature: stable.
+inline constexpr std::array<double, robot::kNq> kPositionStiffness{2e4, 2e4, 1e4, 1e4,
+                                                                   5e3, 2e3, 2e3};
+inline constexpr std::array<double, robot::kNq> kPositionDamping{200, 200, 100, 100, 40, 15, 15};
+
+/// [s/m] Hunt-Crossley alpha: F_n = F_hertz (1 + 3/2 alpha dd/dt); silicone rubbers: 0.1-1.
+inline constexpr double kHuntCrossleyDamping = 0.5;
+/// [N/m] tangential (bristle) stiffness of the stick phase: at 3 N and mu 0.45 the tip sticks
+/// within 0.14 mm of travel, well below the 1 mm scale of the paths' errors.
+inline constexpr double kBristleStiffness = 1e4;
+
+/// The pad's pulsing along its normal (the paper's non-static case is 3 mm at 1 Hz).
+inline constexpr double kPulseFrequency = 1.0;  ///< [Hz]
+inline constexpr double kPulseAmplitude = 0.0;  ///< [m] 0 = static surface (paper: 0.003)
+/// The pad's servo (1 kg on its slide): PD + gravity + acceleration feed-forward, critically
+/// damped at 200 rad/s (0.2 rad per 1 ms step: the explicit loop is far from unstable).
+inline constexpr double kPadStiffness = 4e4;  ///< [N/m]
+inline constexpr double kPadDamping = 400.0;  ///< [N s/m]
+
+/// [m] the simulator starts the arm at rest with the tip centre this far above the task's
+/// contact point along the pad normal (plus the tip radius): clear of the pad, inside the
+/// firmware's approach.
+inline constexpr double kStartClearance = 0.05;
+/// [-] the ground-truth CSV takes every k-th period (1: all, 1 kHz).
+inline constexpr int kTruthEvery = 1;
+
+static_assert(kTimeStep > 0 && kTimeStep <= 0.01, "sim: step in (0, 10 ms]");
+static_assert(kStartClearance >= 0 && kTruthEvery >= 1, "sim: start clearance, truth decimation");
+static_assert(allNonNegative(kJointStiffness) && allNonNegative(kJointDamping) &&
+                  allNonNegative(kPositionStiffness) && allNonNegative(kPositionDamping),
+              "sim: joint gains non-negative");
+static_assert(kHuntCrossleyDamping >= 0 && kBristleStiffness > 0, "sim: contact law parameters");
+static_assert(kPulseFrequency > 0 && kPulseAmplitude >= 0 && kPadStiffness > 0 && kPadDamping >= 0,
+              "sim: pulse and pad servo");
+
+}  // namespace config::sim
