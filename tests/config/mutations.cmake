@@ -1,28 +1,264 @@
-# Mutations of the real configuration headers that must fail to compile (one per kind of value).
+# Mutations of the real configuration headers that must fail to compile: at least one per
+# static_assert in config/ (ConfigHeader.EveryCheckHasAMutation checks that none is missing).
 # softmpc_config_rejects(<name> <header> <from> <to> <expected static_assert message part>)
+set(softmpc_config_expects_file ${CMAKE_CURRENT_BINARY_DIR}/config_mutations/expects.txt)
+file(WRITE ${softmpc_config_expects_file} "")
 function(softmpc_config_rejects name header from to expect)
   add_test(NAME ConfigHeader.Rejects${name}
            COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/config_mutations/${name}
                    -DCXX=${CMAKE_CXX_COMPILER} -DHEADER=${header} "-DFROM=${from}" "-DTO=${to}"
                    "-DEXPECT=${expect}" -P ${CMAKE_CURRENT_SOURCE_DIR}/config/compile_fail.cmake)
+  file(APPEND ${softmpc_config_expects_file} "${expect}\n")
 endfunction()
 
+# robot.hpp
+softmpc_config_rejects(SixJoints config/robot.hpp "kNq = 7;" "kNq = 6;" "the iiwa has seven joints")
 softmpc_config_rejects(UnorderedJointLimits config/robot.hpp "deg(-120), deg(120), deg(85)"
                        "deg(130), deg(120), deg(85)" "robot: masses, inertias and limits")
 softmpc_config_rejects(MasslessLink config/robot.hpp "6.35, {0.0003" "0.0, {0.0003"
                        "robot: masses")
 softmpc_config_rejects(ZeroTipRadius config/robot.hpp ".tip_radius = 0.015," ".tip_radius = 0.0,"
                        "tip radius positive")
+softmpc_config_rejects(ZeroGravity config/robot.hpp "kGravity{0.0, 0.0, -9.81}"
+                       "kGravity{0.0, 0.0, 0.0}" "robot: gravity vector")
+
+# contact.hpp
 softmpc_config_rejects(PoissonRatioOfOneHalf config/contact.hpp "kPoisson = 0.49;"
                        "kPoisson = 0.5;" "nu < 0.5")
 softmpc_config_rejects(NonPositiveModulus config/contact.hpp "kYoungModulus = 50e3;"
                        "kYoungModulus = -50e3;" "E > 0")
 softmpc_config_rejects(NonUnitNormal config/contact.hpp "kNormal{0.0, 0.0, 1.0}"
                        "kNormal{0.0, 0.0, 2.0}" "|n| = 1")
+
+# task.hpp
+softmpc_config_rejects(NoDesiredForce config/task.hpp "kNormalForce = 3.0;" "kNormalForce = 0.0;"
+                       "task: the desired normal force presses")
+softmpc_config_rejects(ZeroCirclePeriod config/task.hpp "kCirclePeriod = 20.0;"
+                       "kCirclePeriod = 0.0;" "task: path sizes, periods and axis")
+softmpc_config_rejects(PathAxisAlongTheNormal config/task.hpp "kPathAxis{1.0, 0.0, 0.0}"
+                       "kPathAxis{0.0, 0.0, 1.0}" "task: kPathAxis must not be along")
+softmpc_config_rejects(ForceSineReleasing config/task.hpp "kForceSineAmplitude = 1.0;"
+                       "kForceSineAmplitude = 3.0;" "task: force profiles stay pressing")
+softmpc_config_rejects(ZeroProbeFrequency config/task.hpp "kProbeFrequency = 0.2;"
+                       "kProbeFrequency = 0.0;" "sysid: the probe presses")
+softmpc_config_rejects(NoSlideCycles config/task.hpp "kSlideCycles = 2;" "kSlideCycles = 0;"
+                       "sysid: the slide presses")
+# The identification tasks against the fit's contact threshold (config/tools/sysid.hpp).
+softmpc_config_rejects(ProbeBelowTheFitsContactForce config/task.hpp
+                       "kProbeForceAmplitude = 3.0;" "kProbeForceAmplitude = 3.4;"
+                       "sysid: the probe keeps contact")
+softmpc_config_rejects(SlideBelowTheFitsContactForce config/task.hpp
+                       "kSlideForceAmplitude = 1.5;" "kSlideForceAmplitude = 3.4;"
+                       "sysid: the slide keeps contact")
+
+# planner.hpp
 softmpc_config_rejects(ZeroTimeStep config/planner.hpp "kDt = 0.02;" "kDt = 0.0;"
                        "horizon: dt and N positive")
+softmpc_config_rejects(OfflinePlanShorterThanAHorizon config/planner.hpp "kKnots = 1000;"
+                       "kKnots = 10;" "offline: the whole task is at least one horizon")
+softmpc_config_rejects(SolveDelayBeyondTheHorizon config/planner.hpp
+                       "kExpectedSolveTime = 0.005;" "kExpectedSolveTime = 2.0;"
+                       "mpc: the solve delay fits in the horizon")
+softmpc_config_rejects(MpcMaxRateBelowMinRate config/planner.hpp "kMaxRate = 200.0;"
+                       "kMaxRate = 10.0;" "mpc: rates")
+softmpc_config_rejects(NoMpcDdpIterations config/planner.hpp "kDdpIterations = 3;"
+                       "kDdpIterations = 0;" "mpc: solve caps")
+
+# ocp.hpp
+softmpc_config_rejects(EmptyForceBounds config/ocp.hpp "kNormalForceMax = 15.0;"
+                       "kNormalForceMax = 0.0;" "cost: force bounds")
+softmpc_config_rejects(NegativeTerminalScale config/ocp.hpp "kTerminalScale = 10.0;"
+                       "kTerminalScale = -1.0;" "cost: weights are non-negative")
+softmpc_config_rejects(FrictionArmijoOfOne config/ocp.hpp "kFrictionArmijo = 1e-4;"
+                       "kFrictionArmijo = 1.0;" "integration: Newton caps")
+softmpc_config_rejects(ZeroContactPenalty config/ocp.hpp "kContact = 1e4;" "kContact = 0.0;"
+                       "penalty: weights positive")
+
+# solver.hpp
+softmpc_config_rejects(ZeroIkTolerance config/solver.hpp "kTolerance = 1e-12;"
+                       "kTolerance = 0.0;" "ik: cap, damping, tolerance")
+softmpc_config_rejects(ZeroIkStepTolerance config/solver.hpp "kStepTolerance = 1e-7;"
+                       "kStepTolerance = 0.0;" "ik: block caps and tolerances")
+softmpc_config_rejects(RegularizationFactorOfOne config/solver.hpp
+                       "kRegularizationFactor = 10.0;" "kRegularizationFactor = 1.0;"
+                       "ilqr: caps, tolerances and regularisation ordered")
+softmpc_config_rejects(NoBoxQpIterations config/solver.hpp "kBoxQpIterations = 50;"
+                       "kBoxQpIterations = 0;" "projection: box QP cap")
+softmpc_config_rejects(NegativeInitialStateTolerance config/solver.hpp
+                       "kInitialStateTolerance = 1e-3;" "kInitialStateTolerance = -1e-3;"
+                       "projection: initial state tolerance")
+softmpc_config_rejects(ZeroTorquePenalty config/solver.hpp "kRhoTorque = 1e-2;"
+                       "kRhoTorque = 0.0;" "admm: penalties positive")
+softmpc_config_rejects(NegativeRelativeTolerance config/solver.hpp "kRelativeTolerance = 0.0;"
+                       "kRelativeTolerance = -1.0;" "admm: tolerances")
+softmpc_config_rejects(NoAdmmMpcDdpIterations config/solver.hpp "kMpcDdpIterations = 1;"
+                       "kMpcDdpIterations = 0;" "admm: caps")
+softmpc_config_rejects(BalanceFactorOfOne config/solver.hpp "kBalanceFactor = 2.0;"
+                       "kBalanceFactor = 1.0;" "admm: residual balancing")
+softmpc_config_rejects(RelaxationOfTwo config/solver.hpp "kRelaxation = 1.0;"
+                       "kRelaxation = 2.0;" "admm: over-relaxation in (0, 2)")
+
+# link.hpp
 softmpc_config_rejects(MalformedRobotAddress config/link.hpp "192.170.10.2" "192.170.10.256"
                        "link: addresses")
+softmpc_config_rejects(FriSendPeriodOfThree config/link.hpp "kFriSendPeriodMs = 1;"
+                       "kFriSendPeriodMs = 3;" "link: FRI sendPeriod of 1, 2, 5 or 10 ms")
+softmpc_config_rejects(NegativeRobotJointDamping config/link.hpp
+                       "kFriJointDamping{20, 20, 10, 10, 4, 2, 2}"
+                       "kFriJointDamping{20, 20, 10, 10, 4, 2, -2}"
+                       "link: the robot's joint impedance non-negative")
+softmpc_config_rejects(RdtPortZero config/link.hpp "kRdtPort = 49152;" "kRdtPort = 0;"
+                       "link: ports in 1..65535")
 softmpc_config_rejects(ZeroCountsPerForce config/link.hpp "kCountsPerForce = 1e6;"
                        "kCountsPerForce = 0.0;" "link: counts per unit")
+softmpc_config_rejects(NegativeRdtSampleCount config/link.hpp "kRdtSampleCount = 0;"
+                       "kRdtSampleCount = -1;" "link: RDT sample count >= 0")
+softmpc_config_rejects(ZeroFriReceiveTimeout config/link.hpp "kFriReceiveTimeout = 0.05;"
+                       "kFriReceiveTimeout = 0.0;" "link: timeouts positive")
+softmpc_config_rejects(RdtPollDrainsNothing config/link.hpp "kRdtMaxDrainPerPoll = 64;"
+                       "kRdtMaxDrainPerPoll = 0;" "link: an RDT poll drains at least one")
+
+# control.hpp
+softmpc_config_rejects(ControlPeriodOffTheFriPeriod config/control.hpp "kPeriod = 0.001;"
+                       "kPeriod = 0.002;" "control: the period is the FRI answer period")
+softmpc_config_rejects(VelocityCutoffAboveNyquist config/control.hpp "kVelocityCutoff = 50.0;"
+                       "kVelocityCutoff = 600.0;" "control: filter cutoffs positive")
+softmpc_config_rejects(NoTareSamples config/control.hpp "kTareSamples = 500;"
+                       "kTareSamples = 0;" "control: tare count, gap beyond a period")
+softmpc_config_rejects(ForceControlFasterThanControl config/control.hpp
+                       "kForceControlRate = 100.0;" "kForceControlRate = 2000.0;"
+                       "control: the force-control rate is at most the control rate")
+softmpc_config_rejects(NegativeForceGain config/control.hpp "kForceGain = 0.5;"
+                       "kForceGain = -0.5;" "control: force-control gains and clamps")
+softmpc_config_rejects(NegativePlanGainScale config/control.hpp "kPlanGainScale = 1.0;"
+                       "kPlanGainScale = -1.0;" "control: feedback gains non-negative")
+softmpc_config_rejects(SurfaceBandwidthNearTheControlRate config/control.hpp
+                       "kSurfaceBandwidth = 12.0;" "kSurfaceBandwidth = 60.0;"
+                       "control: surface observer bandwidth")
+softmpc_config_rejects(TorqueLimitAboveTauMax config/control.hpp "kTorqueLimitFraction = 0.8;"
+                       "kTorqueLimitFraction = 1.2;" "control: torque limit a fraction")
+
+# motion.hpp
+softmpc_config_rejects(NoRetractDistance config/motion.hpp "kRetractDistance = 0.03;"
+                       "kRetractDistance = 0.0;" "motion: heights, distances and speeds")
+softmpc_config_rejects(ZeroReachTolerance config/motion.hpp "kReachTolerance = 2e-4;"
+                       "kReachTolerance = 0.0;" "motion: IK damping and tolerance")
+softmpc_config_rejects(FastDescent config/motion.hpp "kDescentSpeed = 0.01;"
+                       "kDescentSpeed = 0.1;" "motion: speeds within what a cell")
+
+# supervisor.hpp
+softmpc_config_rejects(ForceLimitAtTheTaskForce config/supervisor.hpp "kForceLimit = 10.0;"
+                       "kForceLimit = 4.0;" "supervisor: the force limit lies above")
+softmpc_config_rejects(ContactLostAboveContact config/supervisor.hpp
+                       "kContactLostForce = 0.1;" "kContactLostForce = 0.5;"
+                       "supervisor: 0 < contact-lost force < contact force")
+softmpc_config_rejects(SettleToleranceBeyondContact config/supervisor.hpp
+                       "kSettleTolerance = 0.3;" "kSettleTolerance = 3.0;"
+                       "supervisor: settle tolerance positive")
+softmpc_config_rejects(SettleHoldBeyondTheTimeout config/supervisor.hpp "kSettleHoldTime = 0.2;"
+                       "kSettleHoldTime = 6.0;" "supervisor: hold and grace times")
+softmpc_config_rejects(ZeroRetractTimeout config/supervisor.hpp "kRetractTimeout = 10.0;"
+                       "kRetractTimeout = 0.0;" "supervisor: timeouts positive")
+softmpc_config_rejects(WorkspaceBelowTheApproach config/supervisor.hpp "kMaxTipHeight = 0.15;"
+                       "kMaxTipHeight = 0.005;" "supervisor: the approach point lies above")
+softmpc_config_rejects(DescentNoDeeperThanTheApproach config/supervisor.hpp
+                       "kMaxDescentDepth = 0.04;" "kMaxDescentDepth = 0.01;"
+                       "supervisor: the descent may go deeper")
+softmpc_config_rejects(ShallowWorkspaceFloor config/supervisor.hpp "kMinTipHeight = -0.025;"
+                       "kMinTipHeight = -0.001;" "supervisor: the workspace floor lies below")
+softmpc_config_rejects(WorkspaceSmallerThanThePaths config/supervisor.hpp
+                       "kMaxPlaneOffset = 0.15;" "kMaxPlaneOffset = 0.08;"
+                       "supervisor: the workspace holds the task's paths")
+softmpc_config_rejects(NoJointLimitMargin config/supervisor.hpp
+                       "kJointLimitMargin = deg(5.0);" "kJointLimitMargin = deg(0.0);"
+                       "supervisor: joint-limit margin positive")
+softmpc_config_rejects(ZeroTrackingErrorBound config/supervisor.hpp
+                       "kMaxTrackingError = 0.02;" "kMaxTrackingError = 0.0;"
+                       "supervisor: tracking error bound positive")
+softmpc_config_rejects(PlanAgeBeyondTheHorizon config/supervisor.hpp
+                       "kPlanAgeFraction = 1.0;" "kPlanAgeFraction = 1.5;"
+                       "supervisor: plan age fraction in (0, 1]")
+
+# firmware.hpp
+softmpc_config_rejects(PlannerOutranksControl config/firmware.hpp "kPlannerPriority = 0;"
+                       "kPlannerPriority = 80;" "firmware: the control thread outranks")
+softmpc_config_rejects(NegativeControlCpu config/firmware.hpp "kControlCpu = 1;"
+                       "kControlCpu = -1;" "firmware: CPUs")
+softmpc_config_rejects(LoggerOnTheControlCpu config/firmware.hpp "kLoggerCpu = 0;"
+                       "kLoggerCpu = 1;" "firmware: the control thread has its CPU to itself")
+softmpc_config_rejects(LogRingNotAPowerOfTwo config/firmware.hpp
+                       "kLogRingCapacity = std::size_t{1} << 13;"
+                       "kLogRingCapacity = std::size_t{3} << 12;" "firmware: log ring a power")
+softmpc_config_rejects(LoggerDrainsTooRarely config/firmware.hpp "kLoggerDrainPeriod = 0.01;"
+                       "kLoggerDrainPeriod = 3.0;" "firmware: the logger drains well before")
+softmpc_config_rejects(ZeroSessionStartTimeout config/firmware.hpp
+                       "kSessionStartTimeout = 30.0;" "kSessionStartTimeout = 0.0;"
+                       "firmware: session start timeout")
+softmpc_config_rejects(SmallThreadStack config/firmware.hpp
+                       "kThreadStackBytes = std::size_t{8} << 20;"
+                       "kThreadStackBytes = std::size_t{8} << 10;" "firmware: thread stack")
+
+# tools/ipopt.hpp
+softmpc_config_rejects(IpoptPrintLevelBeyondTwelve config/tools/ipopt.hpp "kPrintLevel = 0;"
+                       "kPrintLevel = 13;" "ipopt: tolerances and caps positive")
+
+# tools/jitter.hpp
+softmpc_config_rejects(NoJitterThreads config/tools/jitter.hpp "kThreads = 1;" "kThreads = 0;"
+                       "jitter: period, duration, threads")
+softmpc_config_rejects(JitterPriorityAboveFifo config/tools/jitter.hpp "kPriority = 80;"
+                       "kPriority = 100;" "jitter: SCHED_FIFO priority in 1..99")
+softmpc_config_rejects(JitterHistogramShorterThanAPeriod config/tools/jitter.hpp
+                       "kHistogramBins = 10000;" "kHistogramBins = 100;"
+                       "jitter: the histogram covers at least one period")
+softmpc_config_rejects(SmallJitterStack config/tools/jitter.hpp "kStackBytes = 262144;"
+                       "kStackBytes = 4096;" "jitter: stack of at least 64 KiB")
+
+# tools/sim.hpp
+softmpc_config_rejects(CoarsePlantStep config/tools/sim.hpp "kTimeStep = 0.001;"
+                       "kTimeStep = 0.02;" "sim: step in (0, 10 ms]")
+softmpc_config_rejects(NoTruthDecimation config/tools/sim.hpp "kTruthEvery = 1;"
+                       "kTruthEvery = 0;" "sim: start clearance, truth decimation")
+softmpc_config_rejects(NegativePositionDamping config/tools/sim.hpp
+                       "kPositionDamping{200, 200, 100, 100, 40, 15, 15}"
+                       "kPositionDamping{200, 200, 100, 100, 40, 15, -15}"
+                       "sim: joint gains non-negative")
+softmpc_config_rejects(NoBristleStiffness config/tools/sim.hpp "kBristleStiffness = 1e4;"
+                       "kBristleStiffness = 0.0;" "sim: contact law parameters")
+softmpc_config_rejects(NoPadStiffness config/tools/sim.hpp "kPadStiffness = 4e4;"
+                       "kPadStiffness = 0.0;" "sim: pulse and pad servo")
+
+# tools/sim_link.hpp
+softmpc_config_rejects(ZeroCommandTimeout config/tools/sim_link.hpp "kCommandTimeout = 0.005;"
+                       "kCommandTimeout = 0.0;" "sim_link: command timeout positive")
+softmpc_config_rejects(QualityGoodBelowFair config/tools/sim_link.hpp "kQualityGood = 0.95;"
+                       "kQualityGood = 0.5;" "sim_link: quality thresholds")
+softmpc_config_rejects(NoCommandingEntryCount config/tools/sim_link.hpp
+                       "kCommandingEntryCount = 10;" "kCommandingEntryCount = 0;"
+                       "sim_link: commanding entry count")
+softmpc_config_rejects(SendHistoryNotAPowerOfTwo config/tools/sim_link.hpp
+                       "kSendHistory = 128;" "kSendHistory = 100;"
+                       "sim_link: send history a power of two")
+softmpc_config_rejects(MalformedClientAddress config/tools/sim_link.hpp
+                       "kClientAddress[] = \"127.0.0.1\";" "kClientAddress[] = \"127.0.0\";"
+                       "sim_link: addresses must be dotted quads")
+softmpc_config_rejects(ClientPortBeyond65535 config/tools/sim_link.hpp "kClientPort = 30200;"
+                       "kClientPort = 70000;" "sim_link: ports in 1..65535")
+softmpc_config_rejects(RdtRateBeyondAti config/tools/sim_link.hpp "kRdtRate = 1000.0;"
+                       "kRdtRate = 8000.0;" "sim_link: RDT rate in (0, 7000] Hz")
+softmpc_config_rejects(NegativeTorqueNoise config/tools/sim_link.hpp
+                       "kTorqueNoiseSigma = 0.0005;" "kTorqueNoiseSigma = -0.0005;"
+                       "sim_link: noise sigma >= 0")
+softmpc_config_rejects(FaultQueueOfOne config/tools/sim_link.hpp "kFaultMaxHeld = 32;"
+                       "kFaultMaxHeld = 1;" "sim_link: fault queue, drain, lockstep timeout")
+
+# tools/sysid.hpp
+softmpc_config_rejects(TooFewSysidSamples config/tools/sysid.hpp "kMinSamples = 20;"
+                       "kMinSamples = 2;" "sysid: data")
+softmpc_config_rejects(ZeroConfidenceQuantile config/tools/sysid.hpp "kConfidenceZ = 1.959964;"
+                       "kConfidenceZ = 0.0;" "sysid: fits")
+
+# Every static_assert of config/ has a mutation above (by its message).
+add_test(NAME ConfigHeader.EveryCheckHasAMutation
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/config/coverage_test.py
+                 ${PROJECT_SOURCE_DIR} ${softmpc_config_expects_file})
