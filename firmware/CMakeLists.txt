@@ -51,7 +51,8 @@ target_link_libraries(firmware INTERFACE firmware_supervisor)
 # The firmware's composition (firmware/app): the control core (one cycle composed of the pieces
 # above), the task it runs, the planner worker, the CSV logger and the threads that run them.
 add_library(firmware_app STATIC app/control_core.cpp app/task_spec.cpp app/planner_worker.cpp
-                            app/logger.cpp app/path_csv.cpp app/firmware.cpp)
+                            app/logger.cpp app/path_csv.cpp app/firmware.cpp
+                            app/summary_json.cpp)
 target_link_libraries(firmware_app PUBLIC firmware_phase firmware_control firmware_supervisor
                                           firmware_motion firmware_link planner rt config)
 target_include_directories(firmware_app PUBLIC ${PROJECT_SOURCE_DIR})

@@ -6,7 +6,6 @@
 #include <thread>
 
 #include "config/time.hpp"
-#include "firmware/setup/json.hpp"
 #include "firmware/setup/setup_error.hpp"
 #include "planner/model/hertz.hpp"
 #include "planner/mpc/mpc_planner.hpp"
@@ -353,76 +352,6 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   summary_.core = core_->counters();
   summary_.plans_rejected = summary_.core.plans.rejected();
   return summary_;
-}
-
-bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
-  using setup::rounded;
-  setup::Json j;
-  j["task"] = s.task;
-  j["mode"] = toString(s.mode);
-  j["pulsation_mm"] = rounded(s.pulsation_mm, 3);
-  j["rmse_path_m"] = rounded(s.stats.rmsePath(), 6);
-  j["rmse_force_n"] = rounded(s.stats.rmseForce(), 6);
-  j["max_force_n"] = rounded(s.stats.max_force, 4);
-  j["mpc_rate_hz"] = rounded(s.mpc_rate_hz, 2);
-  j["mpc_solve_ms"] = {{"p50", rounded(s.solve_p50_ms, 3)}, {"max", rounded(s.solve_max_ms, 3)}};
-  j["offline_solve_s"] = rounded(s.offline_solve_s, 3);
-  j["offline_admm_iterations"] = s.offline_admm_iterations;
-  j["control_cycle_us"] = {{"p50", rounded(s.cycle_p50_us, 2)},
-                           {"p99", rounded(s.cycle_p99_us, 2)},
-                           {"max", rounded(s.cycle_max_us, 2)}};
-  j["deadline_misses"] = s.deadline_misses;
-  j["allocations_after_init"] = s.allocations_after_init;
-  j["rt_kernel"] = s.rt_kernel;
-  j["idle_poll"] = s.idle_poll;
-  j["receive_wait_us"] = {{"p50", rounded(s.receive_wait_p50_us, 2)},
-                          {"p99", rounded(s.receive_wait_p99_us, 2)},
-                          {"max", rounded(s.receive_wait_max_us, 2)},
-                          {"samples", s.receive_waits},
-                          {"over_period", s.receive_waits_over_period}};
-  j["log_records_dropped"] = s.log_records_dropped;
-  j["faults"] = s.faults;
-  j["completed"] = s.completed;
-  j["final_state"] = supervisor::toString(s.final_state);
-  j["first_fault"] = supervisor::toString(s.fault);
-  j["tracking_samples"] = s.stats.samples;
-  j["cycles"] = s.cycles;
-  j["sim_seconds"] = rounded(s.sim_seconds, 3);
-  j["planner"] = {{"solves", s.planner.solves},         {"published", s.planner.published},
-                  {"deadline", s.planner.deadline},     {"failed", s.planner.failed},
-                  {"non_finite", s.planner.non_finite}, {"rejected", s.plans_rejected}};
-  j["fri"] = {{"received", s.fri.received},
-              {"answered", s.fri.answered},
-              {"late", s.fri.late},
-              {"missed", s.fri.missed},
-              {"lost", s.fri.lost},
-              {"malformed", s.fri.malformed},
-              {"wrong_source", s.fri.wrong_source},
-              {"receive_timeouts", s.receive_timeouts}};
-  j["ft"] = {{"records", s.rdt.records},
-             {"superseded", s.rdt.superseded},
-             {"malformed", s.rdt.malformed},
-             {"unhealthy", s.rdt.unhealthy}};
-  const CoreCounters& c = s.core;
-  j["core"] = {{"no_position", c.no_position},
-               {"joints_rejected", c.joints_rejected},
-               {"joint_resets", c.joint_resets},
-               {"force_rejected", c.force_rejected},
-               {"force_resets", c.force_resets},
-               {"surface_rejected", c.surface_rejected},
-               {"motion_refused", c.motion_refused},
-               {"law_holds", c.law_holds},
-               {"retract_reanchors", c.retract_reanchors},
-               {"plans",
-                {{"offered", c.plans.offered},
-                 {"accepted", c.plans.accepted},
-                 {"empty", c.plans.empty},
-                 {"not_newer", c.plans.not_newer},
-                 {"fixed_tracked", c.plans.fixed_tracked},
-                 {"handovers", c.plans.handovers}}}};
-  j["log_records_written"] = s.log_records_written;
-  j["error"] = s.error_text;
-  return setup::writeJson(j, f);
 }
 
 }  // namespace firmware::app
