@@ -69,7 +69,7 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                  {"accepted", c.plans.accepted},
                  {"empty", c.plans.empty},
                  {"not_newer", c.plans.not_newer},
-                 {"fixed_tracked", c.plans.fixed_tracked},
+                 {"refused_fixed", c.plans.refused_fixed},
                  {"handovers", c.plans.handovers}}}};
   j["log_records_written"] = s.log_records_written;
   j["error"] = s.error_text;

@@ -26,7 +26,7 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan) noexcept {
   if (plan == nullptr) return PlanOffer::kNone;
   ++counters_.offered;
   if (fixed_ != nullptr) {
-    ++counters_.fixed_tracked;
+    ++counters_.refused_fixed;
     return PlanOffer::kFixedTracked;
   }
   if (plan->id == 0 || plan->knots <= 0) {

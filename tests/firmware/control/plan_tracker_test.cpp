@@ -140,7 +140,7 @@ TEST(PlanTracker, AFixedPlanIsTrackedAndOfferedPlansAreRefused) {
   EXPECT_FALSE(t.handOver(0, true));
   EXPECT_EQ(t.sample(whole->endNs() / 2), PlanSampleStatus::kOk);
   EXPECT_DOUBLE_EQ(sampledMark(t), 7.0);
-  EXPECT_EQ(t.counters().fixed_tracked, 1U);
+  EXPECT_EQ(t.counters().refused_fixed, 1U);
   EXPECT_EQ(t.counters().rejected(), 1U);
 }
 
