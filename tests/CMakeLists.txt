@@ -131,8 +131,8 @@ gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
 
 # The simulated cell end to end: firmware clients against the simulator in a thread and the
 # kuka_sim executable in a process (issue 5).
-add_executable(sim_cell_tests tools/kuka_sim_cell_test.cpp)
-target_link_libraries(sim_cell_tests PRIVATE kuka_sim_cell firmware_link GTest::gtest
+add_executable(sim_cell_tests tools/kuka_sim_cell_test.cpp tools/kuka_sim_random_start_test.cpp)
+target_link_libraries(sim_cell_tests PRIVATE kuka_sim_cell firmware_link planner GTest::gtest
                                              GTest::gtest_main)
 target_compile_definitions(sim_cell_tests PRIVATE SOFTMPC_KUKA_SIM_EXE="$<TARGET_FILE:kuka_sim>")
 add_dependencies(sim_cell_tests kuka_sim)

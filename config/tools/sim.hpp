@@ -42,10 +42,29 @@ inline constexpr double kPadDamping = 400.0;  ///< [N s/m]
 /// contact point along the pad normal (plus the tip radius): clear of the pad, inside the
 /// firmware's approach.
 inline constexpr double kStartClearance = 0.05;
+/// The seeded random start (kuka_sim --start-seed): somewhere a customer's arm may stand before a
+/// task, not where the header says. The tip centre at a clearance drawn in [min, max] [m] above
+/// the task's contact point along the pad normal, shifted in the pad's plane by up to
+/// kRandomStartPlaneOffset [m] each way; its null-space configuration from the nominal posture
+/// with each of joints 1, 3, 5 and 7 (shoulder, elbow, wrist turns) turned by up to
+/// kRandomStartSpread [rad] before the IK, the tool along -n; redrawn (at most
+/// kRandomStartAttempts times) until every joint is kRandomStartJointMargin [rad] inside its
+/// limits.
+inline constexpr double kRandomStartMinClearance = 0.05;
+inline constexpr double kRandomStartMaxClearance = 0.30;
+inline constexpr double kRandomStartPlaneOffset = 0.05;
+inline constexpr double kRandomStartSpread = 0.4;
+inline constexpr double kRandomStartJointMargin = 0.15;
+inline constexpr int kRandomStartAttempts = 50;
 /// [-] the ground-truth CSV takes every k-th period (1: all, 1 kHz).
 inline constexpr int kTruthEvery = 1;
 
 static_assert(kTimeStep > 0 && kTimeStep <= 0.01, "sim: step in (0, 10 ms]");
+static_assert(kRandomStartMinClearance >= 0 &&
+                  kRandomStartMaxClearance >= kRandomStartMinClearance &&
+                  kRandomStartPlaneOffset >= 0 && kRandomStartSpread >= 0 &&
+                  kRandomStartJointMargin >= 0 && kRandomStartAttempts >= 1,
+              "sim: random start ranges");
 static_assert(kStartClearance >= 0 && kTruthEvery >= 1, "sim: start clearance, truth decimation");
 static_assert(allNonNegative(kJointStiffness) && allNonNegative(kJointDamping) &&
                   allNonNegative(kPositionStiffness) && allNonNegative(kPositionDamping),

@@ -217,6 +217,9 @@ softmpc_config_rejects(SmallJitterStack config/tools/jitter.hpp "kStackBytes = 2
 # tools/sim.hpp
 softmpc_config_rejects(CoarsePlantStep config/tools/sim.hpp "kTimeStep = 0.001;"
                        "kTimeStep = 0.02;" "sim: step in (0, 10 ms]")
+softmpc_config_rejects(InvertedRandomStartClearance config/tools/sim.hpp
+                       "kRandomStartMaxClearance = 0.30;" "kRandomStartMaxClearance = 0.01;"
+                       "sim: random start ranges")
 softmpc_config_rejects(NoTruthDecimation config/tools/sim.hpp "kTruthEvery = 1;"
                        "kTruthEvery = 0;" "sim: start clearance, truth decimation")
 softmpc_config_rejects(NegativePositionDamping config/tools/sim.hpp

@@ -15,7 +15,7 @@ softmpc_target(kuka_sim_plant_demo)
 
 # The simulated cell (plant + links + clocks + ground truth) and its command line, as a library
 # so that the end-to-end tests run it in-process, and the kuka_sim executable.
-add_library(kuka_sim_cell STATIC simulator.cpp options.cpp)
+add_library(kuka_sim_cell STATIC simulator.cpp options.cpp random_start.cpp)
 target_link_libraries(kuka_sim_cell PUBLIC kuka_sim_plant kuka_sim_link PRIVATE firmware_setup_json)
 softmpc_target(kuka_sim_cell)
 

@@ -152,6 +152,12 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
     return error;
   }
   if (name == "--start-clearance") return parseNonNegative(name, value, o.start_clearance);
+  if (name == "--start-seed") {
+    std::uint64_t seed = 0;
+    std::string error = parseNumber(name, value, seed);
+    if (error.empty()) o.start_seed = seed;
+    return error;
+  }
   if (name == "--truth") {
     o.truth_csv = std::string(value);
     return {};
@@ -200,6 +206,7 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
                            "--pulse-frequency",
                            "--start-q",
                            "--start-clearance",
+                           "--start-seed",
                            "--truth",
                            "--truth-every",
                            "--json"}) {
@@ -234,6 +241,8 @@ std::string commandLineHelp() {
          "  --stiffness-map GU,GV,RIPPLE,WAVELENGTH  --friction-map GU,GV,RIPPLE,WAVELENGTH\n"
          "  --pulse-amplitude M  --pulse-frequency HZ\n"
          "  --start-q q1,..,q7  --start-clearance M\n"
+         "  --start-seed N               a random start: tip 5-30 cm above the task's start,\n"
+         "                               elbow and wrist turned (config::sim::kRandomStart*)\n"
          "  --truth PATH.csv  --truth-every N   ground truth log\n"
          "  --json PATH                 run summary\n"
          "  --quiet  --model PATH.xml  --help\n" +

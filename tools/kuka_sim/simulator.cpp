@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "config/task.hpp"
+#include "tools/kuka_sim/random_start.hpp"
 
 namespace kuka_sim {
 
@@ -21,6 +22,7 @@ constexpr std::size_t kTruthBufferBytes = std::size_t{1} << 20;
 
 JointVector abovePad(const Plant& plant, const SimulatorOptions& options) {
   if (options.start_q) return *options.start_q;
+  if (options.start_seed) return randomStart(plant, options.surface.normal, *options.start_seed).q;
   const auto& p = config::contact::kPoint;
   const Vec3& n = options.surface.normal;
   const double lift = config::robot::kTool.tip_radius + options.start_clearance;
@@ -200,6 +202,7 @@ SimulatorSummary Simulator::summary() const noexcept {
   s.skipped_periods = real_time_.skipped();
   s.link = link_.summary();
   s.pad = plant_->surface();
+  s.start_q = q0_;
   return s;
 }
 
@@ -245,6 +248,8 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
   j["stiffness_jumped"] = s.stiffness_jumped;
   j["socket_error"] = s.socket_error;
   j["truth_rows"] = s.truth_rows;
+  j["start_q"] = firmware::setup::Json::array();
+  for (const double q : s.start_q) j["start_q"].push_back(g9(q));
   j["pad"] = {{"young_modulus_pa", g9(pad.young_modulus)},
               {"poisson", g9(pad.poisson)},
               {"friction", g9(pad.friction)},

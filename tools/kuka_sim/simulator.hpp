@@ -45,8 +45,10 @@ struct SimulatorOptions {
   double duration_s = 0.0;                                ///< [s] simulated; 0 = until stopped
   std::optional<JointVector> start_q;                     ///< [rad] else the posture above the pad
   double start_clearance = config::sim::kStartClearance;  ///< [m]
-  std::string truth_csv;                                  ///< ground-truth log ("" = none)
-  int truth_every = config::sim::kTruthEvery;             ///< [periods]
+  /// Else (and without start_q) a start drawn from this seed (randomStart).
+  std::optional<std::uint64_t> start_seed;
+  std::string truth_csv;                       ///< ground-truth log ("" = none)
+  int truth_every = config::sim::kTruthEvery;  ///< [periods]
 };
 
 struct SimulatorSummary {
@@ -65,6 +67,8 @@ struct SimulatorSummary {
   /// The pad at the end of the run (after a stiffness jump, the jumped one): the truth that
   /// an identification from this run's logs is scored against.
   SurfaceParams pad;
+  JointVector
+      start_q{};  ///< [rad] where the arm started (--start-q, --start-seed or above the pad)
   SimLinkSummary link;
 };
 
