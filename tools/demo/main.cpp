@@ -110,7 +110,7 @@ std::string usage() {
          "  --clock realtime|lockstep   realtime (default): both paced by the wall clock, the\n"
          "                     planner on its thread; lockstep: the simulator waits for each\n"
          "                     answer and the planner runs inline at its configured rate in\n"
-         "                     robot time (deterministic, immune to the machine's load)\n"
+         "                     robot time (deterministic: robot time waits for both sides)\n"
          "  --no-rt-threads    the firmware's threads without SCHED_FIFO, pinning, mlockall\n"
          "  --spin-wait        the firmware's control thread never sleeps (firmware --spin-wait)\n"
          "  --no-idle-poll     let the firmware's control CPU idle (firmware --no-idle-poll;\n"
