@@ -51,7 +51,7 @@ struct PlanTrackerCounters {
   std::uint64_t empty = 0;
   std::uint64_t not_newer = 0;
   std::uint64_t refused_fixed = 0;  ///< offered while a fixed (offline) plan is tracked
-  std::uint64_t handovers = 0;  ///< pending plans that became active
+  std::uint64_t handovers = 0;      ///< pending plans that became active
   [[nodiscard]] std::uint64_t rejected() const noexcept {
     return empty + not_newer + refused_fixed;
   }
