@@ -317,8 +317,9 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   logger_thread.join();
 
   for (std::size_t i = 0; i < fault_count_; ++i) {
-    summary_.faults += std::string(i == 0 ? "" : " ") + supervisor::toString(faults_[i].cause) +
-                       "@" + std::to_string(static_cast<double>(faults_[i].t_ns) * 1e-9);
+    summary_.faults +=
+        std::string(i == 0 ? "" : " ") + supervisor::toString(faults_[i].cause) + "@" +
+        std::to_string(static_cast<double>(faults_[i].t_ns) * config::time::kSecondsPerNs);
   }
   summary_.completed = core_->supervisor().state() == SupervisorState::kDone;
   summary_.final_state = core_->supervisor().state();

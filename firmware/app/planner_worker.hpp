@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "config/config.hpp"
+#include "config/time.hpp"
 #include "firmware/app/handoff.hpp"
 #include "firmware/app/plan_fault.hpp"
 #include "planner/mpc/mpc_planner.hpp"
@@ -40,7 +41,8 @@ struct PlannerCounters {
   [[nodiscard]] double rate() const noexcept {
     const std::int64_t span = last_publish_wall_ns - first_publish_wall_ns;
     return published > 1 && span > 0
-               ? static_cast<double>(published - 1) * 1e9 / static_cast<double>(span)
+               ? static_cast<double>(published - 1) *
+                     static_cast<double>(config::time::kNsPerSecond) / static_cast<double>(span)
                : 0.0;
   }
 };
