@@ -128,6 +128,29 @@ inline constexpr double kTorqueLimitFraction = 0.8;
 /// update steps by a fraction of that; the limit catches larger jumps (a stale plan replaced, a
 /// mode change), and the first command ramps from 0.
 inline constexpr double kTorqueRateLimit = 1000.0;
+/// [N m/rad] K_j, the joint stiffness of the robot's own impedance in FRI torque mode
+/// (config::link::kFriJointStiffness): its torque K_j (q_cmd - q) counts against the torque
+/// limit above together with tau_cmd.
+inline constexpr std::array<double, robot::kNq> kRobotJointStiffness = link::kFriJointStiffness;
+/// [rad] q_cmd stays within this of the measured joints (firmware/control/command_limiter): the
+/// robot's impedance then adds at most K_j band = 5, 5, 4.5, 4.5, 2.5, 1.5, 1.5 N m, about 5 N
+/// at the tip. Tracking keeps q_cmd within ~2 mrad of q; only a jump of the reference reaches it.
+inline constexpr std::array<double, robot::kNq> kCommandBand{0.025, 0.025, 0.03, 0.03,
+                                                             0.05,  0.05,  0.05};
+/// [-] q_cmd moves at most at this fraction of each joint's speed limit (config::robot qd_max:
+/// 85, 85, 100, 75, 130, 135, 135 deg/s; the iiwa ROS 2 driver cuts the connection above them).
+inline constexpr double kCommandSpeedFraction = 0.5;
+/// [rad/s^2] ... and accelerates and brakes at most at this: libfranka's 10 rad/s^2. The
+/// tracked plans need below 1 rad/s^2 (a 5 mm, 1.5 Hz pulsation: 0.44 m/s^2 at the tip), but
+/// their joint speed steps at each knot (linear between 20 ms knots) and plan switch.
+inline constexpr double kCommandAccelLimit = 10.0;
+/// [rad] the speed and acceleration limits count as acting (counted, logged) where they hold
+/// q_cmd more than this off its target: 0.1 mrad, 0.1 mm at the tip on joint 1. Below, they
+/// only smooth the micro-steps of plan switches and knots.
+inline constexpr double kCommandReportTolerance = 1e-4;
+/// [rad] q_cmd stays this far inside each joint limit (the supervisor faults on the measured
+/// joints at config::supervisor::kJointLimitMargin, 5 deg, first; KUKA stops beyond the limits).
+inline constexpr double kCommandJointMargin = deg(3.0);
 
 // ---------------------------------------------------------------------------------------------
 
@@ -140,6 +163,31 @@ constexpr int roundNonNegative(double x) {
 /// [-] control cycles per force-control update: round(control rate / force-control rate).
 inline constexpr int kForceControlDecimation =
     roundNonNegative(1.0 / (kPeriod * kForceControlRate));
+
+/// [rad/s] per joint: kCommandSpeedFraction x qd_max.
+inline constexpr std::array<double, robot::kNq> kCommandSpeed = [] {
+  std::array<double, robot::kNq> v{};
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = kCommandSpeedFraction * robot::kLinks[i].qd_max;
+  return v;
+}();
+/// [rad/s^2] per joint.
+inline constexpr std::array<double, robot::kNq> kCommandAccel = [] {
+  std::array<double, robot::kNq> a{};
+  a.fill(kCommandAccelLimit);
+  return a;
+}();
+
+/// The largest torque [N m] the robot's impedance adds at the band's edge, as a fraction of a
+/// joint's tau_max (checked below).
+constexpr bool bandTorqueWithin(double fraction) {
+  for (std::size_t i = 0; i < kCommandBand.size(); ++i) {
+    if (!(kCommandBand[i] > 0) ||
+        kRobotJointStiffness[i] * kCommandBand[i] > fraction * robot::kLinks[i].tau_max) {
+      return false;
+    }
+  }
+  return true;
+}
 
 static_assert(kPeriod > 0 && kPeriod == 1e-3 * link::kFriSendPeriodMs * link::kFriReceiveMultiplier,
               "control: the period is the FRI answer period (sendPeriod x receiveMultiplier)");
@@ -165,5 +213,13 @@ static_assert(kSurfaceBandwidth > 0 && kSurfaceBandwidth < 0.05 / kPeriod && kSu
               "discretisation), force threshold, coast speed, feed-forward scales");
 static_assert(kTorqueLimitFraction > 0 && kTorqueLimitFraction <= 1 && kTorqueRateLimit > 0,
               "control: torque limit a fraction in (0, 1] of tau_max, rate limit positive");
+static_assert(bandTorqueWithin(0.1),
+              "control: the command band positive, its impedance torque K_j band within 10 % of "
+              "each joint's tau_max");
+static_assert(kCommandSpeedFraction > 0 && kCommandSpeedFraction <= 1 && kCommandAccelLimit > 0 &&
+                  kCommandReportTolerance >= 0,
+              "control: command speed a fraction in (0, 1] of qd_max, acceleration positive");
+static_assert(kCommandJointMargin > 0 && kCommandJointMargin < 0.1,
+              "control: the command's joint-limit margin positive and below 0.1 rad");
 
 }  // namespace config::control

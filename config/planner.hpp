@@ -63,10 +63,16 @@ inline constexpr int kDdpIterations = 3;
 /// sequential (planner/solver/admm.hpp).
 enum class AdmmVariant { k3BlockConsensus, k3BlockSequential, k2BlockSequential };
 inline constexpr AdmmVariant kVariant = AdmmVariant::k3BlockConsensus;
+/// [s] wall budget of the first plan of a task, a cold solve (config::admm's caps) from the
+/// settled arm while the settle phase holds the force; stopped past it, counted and tried again
+/// from the newest state (the supervisor's kStartPlanTimeout bounds the tries).
+inline constexpr double kStartPlanBudget = 0.5;
 
 static_assert(kExpectedSolveTime >= 0 && kExpectedSolveTime < horizon::kDt * horizon::kKnots,
               "mpc: the solve delay fits in the horizon");
 static_assert(kMinRate > 0 && (kMaxRate == 0 || kMaxRate >= kMinRate), "mpc: rates");
 static_assert(kAdmmIterations >= 1 && kDdpIterations >= 1, "mpc: solve caps");
+static_assert(kStartPlanBudget > 1.0 / kMinRate,
+              "mpc: the cold first solve gets more than a replan");
 
 }  // namespace config::mpc

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "config/contact.hpp"
+#include "config/control.hpp"
 #include "config/motion.hpp"
 #include "config/robot.hpp"
 #include "config/task.hpp"
@@ -39,10 +40,12 @@ inline constexpr double kContactLostTime = 0.1;
 
 // Timeouts of the phases, counted from entering the phase: generous against the few cm each
 // phase moves at a bounded speed, so that only a stalled phase trips them.
-inline constexpr double kApproachTimeout = 10.0;  ///< [s]
-inline constexpr double kDescendTimeout = 10.0;   ///< [s]
-inline constexpr double kSettleTimeout = 5.0;     ///< [s] press 0.5 s + the settle filter's ~1.5 s
-inline constexpr double kRetractTimeout = 10.0;   ///< [s] then hold where the arm is
+/// [s] the approach from anywhere in the workspace (up to kMaxTipHeight above the pad and
+/// kMaxPlaneOffset aside: 0.38 m) at config::motion::kApproachSpeed takes 19 s.
+inline constexpr double kApproachTimeout = 30.0;
+inline constexpr double kDescendTimeout = 10.0;  ///< [s]
+inline constexpr double kSettleTimeout = 5.0;    ///< [s] press 0.5 s + the settle filter's ~1.5 s
+inline constexpr double kRetractTimeout = 10.0;  ///< [s] then hold where the arm is
 
 // Geometry.
 /// [m] height of the approach point above kPoint: the descent starts there (the firmware's
@@ -54,9 +57,9 @@ inline constexpr double kMaxDescentDepth = 0.04;
 /// [m] the contact point farther than this from kPoint in the surface plane is out of the
 /// workspace: the paths reach 0.1 m (kLineLength), plus 5 cm.
 inline constexpr double kMaxPlaneOffset = 0.15;
-/// [m] higher than this above the surface is out of the workspace (covers the simulator's
-/// start, 5 cm, and the approach point).
-inline constexpr double kMaxTipHeight = 0.15;
+/// [m] higher than this above the surface is out of the workspace: a start anywhere up to 30 cm
+/// above the pad (kuka_sim's random starts, config/tools/sim.hpp) plus 5 cm.
+inline constexpr double kMaxTipHeight = 0.35;
 /// [m] deeper than this into the surface is out of the workspace whatever the F/T reads: 2.5x
 /// the Hertz indentation at the force limit (9.5 mm), room for a tilted or pulsing pad.
 inline constexpr double kMinTipHeight = -0.025;
@@ -77,6 +80,14 @@ enum class FriQuality : std::uint8_t { kPoor = 0, kFair = 1, kGood = 2, kExcelle
 inline constexpr FriQuality kMinFriQuality = FriQuality::kGood;
 /// [-] a plan older than this fraction of its horizon is stale (1: the plan has run out).
 inline constexpr double kPlanAgeFraction = 1.0;
+/// [rad] the task's first plan must start within this of the measured joints on every joint
+/// (libfranka refuses a first command off the measured state: start_pose_invalid). The MPC's
+/// is solved from the settled arm and starts within a few mrad; a fixed (offline) plan solved
+/// from the configured posture is refused from any other (about 6 mm at the tip on joint 1).
+inline constexpr double kMaxStartGap = 0.01;
+/// [s] settled, the first plan (a cold solve, config::mpc::kStartPlanBudget per try) must come
+/// within this, else plan_missing.
+inline constexpr double kStartPlanTimeout = 2.0;
 
 /// [m^3] cube of the Hertz indentation of the rigid tip sphere into the surface at force f [N]:
 /// delta^3 = 9 f^2 / (16 E*^2 R), E* = E / (1 - nu^2) (a cube, so that it is constexpr).
@@ -107,6 +118,10 @@ static_assert(kSettleFilterTime > 0 && kSettleHoldTime >= 0 && kSettleHoldTime <
 static_assert(kApproachTimeout > 0 && kDescendTimeout > 0 && kSettleTimeout > 0 &&
                   kRetractTimeout > 0,
               "supervisor: timeouts positive");
+static_assert(kApproachTimeout * kApproachTimeout * motion::kApproachSpeed *
+                      motion::kApproachSpeed >
+                  1.2 * 1.2 * (kMaxTipHeight * kMaxTipHeight + kMaxPlaneOffset * kMaxPlaneOffset),
+              "supervisor: the approach timeout covers a move across the workspace (+20 %)");
 static_assert(kApproachHeight > 0 && kApproachHeight < kMaxTipHeight,
               "supervisor: the approach point lies above the surface, inside the workspace");
 static_assert(cube(kMaxDescentDepth - kApproachHeight) > hertzDepthCubed(kContactForce),
@@ -118,8 +133,13 @@ static_assert(kMaxPlaneOffset > task::kLineLength && kMaxPlaneOffset > task::kCi
               "supervisor: the workspace holds the task's paths");
 static_assert(kJointLimitMargin > 0 && 2 * kJointLimitMargin < smallestJointRange(),
               "supervisor: joint-limit margin positive and leaving each joint room to move");
+static_assert(kJointLimitMargin > control::kCommandJointMargin,
+              "supervisor: the joint-limit fault fires before the command reaches its own "
+              "margin (config::control::kCommandJointMargin)");
 static_assert(kMaxTrackingError > 0, "supervisor: tracking error bound positive");
 static_assert(kPlanAgeFraction > 0 && kPlanAgeFraction <= 1,
               "supervisor: plan age fraction in (0, 1]");
+static_assert(kMaxStartGap > 0 && kStartPlanTimeout > 0 && kStartPlanTimeout < kSettleTimeout,
+              "supervisor: first-plan gap and timeout positive, the timeout within the settle's");
 
 }  // namespace config::supervisor

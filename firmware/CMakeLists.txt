@@ -16,6 +16,7 @@ endif()
 # The control loop's estimator and control law (firmware/control): pure units, no clock, no
 # heap in the loop, no exceptions.
 add_library(firmware_control STATIC control/estimator.cpp control/control_law.cpp
+                                    control/command_limiter.cpp
                                     control/pressing_torque.cpp control/surface_tracker.cpp
                                     control/surface_follower.cpp control/plan_tracker.cpp
                                     control/tracking_stats.cpp)

@@ -153,6 +153,7 @@ softmpc_test(control_tests
   firmware/control/plan_test.cpp
   firmware/control/estimator_test.cpp
   firmware/control/control_law_test.cpp
+  firmware/control/command_limiter_test.cpp
   firmware/control/surface_tracker_test.cpp
   firmware/control/surface_follower_test.cpp
   firmware/control/plan_tracker_test.cpp
@@ -182,7 +183,8 @@ gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
 # real-time set-up and, on the process, --help and the usage status of bad options.
 add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp
                                       firmware/app/summary_json_test.cpp
-                                      firmware/app/firmware_setup_test.cpp)
+                                      firmware/app/firmware_setup_test.cpp
+                                      firmware/app/planner_worker_test.cpp)
 target_link_libraries(firmware_options_tests PRIVATE firmware_app firmware_setup_json GTest::gtest
                                              GTest::gtest_main)
 softmpc_target(firmware_options_tests)

@@ -62,6 +62,9 @@ CoreCounters ControlCore::counters() const noexcept {
   c.surface_rejected = surface_.observer().nonFiniteInputs();
   c.retract_reanchors = retract_.reanchors();
   c.plans = plan_.counters();
+  c.command = law_.commandLimiter().counters();
+  c.torque_clamps = law_.torqueClamps();
+  c.torque_rate_clamps = law_.rateClamps();
   return c;
 }
 
@@ -70,7 +73,10 @@ const CycleOutput& ControlCore::cycle(const CycleInput& in) noexcept {
   estimate(in);
   receivePlan(in.plan);
   const State state = supervise(in);
+  requestStartPlan(state);
   reference(state);
+  // Before the session the robot holds the arm itself: the command waits on the measured joints.
+  if (state == State::kWaitSession) law_.restartCommand(now_.q);
   const control::ControlCommand& cmd = law_.update(law_in_);
   if (cmd.status != control::ControlStatus::kOk) ++counters_.law_holds;
   last_t_ns_ = in.t_ns;
@@ -177,7 +183,25 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   } else {
     s.tracking_error = 0.0;
   }
+  s.start_plan_ready = state == State::kSettle && plan_.firstState() != nullptr &&
+                       (plan_.tracksFixed() || (start_request_seq_ != 0 &&
+                                                plan_.tracked().state_seq >= start_request_seq_));
+  s.start_gap = s.start_plan_ready ? startGap() : 0.0;
   s.stop_requested = in.stop_requested;
+}
+
+void ControlCore::requestStartPlan(State state) noexcept {
+  if (state != State::kSettle || start_request_seq_ != 0 || !supervisor_.forceSettled()) return;
+  // This cycle's snapshot (seq_ + 1) is the first the plan may start from.
+  start_request_seq_ = seq_ + 1;
+  plan_.requireStateFrom(start_request_seq_);
+}
+
+double ControlCore::startGap() const noexcept {
+  // In the plans' frame (the surface's motion taken out): the last snapshot's joints.
+  const model::VecX* x0 = plan_.firstState();
+  if (x0 == nullptr) return std::numeric_limits<double>::quiet_NaN();
+  return (model::positions(*x0) - model::positions(out_.snapshot.x)).cwiseAbs().maxCoeff();
 }
 
 void ControlCore::enter(State state) noexcept {
@@ -280,6 +304,8 @@ void ControlCore::fillSnapshot(State state) noexcept {
   snap.seq = ++seq_;
   snap.t_ns = now_.t_ns;
   snap.tracking = tracking_ && state == State::kTrack;
+  snap.start_plan = state == State::kSettle && start_request_seq_ != 0 && !plan_.tracksFixed();
+  snap.start_request = start_request_seq_;
   snap.task_time_ns = taskTime(now_.t_ns);
   // In the configured surface's frame (StateSnapshot::x): the plans are made on the static
   // plane and the surface follower adds the surface's motion to them. The positions only: the
@@ -321,6 +347,10 @@ void ControlCore::fillRecord(const CycleInput& in, const control::ControlCommand
   toArray(tip_ref_, r.tip_ref);
   r.plan_id = plan_.tracked().id;
   r.plan_age_ns = tracking_ ? r.task_time_ns - plan_.tracked().start_ns : 0;
+  r.cmd_band = cmd.command.band;
+  r.cmd_rate = static_cast<std::uint8_t>(cmd.command.speed | cmd.command.accel);
+  r.cmd_position = cmd.command.position;
+  r.torque_joints = cmd.torque_joints;
   r.compute_ns = 0;  // the control thread fills in its timing
 }
 

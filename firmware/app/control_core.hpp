@@ -15,6 +15,7 @@
 // Task time is [ns] since tracking began (the plans' time base). No socket, no clock (times
 // passed in), no heap after construction.
 
+#include <array>
 #include <cstdint>
 
 #include "firmware/app/handoff.hpp"
@@ -70,6 +71,11 @@ struct CoreCounters {
   std::uint64_t law_holds = 0;          ///< cycles the law returned its safe hold
   std::uint64_t retract_reanchors = 0;  ///< retracts restarted from the measured pose
   control::PlanTrackerCounters plans;   ///< what became of the plans offered
+  /// Cycles each limit of the command acted, per joint: q_cmd's band, speed, acceleration and
+  /// joint limits (control::CommandLimiter), the torque clamp and the torque rate limit.
+  control::CommandCounters command;
+  std::array<std::uint64_t, kNq> torque_clamps{};
+  std::array<std::uint64_t, kNq> torque_rate_clamps{};
 };
 
 class ControlCore {
@@ -109,6 +115,8 @@ class ControlCore {
   void fillSnapshot(State state) noexcept;
   void fillRecord(const CycleInput& in, const control::ControlCommand& cmd) noexcept;
   void countMotion(motion::MotionStatus status) noexcept;
+  void requestStartPlan(State state) noexcept;
+  [[nodiscard]] double startGap() const noexcept;
 
   [[nodiscard]] std::int64_t taskTime(std::int64_t t_ns) const noexcept {
     return tracking_ ? t_ns - track_start_ns_ : 0;
@@ -144,6 +152,8 @@ class ControlCore {
   bool tracking_ = false;
   std::int64_t track_start_ns_ = 0;
   std::int64_t last_t_ns_ = 0;
+  // The first plan of the task is asked for once settled, from that state on (0: not yet).
+  std::uint64_t start_request_seq_ = 0;
 
   TrackingStats stats_;
   CoreCounters counters_;

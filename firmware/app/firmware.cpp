@@ -113,10 +113,11 @@ Firmware::Firmware(const FirmwareOptions& options)
     offline_plan_->source = planner::mpc::PlanSource::kOffline;
     core_->useOfflinePlan(offline_plan_.get());
   } else {
-    const MpcStatus first = worker_->prepare(*start, *plans_);
+    // A check before the arm moves; the task's first plan is solved from the settled arm.
+    const MpcStatus first = worker_->check(*start);
     if (first != MpcStatus::kPublished) {
       throw setup::SetupError(setup::SetupFault::kConfiguration, "first plan",
-                              "the solve from the task's start failed",
+                              "the solve from the task's configured start failed",
                               planner::mpc::toString(first));
     }
   }
@@ -214,7 +215,14 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     if (out.transition) recordTransitions();
 
     if (options_.planner == PlannerMode::kInline && offline_plan_ == nullptr &&
-        out.snapshot.tracking && t - last_inline_solve >= inline_period) {
+        worker_->startWanted(out.snapshot)) {
+      // The first plan, from the settled arm (counted by the worker as well).
+      (void)worker_->solveStart(
+          out.snapshot,
+          link::FriClient::now() + config::time::secondsToNs(config::mpc::kStartPlanBudget) * 100,
+          *plans_);
+    } else if (options_.planner == PlannerMode::kInline && offline_plan_ == nullptr &&
+               out.snapshot.tracking && t - last_inline_solve >= inline_period) {
       last_inline_solve = t;
       // Robot time stands still while we solve (lockstep): the budget is wall time, generous.
       // Its status is counted by the worker (PlannerCounters, the summary's planner).

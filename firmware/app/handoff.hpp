@@ -24,9 +24,13 @@ using planner::model::VecX;
 struct StateSnapshot {
   StateSnapshot() noexcept { x.setZero(); }
 
-  std::uint64_t seq = 0;          ///< 0: none yet; +1 per control cycle
-  std::int64_t t_ns = 0;          ///< [ns] robot time of the measurement
-  bool tracking = false;          ///< the supervisor is tracking: the planner replans
+  std::uint64_t seq = 0;  ///< 0: none yet; +1 per control cycle
+  std::int64_t t_ns = 0;  ///< [ns] robot time of the measurement
+  bool tracking = false;  ///< the supervisor is tracking: the planner replans
+  /// Settled, before tracking: the first plan of the task is wanted, solved from this state
+  /// (the request's first snapshot is start_request; each request is served once).
+  bool start_plan = false;
+  std::uint64_t start_request = 0;
   std::int64_t task_time_ns = 0;  ///< [ns] since tracking started (valid when tracking)
   /// [q, qd filtered, F filtered (world, on the tool)] in the frame of the configured surface:
   /// the arm's motion with the moving surface (the control core's follow) taken out, so the
@@ -66,6 +70,13 @@ struct LogRecord {
   /// [ns] how long the monitoring message waited queued in the kernel before the control thread
   /// took it (the wake-up latency the robot sees and the cycle time does not); -1 unknown.
   std::int64_t queued_ns = -1;
+  // Which limits acted on the command this cycle, bit i for joint i (control::CommandFlags,
+  // ControlCommand::torque_joints): q_cmd's band, its speed or acceleration, its joint limits;
+  // the torque clamp or rate limit.
+  std::uint8_t cmd_band = 0;
+  std::uint8_t cmd_rate = 0;
+  std::uint8_t cmd_position = 0;
+  std::uint8_t torque_joints = 0;
 };
 
 static_assert(std::is_trivially_copyable_v<LogRecord>, "the log ring copies bytes");

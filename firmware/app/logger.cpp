@@ -36,7 +36,8 @@ const char* csvHeader() noexcept {
          "force_x,force_y,force_z,normal_force,force_desired,force_plan_x,force_plan_y,force_plan_"
          "z,"
          "tip_x,tip_y,tip_z,"
-         "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us,queued_us\n";
+         "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us,queued_us,"
+         "cmd_band,cmd_rate,cmd_position,torque_joints\n";
 }
 
 bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
@@ -62,9 +63,12 @@ bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
   std::fprintf(out, ",%.9g", r.surface_offset);
   const double queued_us = r.queued_ns >= 0 ? static_cast<double>(r.queued_ns) * kUsPerNs
                                             : std::numeric_limits<double>::quiet_NaN();
-  std::fprintf(out, ",%llu,%.6f,%.3f,%.3f\n", static_cast<unsigned long long>(r.plan_id),
+  std::fprintf(out, ",%llu,%.6f,%.3f,%.3f,%u,%u,%u,%u\n",
+               static_cast<unsigned long long>(r.plan_id),
                static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
-               static_cast<double>(r.compute_ns) * kUsPerNs, queued_us);
+               static_cast<double>(r.compute_ns) * kUsPerNs, queued_us,
+               static_cast<unsigned>(r.cmd_band), static_cast<unsigned>(r.cmd_rate),
+               static_cast<unsigned>(r.cmd_position), static_cast<unsigned>(r.torque_joints));
   return std::ferror(out) == 0;
 }
 

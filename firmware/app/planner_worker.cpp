@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <optional>
 #include <utility>
 
 #include "config/time.hpp"
@@ -37,14 +38,14 @@ PlannerWorker::PlannerWorker(const planner::model::CoupledModel& model,
                              planner::solver::AdmmVariant variant)
     : planner_(model, path, force, variant) {}
 
-MpcStatus PlannerWorker::prepare(const planner::mpc::PressedStart& start,
-                                 rt::LatestValue<MpcPlan>& plans) {
+MpcStatus PlannerWorker::check(const planner::mpc::PressedStart& start) {
   last_ = planner_.start(start, *next_);
-  if (last_.status == MpcStatus::kPublished) publish(plans);
   return last_.status;
 }
 
-void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans, std::int64_t task_time_ns) noexcept {
+void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans, std::uint64_t state_seq,
+                            std::int64_t task_time_ns) noexcept {
+  next_->state_seq = state_seq;
   if (fault_ != nullptr) fault_->apply(task_time_ns, *next_);
   plans.writeBuffer() = *next_;
   plans.publish();
@@ -55,17 +56,9 @@ void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans, std::int64_t task_t
   counters_.last_publish_wall_ns = now;
 }
 
-MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
-                                   rt::LatestValue<MpcPlan>& plans) noexcept {
-  const std::int64_t t0 = wallNow();
-  ++counters_.solves;
-  last_ = planner_.replan(snapshot.task_time_ns, snapshot.x,
-                          planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_,
-                          *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
-  solve_times_->record(wallNow() - t0);
-  switch (last_.status) {
+void PlannerWorker::count(MpcStatus status) noexcept {
+  switch (status) {
     case MpcStatus::kPublished:
-      publish(plans, snapshot.task_time_ns);
       break;
     case MpcStatus::kDeadline:
       ++counters_.deadline;
@@ -78,6 +71,41 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
       ++counters_.failed;
       break;
   }
+}
+
+MpcStatus PlannerWorker::solveStart(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
+                                    rt::LatestValue<MpcPlan>& plans) noexcept {
+  const std::int64_t t0 = wallNow();
+  ++counters_.solves;
+  ++counters_.start_solves;
+  const std::optional<planner::mpc::PressedStart> start = planner::mpc::pressedStartAt(
+      planner_.model(), snapshot.x, planner_.forceProfile().value(0.0));
+  if (!start) {
+    last_ = planner::mpc::MpcOutcome{};
+    last_.status = MpcStatus::kNonFinite;
+  } else {
+    last_ = planner_.start(*start, *next_, planner::solver::AdmmSettings{},
+                           [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
+  }
+  solve_times_->record(wallNow() - t0);
+  count(last_.status);
+  if (last_.status == MpcStatus::kPublished) {
+    publish(plans, snapshot.seq);
+    served_request_ = snapshot.start_request;
+  }
+  return last_.status;
+}
+
+MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
+                                   rt::LatestValue<MpcPlan>& plans) noexcept {
+  const std::int64_t t0 = wallNow();
+  ++counters_.solves;
+  last_ = planner_.replan(snapshot.task_time_ns, snapshot.x,
+                          planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_,
+                          *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
+  solve_times_->record(wallNow() - t0);
+  count(last_.status);
+  if (last_.status == MpcStatus::kPublished) publish(plans, snapshot.seq, snapshot.task_time_ns);
   return last_.status;
 }
 
@@ -90,6 +118,12 @@ void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestVal
     const bool fresh = snapshots.fetch();
     const StateSnapshot& snapshot = snapshots.front();
     const std::int64_t now = wallNow();
+    if (fresh && startWanted(snapshot)) {
+      // Its status is counted in counters_; a failed one is tried again from a newer state.
+      (void)solveStart(snapshot, now + config::time::secondsToNs(config::mpc::kStartPlanBudget),
+                       plans);
+      continue;
+    }
     if (!fresh || !snapshot.tracking) {
       sleepUntil(now + kIdlePollNs);
       continue;

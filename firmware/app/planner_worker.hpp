@@ -5,6 +5,10 @@
 // past its budget (1 / config::mpc::kMinRate) publishes nothing and is counted; the control
 // thread keeps the last good plan.
 //
+// The first plan of a task is solved from the settled arm, not from a configured posture (a
+// customer's arm never starts where the header says): the control thread asks for it with its
+// snapshot (start_plan), the worker answers with a cold solve from that state (solveStart).
+//
 // run() is the thread body (paced between kMinRate and kMaxRate, idle while not tracking);
 // solveOnce() is one solve, also called inline by the control thread in the deterministic
 // lockstep mode of the tests, where the planner runs at its configured rate in robot time.
@@ -32,9 +36,11 @@ inline constexpr std::size_t kSolveHistogramBins = 50'000;
 struct PlannerCounters {
   std::uint64_t solves = 0;
   std::uint64_t published = 0;
-  std::uint64_t deadline = 0;    ///< stopped by the budget: discarded
-  std::uint64_t failed = 0;      ///< ADMM failure: discarded
-  std::uint64_t non_finite = 0;  ///< non-finite measurement, reference or solution: discarded
+  std::uint64_t deadline = 0;      ///< stopped by the budget: discarded
+  std::uint64_t failed = 0;        ///< ADMM failure: discarded
+  std::uint64_t non_finite = 0;    ///< non-finite measurement, reference or solution: discarded
+  std::uint64_t start_solves = 0;  ///< first plans solved from a settled state (each counted
+                                   ///< above by its outcome as well)
   std::int64_t first_publish_wall_ns = 0;
   std::int64_t last_publish_wall_ns = 0;
   /// [Hz] plans published per second of wall time while tracking.
@@ -56,9 +62,20 @@ class PlannerWorker {
                 const planner::reference::ForceProfile& force,
                 planner::solver::AdmmVariant variant = planner::mpc::variantFromConfig());
 
-  /// Set-up: the first plan (task time 0, a cold solve) from the pressed start, published into
-  /// `plans`. kPublished or the failure.
-  MpcStatus prepare(const planner::mpc::PressedStart& start, rt::LatestValue<MpcPlan>& plans);
+  /// Set-up check: a cold solve of the task's start from the configured pressed start `start`,
+  /// before the arm moves (a task out of reach or unsolvable refuses to start). Not published:
+  /// the arm will not be there (solveStart). kPublished or the failure.
+  MpcStatus check(const planner::mpc::PressedStart& start);
+
+  /// The first plan of the task (task time 0, a cold solve) from `snapshot`'s settled state,
+  /// stopped at wall_deadline_ns; published into `plans` on success, marking the request served.
+  /// Allocation-free (the caller's thread: the planner's, or the control thread in lockstep).
+  MpcStatus solveStart(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
+                       rt::LatestValue<MpcPlan>& plans) noexcept;
+  /// The snapshot asks for a first plan not yet published.
+  [[nodiscard]] bool startWanted(const StateSnapshot& snapshot) const noexcept {
+    return snapshot.start_plan && !snapshot.tracking && snapshot.start_request > served_request_;
+  }
 
   /// One solve from `snapshot` (must be tracking), stopped at wall_deadline_ns [ns,
   /// CLOCK_MONOTONIC]; publishes into `plans` on success. No heap.
@@ -84,7 +101,9 @@ class PlannerWorker {
   [[nodiscard]] static std::int64_t wallNow() noexcept;
 
  private:
-  void publish(rt::LatestValue<MpcPlan>& plans, std::int64_t task_time_ns = 0) noexcept;
+  void publish(rt::LatestValue<MpcPlan>& plans, std::uint64_t state_seq,
+               std::int64_t task_time_ns = 0) noexcept;
+  void count(MpcStatus status) noexcept;
 
   Planner planner_;
   std::unique_ptr<MpcPlan> current_ = std::make_unique<MpcPlan>();  // the last published
@@ -93,7 +112,8 @@ class PlannerWorker {
       std::make_unique<rt::LatencyHistogram<kSolveHistogramBins>>();
   planner::mpc::MpcOutcome last_;
   PlannerCounters counters_;
-  PlanFault* fault_ = nullptr;  // the test seam; nullptr in production
+  PlanFault* fault_ = nullptr;        // the test seam; nullptr in production
+  std::uint64_t served_request_ = 0;  // the newest start request with a published plan
 };
 
 }  // namespace firmware::app

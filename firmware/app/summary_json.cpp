@@ -39,9 +39,13 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   j["tracking_samples"] = s.stats.samples;
   j["cycles"] = s.cycles;
   j["sim_seconds"] = rounded(s.sim_seconds, 3);
-  j["planner"] = {{"solves", s.planner.solves},         {"published", s.planner.published},
-                  {"deadline", s.planner.deadline},     {"failed", s.planner.failed},
-                  {"non_finite", s.planner.non_finite}, {"rejected", s.plans_rejected}};
+  j["planner"] = {{"solves", s.planner.solves},
+                  {"published", s.planner.published},
+                  {"deadline", s.planner.deadline},
+                  {"failed", s.planner.failed},
+                  {"non_finite", s.planner.non_finite},
+                  {"rejected", s.plans_rejected},
+                  {"start_solves", s.planner.start_solves}};
   j["fri"] = {{"received", s.fri.received},
               {"answered", s.fri.answered},
               {"late", s.fri.late},
@@ -70,7 +74,12 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                  {"empty", c.plans.empty},
                  {"not_newer", c.plans.not_newer},
                  {"refused_fixed", c.plans.refused_fixed},
+                 {"old_state", c.plans.old_state},
                  {"handovers", c.plans.handovers}}}};
+  // Per joint: the cycles each limit of the command acted.
+  j["limits"] = {{"q_cmd_band", c.command.band},    {"q_cmd_speed", c.command.speed},
+                 {"q_cmd_accel", c.command.accel},  {"q_cmd_position", c.command.position},
+                 {"torque_clamp", c.torque_clamps}, {"torque_rate", c.torque_rate_clamps}};
   j["log_records_written"] = s.log_records_written;
   j["error"] = s.error_text;
   return setup::writeJson(j, f);

@@ -11,6 +11,22 @@ namespace firmware::control {
 using planner::model::kStateF;
 using planner::model::kStateQd;
 
+namespace {
+
+CommandLimits commandLimits(const planner::model::RobotModel& model,
+                            const ControlGains& gains) noexcept {
+  CommandLimits l;
+  l.band = gains.command_band;
+  l.speed = gains.command_speed;
+  l.accel = gains.command_accel;
+  l.report_tolerance = gains.command_report_tolerance;
+  l.q_min = model.q_min.array() + gains.command_joint_margin;
+  l.q_max = model.q_max.array() - gains.command_joint_margin;
+  return l;
+}
+
+}  // namespace
+
 void setReference(const PlanSample& sample, ControlInput& in) noexcept {
   // Element loops, not segment copies: GCC 12 reports false array bounds on those at -O2.
   for (int i = 0; i < kNq; ++i) {
@@ -28,7 +44,8 @@ ControlLaw::ControlLaw(const planner::model::RobotModel& model, const ControlGai
       gains_(gains),
       data_(model),
       torque_limit_(gains.torque_limit_fraction * model.tau_max),
-      fc_period_(std::max(gains.fc_decimation, 1) * gains.period) {
+      fc_period_(std::max(gains.fc_decimation, 1) * gains.period),
+      limiter_(commandLimits(model, gains)) {
   gains_.fc_decimation = std::max(gains_.fc_decimation, 1);
 }
 
@@ -98,22 +115,34 @@ void ControlLaw::forceControl(const ControlInput& in) noexcept {
   cmd_.force_correction = f;
 }
 
-bool ControlLaw::clampTorque(const VecQ& g) noexcept {
+bool ControlLaw::clampTorque(const VecQ& g, const VecQ& imp) noexcept {
   bool limited = false;
   for (int i = 0; i < kNq; ++i) {
-    const double u = std::clamp(cmd_.tau_cmd[i] + g[i], -torque_limit_[i], torque_limit_[i]);
-    const double tau = u - g[i];
-    if (tau != cmd_.tau_cmd[i]) {
-      cmd_.tau_cmd[i] = tau;
+    // Only where it binds: (tau + other) - other is not tau in floating point.
+    const double other = g[i] + imp[i];
+    const double u = cmd_.tau_cmd[i] + other;
+    if (u > torque_limit_[i] || u < -torque_limit_[i]) {
+      cmd_.tau_cmd[i] = std::clamp(u, -torque_limit_[i], torque_limit_[i]) - other;
+      cmd_.torque_joints |= static_cast<std::uint8_t>(1U << i);
       limited = true;
     }
   }
   return limited;
 }
 
+double ControlLaw::sinceLast(std::int64_t t_ns, bool has_prev,
+                             std::int64_t t_prev_ns) const noexcept {
+  return has_prev
+             ? std::clamp(static_cast<double>(t_ns - t_prev_ns) / static_cast<double>(kNsPerSecond),
+                          0.0, gains_.max_gap)
+             : gains_.period;
+}
+
 const ControlCommand& ControlLaw::hold(const ControlInput& in) noexcept {
   if (in.q.allFinite()) hold_q_ = in.q;
+  limiter_.restart(hold_q_);  // on the measured joints: no impedance torque
   cmd_.q_cmd = hold_q_;
+  cmd_.command = CommandFlags{};
   cmd_.tau_cmd.setZero();
   cmd_.fb.setZero();
   cmd_.du_fc.setZero();
@@ -127,9 +156,17 @@ const ControlCommand& ControlLaw::hold(const ControlInput& in) noexcept {
 const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
   cmd_.torque_limited = false;
   cmd_.rate_limited = false;
+  cmd_.torque_joints = 0;
   cmd_.fc_updated = false;
   if (!finiteInput(in)) return hold(in);
   hold_q_ = in.q;
+  // The position command first: the robot's impedance torque about it counts in the clamp.
+  const double dt_cmd = sinceLast(in.t_ns, has_cmd_time_, t_cmd_ns_);
+  t_cmd_ns_ = in.t_ns;
+  has_cmd_time_ = true;
+  cmd_.q_cmd = limiter_.limit(in.q_ref, in.q, dt_cmd);
+  cmd_.command = limiter_.flags();
+  const VecQ imp = gains_.robot_stiffness.cwiseProduct(cmd_.q_cmd - in.q);
 
   const VecQ g = planner::model::gravityTorque(model_, data_, in.q);
   feedback(in);
@@ -142,25 +179,28 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
   }
   cmd_.du_fc = du_fc_;
   cmd_.tau_cmd = in.u_ff - g + cmd_.fb + du_fc_;
-  bool torque_limited = clampTorque(g);
+  bool torque_limited = clampTorque(g, imp);
 
   // Rate limit against the previous command (0 for the first: the robot was not commanding).
-  const double dt = has_prev_ ? std::clamp(static_cast<double>(in.t_ns - t_prev_ns_) /
-                                               static_cast<double>(kNsPerSecond),
-                                           0.0, gains_.max_gap)
-                              : gains_.period;
-  const double max_step = gains_.torque_rate_limit * dt;
+  const double max_step = gains_.torque_rate_limit * sinceLast(in.t_ns, has_prev_, t_prev_ns_);
+  std::uint8_t rate_joints = 0;
   for (int i = 0; i < kNq; ++i) {
     const double step = cmd_.tau_cmd[i] - tau_prev_[i];
     if (std::abs(step) > max_step) {
       cmd_.tau_cmd[i] = tau_prev_[i] + std::copysign(max_step, step);
       cmd_.rate_limited = true;
+      rate_joints |= static_cast<std::uint8_t>(1U << i);
     }
   }
-  torque_limited = clampTorque(g) || torque_limited;
+  torque_limited = clampTorque(g, imp) || torque_limited;
   if (!cmd_.tau_cmd.allFinite()) return hold(in);
+  for (int i = 0; i < kNq; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    torque_clamps_[j] += (cmd_.torque_joints >> i) & 1U;
+    rate_clamps_[j] += (rate_joints >> i) & 1U;
+  }
+  cmd_.torque_joints |= rate_joints;
 
-  cmd_.q_cmd = in.q_ref;
   cmd_.torque_limited = torque_limited;
   cmd_.status = ControlStatus::kOk;
   tau_prev_ = cmd_.tau_cmd;

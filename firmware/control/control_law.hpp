@@ -1,7 +1,8 @@
 #pragma once
 // The low-level control law of the paper (section V), pure (PX4 habit: the control thread only
 // holds it): from the plan sampled at t and the estimated state, the FRI torque-mode command
-//   q_cmd   = q_ref
+//   q_cmd   = q_ref, limited (control::CommandLimiter: speed, acceleration, joint limits and a
+//             band about the measured q: it cannot jump)
 //   tau_cmd = u_ff - G(q) + fb + du_FC,
 // then limited. u_ff is the plan's total joint torque (gravity included, the planner's u); the
 // robot adds G(q) itself in torque mode, and its own joint impedance about q_cmd (MODEL.md).
@@ -13,19 +14,23 @@
 //   `fc_decimation` cycles and held in between. Sign: F is the force of the surface on the
 //   tool (+F_n n); in a static contact J_p^T F = -(tau - G), so a torque change du = -J_p^T n d
 //   is balanced by dF = d n: a positive error presses harder.
-// - Limits: u = tau_cmd + G(q) clamped to +-fraction tau_max per joint, then
+// - Limits: u = tau_cmd + G(q) + K_j (q_cmd - q) (the robot's impedance torque at the limited
+//   q_cmd counts too) clamped to +-fraction tau_max per joint, then
 //   |tau_cmd - tau_cmd_prev| <= rate dt (dt the time since the previous update, at most the
-//   estimator's max gap), then the clamp once more (the clamp is the hard limit).
+//   estimator's max gap), then the clamp once more (the clamp is the hard limit). Each limit
+//   that acts is flagged per joint for the log and counted per joint.
 //
 // A non-finite input or result gives a hold: q_cmd = the last finite measured q, tau_cmd = 0 at
 // once (not rate-limited: in torque mode the robot then holds its weight and its impedance
 // holds the arm where it is, and any pressing torque is released), the force integrator and
 // the rate limiter's memory cleared, so that the next valid command ramps up from 0.
 
+#include <array>
 #include <cstdint>
 
 #include "config/contact.hpp"
 #include "config/control.hpp"
+#include "firmware/control/command_limiter.hpp"
 #include "firmware/control/plan.hpp"
 #include "planner/model/robot_model.hpp"
 
@@ -49,6 +54,16 @@ struct ControlGains {
   double torque_limit_fraction = config::control::kTorqueLimitFraction;  ///< [-] of tau_max
   double torque_rate_limit = config::control::kTorqueRateLimit;          ///< [N m/s]
   double max_gap = config::control::kMaxGap;  ///< [s] longest dt the rate limit integrates
+  /// [N m/rad] K_j of the robot's impedance, whose torque counts against the torque limit.
+  VecQ robot_stiffness = Eigen::Map<const VecQ>(config::control::kRobotJointStiffness.data());
+  /// The limits of q_cmd (control::CommandLimiter): band about the measured q [rad], speed
+  /// [rad/s], acceleration [rad/s^2], margin inside the robot's joint limits [rad], and the
+  /// tolerance above which a speed or acceleration cut is reported [rad].
+  VecQ command_band = Eigen::Map<const VecQ>(config::control::kCommandBand.data());
+  VecQ command_speed = Eigen::Map<const VecQ>(config::control::kCommandSpeed.data());
+  VecQ command_accel = Eigen::Map<const VecQ>(config::control::kCommandAccel.data());
+  double command_joint_margin = config::control::kCommandJointMargin;
+  double command_report_tolerance = config::control::kCommandReportTolerance;
 
   /// Everything from config::control (the defaults above).
   [[nodiscard]] static ControlGains fromConfig() noexcept { return {}; }
@@ -91,15 +106,17 @@ enum class ControlStatus : std::uint8_t {
 }
 
 struct ControlCommand {
-  VecQ q_cmd = VecQ::Zero();      ///< [rad] commanded joint position (FRI jointPosition)
-  VecU tau_cmd = VecU::Zero();    ///< [N m] commanded torque, gravity excluded (FRI torque)
-  VecU fb = VecU::Zero();         ///< [N m] the feedback term of this cycle
-  VecU du_fc = VecU::Zero();      ///< [N m] the force-control term of this cycle
-  double force_error = 0.0;       ///< [N] e = F_d - n.F of the last force-control update
-  double force_correction = 0.0;  ///< [N] Kp_f e + Ki_f int e of the last update (clamped)
-  bool torque_limited = false;    ///< the torque clamp changed a joint
-  bool rate_limited = false;      ///< the rate limit changed a joint
-  bool fc_updated = false;        ///< du_FC was recomputed this cycle
+  VecQ q_cmd = VecQ::Zero();       ///< [rad] commanded joint position (FRI jointPosition)
+  VecU tau_cmd = VecU::Zero();     ///< [N m] commanded torque, gravity excluded (FRI torque)
+  VecU fb = VecU::Zero();          ///< [N m] the feedback term of this cycle
+  VecU du_fc = VecU::Zero();       ///< [N m] the force-control term of this cycle
+  double force_error = 0.0;        ///< [N] e = F_d - n.F of the last force-control update
+  double force_correction = 0.0;   ///< [N] Kp_f e + Ki_f int e of the last update (clamped)
+  bool torque_limited = false;     ///< the torque clamp changed a joint
+  bool rate_limited = false;       ///< the rate limit changed a joint
+  std::uint8_t torque_joints = 0;  ///< bit i: the clamp or the rate limit changed joint i
+  CommandFlags command;            ///< which limits of q_cmd acted, per joint
+  bool fc_updated = false;         ///< du_FC was recomputed this cycle
   ControlStatus status = ControlStatus::kOk;
 };
 
@@ -114,19 +131,33 @@ class ControlLaw {
   /// Forgets the previous command (the next ramps up from 0), the force integrator and the
   /// force-control schedule.
   void reset() noexcept;
+  /// Puts q_cmd on the measured joints `q` at rest (before commanding: the first command then
+  /// equals the measured state).
+  void restartCommand(const VecQ& q) noexcept { limiter_.restart(q); }
 
   [[nodiscard]] const ControlCommand& command() const noexcept { return cmd_; }
   [[nodiscard]] const ControlGains& gains() const noexcept { return gains_; }
   /// [N] the integral term Ki_f int e.
   [[nodiscard]] double forceIntegral() const noexcept { return integral_; }
+  [[nodiscard]] const CommandLimiter& commandLimiter() const noexcept { return limiter_; }
+  /// Cycles the torque clamp / the rate limit changed each joint.
+  [[nodiscard]] const std::array<std::uint64_t, kNq>& torqueClamps() const noexcept {
+    return torque_clamps_;
+  }
+  [[nodiscard]] const std::array<std::uint64_t, kNq>& rateClamps() const noexcept {
+    return rate_clamps_;
+  }
 
  private:
   [[nodiscard]] bool finiteInput(const ControlInput& in) const noexcept;
   void feedback(const ControlInput& in) noexcept;
   void forceControl(const ControlInput& in) noexcept;
   void resetForceControl() noexcept;
-  /// Clamps tau_cmd so that tau_cmd + g within +-torque_limit_; true if a joint changed.
-  [[nodiscard]] bool clampTorque(const VecQ& g) noexcept;
+  /// Clamps tau_cmd so that tau_cmd + g + imp within +-torque_limit_; true if a joint changed
+  /// (flagged in cmd_.torque_joints).
+  [[nodiscard]] bool clampTorque(const VecQ& g, const VecQ& imp) noexcept;
+  [[nodiscard]] double sinceLast(std::int64_t t_ns, bool has_prev,
+                                 std::int64_t t_prev_ns) const noexcept;
   const ControlCommand& hold(const ControlInput& in) noexcept;
 
   const planner::model::RobotModel& model_;
@@ -136,6 +167,11 @@ class ControlLaw {
   double fc_period_;   // [s] decimation x period
 
   ControlCommand cmd_;
+  CommandLimiter limiter_;
+  std::int64_t t_cmd_ns_ = 0;  // the limiter's previous update
+  bool has_cmd_time_ = false;
+  std::array<std::uint64_t, kNq> torque_clamps_{};
+  std::array<std::uint64_t, kNq> rate_clamps_{};
   bool has_prev_ = false;  // tau_prev_ and t_prev_ hold a previous command
   std::int64_t t_prev_ns_ = 0;
   VecU tau_prev_ = VecU::Zero();

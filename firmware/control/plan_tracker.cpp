@@ -13,6 +13,7 @@ void PlanTracker::setTracked(const Plan<Knots>& plan, bool follow_surface) noexc
   info_.start_ns = plan.start_ns;
   info_.end_ns = plan.endNs();
   info_.surface_offset = plan.surface_offset;
+  info_.state_seq = plan.state_seq;
   info_.follow_surface = follow_surface;
 }
 
@@ -33,13 +34,35 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan) noexcept {
     ++counters_.empty;
     return PlanOffer::kEmpty;
   }
-  if (plan->id <= std::max(active_->id, pending_->id)) {
+  if (plan->id <= newest_id_) {
     ++counters_.not_newer;
     return PlanOffer::kNotNewer;
   }
+  if (plan->state_seq < min_state_seq_) {
+    ++counters_.old_state;
+    return PlanOffer::kOldState;
+  }
   *pending_ = *plan;
+  newest_id_ = plan->id;
   ++counters_.accepted;
   return PlanOffer::kPending;
+}
+
+void PlanTracker::requireStateFrom(std::uint64_t seq) noexcept {
+  min_state_seq_ = seq;
+  if (fixed_ != nullptr) return;
+  // Emptied, not only marked: an empty plan samples as kNoPlan and is never handed over.
+  if (pending_->state_seq < seq) {
+    pending_->id = 0;
+    pending_->knots = 0;
+  }
+  if (active_->state_seq < seq) {
+    active_->id = 0;
+    active_->knots = 0;
+    active_->state_seq = 0;
+    active_->surface_offset = 0.0;
+    setTracked(*active_, true);
+  }
 }
 
 bool PlanTracker::handOver(std::int64_t task_ns, bool tracking) noexcept {
@@ -56,6 +79,11 @@ PlanSampleStatus PlanTracker::sample(std::int64_t task_ns) noexcept {
   status_ = fixed_ != nullptr ? samplePlan(*fixed_, task_ns, sample_)
                               : samplePlan(*active_, task_ns, sample_);
   return status_;
+}
+
+const planner::model::VecX* PlanTracker::firstState() const noexcept {
+  if (fixed_ != nullptr) return fixed_->id != 0 && fixed_->knots > 0 ? &fixed_->x[0] : nullptr;
+  return active_->id != 0 && active_->knots > 0 ? &active_->x[0] : nullptr;
 }
 
 bool PlanTracker::usable() const noexcept {

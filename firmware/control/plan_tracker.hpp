@@ -6,7 +6,8 @@
 // - MPC: a plan offered by the planner waits as the pending plan and becomes the active one when
 //   its start comes (before tracking: at once, it is the first); the knots already past are
 //   dropped by sampling at now. An empty plan or one no newer than what is held (the planner
-//   restarted or raced) is refused.
+//   restarted or raced) is refused. requireStateFrom(seq) drops what is held and refuses every
+//   plan solved from an older state (the first plan of a task must start from the settled arm).
 // - Fixed (the offline modes): the whole task's plan, optimised once; offered plans are refused.
 //
 // Every offer is counted by what became of it (PlanTrackerCounters), none silently dropped.
@@ -27,6 +28,7 @@ enum class PlanOffer : std::uint8_t {
   kEmpty,         ///< refused: id 0 or no knots
   kNotNewer,      ///< refused: its id is not above the active's and the pending's
   kFixedTracked,  ///< refused: a fixed (offline) plan is tracked
+  kOldState,      ///< refused: solved from a state older than requireStateFrom's
 };
 
 [[nodiscard]] constexpr const char* toString(PlanOffer offer) noexcept {
@@ -41,6 +43,8 @@ enum class PlanOffer : std::uint8_t {
       return "not newer";
     case PlanOffer::kFixedTracked:
       return "fixed plan tracked";
+    case PlanOffer::kOldState:
+      return "old state";
   }
   return "unknown";
 }
@@ -51,9 +55,10 @@ struct PlanTrackerCounters {
   std::uint64_t empty = 0;
   std::uint64_t not_newer = 0;
   std::uint64_t refused_fixed = 0;  ///< offered while a fixed (offline) plan is tracked
+  std::uint64_t old_state = 0;      ///< solved from a state older than the one required
   std::uint64_t handovers = 0;      ///< pending plans that became active
   [[nodiscard]] std::uint64_t rejected() const noexcept {
-    return empty + not_newer + refused_fixed;
+    return empty + not_newer + refused_fixed + old_state;
   }
 };
 
@@ -63,6 +68,7 @@ struct TrackedPlanInfo {
   std::int64_t start_ns = 0;    ///< [ns] task time of knot 0
   std::int64_t end_ns = 0;      ///< [ns] task time of the end of its last control knot
   double surface_offset = 0.0;  ///< [m] the surface displacement it was planned on
+  std::uint64_t state_seq = 0;  ///< the measured state it was solved from (0: none, fixed)
   /// The reference follows the measured surface's motion from the one it was planned on (MPC);
   /// the offline modes are the paper's open loop: the plan as optimised.
   bool follow_surface = true;
@@ -78,6 +84,9 @@ class PlanTracker {
 
   /// The planner's newest plan, or nullptr. Copies it into the pending plan if accepted.
   PlanOffer offer(const MpcPlan* plan) noexcept;
+  /// From now on only plans solved from state `seq` or newer: the active and pending plans
+  /// solved from older ones are dropped (a fixed plan stays).
+  void requireStateFrom(std::uint64_t seq) noexcept;
   /// Makes the pending plan the active one when its start comes (at task_ns while tracking, at
   /// once before). True if it did.
   bool handOver(std::int64_t task_ns, bool tracking) noexcept;
@@ -91,6 +100,9 @@ class PlanTracker {
   /// The last sample is a reference to follow (within the plan, or held at one of its ends).
   [[nodiscard]] bool usable() const noexcept;
   [[nodiscard]] const TrackedPlanInfo& tracked() const noexcept { return info_; }
+  /// The tracked plan's first state (knot 0), or nullptr without a plan.
+  [[nodiscard]] const planner::model::VecX* firstState() const noexcept;
+  [[nodiscard]] bool tracksFixed() const noexcept { return fixed_ != nullptr; }
   [[nodiscard]] const PlanTrackerCounters& counters() const noexcept { return counters_; }
 
  private:
@@ -100,6 +112,8 @@ class PlanTracker {
   std::unique_ptr<MpcPlan> active_ = std::make_unique<MpcPlan>();
   std::unique_ptr<MpcPlan> pending_ = std::make_unique<MpcPlan>();
   const OfflinePlan* fixed_ = nullptr;
+  std::uint64_t newest_id_ = 0;      // of every plan accepted (ids only grow)
+  std::uint64_t min_state_seq_ = 0;  // requireStateFrom's
   TrackedPlanInfo info_;
   PlanSample sample_;
   PlanSampleStatus status_ = PlanSampleStatus::kNoPlan;

@@ -134,6 +134,7 @@ void Supervisor::enter(const SupervisorInput& input, SupervisorState to, Cause c
   entered_ns_ = input.t_ns;
   if (isFault(cause) && !isFault(fault_cause_)) fault_cause_ = cause;
   in_tolerance_ = false;
+  settled_ = false;
   force_low_ = false;
 }
 
@@ -157,6 +158,12 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
     const bool in_tolerance = std::abs(in.settle_force - in.force_desired) <= lim.settle_tolerance;
     if (in_tolerance && !in_tolerance_) in_tolerance_ns_ = in.t_ns;
     in_tolerance_ = in_tolerance;
+    // Once settled, the first plan is on its way: a swing out of tolerance while it comes
+    // delays the tracking, not the request.
+    if (!settled_ && in_tolerance_ && in.t_ns - in_tolerance_ns_ >= lim.settle_hold_ns) {
+      settled_ = true;
+      settled_ns_ = in.t_ns;
+    }
   } else if (state_ == State::kTrack) {
     const bool low = in.normal_force < lim.contact_lost_force;
     if (low && !force_low_) force_low_ns_ = in.t_ns;
@@ -202,7 +209,13 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
         if (d.made()) break;
         if (in.stop_requested) {
           d = {State::kRetract, Cause::kStopRequested, in_state_s};
-        } else if (in_tolerance_ && in.t_ns - in_tolerance_ns_ >= lim.settle_hold_ns) {
+        } else if (settled_ && !in.start_plan_ready) {
+          if (in.t_ns - settled_ns_ > lim.start_plan_timeout_ns) {
+            d = {State::kFaultRetract, Cause::kPlanMissing, nsToSeconds(in.t_ns - settled_ns_)};
+          }
+        } else if (settled_ && !(in.start_gap <= lim.max_start_gap)) {
+          d = {State::kFaultRetract, Cause::kStartMismatch, in.start_gap};
+        } else if (settled_ && in_tolerance_ && in.t_ns - in_tolerance_ns_ >= lim.settle_hold_ns) {
           d = {State::kTrack, Cause::kForceSettled, in.settle_force};
         }
         break;

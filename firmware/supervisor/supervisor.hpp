@@ -22,11 +22,17 @@
 //   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   workspace                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   plan missing/non-finite/stale  |  -   |  -   |  -   |  FR   |  -   |    -
+//   first plan late or off the arm |  -   |  -   |  FR  |   -   |  -   |    -
 //   tracking error (after grace)   |  -   |  -   |  -   |  FR   |  -   |    -
 //   contact lost                   |  -   |  -   |  -   |  FR   |  -   |    -
 //   no contact (descent too deep)  |  -   |  FR  |  -   |   -   |  -   |    -
 //   phase timeout                  |  FR  |  FR  |  FR  |   -   |  H   |    H
 //   (H: to Hold, FR: to FaultRetract, -: not checked)
+//
+// Settled, the supervisor waits for the task's first plan, solved from the settled arm (the
+// caller asks for it when forceSettled()): it tracks once that plan is there and starts within
+// max_start_gap of the measured joints (else start_mismatch: libfranka's start_pose_invalid), and
+// faults plan_missing if it has not come start_plan_timeout after the force settled.
 //
 // Without the link no motion can be commanded, a retract neither: hence Hold. F/T staleness is
 // checked from Approach on: the force limit is what catches a collision on the way down, and it
@@ -94,6 +100,7 @@ enum class Cause : std::uint8_t {
   kDescendTimeout,   ///< no contact in time
   kSettleTimeout,    ///< force not settled in time
   kRetractTimeout,   ///< retract point not reached in time
+  kStartMismatch,    ///< the first plan starts too far from the measured joints
 };
 
 /// Stable snake_case names, for logs.
@@ -173,6 +180,8 @@ enum class Cause : std::uint8_t {
       return "settle_timeout";
     case Cause::kRetractTimeout:
       return "retract_timeout";
+    case Cause::kStartMismatch:
+      return "start_mismatch";
   }
   return "unknown";
 }
@@ -205,6 +214,7 @@ enum class Cause : std::uint8_t {
     case Cause::kDescendTimeout:
     case Cause::kSettleTimeout:
     case Cause::kRetractTimeout:
+    case Cause::kStartMismatch:
       return true;
   }
   return true;  // an out-of-range value is not a reason to carry on
@@ -236,6 +246,9 @@ struct SupervisorInput {
   double tip_plane_offset = 0.0;     ///< [m] distance from kPoint in the surface plane
   double tip_height = 0.0;      ///< [m] height above the surface plane along n (< 0: pressed in)
   double tracking_error = 0.0;  ///< [m] in-plane distance of the tip from the plan's at t
+  /// Settle: the task's first plan is there (solved from the settled arm, or the fixed plan).
+  bool start_plan_ready = false;
+  double start_gap = 0.0;  ///< [rad] max over joints |its first knot's q - the measured q|
   bool stop_requested = false;
 };
 
@@ -273,7 +286,9 @@ struct SupervisorLimits {
   double max_tracking_error = 0.0;       ///< [m]
   std::int64_t tracking_grace_ns = 0;    ///< [ns] after entering Track, before the error counts
   link::ConnectionQuality min_quality = link::ConnectionQuality::kGood;
-  double plan_age_fraction = 0.0;  ///< [-] stale when age > fraction x horizon
+  double plan_age_fraction = 0.0;          ///< [-] stale when age > fraction x horizon
+  double max_start_gap = 0.0;              ///< [rad] the first plan's start off the measured joints
+  std::int64_t start_plan_timeout_ns = 0;  ///< [ns] settled without the first plan this long
 
   [[nodiscard]] static constexpr SupervisorLimits fromConfig() noexcept {
     namespace cfg = config::supervisor;
@@ -297,6 +312,8 @@ struct SupervisorLimits {
         .tracking_grace_ns = secondsToNs(cfg::kTrackingGraceTime),
         .min_quality = static_cast<link::ConnectionQuality>(cfg::kMinFriQuality),
         .plan_age_fraction = cfg::kPlanAgeFraction,
+        .max_start_gap = cfg::kMaxStartGap,
+        .start_plan_timeout_ns = secondsToNs(cfg::kStartPlanTimeout),
     };
   }
 
@@ -309,7 +326,7 @@ struct SupervisorLimits {
            max_plane_offset > 0 && max_tip_height > min_tip_height && joint_margin > 0 &&
            max_tracking_error > 0 && tracking_grace_ns >= 0 &&
            static_cast<int>(min_quality) <= link::kEnumMax<link::ConnectionQuality> &&
-           plan_age_fraction > 0;
+           plan_age_fraction > 0 && max_start_gap > 0 && start_plan_timeout_ns > 0;
   }
 };
 
@@ -381,6 +398,9 @@ class Supervisor {
   /// [ns] when the current state was entered.
   [[nodiscard]] std::int64_t stateEnteredNs() const noexcept { return entered_ns_; }
   [[nodiscard]] const SupervisorLimits& limits() const noexcept { return limits_; }
+  /// Settle: the force has been within tolerance for the hold time (the caller then asks for
+  /// the task's first plan from the arm as it is).
+  [[nodiscard]] bool forceSettled() const noexcept { return settled_; }
 
   /// Takes the oldest undrained transition; false if none.
   [[nodiscard]] bool popTransition(Transition& out) noexcept { return log_.pop(out); }
@@ -402,6 +422,8 @@ class Supervisor {
   std::int64_t entered_ns_ = 0;  ///< [ns] current state entered
   bool in_tolerance_ = false;    ///< Settle: F in tolerance since in_tolerance_ns_
   std::int64_t in_tolerance_ns_ = 0;
+  bool settled_ = false;  ///< Settle: in tolerance for the hold time (since settled_ns_, first)
+  std::int64_t settled_ns_ = 0;
   bool force_low_ = false;  ///< Track: F below the contact-lost force since force_low_ns_
   std::int64_t force_low_ns_ = 0;
   TransitionLog<kTransitionLogCapacity> log_;

@@ -108,20 +108,28 @@ class MpcPlanner {
   /// The first plan, from task time 0: a cold solve with `cold`'s caps (the offline ones by
   /// default) from the pressed start `start` (its hold torques are the torque regulariser's
   /// nominal). Writes `out` and returns kPublished, or a failure status.
-  MpcOutcome start(const PressedStart& start, PlanN& out,
+  MpcOutcome start(const PressedStart& pressed, PlanN& out,
                    const solver::AdmmSettings& cold = solver::AdmmSettings{}) {
+    return start(pressed, out, cold, [] { return false; });
+  }
+  /// The same, stopped by the caller's budget `stop()` (kDeadline: nothing written).
+  template <class Stop>
+  MpcOutcome start(const PressedStart& start, PlanN& out, const solver::AdmmSettings& cold,
+                   Stop&& stop) {
     MpcOutcome outcome;
     nominal_.fill(start.hold);
-    // On the heap: set-up, and the whole task's trajectory is too large for a thread's stack.
-    const auto guess = std::make_unique<typename Admm::Traj>();
-    guess->x[0] = start.x;
-    for (auto& u : guess->u) u = start.hold;
-    if (!sample(0) || !admm_->initialize(*guess)) {
+    // The guess lives with the planner (the whole task's trajectory is too large for a thread's
+    // stack), so a start at run time allocates nothing.
+    typename Admm::Traj& guess = *guess_;
+    for (auto& x : guess.x) x.setZero();
+    guess.x[0] = start.x;
+    for (auto& u : guess.u) u = start.hold;
+    if (!sample(0) || !admm_->initialize(guess)) {
       outcome.status = MpcStatus::kNonFinite;
       return outcome;
     }
     admm_->solver().settings() = cold;
-    outcome.admm_status = admm_->solve(variant_, start.x, outcome.info, [] { return false; });
+    outcome.admm_status = admm_->solve(variant_, start.x, outcome.info, std::forward<Stop>(stop));
     admm_->solver().settings() = firmwareMpcSettings();
     last_start_ns_ = 0;
     outcome.status = finish(outcome.admm_status, 0, out);
@@ -171,6 +179,7 @@ class MpcPlanner {
   [[nodiscard]] std::uint64_t published() const noexcept { return next_id_ - 1; }
   [[nodiscard]] const reference::Path& path() const noexcept { return path_; }
   [[nodiscard]] const reference::ForceProfile& forceProfile() const noexcept { return force_; }
+  [[nodiscard]] const model::CoupledModel& model() const noexcept { return model_; }
   Admm& admm() noexcept { return *admm_; }
 
  private:
@@ -208,6 +217,7 @@ class MpcPlanner {
                                                      : PlanSource::kMpcIterations;
     out.has_gains = true;
     out.surface_offset = 0.0;
+    out.state_seq = 0;
     out.x = traj.x;
     out.u = traj.u;
     for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k) out.K[k] = -gains[k];
@@ -219,6 +229,7 @@ class MpcPlanner {
   reference::ForceProfile force_;
   solver::AdmmVariant variant_;
   std::unique_ptr<Admm> admm_;
+  std::unique_ptr<typename Admm::Traj> guess_ = std::make_unique<typename Admm::Traj>();
   std::int64_t dt_ns_;
   std::array<model::VecU, N + 1> nominal_{};
   reference::ReferenceHorizon<N> ref_{};

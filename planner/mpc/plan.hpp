@@ -51,8 +51,11 @@ struct Plan {
   std::int64_t dt_ns = secondsToNs(config::horizon::kDt);  ///< [ns] knot spacing
   int knots = 0;  ///< control knots in use (<= Knots); states: knots + 1
   PlanSource source = PlanSource::kNone;
-  bool has_gains = false;               ///< K valid (else the control law's joint PD is used)
-  double surface_offset = 0.0;          ///< [m] the surface displacement along n it was planned on
+  bool has_gains = false;       ///< K valid (else the control law's joint PD is used)
+  double surface_offset = 0.0;  ///< [m] the surface displacement along n it was planned on
+  /// The measured state it was solved from (the firmware's StateSnapshot::seq; 0: none, e.g. a
+  /// set-up or offline plan): the first plan of a task must start from the settled arm.
+  std::uint64_t state_seq = 0;
   std::array<VecX, Knots + 1> x{};      // (knots + 1) x Nx
   std::array<VecU, Knots> u{};          // knots x Nu
   std::array<FeedbackGain, Knots> K{};  // knots x (Nu x Nx)

@@ -40,14 +40,22 @@ std::optional<PressedStart> pressedStart(const model::CoupledModel& m,
   const std::optional<model::VecQ> q =
       solvePosture(m.robot, surface_point - depth * m.contact.n, m.contact.n, seed);
   if (!q) return std::nullopt;
+  model::VecX x = model::VecX::Zero();
+  model::positions(x) = *q;
+  model::force(x) = force * m.contact.n;
+  return pressedStartAt(m, x, force);
+}
+
+std::optional<PressedStart> pressedStartAt(const model::CoupledModel& m, const model::VecX& x,
+                                           double force) noexcept {
+  if (!std::isfinite(force) || force < 0 || !x.allFinite()) return std::nullopt;
   PressedStart s;
-  s.q = *q;
+  s.x = x;
+  s.q = model::positions(x);
   model::RobotData d(m.robot);
   model::forwardKinematics(m.robot, d, s.q);
   const model::Jac3 Jp = model::contactJacobian(m.robot, d).topRows<3>();
   s.hold = model::gravityTorque(m.robot, d, s.q) - Jp.transpose() * (force * m.contact.n);
-  model::positions(s.x) = s.q;
-  model::force(s.x) = force * m.contact.n;
   return s;
 }
 

@@ -31,4 +31,11 @@ struct PressedStart {
                                                        double force,
                                                        const model::VecQ& seed) noexcept;
 
+/// The pressed start where the arm is: the measured state `x` = [q, qd, F] (settled on the
+/// surface), with the torques G(q) - Jp^T (force n) that hold the desired normal force `force`
+/// [N] there. nullopt for a non-finite state or a negative force. No heap.
+[[nodiscard]] std::optional<PressedStart> pressedStartAt(const model::CoupledModel& model,
+                                                         const model::VecX& x,
+                                                         double force) noexcept;
+
 }  // namespace planner::mpc

@@ -138,6 +138,18 @@ softmpc_config_rejects(SurfaceBandwidthNearTheControlRate config/control.hpp
                        "control: surface observer bandwidth")
 softmpc_config_rejects(TorqueLimitAboveTauMax config/control.hpp "kTorqueLimitFraction = 0.8;"
                        "kTorqueLimitFraction = 1.2;" "control: torque limit a fraction")
+softmpc_config_rejects(CommandBandTooWide config/control.hpp "0.05,  0.05,  0.05};"
+                       "0.05,  0.05,  0.5};" "control: the command band positive")
+softmpc_config_rejects(CommandFasterThanTheJoints config/control.hpp
+                       "kCommandSpeedFraction = 0.5;" "kCommandSpeedFraction = 1.5;"
+                       "control: command speed a fraction")
+softmpc_config_rejects(NoCommandJointMargin config/control.hpp
+                       "kCommandJointMargin = deg(3.0);" "kCommandJointMargin = deg(0.0);"
+                       "control: the command's joint-limit margin")
+
+# planner.hpp (first plan)
+softmpc_config_rejects(StartPlanBudgetBelowAReplan config/planner.hpp "kStartPlanBudget = 0.5;"
+                       "kStartPlanBudget = 0.001;" "mpc: the cold first solve")
 
 # motion.hpp
 softmpc_config_rejects(NoRetractDistance config/motion.hpp "kRetractDistance = 0.03;"
@@ -160,7 +172,16 @@ softmpc_config_rejects(SettleHoldBeyondTheTimeout config/supervisor.hpp "kSettle
                        "kSettleHoldTime = 6.0;" "supervisor: hold and grace times")
 softmpc_config_rejects(ZeroRetractTimeout config/supervisor.hpp "kRetractTimeout = 10.0;"
                        "kRetractTimeout = 0.0;" "supervisor: timeouts positive")
-softmpc_config_rejects(WorkspaceBelowTheApproach config/supervisor.hpp "kMaxTipHeight = 0.15;"
+softmpc_config_rejects(ApproachTimeoutShorterThanTheWorkspace config/supervisor.hpp
+                       "kApproachTimeout = 30.0;" "kApproachTimeout = 10.0;"
+                       "supervisor: the approach timeout covers")
+softmpc_config_rejects(StartPlanTimeoutPastTheSettle config/supervisor.hpp
+                       "kStartPlanTimeout = 2.0;" "kStartPlanTimeout = 9.0;"
+                       "supervisor: first-plan gap and timeout")
+softmpc_config_rejects(JointFaultInsideTheCommandMargin config/supervisor.hpp
+                       "kJointLimitMargin = deg(5.0);" "kJointLimitMargin = deg(2.0);"
+                       "supervisor: the joint-limit fault fires before")
+softmpc_config_rejects(WorkspaceBelowTheApproach config/supervisor.hpp "kMaxTipHeight = 0.35;"
                        "kMaxTipHeight = 0.005;" "supervisor: the approach point lies above")
 softmpc_config_rejects(DescentNoDeeperThanTheApproach config/supervisor.hpp
                        "kMaxDescentDepth = 0.04;" "kMaxDescentDepth = 0.01;"

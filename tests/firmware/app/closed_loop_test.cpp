@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "config/control.hpp"
 #include "config/supervisor.hpp"
 #include "config/tools/sim.hpp"
 #include "firmware/app/firmware.hpp"
@@ -294,5 +295,61 @@ TEST(ClosedLoopSysid, IdentifiedPadInTheModelDoesNotDegradeTracking) {
   EXPECT_LE(b.rmse_path, 1.1 * a.rmse_path);
   EXPECT_LE(b.rmse_force, 1.1 * a.rmse_force);
 }
+
+// Issue 16: a customer's arm never starts where the header says. From seeded random starts
+// (kuka_sim's randomStart: the tool 5-30 cm above the pad and 5 cm aside, elbow and wrist turned
+// by up to 0.4 rad) the firmware completes the pulsing circle, its first plan solved from the
+// settled arm; q_cmd never leaves the band about the measured joints (the robot's impedance
+// torque K_j (q_cmd - q) stays bounded) nor moves faster than its limit.
+/// Measured over the 20 seeds (lockstep, release): path at most 0.623 mm, force at most 0.222 N
+/// (the first second after the landing dominates), the peak true force, the landing's, at most
+/// 6.16 N: 2x and +10 %. The issue's bound, 1.1 F_d at landing, is its next step.
+constexpr Bounds kRandomStart{1.25e-3, 0.45, 6.8};
+
+class ClosedLoopStarts : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(ClosedLoopStarts, PulsingCircleFromARandomStartWithABoundedCommand) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  sim.start_seed = GetParam();
+  const std::string name = "start" + std::to_string(GetParam());
+  const LoopRun run = runClosedLoop(sim, kTrackSeconds, name);
+  std::printf("start q %s\n",
+              [&] {
+                std::string q;
+                for (const double v : run.sim.start_q) q += std::to_string(v) + " ";
+                return q;
+              }()
+                  .c_str());
+  expectTracked(run, name.c_str(), kRandomStart);
+  EXPECT_EQ(run.firmware.planner.start_solves, 1U);
+  EXPECT_EQ(run.firmware.core.plans.handovers, run.firmware.planner.published);
+  // The command, cycle by cycle, from the firmware's log.
+  const test_support::Csv log = test_support::readCsv(run.log_csv);
+  const std::size_t state = log.column("state");
+  std::array<std::size_t, 7> q{}, q_cmd{};
+  for (std::size_t i = 0; i < 7; ++i) {
+    q[i] = log.column("q" + std::to_string(i + 1));
+    q_cmd[i] = log.column("q_cmd" + std::to_string(i + 1));
+  }
+  double worst_band = 0.0, worst_step = 0.0;
+  for (std::size_t r = 1; r < log.rows.size(); ++r) {
+    if (log.text(r, state) == "wait_session") continue;  // nothing commanded
+    for (std::size_t i = 0; i < 7; ++i) {
+      worst_band = std::max(worst_band, std::abs(log.number(r, q_cmd[i]) - log.number(r, q[i])) /
+                                            config::control::kCommandBand[i]);
+      worst_step =
+          std::max(worst_step, std::abs(log.number(r, q_cmd[i]) - log.number(r - 1, q_cmd[i])) /
+                                   (config::control::kCommandSpeed[i] * config::control::kPeriod));
+    }
+  }
+  std::printf("q_cmd: at most %.3f of the band, steps at most %.3f of the speed limit\n",
+              worst_band, worst_step);
+  // The log rounds to 9 digits.
+  EXPECT_LE(worst_band, 1.0 + 1e-6);
+  EXPECT_LE(worst_step, 1.0 + 1e-6);
+}
+
+INSTANTIATE_TEST_SUITE_P(TwentySeeds, ClosedLoopStarts, ::testing::Range<std::uint64_t>(1, 21));
 
 }  // namespace

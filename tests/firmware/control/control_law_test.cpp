@@ -87,6 +87,11 @@ ControlGains unlimitedGains() {
   ControlGains g = ControlGains::fromConfig();
   g.torque_rate_limit = 1e12;
   g.torque_limit_fraction = 1.0;
+  // q_cmd's limits out of the way (CommandLimiter's own tests; the law's below).
+  g.command_band.setConstant(1e3);
+  g.command_speed.setConstant(1e9);
+  g.command_accel.setConstant(1e15);
+  g.command_joint_margin = 0.0;
   return g;
 }
 
@@ -148,7 +153,8 @@ TEST_F(ControlLawTest, TorqueIsFeedForwardMinusGravityWhenTheReferenceIsTheMeasu
       EXPECT_LT((cmd.tau_cmd - contact_torque).cwiseAbs().maxCoeff(), kKdlTol) << s;
       EXPECT_TRUE(cmd.fb.isZero());
       EXPECT_TRUE(cmd.du_fc.isZero());
-      EXPECT_EQ(cmd.q_cmd, in.q_ref);
+      EXPECT_EQ(cmd.q_cmd, in.q_ref)
+          << (cmd.q_cmd - in.q_ref).transpose() << " flags " << int(cmd.command.any());
       EXPECT_FALSE(cmd.torque_limited);
       EXPECT_FALSE(cmd.rate_limited);
     }
@@ -173,6 +179,7 @@ TEST_F(ControlLawTest, PlanGainFeedbackIsTheScaledGainTimesTheStateError) {
     in.K = randomGain(rng, 5.0);
     in.has_gains = true;
     in.use_feedback = true;
+    law.restartCommand(in.q_ref);  // the command already there: q_cmd = q_ref below
     // fb_i = 0.7 sum_j K_ij (x_ref - x)_j with x = [q, qd, F], term by term.
     VecU expected;
     for (int i = 0; i < kNq; ++i) {
@@ -226,6 +233,7 @@ TEST_F(ControlLawTest, FeedbackSwitchedOffAddsNothing) {
   in.K = randomGain(rng, 5.0);
   in.has_gains = true;
   in.use_feedback = false;
+  law.restartCommand(in.q_ref);  // the command already there: q_cmd = q_ref below
   const ControlCommand& cmd = law.update(in);
   EXPECT_TRUE(cmd.fb.isZero());
   EXPECT_LT(cmd.tau_cmd.cwiseAbs().maxCoeff(), kKdlTol);
@@ -513,6 +521,68 @@ TEST_F(ControlLawTest, TotalTorqueIsClampedToTheConfiguredFractionOfTheLimit) {
   in.t_ns += kMs;
   EXPECT_FALSE(law.update(in).torque_limited);
   EXPECT_LT((law.command().tau_cmd - VecQ::Constant(1.0)).cwiseAbs().maxCoeff(), kKdlTol);
+}
+
+// The robot adds K_j (q_cmd - q) outside the firmware (torque mode): it counts in the clamp.
+TEST_F(ControlLawTest, TheRobotsImpedanceTorqueCountsAgainstTheTorqueLimit) {
+  ControlGains gains = unlimitedGains();
+  gains.torque_limit_fraction = config::control::kTorqueLimitFraction;
+  ControlLaw law(model, gains);
+  const VecQ q = sampler.position();
+  ControlInput in = restingInput(q, kdl);
+  const VecQ offset = VecQ::LinSpaced(-0.03, 0.03);
+  in.q_ref = q + offset;
+  law.restartCommand(in.q_ref);  // the command is there: q_cmd - q = offset
+  const VecQ G = kdl.gravity(q);
+  VecQ limit, imp;
+  for (int i = 0; i < kNq; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    limit[i] = config::control::kTorqueLimitFraction * config::robot::kLinks[k].tau_max;
+    imp[i] = config::control::kRobotJointStiffness[k] * offset[i];
+    // The overlay alone would stay 1 N m inside the limit; the impedance pushes it over on the
+    // joints where they add up.
+    in.u_ff[i] =
+        G[i] + std::copysign(limit[i] - G[i] * std::copysign(1.0, offset[i]) - 1.0, offset[i]);
+  }
+  const ControlCommand& cmd = law.update(in);
+  ASSERT_EQ(cmd.status, ControlStatus::kOk);
+  EXPECT_EQ(cmd.q_cmd, in.q_ref);
+  EXPECT_TRUE(cmd.torque_limited);
+  for (int i = 0; i < kNq; ++i) {
+    const double total = cmd.tau_cmd[i] + G[i] + imp[i];
+    EXPECT_LE(std::abs(total), limit[i] + kKdlTol) << "joint " << i;
+    if (std::abs(imp[i]) > 1.0) {
+      EXPECT_NEAR(std::abs(total), limit[i], kKdlTol) << "joint " << i << " clamped";
+      EXPECT_NE(cmd.torque_joints & (1U << i), 0U) << "joint " << i << " flagged";
+    }
+  }
+  EXPECT_GT(law.torqueClamps()[0], 0U);
+}
+
+// libfranka's rule: the first command is the measured state; a reference that jumps is walked
+// at the limits, inside the band of the measured joints.
+TEST_F(ControlLawTest, TheFirstCommandIsTheMeasurementAndAJumpIsWalked) {
+  ControlLaw law(model, ControlGains::fromConfig());
+  const VecQ q = sampler.position() * 0.5;
+  ControlInput in = restingInput(q, kdl);
+  in.q_ref = q + VecQ::Constant(0.3);  // a plan from elsewhere
+  const ControlCommand& first = law.update(in);
+  ASSERT_EQ(first.status, ControlStatus::kOk);
+  EXPECT_EQ(first.q_cmd, q);
+  VecQ prev = first.q_cmd;
+  for (int k = 1; k <= 200; ++k) {
+    in.t_ns = k * kMs;
+    const ControlCommand& cmd = law.update(in);
+    for (int i = 0; i < kNq; ++i) {
+      const auto j = static_cast<std::size_t>(i);
+      EXPECT_LE(std::abs(cmd.q_cmd[i] - q[i]), config::control::kCommandBand[j] + 1e-15);
+      EXPECT_LE(std::abs(cmd.q_cmd[i] - prev[i]), config::control::kCommandSpeed[j] * 1e-3 + 1e-15);
+    }
+    prev = cmd.q_cmd;
+  }
+  // The arm did not move (q fixed): the command ends on the band's edge.
+  EXPECT_NEAR(prev[0], q[0] + config::control::kCommandBand[0], 1e-12);
+  EXPECT_GT(law.commandLimiter().counters().band[0], 0U);
 }
 
 TEST_F(ControlLawTest, TorqueRateIsLimitedFromZeroAndOverTheElapsedTime) {

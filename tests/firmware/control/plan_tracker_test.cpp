@@ -46,6 +46,42 @@ TEST(PlanTracker, HasNoPlanUntilOneIsOffered) {
   EXPECT_EQ(t.counters().offered, 0U);
 }
 
+// The first plan of a task must be solved from the settled arm: requireStateFrom drops the
+// plans held from older states and refuses such plans from then on (a late one from before).
+TEST(PlanTracker, RequiringANewerStateDropsAndRefusesPlansFromOlderOnes) {
+  PlanTracker t;
+  auto old_plan = markedPlan<MpcPlan>(1, 0, 1.0, 0.003);
+  old_plan->state_seq = 10;
+  ASSERT_EQ(t.offer(old_plan.get()), PlanOffer::kPending);
+  ASSERT_TRUE(t.handOver(0, false));
+  auto older_pending = markedPlan<MpcPlan>(2, 0, 2.0);
+  older_pending->state_seq = 11;
+  ASSERT_EQ(t.offer(older_pending.get()), PlanOffer::kPending);
+  ASSERT_NE(t.firstState(), nullptr);
+  t.requireStateFrom(20);
+  EXPECT_EQ(t.tracked().id, 0U);
+  EXPECT_DOUBLE_EQ(t.tracked().surface_offset, 0.0);
+  EXPECT_EQ(t.firstState(), nullptr);
+  EXPECT_FALSE(t.handOver(0, false)) << "the pending plan from state 11 was dropped too";
+  EXPECT_EQ(t.sample(0), PlanSampleStatus::kNoPlan);
+  // A plan solved from state 19 that arrives late: refused and counted.
+  auto late = markedPlan<MpcPlan>(3, 0, 3.0);
+  late->state_seq = 19;
+  EXPECT_EQ(t.offer(late.get()), PlanOffer::kOldState);
+  EXPECT_EQ(t.counters().old_state, 1U);
+  EXPECT_EQ(t.counters().rejected(), 1U);
+  // The one from the settled state is taken, its first state is what the start check reads.
+  auto first = markedPlan<MpcPlan>(4, 0, 4.0);
+  first->state_seq = 20;
+  EXPECT_EQ(t.offer(first.get()), PlanOffer::kPending);
+  EXPECT_TRUE(t.handOver(0, false));
+  EXPECT_EQ(t.tracked().state_seq, 20U);
+  ASSERT_NE(t.firstState(), nullptr);
+  EXPECT_EQ((*t.firstState())[0], 4.0);
+  // Ids still only grow: plan 3, refused, does not come back as "newer" than nothing.
+  EXPECT_EQ(t.offer(late.get()), PlanOffer::kNotNewer);
+}
+
 TEST(PlanTracker, BeforeTrackingTheFirstPlanTakesOverAtOnce) {
   PlanTracker t;
   const auto p = markedPlan<MpcPlan>(1, 500 * kMs, 1.0, 0.002);

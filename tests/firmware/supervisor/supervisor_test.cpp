@@ -68,6 +68,8 @@ SupervisorInput sitting(State s) {
       .tip_plane_offset = 0.0,
       .tip_height = 0.05,
       .tracking_error = 0.001,
+      .start_plan_ready = true,
+      .start_gap = 0.001,
       .stop_requested = false,
   };
   switch (s) {
@@ -372,8 +374,8 @@ std::vector<FaultPath> faultPaths() {
        Cause::kWorkspaceLimit, 0.16, not_fault_retract, false},
       {"TipOffsetNaN", [](SupervisorInput& in) { in.tip_plane_offset = kNaN; },
        Cause::kWorkspaceLimit, kNaN, not_fault_retract, false},
-      {"TipTooHigh", [](SupervisorInput& in) { in.tip_height = 0.16; }, Cause::kWorkspaceLimit,
-       0.16, not_fault_retract, false},
+      {"TipTooHigh", [](SupervisorInput& in) { in.tip_height = 0.36; }, Cause::kWorkspaceLimit,
+       0.36, not_fault_retract, false},
       {"TipTooDeep", [](SupervisorInput& in) { in.tip_height = -0.03; }, Cause::kWorkspaceLimit,
        -0.03, not_fault_retract, false},
       {"TipHeightNaN", [](SupervisorInput& in) { in.tip_height = kNaN; }, Cause::kWorkspaceLimit,
@@ -632,7 +634,7 @@ TEST(Supervisor, TimeoutOutranksReachingTheApproachPoint) {
   ASSERT_TRUE(run.driveTo(State::kApproach));
   SupervisorInput in = sitting(State::kApproach);
   in.approach_reached = true;
-  EXPECT_EQ(run.stepAt(run.sup.stateEnteredNs() + 10 * kS + 1, in), State::kFaultRetract);
+  EXPECT_EQ(run.stepAt(run.sup.stateEnteredNs() + 30 * kS + 1, in), State::kFaultRetract);
   EXPECT_EQ(run.sup.lastCause(), Cause::kApproachTimeout);
 }
 
@@ -738,6 +740,70 @@ TEST(Supervisor, SettlesOnTheDesiredForceOfTheInput) {
   EXPECT_EQ(run.sup.state(), State::kTrack);
 }
 
+TEST(Supervisor, SettledItWaitsForTheFirstPlanFromTheArmAsItIs) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  SupervisorInput in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 3.0;
+  in.start_plan_ready = false;
+  for (int i = 0; i < 200; ++i) ASSERT_EQ(run.step(in), State::kSettle);
+  EXPECT_FALSE(run.sup.forceSettled()) << "199 ms in tolerance: not yet";
+  ASSERT_EQ(run.step(in), State::kSettle);
+  EXPECT_TRUE(run.sup.forceSettled()) << "the caller now asks for the first plan";
+  for (int i = 0; i < 300; ++i) ASSERT_EQ(run.step(in), State::kSettle);
+  // A swing out of tolerance while the plan comes: settled stays (the request is not remade)...
+  in.normal_force = in.settle_force = 3.5;
+  ASSERT_EQ(run.step(in), State::kSettle);
+  EXPECT_TRUE(run.sup.forceSettled());
+  // ... but tracking waits for the force to be held in tolerance again.
+  in.start_plan_ready = true;
+  ASSERT_EQ(run.step(in), State::kSettle);
+  in.normal_force = in.settle_force = 3.0;
+  const std::int64_t t_back = run.t;
+  while (run.t < t_back + 200 * kMs) ASSERT_EQ(run.step(in), State::kSettle);
+  EXPECT_EQ(run.step(in), State::kTrack);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kForceSettled);
+}
+
+TEST(Supervisor, NoFirstPlanInTimeFaultsPlanMissing) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  SupervisorInput in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 3.0;
+  in.start_plan_ready = false;
+  while (!run.sup.forceSettled()) ASSERT_EQ(run.step(in), State::kSettle);
+  const std::int64_t settled = run.last();
+  const auto timeout = static_cast<std::int64_t>(config::supervisor::kStartPlanTimeout * 1e9);
+  EXPECT_EQ(run.stepAt(settled + timeout, in), State::kSettle);
+  EXPECT_EQ(run.stepAt(settled + timeout + 1, in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kPlanMissing);
+  EXPECT_NEAR(run.drain().back().value, config::supervisor::kStartPlanTimeout, 1e-6);
+}
+
+TEST(Supervisor, AFirstPlanOffTheMeasuredJointsFaultsStartMismatch) {
+  for (const double gap : {config::supervisor::kMaxStartGap * 1.01, kNaN, kInf}) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(State::kSettle));
+    SupervisorInput in = sitting(State::kSettle);
+    in.normal_force = in.settle_force = 3.0;
+    in.start_gap = gap;
+    State s = State::kSettle;
+    for (int i = 0; i < 1000 && s == State::kSettle; ++i) s = run.step(in);
+    EXPECT_EQ(s, State::kFaultRetract) << gap;
+    EXPECT_EQ(run.sup.lastCause(), Cause::kStartMismatch) << gap;
+    EXPECT_EQ(run.sup.faultCause(), Cause::kStartMismatch);
+  }
+  // At the bound it tracks.
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  SupervisorInput in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 3.0;
+  in.start_gap = config::supervisor::kMaxStartGap;
+  State s = State::kSettle;
+  for (int i = 0; i < 1000 && s == State::kSettle; ++i) s = run.step(in);
+  EXPECT_EQ(s, State::kTrack);
+}
+
 TEST(Supervisor, SettleTimesOutWhenTheForceNeverSettles) {
   Rig run;
   ASSERT_TRUE(run.driveTo(State::kSettle));
@@ -786,7 +852,7 @@ TEST_P(TimeoutTest, FiresJustPastTheLimit) {
 INSTANTIATE_TEST_SUITE_P(
     EveryPhase, TimeoutTest,
     ::testing::Values(
-        TimeoutCase{State::kApproach, 10 * kS, Cause::kApproachTimeout, State::kFaultRetract},
+        TimeoutCase{State::kApproach, 30 * kS, Cause::kApproachTimeout, State::kFaultRetract},
         TimeoutCase{State::kDescend, 10 * kS, Cause::kDescendTimeout, State::kFaultRetract},
         TimeoutCase{State::kSettle,
                     static_cast<std::int64_t>(config::supervisor::kSettleTimeout * 1e9),
@@ -1033,7 +1099,7 @@ TEST(Supervisor, NamesAreDistinctSnakeCase) {
     EXPECT_TRUE(names.insert(name).second) << name;
   }
   names.clear();
-  for (int i = 0; i <= static_cast<int>(Cause::kRetractTimeout); ++i) {
+  for (int i = 0; i <= static_cast<int>(Cause::kStartMismatch); ++i) {
     const std::string_view name = toString(static_cast<Cause>(i));
     EXPECT_TRUE(snakeCase(name)) << name;
     EXPECT_NE(name, "unknown");
@@ -1050,7 +1116,7 @@ TEST(Supervisor, OnlyFaultCausesAreFaults) {
                   Cause::kStopRequested}) {
     EXPECT_FALSE(isFault(c)) << toString(c);
   }
-  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kRetractTimeout);
+  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kStartMismatch);
        ++i) {
     EXPECT_TRUE(isFault(static_cast<Cause>(i))) << toString(static_cast<Cause>(i));
   }
