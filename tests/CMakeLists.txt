@@ -123,7 +123,7 @@ gtest_discover_tests(sim_link_tests DISCOVERY_TIMEOUT 60)
 include(config/mutations.cmake)
 
 # The simulator's MuJoCo plant (tools/kuka_sim/plant.*) against closed forms (issue 5).
-add_executable(sim_tests tools/kuka_sim_plant_test.cpp)
+add_executable(sim_tests tools/kuka_sim_plant_test.cpp tools/kuka_sim_mujoco_contact_test.cpp)
 target_link_libraries(sim_tests PRIVATE kuka_sim_plant rt GTest::gtest GTest::gtest_main)
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
 softmpc_target(sim_tests)

@@ -38,6 +38,49 @@ inline constexpr double kPulseAmplitude = 0.0;  ///< [m] 0 = static surface (pap
 inline constexpr double kPadStiffness = 4e4;  ///< [N/m]
 inline constexpr double kPadDamping = 400.0;  ///< [N s/m]
 
+/// MuJoCo's own soft contact (kuka_sim --contact mujoco), a law the planner was not written
+/// against: tip sphere on the pad box, condim 3, elliptic cone. [-] impratio: friction rows this
+/// much stiffer than the normal row, so that sliding reads mu (SIMULATOR.md: 0.09 for 0.45 at 1).
+inline constexpr double kMujocoImpRatio = 1000.0;
+/// solimp (dmin, dmax, width, midpoint, power), the width [-] in units of the Hertz depth of
+/// config::task::kNormalForce. MuJoCo's static force is s d(x)^2 x / (dmax^2 (1 - d(x)) A) at
+/// depth x (s the solref stiffness, A the bodies' inverse weight); this shape was fitted offline
+/// so that it grows as x^1.5 (Hertz) within 1.7 % over 0.5-6 N; s is computed at set-up.
+inline constexpr double kMujocoImpedanceMin = 0.35;
+inline constexpr double kMujocoImpedanceMax = 0.55;
+inline constexpr double kMujocoImpedanceWidth = 5.15;
+inline constexpr double kMujocoImpedanceMidpoint = 0.017;
+inline constexpr double kMujocoImpedancePower = 6.0;
+
+/// Model mismatch (the plant differs from what the firmware and the emulated KUKA controller
+/// believe; all off by default). [-] link 1-7 masses and inertias times this factor (tool
+/// unchanged: it is tared) in [min, max].
+inline constexpr double kMassScale = 1.0;
+inline constexpr double kMinMassScale = 0.5;
+inline constexpr double kMaxMassScale = 2.0;
+/// [m] added to each link's centre of mass along that link's own x axis (normal to its joint).
+inline constexpr double kComOffset = 0.0;
+inline constexpr double kMaxComOffset = 0.05;
+/// [N m] Coulomb joint friction F_c tanh(qd / v_s) on every joint, v_s [rad/s]. Applied
+/// explicitly: its slope F_c / v_s times the step over the lightest joint inertia (0.05 kg m^2
+/// armature) must stay below 1, hence the bound.
+inline constexpr double kJointFriction = 0.0;
+inline constexpr double kMaxJointFriction = 1.0;
+inline constexpr double kJointFrictionSpeed = 0.02;
+/// [N m s/rad] extra viscous joint damping on every joint (explicit: c dt / 0.05 kg m^2 < 1).
+inline constexpr double kJointViscous = 0.0;
+inline constexpr double kMaxJointViscous = 10.0;
+/// [m] --ft-noise N sets the force noise sigma to N and the torque noise sigma to N times this
+/// lever (config::sim_link's default sigmas have this ratio).
+inline constexpr double kFtNoiseTorqueLever = 0.025;
+/// [N] constant F/T offset on every force axis from the start (a tare in free air removes it),
+/// and the bound of it and of a later step (--ft-bias-jump).
+inline constexpr double kFtBias = 0.0;
+inline constexpr double kMaxFtBias = 50.0;
+/// [periods] delay of the F/T records behind the plant (0: none), and its bound.
+inline constexpr int kFtDelayPeriods = 0;
+inline constexpr int kMaxFtDelayPeriods = 100;
+
 /// [m] the simulator starts the arm at rest with the tip centre this far above the task's
 /// contact point along the pad normal (plus the tip radius): clear of the pad, inside the
 /// firmware's approach.
@@ -72,5 +115,23 @@ static_assert(allNonNegative(kJointStiffness) && allNonNegative(kJointDamping) &
 static_assert(kHuntCrossleyDamping >= 0 && kBristleStiffness > 0, "sim: contact law parameters");
 static_assert(kPulseFrequency > 0 && kPulseAmplitude >= 0 && kPadStiffness > 0 && kPadDamping >= 0,
               "sim: pulse and pad servo");
+
+static_assert(kMujocoImpRatio >= 1 && kMujocoImpedanceMin > 0 &&
+                  kMujocoImpedanceMax > kMujocoImpedanceMin && kMujocoImpedanceMax < 1 &&
+                  kMujocoImpedanceWidth > 0 && kMujocoImpedanceMidpoint > 0 &&
+                  kMujocoImpedanceMidpoint < 1 && kMujocoImpedancePower >= 1,
+              "sim: MuJoCo contact impedance");
+static_assert(kMinMassScale > 0 && kMinMassScale <= kMassScale && kMassScale <= kMaxMassScale &&
+                  kComOffset >= -kMaxComOffset && kComOffset <= kMaxComOffset,
+              "sim: mass mismatch in its bounds");
+static_assert(kJointFrictionSpeed > 0 && kJointFriction >= 0 &&
+                  kJointFriction <= kMaxJointFriction &&
+                  kMaxJointFriction / kJointFrictionSpeed * kTimeStep <= 0.05 &&
+                  kJointViscous >= 0 && kJointViscous <= kMaxJointViscous &&
+                  kMaxJointViscous * kTimeStep <= 0.05,
+              "sim: joint friction explicit-stable");
+static_assert(kFtNoiseTorqueLever > 0 && kFtBias >= -kMaxFtBias && kFtBias <= kMaxFtBias &&
+                  kFtDelayPeriods >= 0 && kFtDelayPeriods <= kMaxFtDelayPeriods,
+              "sim: F/T mismatch");
 
 }  // namespace config::sim

@@ -251,6 +251,16 @@ softmpc_config_rejects(NoBristleStiffness config/tools/sim.hpp "kBristleStiffnes
                        "kBristleStiffness = 0.0;" "sim: contact law parameters")
 softmpc_config_rejects(NoPadStiffness config/tools/sim.hpp "kPadStiffness = 4e4;"
                        "kPadStiffness = 0.0;" "sim: pulse and pad servo")
+softmpc_config_rejects(MujocoImpedanceAboveOne config/tools/sim.hpp
+                       "kMujocoImpedanceMax = 0.55;" "kMujocoImpedanceMax = 1.5;"
+                       "sim: MuJoCo contact impedance")
+softmpc_config_rejects(MassScaleOutOfItsBounds config/tools/sim.hpp "kMassScale = 1.0;"
+                       "kMassScale = 3.0;" "sim: mass mismatch in its bounds")
+softmpc_config_rejects(JointFrictionTooSteepForTheStep config/tools/sim.hpp
+                       "kJointFrictionSpeed = 0.02;" "kJointFrictionSpeed = 0.001;"
+                       "sim: joint friction explicit-stable")
+softmpc_config_rejects(NegativeFtDelay config/tools/sim.hpp "kFtDelayPeriods = 0;"
+                       "kFtDelayPeriods = -1;" "sim: F/T mismatch")
 
 # tools/sim_link.hpp
 softmpc_config_rejects(ZeroCommandTimeout config/tools/sim_link.hpp "kCommandTimeout = 0.005;"

@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+
+#include "config/task.hpp"
 
 namespace kuka_sim {
 namespace {
@@ -22,6 +25,10 @@ constexpr int kIkIterations = 500;
 constexpr double kIkDamping = 1e-8;     // [m^2]
 constexpr double kIkTolerance = 1e-10;  // [m], [rad]
 constexpr double kIkMaxStep = 0.2;      // [rad] per iteration, keeps the linearisation honest
+// MuJoCo's contact: the truth calls a contact sticking while its friction stays this fraction
+// below mu F_n (MuJoCo's soft friction creeps, it has no exact stick state).
+constexpr double kStickFraction = 0.99;
+constexpr int kCondimFriction = 3;  // normal + two sliding directions, no torsion or rolling
 
 // Element names of the arm in the MJCF (joint i+1 driven by motor i+1).
 constexpr std::array<const char*, kNq> kJointNames{"joint1", "joint2", "joint3", "joint4",
@@ -52,7 +59,32 @@ int requireId(const mjModel* m, mjtObj type, const char* name) {
 
 void copyMat(const double* src, Mat3& dst) { std::copy(src, src + 9, dst.begin()); }
 
+// MuJoCo's solimp impedance d at depth x (documented power-law sigmoid of x / width from dmin to
+// dmax, inflection at the midpoint): the calibration needs it at the working depth.
+double impedance(double depth, double width) {
+  namespace cs = config::sim;
+  const double x = std::clamp(depth / width, 0.0, 1.0);
+  const double p = cs::kMujocoImpedancePower, mid = cs::kMujocoImpedanceMidpoint;
+  const double y = x <= mid ? std::pow(x, p) / std::pow(mid, p - 1.0)
+                            : 1.0 - std::pow(1.0 - x, p) / std::pow(1.0 - mid, p - 1.0);
+  return cs::kMujocoImpedanceMin + y * (cs::kMujocoImpedanceMax - cs::kMujocoImpedanceMin);
+}
+
+double effectiveModulus(const SurfaceParams& s) {
+  return s.young_modulus / (1.0 - s.poisson * s.poisson);
+}
+
 }  // namespace
+
+const char* toString(ContactLaw law) noexcept {
+  switch (law) {
+    case ContactLaw::kHertz:
+      return "hertz";
+    case ContactLaw::kMujoco:
+      return "mujoco";
+  }
+  return "unknown";
+}
 
 double SmoothMap::scale(double u, double v) const noexcept {
   double s = 1.0 + grad_u * u + grad_v * v;
@@ -68,6 +100,7 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
   m_ = mj_loadXML(model_path.c_str(), nullptr, error, kErrorLength);
   if (m_ == nullptr)
     throw SetupError(SetupFault::kConfiguration, "kuka_sim model", error, model_path);
+  nominal_ = m_;
   d_ = mj_makeData(m_);
   scratch_ = mj_makeData(m_);
   if (d_ == nullptr || scratch_ == nullptr) {
@@ -89,7 +122,7 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
     pad_actuator_ = requireId(m_, mjOBJ_ACTUATOR, "lift_motor");
     pad_qpos_ = m_->jnt_qposadr[pad_joint_];
     pad_dof_ = m_->jnt_dofadr[pad_joint_];
-    const int tip_geom = requireId(m_, mjOBJ_GEOM, "tip");
+    tip_geom_ = requireId(m_, mjOBJ_GEOM, "tip");
     for (int i = 0; i < kNq; ++i) {
       const int j = requireId(m_, mjOBJ_JOINT, kJointNames[i]);
       arm_qpos_[i] = m_->jnt_qposadr[j];
@@ -103,7 +136,7 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
     ft_torque_adr_ = m_->sensor_adr[torque_sensor];
 
     // The model must be the robot of config/robot.hpp (the planner plans for that one).
-    tip_radius_ = *block(m_->geom_size, 3, tip_geom);
+    tip_radius_ = *block(m_->geom_size, 3, tip_geom_);
     const auto& tool = config::robot::kTool;
     if (std::abs(tip_radius_ - tool.tip_radius) > kModelTolerance ||
         std::abs(m_->body_mass[tool_body_] - tool.mass) > kModelTolerance) {
@@ -152,7 +185,10 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
       mju_rotVecQuat(rotated, lever, q_tilt);
       for (int k = 0; k < 3; ++k) body_pos[k] = face[k] + rotated[k];
     }
+    if (options_.mass_scale != 1.0 || options_.com_offset != 0.0) setUpMismatch();
+    if (options_.contact == ContactLaw::kMujoco) setUpMujocoContact();
   } catch (...) {
+    if (nominal_ != m_) mj_deleteModel(nominal_);
     mj_deleteData(scratch_);
     mj_deleteData(d_);
     mj_deleteModel(m_);
@@ -164,9 +200,79 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
 }
 
 Plant::~Plant() {
+  if (nominal_ != m_) mj_deleteModel(nominal_);
   mj_deleteData(scratch_);
   mj_deleteData(d_);
   mj_deleteModel(m_);
+}
+
+// The physics gets the mismatched links; the emulated controller's gravity compensation keeps
+// the nominal model (a KUKA compensates with its own model, not with the true arm).
+void Plant::setUpMismatch() {
+  if (!(options_.mass_scale > 0.0)) {
+    throw SetupError(SetupFault::kConfiguration, "kuka_sim mismatch", "mass scale must be > 0");
+  }
+  nominal_ = mj_copyModel(nullptr, m_);
+  if (nominal_ == nullptr) {
+    nominal_ = m_;
+    throw SetupError(SetupFault::kIo, "kuka_sim mismatch", "mj_copyModel failed");
+  }
+  for (const int body : arm_body_) {
+    m_->body_mass[body] *= options_.mass_scale;
+    for (int k = 0; k < 3; ++k) block(m_->body_inertia, 3, body)[k] *= options_.mass_scale;
+    block(m_->body_ipos, 3, body)[0] += options_.com_offset;
+  }
+}
+
+// MuJoCo's static contact force at depth x is s d(x)^2 x / (dmax^2 (1 - d(x)) A): its reference
+// acceleration s d x / dmax^2 over its regulariser R = A (1 - d) / d, with A the pair's inverse
+// weight (invweight0 of the two bodies, fixed at compile time). The solimp shape of config::sim
+// makes that grow as x^1.5; s is chosen so that it equals the task force at the Hertz depth of
+// the task force, and the damping so that dF/d(x') there is Hunt-Crossley's 3/2 alpha F.
+void Plant::setUpMujocoContact() {
+  namespace cs = config::sim;
+  m_->opt.disableflags &= ~static_cast<int>(mjDSBL_CONTACT);
+  m_->opt.cone = mjCONE_ELLIPTIC;
+  m_->opt.impratio = cs::kMujocoImpRatio;
+  MujocoContactCalibration& c = calibration_;
+  c.reference_force = config::task::kNormalForce;
+  c.modulus = effectiveModulus(surface_);
+  c.reference_depth = std::cbrt(9.0 * c.reference_force * c.reference_force /
+                                (16.0 * c.modulus * c.modulus * tip_radius_));
+  const double width = cs::kMujocoImpedanceWidth * c.reference_depth;
+  c.impedance = impedance(c.reference_depth, width);
+  c.inverse_weight = m_->body_invweight0[2 * tool_body_] + m_->body_invweight0[2 * pad_body_];
+  const double d = c.impedance, d_max = cs::kMujocoImpedanceMax;
+  c.stiffness = c.reference_force * d_max * d_max * (1.0 - d) * c.inverse_weight /
+                (c.reference_depth * d * d);
+  c.damping =
+      1.5 * surface_.hunt_crossley * c.reference_force * d_max * (1.0 - d) * c.inverse_weight / d;
+  const double solimp[mjNIMP] = {cs::kMujocoImpedanceMin, cs::kMujocoImpedanceMax, width,
+                                 cs::kMujocoImpedanceMidpoint, cs::kMujocoImpedancePower};
+  for (const int g : {tip_geom_, pad_geom_}) {
+    m_->geom_contype[g] = 1;
+    m_->geom_conaffinity[g] = 1;
+    m_->geom_condim[g] = kCondimFriction;
+    m_->geom_priority[g] = 0;
+    m_->geom_solmix[g] = 1.0;
+    m_->geom_margin[g] = 0.0;
+    m_->geom_gap[g] = 0.0;
+    std::copy(solimp, solimp + mjNIMP, block(m_->geom_solimp, mjNIMP, g));
+  }
+  setMujocoMaterial(0.0, 0.0);
+}
+
+// Stiffness and damping scale with the local E* (Hertz's force does at any depth), friction is
+// the local mu. The collision of the next mj_step1 copies them into the contact: one step late.
+void Plant::setMujocoMaterial(double u, double v) noexcept {
+  const double scale =
+      effectiveModulus(surface_) * surface_.stiffness_map.scale(u, v) / calibration_.modulus;
+  const double mu = surface_.friction * surface_.friction_map.scale(u, v);
+  for (const int g : {tip_geom_, pad_geom_}) {
+    block(m_->geom_solref, mjNREF, g)[0] = -calibration_.stiffness * scale;
+    block(m_->geom_solref, mjNREF, g)[1] = -calibration_.damping * scale;
+    block(m_->geom_friction, 3, g)[0] = mu;
+  }
 }
 
 void Plant::setSurface(const SurfaceParams& surface) noexcept {
@@ -196,10 +302,21 @@ void Plant::reset(const JointVector& q0) {
 void Plant::computeGravity() noexcept {
   mju_copy(scratch_->qpos, d_->qpos, m_->nq);
   mju_zero(scratch_->qvel, m_->nv);
-  mj_kinematics(m_, scratch_);
-  mj_comPos(m_, scratch_);
-  mj_comVel(m_, scratch_);
-  mj_rne(m_, scratch_, 0, g_.data());
+  mj_kinematics(nominal_, scratch_);
+  mj_comPos(nominal_, scratch_);
+  mj_comVel(nominal_, scratch_);
+  mj_rne(nominal_, scratch_, 0, g_.data());
+}
+
+// Friction inside the joints (between motor and link): the joint torque sensors see it, the
+// F/T sensor does not, hence qfrc_applied. Explicit at the start of the step.
+void Plant::applyMismatch() noexcept {
+  const double f_c = options_.joint_friction, c = options_.joint_viscous;
+  for (int i = 0; i < kNq; ++i) {
+    const double qd = d_->qvel[arm_dof_[i]];
+    d_->qfrc_applied[arm_dof_[i]] =
+        -f_c * std::tanh(qd / config::sim::kJointFrictionSpeed) - c * qd;
+  }
 }
 
 void Plant::actuate(const PlantCommand& command) noexcept {
@@ -263,6 +380,24 @@ void Plant::applyContact() noexcept {
   double v_t[3];
   for (int k = 0; k < 3; ++k) v_t[k] = v_rel[k] - v_n * n[k];
 
+  if (options_.contact == ContactLaw::kMujoco) {
+    // MuJoCo's solver makes the force (readMujocoContact); the truth keeps the geometry.
+    tr.in_contact = depth > 0 && std::abs(u) <= size[0] && std::abs(v) <= size[1];
+    tr.indentation = std::max(depth, 0.0);
+    tr.indentation_rate = -v_n;
+    tr.local_modulus = surface_.young_modulus * surface_.stiffness_map.scale(u, v);
+    tr.local_friction = surface_.friction * surface_.friction_map.scale(u, v);
+    setMujocoMaterial(u, v);
+    for (int k = 0; k < 3; ++k) {
+      tr.contact_point[k] = point[k];
+      tr.normal[k] = n[k];
+      tr.tangential_velocity[k] = v_t[k];
+      tr.tip_position[k] = centre[k];
+      tr.tip_velocity[k] = tip_vel[3 + k];
+    }
+    copyMat(block(d_->site_xmat, 9, tip_site_), tr.tool_rotation);
+    return;
+  }
   double force[3] = {0, 0, 0};
   tr.in_contact = depth > 0 && std::abs(u) <= size[0] && std::abs(v) <= size[1];
   tr.indentation = std::max(depth, 0.0);
@@ -333,7 +468,37 @@ void Plant::applyContact() noexcept {
 
 // After mj_step2 the kinematics, the sensors and cfrc_int still describe the start of the
 // step (the instant of the applied forces); qpos/qvel are already the end of the step.
+// The contact force MuJoCo applied (efc_force of the tip/pad contact), on the tool, world frame.
+// The contact frame's first row is the normal from geom1 to geom2, and the force acts on geom2.
+void Plant::readMujocoContact() noexcept {
+  GroundTruth& tr = out_.truth;
+  double force[3] = {0, 0, 0};
+  for (int i = 0; i < d_->ncon; ++i) {
+    const mjContact& con = d_->contact[i];
+    const bool tip_second = con.geom2 == tip_geom_ && con.geom1 == pad_geom_;
+    const bool tip_first = con.geom1 == tip_geom_ && con.geom2 == pad_geom_;
+    if ((!tip_first && !tip_second) || con.efc_address < 0) continue;
+    double local[6];
+    mj_contactForce(m_, d_, i, local);
+    const double sign = tip_second ? 1.0 : -1.0;
+    for (int k = 0; k < 3; ++k) {
+      force[k] += sign * (local[0] * con.frame[k] + local[1] * con.frame[3 + k] +
+                          local[2] * con.frame[6 + k]);
+    }
+  }
+  const double f_n = dot(force, tr.normal.data());
+  double f_t[3];
+  for (int k = 0; k < 3; ++k) {
+    f_t[k] = force[k] - f_n * tr.normal[k];
+    tr.contact_force[k] = force[k];
+  }
+  tr.normal_force = std::max(f_n, 0.0);
+  tr.tangential_force = norm(f_t);
+  tr.sticking = tr.in_contact && tr.tangential_force < kStickFraction * tr.local_friction * f_n;
+}
+
 void Plant::observe() noexcept {
+  if (options_.contact == ContactLaw::kMujoco) readMujocoContact();
   out_.time = d_->time;
   for (int i = 0; i < kNq; ++i) {
     out_.q[i] = d_->qpos[arm_qpos_[i]];
@@ -369,6 +534,7 @@ const PlantOutput& Plant::step(const PlantCommand& command) noexcept {
   mj_step1(m_, d_);  // positions and velocities of the state at t
   computeGravity();
   actuate(command);
+  if (options_.joint_friction != 0.0 || options_.joint_viscous != 0.0) applyMismatch();
   applyContact();
   mj_step2(m_, d_);  // actuation, acceleration, sensors at t; integrate to t + dt
   observe();

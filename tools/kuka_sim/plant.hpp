@@ -1,8 +1,11 @@
 #pragma once
 // The simulated KUKA LBR iiwa 14 with its F/T sensor, tool and soft pad (MuJoCo 2.2.2): one
-// 1 ms step per FRI period. The contact is not MuJoCo's: an explicit Hertz + Hunt-Crossley +
+// 1 ms step per FRI period. Two contact laws: by default an explicit Hertz + Hunt-Crossley +
 // bristle-friction law written here from the equations (not the planner's code), so that the
-// plant is an independent check of the planner's contact model. See ../shared/SIMULATOR.md.
+// plant is an independent check of the planner's contact model; or MuJoCo's own soft
+// constraint contact calibrated to the Hertz pad at the task force, a law the planner does not
+// share. Model-mismatch options make the arm differ from the one the emulated KUKA controller
+// and the firmware believe in. See ../shared/SIMULATOR.md.
 //
 // Frames: world = robot base, z up. Vectors are world-frame unless named otherwise; 3x3
 // matrices are row-major. Units SI.
@@ -31,6 +34,14 @@ enum class ControlMode : std::uint8_t {
   kTorque,    ///< tau = tau_cmd + G(q) + K_j (q_cmd - q) - D_j qd
   kPosition,  ///< tau = G(q) + K_p (q_cmd - q) - D_p qd (stiff; stands in for KUKA's servo)
 };
+
+/// Which law makes the tip/pad contact force.
+enum class ContactLaw : std::uint8_t {
+  kHertz,   ///< explicit Hertz + Hunt-Crossley + bristle friction through xfrc_applied
+  kMujoco,  ///< MuJoCo's soft contact (solref/solimp, elliptic cone, MuJoCo's friction)
+};
+
+[[nodiscard]] const char* toString(ContactLaw law) noexcept;
 
 /// One FRI period's command.
 struct PlantCommand {
@@ -79,6 +90,23 @@ struct SimOptions {
   JointVector position_damping = config::sim::kPositionDamping;
   double pad_stiffness = config::sim::kPadStiffness;  ///< [N/m]
   double pad_damping = config::sim::kPadDamping;      ///< [N s/m]
+  ContactLaw contact = ContactLaw::kHertz;
+  // Model mismatch: the physics differs, the emulation's G(q) stays the nominal model's.
+  double mass_scale = config::sim::kMassScale;          ///< [-] links 1-7 mass and inertia
+  double com_offset = config::sim::kComOffset;          ///< [m] along each link's own x axis
+  double joint_friction = config::sim::kJointFriction;  ///< [N m] F_c tanh(qd / v_s)
+  double joint_viscous = config::sim::kJointViscous;    ///< [N m s/rad] extra, every joint
+};
+
+/// MuJoCo's contact as calibrated at construction (ContactLaw::kMujoco; zeros otherwise).
+struct MujocoContactCalibration {
+  double reference_force = 0.0;  ///< [N] the working point (config::task::kNormalForce)
+  double reference_depth = 0.0;  ///< [m] Hertz depth of it at the configured modulus
+  double impedance = 0.0;        ///< [-] solimp's d at that depth
+  double inverse_weight = 0.0;   ///< [1/kg] MuJoCo's A of the tip/pad pair (invweight0 sum)
+  double stiffness = 0.0;        ///< solref[0] = -stiffness at the configured modulus
+  double damping = 0.0;          ///< solref[1] = -damping (Hunt-Crossley's at the point)
+  double modulus = 0.0;          ///< [Pa] the modulus calibrated for (scaled from at run time)
 };
 
 /// What the simulator knows and a real cell would not (for scoring and tests), all at the
@@ -145,6 +173,10 @@ class Plant {
 
   [[nodiscard]] const PlantOutput& output() const noexcept { return out_; }
   [[nodiscard]] const SurfaceParams& surface() const noexcept { return surface_; }
+  [[nodiscard]] const SimOptions& options() const noexcept { return options_; }
+  [[nodiscard]] const MujocoContactCalibration& mujocoContact() const noexcept {
+    return calibration_;
+  }
 
   /// Material and pulse of the surface from now on (e.g. a stiffness jump); the tilt is kept.
   void setSurface(const SurfaceParams& surface) noexcept;
@@ -155,12 +187,18 @@ class Plant {
   [[nodiscard]] JointVector postureForTip(const Vec3& tip_center, const JointVector& seed) const;
 
  private:
-  void computeGravity() noexcept;  // g_ <- G(q) of all dofs (arm and pad slide)
+  void computeGravity() noexcept;  // g_ <- G(q) of all dofs (arm and pad slide), nominal model
   void applyContact() noexcept;    // contact law -> xfrc_applied, truth contact fields
+  void applyMismatch() noexcept;   // joint friction and extra damping -> qfrc_applied
+  void setUpMismatch();            // scales the links of m_ (nominal_ keeps the original)
+  void setUpMujocoContact();       // enables the tip/pad pair and calibrates it
+  void setMujocoMaterial(double u, double v) noexcept;  // solref, friction at (u, v)
+  void readMujocoContact() noexcept;                    // truth contact force from MuJoCo's contact
   void actuate(const PlantCommand& command) noexcept;
   void observe() noexcept;  // out_ from the data after mj_step2 (or mj_forward)
 
   mjModel_* m_ = nullptr;
+  mjModel_* nominal_ = nullptr;  // the model the emulated controller believes (G(q)), or m_
   mjData_* d_ = nullptr;
   mjData_* scratch_ = nullptr;  // gravity and IK evaluations
   SurfaceParams surface_;
@@ -168,13 +206,15 @@ class Plant {
   PlantOutput out_;
 
   // Model indices, resolved at construction.
-  int tool_body_ = -1, pad_body_ = -1, pad_geom_ = -1, tip_site_ = -1, ft_site_ = -1;
+  int tool_body_ = -1, pad_body_ = -1, pad_geom_ = -1, tip_geom_ = -1, tip_site_ = -1;
+  int ft_site_ = -1;
   int pad_joint_ = -1, pad_qpos_ = -1, pad_dof_ = -1, pad_actuator_ = -1;
   int ft_force_adr_ = -1, ft_torque_adr_ = -1;
   std::array<int, kNq> arm_qpos_{}, arm_dof_{}, arm_actuator_{}, arm_body_{};
   double tip_radius_ = 0.0;
   double pad_mass_ = 0.0;  // [kg] slide inertia (body + armature) for the feed-forward
 
+  MujocoContactCalibration calibration_;
   Vec3 bristle_{};           // [m] tangential deflection, kept in the face plane
   std::vector<double> g_;    // nv: gravity torques
   std::vector<double> jac_;  // 3 x nv: contact-point Jacobian
