@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string_view>
 #include <utility>
@@ -16,7 +17,9 @@ namespace {
 using cli::parseInRange;
 using cli::parseList;
 using cli::parseNumber;
+using cli::parseOptionalTime;
 using cli::parseTime;
+namespace sim = config::sim;
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kMaxTiltDeg = 60.0;  // beyond this the tool cannot reach the pad normal-on
@@ -30,6 +33,12 @@ constexpr double kMinCommandTimeout = 1e-3;   // [s] one period
 constexpr double kMinRdtRate = 1.0;           // [Hz]
 constexpr double kMaxPoisson = 0.4999;        // Hertz's E / (1 - nu^2) needs nu < 0.5
 constexpr int kMaxTruthEvery = 1'000'000;
+
+std::string number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
 
 std::string parseMap(std::string_view name, std::string_view text, SmoothMap& out) {
   std::array<double, 4> v{};
@@ -118,6 +127,43 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
   if (name == "--noise-seed") return parseNumber(name, value, rdt.seed);
   if (name == "--joint-stiffness") return parseGains(name, value, o.plant.joint_stiffness);
   if (name == "--joint-damping") return parseGains(name, value, o.plant.joint_damping);
+  if (name == "--contact") {
+    return firmware::setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, ContactLaw>, 2>{
+            {{"hertz", ContactLaw::kHertz}, {"mujoco", ContactLaw::kMujoco}}},
+        o.plant.contact);
+  }
+  if (name == "--mass-scale") {
+    return parseInRange(name, value, sim::kMinMassScale, sim::kMaxMassScale, o.plant.mass_scale);
+  }
+  if (name == "--com-offset") {
+    return parseInRange(name, value, -sim::kMaxComOffset, sim::kMaxComOffset, o.plant.com_offset);
+  }
+  if (name == "--joint-friction") {
+    return parseInRange(name, value, 0.0, sim::kMaxJointFriction, o.plant.joint_friction);
+  }
+  if (name == "--joint-viscous") {
+    return parseInRange(name, value, 0.0, sim::kMaxJointViscous, o.plant.joint_viscous);
+  }
+  if (name == "--ft-noise") {
+    double sigma = 0.0;
+    std::string error = parseNonNegative(name, value, sigma);
+    if (error.empty()) {
+      rdt.force_sigma = sigma;
+      rdt.torque_sigma = sigma * sim::kFtNoiseTorqueLever;
+    }
+    return error;
+  }
+  if (name == "--ft-bias")
+    return parseInRange(name, value, -sim::kMaxFtBias, sim::kMaxFtBias, o.ft.bias);
+  if (name == "--ft-bias-jump-at") return parseOptionalTime(name, value, o.ft.bias_jump_at_s);
+  if (name == "--ft-bias-jump") {
+    return parseInRange(name, value, -sim::kMaxFtBias, sim::kMaxFtBias, o.ft.bias_jump);
+  }
+  if (name == "--ft-delay") {
+    return parseInRange(name, value, 0, sim::kMaxFtDelayPeriods, o.ft.delay_periods);
+  }
   if (name == "--young") return parsePositive(name, value, s.young_modulus);
   if (name == "--poisson") return parseInRange(name, value, 0.0, kMaxPoisson, s.poisson);
   if (name == "--friction") return parseNonNegative(name, value, s.friction);
@@ -192,6 +238,16 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
                            "--noise-seed",
                            "--joint-stiffness",
                            "--joint-damping",
+                           "--contact",
+                           "--mass-scale",
+                           "--com-offset",
+                           "--joint-friction",
+                           "--joint-viscous",
+                           "--ft-noise",
+                           "--ft-bias",
+                           "--ft-bias-jump-at",
+                           "--ft-bias-jump",
+                           "--ft-delay",
                            "--young",
                            "--poisson",
                            "--friction",
@@ -220,6 +276,8 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
   if (std::string error = checkFaultOptions(parsed.simulator.link.faults); !error.empty()) {
     return error;
   }
+  const FtMismatchOptions& ft = parsed.simulator.ft;
+  if (ft.bias_jump != 0.0 && !ft.bias_jump_at_s) return "--ft-bias-jump: needs --ft-bias-jump-at";
   parsed.help = parsed.help || cl.help();
   out = parsed;
   return {};
@@ -236,6 +294,34 @@ std::string commandLineHelp() {
          "  --send-period-ms MS  --receive-multiplier M  --command-timeout S  --recommand\n"
          "  --rdt-rate HZ  --force-noise N  --torque-noise NM  --noise-seed S\n"
          "  --joint-stiffness k1,..,k7  --joint-damping d1,..,d7   (torque-mode impedance)\n"
+         "  --contact hertz|mujoco      hertz: the explicit Hertz + Hunt-Crossley + bristle law\n"
+         "                              (default); mujoco: MuJoCo's soft contact calibrated to\n"
+         "                              the Hertz force at the task force, MuJoCo's friction\n"
+         "Model mismatch (the arm and sensor differ from what the controller believes):\n"
+         "  --mass-scale F              links 1-7 mass and inertia x F (" +
+         number(sim::kMinMassScale) + "-" + number(sim::kMaxMassScale) +
+         ")\n"
+         "  --com-offset M              each link's CoM moved M along its own x axis (|M| <= " +
+         number(sim::kMaxComOffset) +
+         ")\n"
+         "  --joint-friction NM         Coulomb NM tanh(qd / " +
+         number(sim::kJointFrictionSpeed) +
+         " rad/s) on every joint (<= " + number(sim::kMaxJointFriction) +
+         ")\n"
+         "  --joint-viscous NMS         extra viscous damping on every joint (<= " +
+         number(sim::kMaxJointViscous) +
+         " N m s/rad)\n"
+         "  --ft-noise N                F/T noise sigma N per force axis, N x " +
+         number(sim::kFtNoiseTorqueLever) +
+         " m per torque\n"
+         "                              axis (sets --force-noise and --torque-noise)\n"
+         "  --ft-bias N                 offset on every F/T force axis from the start (|N| <= " +
+         number(sim::kMaxFtBias) +
+         ")\n"
+         "  --ft-bias-jump-at T  --ft-bias-jump N   a step of the offset by N at time T\n"
+         "  --ft-delay K                F/T records K periods late (0-" +
+         std::to_string(sim::kMaxFtDelayPeriods) +
+         ")\n"
          "  --young PA  --poisson NU  --friction MU  --viscous KD  --hunt-crossley A\n"
          "  --bristle N/M  --tilt-deg DEG  --normal X,Y,Z\n"
          "  --stiffness-map GU,GV,RIPPLE,WAVELENGTH  --friction-map GU,GV,RIPPLE,WAVELENGTH\n"

@@ -54,7 +54,8 @@ const char* toString(ClockKind clock) noexcept {
 Simulator::Simulator(const SimulatorOptions& options)
     : options_(options),
       lockstep_(secondsToNsTruncated(config::sim::kTimeStep), options.lockstep_timeout_ns),
-      real_time_(secondsToNsTruncated(config::sim::kTimeStep)) {
+      real_time_(secondsToNsTruncated(config::sim::kTimeStep)),
+      ft_mismatch_(options.ft) {
   // The FRI period is the plant step: one monitoring message per step.
   if (static_cast<std::int64_t>(options_.link.fri.send_period_ms) * kNsPerMs !=
       secondsToNsTruncated(config::sim::kTimeStep)) {
@@ -66,6 +67,11 @@ Simulator::Simulator(const SimulatorOptions& options)
   if (options_.truth_every < 1) {
     throw SetupError(SetupFault::kConfiguration, "kuka_sim truth", "decimation < 1",
                      std::to_string(options_.truth_every));
+  }
+  if (options_.ft.delay_periods < 0 ||
+      options_.ft.delay_periods > config::sim::kMaxFtDelayPeriods) {
+    throw SetupError(SetupFault::kConfiguration, "kuka_sim F/T", "delay out of range",
+                     std::to_string(options_.ft.delay_periods));
   }
   plant_ = std::make_unique<Plant>(options_.model_path, options_.surface, options_.plant);
   q0_ = abovePad(*plant_, options_);
@@ -119,8 +125,9 @@ bool Simulator::step() noexcept {
   state_.measured_position = now.q;
   state_.measured_torque = now.tau_measured;
   for (int i = 0; i < kNq; ++i) state_.external_torque[i] = -now.tau_external[i];
-  wrench_.force = now.ft_force;
-  wrench_.torque = now.ft_torque;
+  const SensorWrench reported = ft_mismatch_.apply(now.ft_force, now.ft_torque, now.time);
+  wrench_.force = reported.force;
+  wrench_.torque = reported.torque;
 
   const std::int64_t wall = SimLink::wallNow();
   if (!started_) {
@@ -203,6 +210,11 @@ SimulatorSummary Simulator::summary() const noexcept {
   s.link = link_.summary();
   s.pad = plant_->surface();
   s.start_q = q0_;
+  s.plant = plant_->options();
+  s.mujoco = plant_->mujocoContact();
+  s.ft = options_.ft;
+  s.ft_force_sigma = options_.link.rdt.force_sigma;
+  s.ft_torque_sigma = options_.link.rdt.torque_sigma;
   return s;
 }
 
@@ -257,6 +269,26 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
               {"pulse_amplitude_m", g9(pad.pulse_amplitude)},
               {"pulse_frequency_hz", g9(pad.pulse_frequency)},
               {"uniform", uniform}};
+  j["contact"] = {{"law", toString(s.plant.contact)}};
+  if (s.plant.contact == ContactLaw::kMujoco) {
+    j["contact"]["reference_force_n"] = g9(s.mujoco.reference_force);
+    j["contact"]["reference_depth_m"] = g9(s.mujoco.reference_depth);
+    j["contact"]["impedance"] = g9(s.mujoco.impedance);
+    j["contact"]["solref_stiffness"] = g9(s.mujoco.stiffness);
+    j["contact"]["solref_damping"] = g9(s.mujoco.damping);
+  }
+  j["mismatch"] = {{"mass_scale", g9(s.plant.mass_scale)},
+                   {"com_offset_m", g9(s.plant.com_offset)},
+                   {"joint_friction_nm", g9(s.plant.joint_friction)},
+                   {"joint_friction_speed_rad_s", g9(config::sim::kJointFrictionSpeed)},
+                   {"joint_viscous_nms_rad", g9(s.plant.joint_viscous)},
+                   {"ft_noise_force_n", g9(s.ft_force_sigma)},
+                   {"ft_noise_torque_nm", g9(s.ft_torque_sigma)},
+                   {"ft_bias_n", g9(s.ft.bias)},
+                   {"ft_bias_jump_at_s", nullptr},
+                   {"ft_bias_jump_n", g9(s.ft.bias_jump)},
+                   {"ft_delay_periods", s.ft.delay_periods}};
+  if (s.ft.bias_jump_at_s) j["mismatch"]["ft_bias_jump_at_s"] = g9(*s.ft.bias_jump_at_s);
   j["ft"] = {{"records_sent", rdt.records_sent},
              {"requests", rdt.requests},
              {"malformed_requests", rdt.malformed_requests},

@@ -23,6 +23,7 @@
 #include "config/tools/sim.hpp"
 #include "config/tools/sim_link.hpp"
 #include "rt/udp_socket.hpp"
+#include "tools/kuka_sim/ft_mismatch.hpp"
 #include "tools/kuka_sim/plant.hpp"
 #include "tools/kuka_sim/sim_link.hpp"
 
@@ -38,7 +39,8 @@ enum class ClockKind : std::uint8_t {
 struct SimulatorOptions {
   std::string model_path;  ///< MJCF of the cell (tools/kuka_sim/model/iiwa14_kuka_sim.xml)
   SurfaceParams surface;
-  SimOptions plant;
+  SimOptions plant;      ///< emulation gains, contact law and the arm's mismatch
+  FtMismatchOptions ft;  ///< F/T bias and delay (its noise: link.rdt)
   SimLinkConfig link = defaultSimLinkConfig();
   ClockKind clock = ClockKind::kLockstep;
   std::int64_t lockstep_timeout_ns = secondsToNsTruncated(config::sim_link::kLockstepWallTimeout);
@@ -68,7 +70,12 @@ struct SimulatorSummary {
   /// an identification from this run's logs is scored against.
   SurfaceParams pad;
   JointVector
-      start_q{};  ///< [rad] where the arm started (--start-q, --start-seed or above the pad)
+      start_q{};     ///< [rad] where the arm started (--start-q, --start-seed or above the pad)
+  SimOptions plant;  ///< contact law and mismatch of the run
+  MujocoContactCalibration mujoco;  ///< the MuJoCo law's calibration (zeros for Hertz)
+  FtMismatchOptions ft;             ///< F/T bias and delay
+  double ft_force_sigma = 0.0;      ///< [N] F/T noise per force axis
+  double ft_torque_sigma = 0.0;     ///< [N m] per torque axis
   SimLinkSummary link;
 };
 
@@ -117,6 +124,7 @@ class Simulator {
   LockstepClock lockstep_;
   RealTimeClock real_time_;
   JointVector q0_{};
+  FtMismatch ft_mismatch_;
   PlantCommand command_;
   PlantState state_;
   firmware::link::Wrench wrench_{};
