@@ -123,7 +123,8 @@ gtest_discover_tests(sim_link_tests DISCOVERY_TIMEOUT 60)
 include(config/mutations.cmake)
 
 # The simulator's MuJoCo plant (tools/kuka_sim/plant.*) against closed forms (issue 5).
-add_executable(sim_tests tools/kuka_sim_plant_test.cpp tools/kuka_sim_mujoco_contact_test.cpp)
+add_executable(sim_tests tools/kuka_sim_plant_test.cpp tools/kuka_sim_mujoco_contact_test.cpp
+                         tools/kuka_sim_mismatch_test.cpp)
 target_link_libraries(sim_tests PRIVATE kuka_sim_plant rt GTest::gtest GTest::gtest_main)
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
 softmpc_target(sim_tests)
@@ -131,7 +132,8 @@ gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
 
 # The simulated cell end to end: firmware clients against the simulator in a thread and the
 # kuka_sim executable in a process (issue 5).
-add_executable(sim_cell_tests tools/kuka_sim_cell_test.cpp tools/kuka_sim_random_start_test.cpp)
+add_executable(sim_cell_tests tools/kuka_sim_cell_test.cpp tools/kuka_sim_random_start_test.cpp
+                              tools/kuka_sim_mismatch_cell_test.cpp)
 target_link_libraries(sim_cell_tests PRIVATE kuka_sim_cell firmware_link planner GTest::gtest
                                              GTest::gtest_main)
 target_compile_definitions(sim_cell_tests PRIVATE SOFTMPC_KUKA_SIM_EXE="$<TARGET_FILE:kuka_sim>")
