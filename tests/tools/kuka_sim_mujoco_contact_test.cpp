@@ -4,14 +4,17 @@
 // stiffness jump and the pulse, and bit-identical runs.
 
 #include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
 #include "config/task.hpp"
+#include "rt/alloc_counter.hpp"
 #include "tools/kuka_sim/plant.hpp"
 
 namespace {
@@ -137,9 +140,7 @@ TEST(MujocoContact, StaticForceMatchesHertzAtOneThreeAndFiveNewtons) {
     RecordProperty("force_" + tag, sci(p.force));
     RecordProperty("hertz_at_depth_" + tag, sci(hertz));
     RecordProperty("depth_" + tag, sci(p.depth));
-    std::printf(
-        "target %.0f N: depth %.4e m, MuJoCo %.4f N, Hertz %.4f N (%+.2f %%), sensor err %.1e\n",
-        target, p.depth, p.force, hertz, 100.0 * (p.force / hertz - 1.0), p.worst_sensor);
+    RecordProperty("sensor_error_" + tag, sci(p.worst_sensor));
     EXPECT_NEAR(p.force / hertz, 1.0, tolerance) << tag;
     EXPECT_NEAR(p.truth_force, p.force, kSensorTolerance) << tag;
     EXPECT_LT(p.worst_sensor, kSensorTolerance) << tag;
@@ -198,8 +199,6 @@ TEST(MujocoContact, SlidingFrictionRatioReadsMu) {
   }
   RecordProperty("mean_friction_ratio", sci(sum_ratio / samples));
   RecordProperty("max_relative_friction_error", sci(worst));
-  std::printf("friction: mean %.5f for mu %.4f, worst %.2e, speed %.4f m/s\n", sum_ratio / samples,
-              config::contact::kFriction, worst, sum_speed / samples);
   EXPECT_NEAR(sum_speed / samples, kSlideSpeed, 0.05 * kSlideSpeed);
   EXPECT_LT(worst, kFrictionTolerance);
 }
@@ -229,7 +228,6 @@ TEST(MujocoContact, PadPulseMovesThePadAndTheForce) {
     f_max = std::max(f_max, out.truth.normal_force);
     ASSERT_TRUE(std::isfinite(out.truth.normal_force));
   }
-  std::printf("pulse: pad %.4f..%.4f m, force %.3f..%.3f N\n", pad_min, pad_max, f_min, f_max);
   EXPECT_NEAR(pad_max - pad_min, 2 * kAmplitude, 0.1 * kAmplitude);
   // Beyond the Hertz forces a quarter of the swing inside its ends (the arm yields a little).
   const double d_low = hertzDepth(config::task::kNormalForce);
@@ -256,6 +254,44 @@ TEST(MujocoContact, TwoRunsAreBitIdentical) {
   EXPECT_EQ(std::memcmp(a.q.data(), b.q.data(), sizeof a.q), 0);
   EXPECT_EQ(std::memcmp(a.ft_force.data(), b.ft_force.data(), sizeof a.ft_force), 0);
   EXPECT_GT(a.truth.normal_force, 0.0);
+}
+
+int g_mujoco_allocations = 0;
+void* countingMalloc(std::size_t size) {
+  constexpr std::size_t kAlign = 64;  // MuJoCo's own alignment
+  ++g_mujoco_allocations;
+  return std::aligned_alloc(kAlign, (size + kAlign - 1) / kAlign * kAlign);
+}
+
+// The contact law, its per-step material update and every mismatch stay allocation-free.
+TEST(MujocoContact, StepWithEveryMismatchDoesNotAllocate) {
+  SimOptions options = mujocoOptions();
+  options.mass_scale = 1.08;
+  options.com_offset = 0.005;
+  options.joint_friction = 0.3;
+  options.joint_viscous = 0.5;
+  SurfaceParams surface;
+  surface.pulse_amplitude = 0.003;
+  surface.stiffness_map.grad_u = 2.0;
+  surface.friction_map.ripple = 0.1;
+  Plant plant{SOFTMPC_KUKA_SIM_MODEL, surface, options};
+  const JointVector q_touch = touchingPosture(plant);
+  plant.reset(q_touch);
+  PlantCommand cmd;
+  cmd.q_cmd = q_touch;
+  g_mujoco_allocations = 0;
+  mju_user_malloc = countingMalloc;
+  rt::AllocationScope scope;
+  for (int k = 0; k < steps(2.0); ++k) {
+    cmd.mode = k % 2 ? ControlMode::kPosition : ControlMode::kTorque;
+    cmd.pad_offset = std::min(hertzDepth(config::task::kNormalForce), kPressSpeed * 4 * kDt * k);
+    plant.step(cmd);
+  }
+  const auto cxx_allocations = scope.count();
+  mju_user_malloc = nullptr;
+  EXPECT_TRUE(plant.output().truth.in_contact);
+  EXPECT_EQ(cxx_allocations, 0U);
+  EXPECT_EQ(g_mujoco_allocations, 0);
 }
 
 }  // namespace
