@@ -45,12 +45,15 @@ inline constexpr double kMujocoImpRatio = 1000.0;
 /// solimp (dmin, dmax, width, midpoint, power), the width [-] in units of the Hertz depth of
 /// config::task::kNormalForce. MuJoCo's static force is s d(x)^2 x / (dmax^2 (1 - d(x)) A) at
 /// depth x (s the solref stiffness, A the bodies' inverse weight); this shape was fitted offline
-/// so that it grows as x^1.5 (Hertz) within 1.7 % over 0.5-6 N; s is computed at set-up.
-inline constexpr double kMujocoImpedanceMin = 0.35;
-inline constexpr double kMujocoImpedanceMax = 0.55;
-inline constexpr double kMujocoImpedanceWidth = 5.15;
-inline constexpr double kMujocoImpedanceMidpoint = 0.017;
-inline constexpr double kMujocoImpedancePower = 6.0;
+/// so that it grows as x^1.5 (Hertz) within 1.7 % over 0.5-6 N; s is computed at set-up. The
+/// impedance d is kept small (0.03 at the working point): MuJoCo passes d of any push at once
+/// and makes the arm look 1 / (1 - d) heavier, which a pad does not (a fit with d = 0.49 made the
+/// firmware's force loop oscillate and lose contact).
+inline constexpr double kMujocoImpedanceMin = 0.02;
+inline constexpr double kMujocoImpedanceMax = 0.035;
+inline constexpr double kMujocoImpedanceWidth = 3.6;
+inline constexpr double kMujocoImpedanceMidpoint = 0.06;
+inline constexpr double kMujocoImpedancePower = 3.6;
 
 /// Model mismatch (the plant differs from what the firmware and the emulated KUKA controller
 /// believe; all off by default). [-] link 1-7 masses and inertias times this factor (tool

@@ -252,7 +252,7 @@ softmpc_config_rejects(NoBristleStiffness config/tools/sim.hpp "kBristleStiffnes
 softmpc_config_rejects(NoPadStiffness config/tools/sim.hpp "kPadStiffness = 4e4;"
                        "kPadStiffness = 0.0;" "sim: pulse and pad servo")
 softmpc_config_rejects(MujocoImpedanceAboveOne config/tools/sim.hpp
-                       "kMujocoImpedanceMax = 0.55;" "kMujocoImpedanceMax = 1.5;"
+                       "kMujocoImpedanceMax = 0.035;" "kMujocoImpedanceMax = 1.5;"
                        "sim: MuJoCo contact impedance")
 softmpc_config_rejects(MassScaleOutOfItsBounds config/tools/sim.hpp "kMassScale = 1.0;"
                        "kMassScale = 3.0;" "sim: mass mismatch in its bounds")

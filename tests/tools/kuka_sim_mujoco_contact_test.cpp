@@ -147,6 +147,38 @@ TEST(MujocoContact, StaticForceMatchesHertzAtOneThreeAndFiveNewtons) {
   }
 }
 
+// A pad is a compliant body: its force follows its deformation, so an extra push of the arm
+// changes the contact force only as the tip sinks in. MuJoCo's soft constraint passes the
+// fraction d (its impedance) of any applied force at once and makes the arm look 1 / (1 - d)
+// heavier along the normal; a calibration with d near 0.5 did so, and the firmware's force loop
+// oscillated and lost contact on it. Pressed at the task force in torque mode, a 1 N push
+// through the joints may change the force by only d times that within one step.
+TEST(MujocoContact, AnExtraPushChangesTheForceOnlyThroughTheDepth) {
+  constexpr double kPush = 1.0;             // [N] along -n, through J^T
+  constexpr double kMaxFeedthrough = 0.05;  // [N] after one step (d = 0.03 at the point)
+  for (const ContactLaw law : {ContactLaw::kHertz, ContactLaw::kMujoco}) {
+    SimOptions options;
+    options.contact = law;
+    Plant plant{SOFTMPC_KUKA_SIM_MODEL, {}, options};
+    (void)pressTo(plant, hertzDepth(config::task::kNormalForce));
+    PlantCommand cmd;
+    cmd.mode = ControlMode::kTorque;
+    cmd.q_cmd = plant.output().q;
+    cmd.pad_offset = hertzDepth(config::task::kNormalForce);
+    for (int k = 0; k < steps(kSettle); ++k) plant.step(cmd);
+    const PlantOutput before = plant.output();
+    ASSERT_GT(before.truth.normal_force, 0.5);  // [N] in contact (the soft impedance yields)
+    // tau_external = J^T F n: J^T n is it over F_n.
+    for (int i = 0; i < kuka_sim::kNq; ++i) {
+      cmd.tau_cmd[i] = -kPush * before.tau_external[i] / before.truth.normal_force;
+    }
+    const PlantOutput& after = plant.step(cmd);
+    const double change = after.truth.normal_force - before.truth.normal_force;
+    RecordProperty(std::string("force_change_") + kuka_sim::toString(law), sci(change));
+    EXPECT_LT(std::abs(change), kMaxFeedthrough) << kuka_sim::toString(law);
+  }
+}
+
 TEST(MujocoContact, StiffnessJumpScalesTheCalibratedStiffness) {
   constexpr double kFactor = 2.0;  // the stiffness-jump fault's multiplier
   Plant plant{SOFTMPC_KUKA_SIM_MODEL, {}, mujocoOptions()};
