@@ -128,11 +128,11 @@ TEST(FtMismatchCell, SameSeedGivesTheSameRecordsInLockstep) {
 
 TEST(FtMismatchCell, CommandLineReadsAndBoundsEveryMismatchOption) {
   CommandLine c;
-  const std::vector<std::string_view> ok{"--contact",       "mujoco", "--mass-scale",      "1.08",
-                                         "--com-offset",    "-0.01",  "--joint-friction",  "0.3",
-                                         "--joint-viscous", "0.5",    "--ft-noise",        "0.05",
-                                         "--ft-bias",       "2",      "--ft-bias-jump-at", "4.5",
-                                         "--ft-bias-jump",  "-1",     "--ft-delay",        "7"};
+  const std::vector<std::string_view> ok{
+      "--contact",        "mujoco", "--mass-scale",      "1.08", "--com-offset",   "-0.01",
+      "--joint-friction", "0.3",    "--joint-viscous",   "0.5",  "--ft-noise",     "0.05",
+      "--ft-bias",        "2",      "--ft-bias-jump-at", "4.5",  "--ft-bias-jump", "-1",
+      "--ft-delay",       "7",      "--true-gravity"};
   ASSERT_EQ(parseCommandLine(ok, c), "");
   const SimulatorOptions& o = c.simulator;
   EXPECT_EQ(o.plant.contact, ContactLaw::kMujoco);
@@ -147,6 +147,7 @@ TEST(FtMismatchCell, CommandLineReadsAndBoundsEveryMismatchOption) {
   EXPECT_DOUBLE_EQ(*o.ft.bias_jump_at_s, 4.5);
   EXPECT_DOUBLE_EQ(o.ft.bias_jump, -1.0);
   EXPECT_EQ(o.ft.delay_periods, 7);
+  EXPECT_TRUE(o.plant.compensate_true_gravity);
 
   const std::vector<std::vector<std::string_view>> bad{
       {"--contact", "soft"},     {"--mass-scale", "0"},      {"--mass-scale", "2.5"},

@@ -134,6 +134,21 @@ TEST(PlantMismatch, MassScaleScalesTheMeasuredGravityTorque) {
 
 TEST(PlantMismatch, ComOffsetMovesTheMeasuredGravityTorque) { expectGravity(1.0, 0.01); }
 
+TEST(PlantMismatch, TrueGravityCompensationFollowsTheMismatchedArm) {
+  SimOptions options;
+  options.mass_scale = 1.08;
+  options.com_offset = 0.01;
+  options.compensate_true_gravity = true;
+  const PlantOutput out = holdAtRest(options);
+  GravityReference reference;
+  ASSERT_TRUE(reference.ok());
+  const JointVector truth = reference.torque(out.q, options.mass_scale, options.com_offset);
+  for (int i = 0; i < kNq; ++i) {
+    EXPECT_NEAR(out.tau_gravity[i], truth[i], kGravityTolerance) << "joint " << i + 1;
+    EXPECT_NEAR(out.tau_measured[i], truth[i], kGravityTolerance) << "joint " << i + 1;
+  }
+}
+
 // Joint 7 free (no impedance) under a constant torque overlay reaches the speed where the
 // torque balances the damping and the friction. Joint 7 turns the tool about its own axis
 // (both centres of mass on it): no gravity, no coupling, constant inertia.

@@ -271,6 +271,7 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
   }
   cl.flag("--quiet", [&parsed] { parsed.quiet = true; });
   cl.flag("--recommand", [&parsed] { parsed.simulator.link.fri.recommand = true; });
+  cl.flag("--true-gravity", [&parsed] { parsed.simulator.plant.compensate_true_gravity = true; });
   addFaultOptions(cl, parsed.simulator.link.faults);
   if (std::string error = cl.parse(tokens); !error.empty()) return error;
   if (std::string error = checkFaultOptions(parsed.simulator.link.faults); !error.empty()) {
@@ -308,6 +309,8 @@ std::string commandLineHelp() {
          number(sim::kJointFrictionSpeed) +
          " rad/s) on every joint (<= " + number(sim::kMaxJointFriction) +
          ")\n"
+         "  --true-gravity              the emulated KUKA compensates the mismatched arm's G(q)\n"
+         "                              (default: the nominal G(q), as a KUKA told a wrong load)\n"
          "  --joint-viscous NMS         extra viscous damping on every joint (<= " +
          number(sim::kMaxJointViscous) +
          " N m s/rad)\n"

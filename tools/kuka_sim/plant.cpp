@@ -207,15 +207,18 @@ Plant::~Plant() {
 }
 
 // The physics gets the mismatched links; the emulated controller's gravity compensation keeps
-// the nominal model (a KUKA compensates with its own model, not with the true arm).
+// the nominal model (a KUKA compensates with its own model, not with the true arm) unless told
+// that its model is the true one.
 void Plant::setUpMismatch() {
   if (!(options_.mass_scale > 0.0)) {
     throw SetupError(SetupFault::kConfiguration, "kuka_sim mismatch", "mass scale must be > 0");
   }
-  nominal_ = mj_copyModel(nullptr, m_);
-  if (nominal_ == nullptr) {
-    nominal_ = m_;
-    throw SetupError(SetupFault::kIo, "kuka_sim mismatch", "mj_copyModel failed");
+  if (!options_.compensate_true_gravity) {
+    nominal_ = mj_copyModel(nullptr, m_);
+    if (nominal_ == nullptr) {
+      nominal_ = m_;
+      throw SetupError(SetupFault::kIo, "kuka_sim mismatch", "mj_copyModel failed");
+    }
   }
   for (const int body : arm_body_) {
     m_->body_mass[body] *= options_.mass_scale;

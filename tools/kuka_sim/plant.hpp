@@ -96,6 +96,9 @@ struct SimOptions {
   double com_offset = config::sim::kComOffset;          ///< [m] along each link's own x axis
   double joint_friction = config::sim::kJointFriction;  ///< [N m] F_c tanh(qd / v_s)
   double joint_viscous = config::sim::kJointViscous;    ///< [N m s/rad] extra, every joint
+  /// The emulated KUKA compensates the mismatched arm's own G(q) (its model is right, only the
+  /// firmware's is off) instead of the nominal one (the arm is not what KUKA was told either).
+  bool compensate_true_gravity = false;
 };
 
 /// MuJoCo's contact as calibrated at construction (ContactLaw::kMujoco; zeros otherwise).

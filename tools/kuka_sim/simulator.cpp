@@ -279,6 +279,7 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
   }
   j["mismatch"] = {{"mass_scale", g9(s.plant.mass_scale)},
                    {"com_offset_m", g9(s.plant.com_offset)},
+                   {"gravity_compensation", s.plant.compensate_true_gravity ? "true" : "nominal"},
                    {"joint_friction_nm", g9(s.plant.joint_friction)},
                    {"joint_friction_speed_rad_s", g9(config::sim::kJointFrictionSpeed)},
                    {"joint_viscous_nms_rad", g9(s.plant.joint_viscous)},
