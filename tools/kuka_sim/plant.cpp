@@ -244,7 +244,9 @@ void Plant::setUpMujocoContact() {
                                 (16.0 * c.modulus * c.modulus * tip_radius_));
   const double width = cs::kMujocoImpedanceWidth * c.reference_depth;
   c.impedance = impedance(c.reference_depth, width);
-  c.inverse_weight = m_->body_invweight0[2 * tool_body_] + m_->body_invweight0[2 * pad_body_];
+  // invweight0 holds (translational, rotational) per body.
+  c.inverse_weight =
+      *block(m_->body_invweight0, 2, tool_body_) + *block(m_->body_invweight0, 2, pad_body_);
   const double d = c.impedance, d_max = cs::kMujocoImpedanceMax;
   c.stiffness = c.reference_force * d_max * d_max * (1.0 - d) * c.inverse_weight /
                 (c.reference_depth * d * d);
