@@ -9,6 +9,7 @@
 
 #include "config/checks.hpp"
 #include "config/robot.hpp"
+#include "config/supervisor.hpp"
 
 namespace config::link {
 
@@ -36,6 +37,16 @@ constexpr bool dottedQuad(const char (&text)[N]) {
   return digits > 0 && parts == 3 && text[N - 1] == '\0';
 }
 
+/// True if the two strings are equal (constexpr, for the checks below).
+template <std::size_t N, std::size_t M>
+constexpr bool sameText(const char (&a)[N], const char (&b)[M]) {
+  if (N != M) return false;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (a[i] != b[i]) return false;
+  }
+  return true;
+}
+
 /// What the Sunrise application on the controller sets (README, "Deploying on the real cell"):
 /// the firmware assumes these, and kuka_sim plays a controller set so. FRI sendPeriod [ms] and
 /// receiveMultiplier [-]: config::control::kPeriod is their product.
@@ -50,8 +61,11 @@ inline constexpr std::array<double, robot::kNq> kFriJointDamping{20, 20, 10, 10,
 
 /// KUKA FRI 1.x: the client binds kFriLocalPort and talks to the controller (its KONI port).
 inline constexpr char kRobotAddress[] = "192.170.10.2";  ///< KUKA's default KONI address
-inline constexpr char kFriBindAddress[] = "0.0.0.0";     ///< local interface of the client
-inline constexpr int kFriRobotPort = 30200;              ///< FRI default, both ends
+/// The client's own address on the KONI network (192.170.10.0/24 with the controller at .2):
+/// the socket binds this interface alone, never every interface (0.0.0.0), so the robot link
+/// is not reachable from the office network. Set it to the real-time PC's KONI NIC.
+inline constexpr char kFriBindAddress[] = "192.170.10.1";
+inline constexpr int kFriRobotPort = 30200;  ///< FRI default, both ends
 inline constexpr int kFriLocalPort = 30200;
 /// [s] no monitoring message for this long: the link reports the robot lost (5 periods at the
 /// slowest sendPeriod of 10 ms; KUKA's torque example wants a command at least every 5 ms).
@@ -67,7 +81,10 @@ inline constexpr bool kFriSpinWait = false;
 
 /// ATI Net F/T box, RDT over UDP.
 inline constexpr char kSensorAddress[] = "192.168.1.1";  ///< ATI's factory default
-inline constexpr int kRdtPort = 49152;                   ///< RDT port, fixed by ATI
+/// The client's own address on the sensor's network (the box's factory subnet 192.168.1.0/24):
+/// as kFriBindAddress, one interface, never 0.0.0.0. The local port is ephemeral.
+inline constexpr char kRdtBindAddress[] = "192.168.1.100";
+inline constexpr int kRdtPort = 49152;  ///< RDT port, fixed by ATI
 /// [counts/N], [counts/(N m)] from the box's calibration page (1e6 is the common default).
 inline constexpr double kCountsPerForce = 1e6;
 inline constexpr double kCountsPerTorque = 1e6;
@@ -81,9 +98,53 @@ inline constexpr double kFtStaleTimeout = 0.01;
 /// 1 kHz with a 9 ms stall queued.
 inline constexpr int kRdtMaxDrainPerPoll = 64;
 
+// ---------------------------------------------------------------------------------------------
+// Input checks of the robot link (firmware/link/fri_session).
+
+/// [s] robot time (monitorData.timestamp) may run ahead of sequenceCounter x sendPeriod by this
+/// much before a message is rejected as a time jump: the controller's clock runs with its
+/// messages, so more than the receive timeout ahead is a new time base, not a late message.
+inline constexpr double kFriMaxTimeJump = 0.05;
+
+// ---------------------------------------------------------------------------------------------
+// Input checks of the sensor link (firmware/link/rdt_client).
+
+/// Start of streaming: the request is sent again every kRdtStartRetryPeriod until a record
+/// arrives, at most kRdtStartAttempts times; no record kRdtStartTimeout after the first request
+/// is an error (common practice with the Net F/T: 10 tries 100 ms apart, 1 s without data).
+inline constexpr int kRdtStartAttempts = 10;
+inline constexpr double kRdtStartRetryPeriod = 0.1;  ///< [s]
+inline constexpr double kRdtStartTimeout = 1.0;      ///< [s]
+/// Status word bits (record.status) that make a record only a counted warning (the Net F/T's
+/// latched threshold-monitor condition); every other non-zero bit is a sensor fault (error
+/// summary, RDT communication, saturation, A/D errors). WIRE.md gives "0 = healthy" and no
+/// bit positions, and the Net F/T manual's status-code table could not be consulted: until
+/// the latch's bit is entered here from the box's manual ("system status code"), every
+/// non-zero bit is a fault, the safe reading.
+inline constexpr unsigned kRdtStatusWarningMask = 0x00000000U;
+/// [s] a sensor whose six counts or whose ft_sequence stay identical for this long is frozen
+/// (stale, however fresh its datagrams): at 1 kHz with ~0.02 N of noise on 1e6 counts/N, 50 ms
+/// of bit-identical readings does not happen on a live sensor.
+inline constexpr double kFtFrozenTimeout = 0.05;
+/// Sequence gaps: more than kRdtMaxMissingPerWindow datagrams missing within a window of
+/// kRdtLossWindow accepted records makes the link lossy (a fault): 5 % at 1 kHz over 1 s. Single
+/// losses are only counted (the force filter bridges them).
+inline constexpr int kRdtLossWindow = 1000;
+inline constexpr int kRdtMaxMissingPerWindow = 50;
+/// The tare (firmware/control/estimator): [N] its readings, once the tare's offset is removed,
+/// must stay within this RMS (the free-air force after the tare; noise is ~0.035 N), and [N] the
+/// offset itself within kFtTareMaxOffset; else the firmware refuses to start (a touching or
+/// moving tool, a wrong tool mass, a loaded sensor).
+inline constexpr double kFtTareMaxResidual = 0.15;
+inline constexpr double kFtTareMaxOffset = 30.0;
+
 static_assert(dottedQuad(kRobotAddress) && dottedQuad(kFriBindAddress) &&
-                  dottedQuad(kSensorAddress),
+                  dottedQuad(kSensorAddress) && dottedQuad(kRdtBindAddress),
               "link: addresses must be dotted quads a.b.c.d with parts 0..255");
+/// INADDR_ANY, which the bind addresses must not be.
+inline constexpr char kAnyAddress[] = "0.0.0.0";
+static_assert(!sameText(kFriBindAddress, kAnyAddress) && !sameText(kRdtBindAddress, kAnyAddress),
+              "link: bind one interface, not 0.0.0.0 (any source: --accept-any-source)");
 static_assert((kFriSendPeriodMs == 1 || kFriSendPeriodMs == 2 || kFriSendPeriodMs == 5 ||
                kFriSendPeriodMs == 10) &&
                   kFriReceiveMultiplier >= 1,
@@ -97,5 +158,19 @@ static_assert(kCountsPerForce > 0 && kCountsPerTorque > 0, "link: counts per uni
 static_assert(kRdtSampleCount >= 0, "link: RDT sample count >= 0 (0 = infinite)");
 static_assert(kFriReceiveTimeout > 0 && kFtStaleTimeout > 0, "link: timeouts positive");
 static_assert(kRdtMaxDrainPerPoll >= 1, "link: an RDT poll drains at least one datagram");
+static_assert(kFriMaxTimeJump > 0, "link: FRI time jump tolerance positive");
+static_assert(kRdtStartAttempts >= 1 && kRdtStartRetryPeriod > 0 &&
+                  (kRdtStartAttempts - 1) * kRdtStartRetryPeriod < kRdtStartTimeout,
+              "link: RDT start tried at least once, every retry within the start timeout");
+static_assert(kRdtStatusWarningMask != 0xFFFFFFFFU,
+              "link: RDT status bits that fault remain (not every bit a warning)");
+static_assert(kFtFrozenTimeout > kFtStaleTimeout,
+              "link: a frozen sensor is judged over longer than the stale timeout");
+static_assert(kRdtLossWindow >= 1 && kRdtMaxMissingPerWindow >= 0 &&
+                  kRdtMaxMissingPerWindow < kRdtLossWindow,
+              "link: RDT loss bound below its window");
+static_assert(kFtTareMaxResidual > 0 && kFtTareMaxResidual < supervisor::kContactForce &&
+                  kFtTareMaxOffset > kFtTareMaxResidual,
+              "link: tare residual positive and below the contact force");
 
 }  // namespace config::link

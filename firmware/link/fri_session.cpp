@@ -24,6 +24,13 @@ bool allFinite(const std::array<double, N>& values) noexcept {
   return true;
 }
 
+/// [ns] monitorData.timestamp (valid when its sec is present).
+std::int64_t robotTimeNs(const FriMonitoring& m) noexcept {
+  const FriTimeStamp& stamp = *m.monitor_data->timestamp;
+  return static_cast<std::int64_t>(*stamp.sec) * kNsPerSecond +
+         static_cast<std::int64_t>(stamp.nanosec.value_or(0));
+}
+
 timespec toTimespec(std::int64_t ns) noexcept {
   return {static_cast<time_t>(ns / kNsPerSecond), static_cast<long>(ns % kNsPerSecond)};
 }
@@ -40,6 +47,8 @@ const char* toString(FriRxStatus status) noexcept {
       return "out of order";
     case FriRxStatus::kMalformed:
       return "malformed";
+    case FriRxStatus::kRejected:
+      return "rejected";
     case FriRxStatus::kTimeout:
       return "timeout";
     case FriRxStatus::kWrongSource:
@@ -48,6 +57,40 @@ const char* toString(FriRxStatus status) noexcept {
       return "interrupted";
     case FriRxStatus::kSocketError:
       return "socket error";
+  }
+  return "unknown";
+}
+
+const char* toString(FriRejection rejection) noexcept {
+  switch (rejection) {
+    case FriRejection::kNone:
+      return "none";
+    case FriRejection::kNoConnectionInfo:
+      return "no connectionInfo";
+    case FriRejection::kNoMeasuredPosition:
+      return "no measuredJointPosition";
+    case FriRejection::kNoTimestamp:
+      return "no timestamp";
+    case FriRejection::kTimeNotIncreasing:
+      return "robot time not increasing";
+    case FriRejection::kTimeJump:
+      return "robot time jump";
+  }
+  return "unknown";
+}
+
+const char* toString(FriSessionCheck check) noexcept {
+  switch (check) {
+    case FriSessionCheck::kOk:
+      return "ok";
+    case FriSessionCheck::kWrongSendPeriod:
+      return "wrong sendPeriod";
+    case FriSessionCheck::kWrongReceiveMultiplier:
+      return "wrong receiveMultiplier";
+    case FriSessionCheck::kWrongControlMode:
+      return "control mode not JOINT_IMPEDANCE";
+    case FriSessionCheck::kWrongClientCommandMode:
+      return "client command mode not TORQUE";
   }
   return "unknown";
 }
@@ -97,13 +140,61 @@ const char* toString(FriTxStatus status) noexcept {
 // ---------------------------------------------------------------------------------------------
 // FriClientProtocol
 
+FriRejection FriClientProtocol::check(const FriMonitoring& m) const noexcept {
+  if (!m.connection_info) return FriRejection::kNoConnectionInfo;
+  if (!m.monitor_data || !m.monitor_data->measured_joint_position) {
+    return FriRejection::kNoMeasuredPosition;
+  }
+  if (!m.monitor_data->timestamp || !m.monitor_data->timestamp->sec) {
+    return FriRejection::kNoTimestamp;
+  }
+  if (!started_) return FriRejection::kNone;
+  // Robot time must rise with the sequence counter: a step back or a jump ahead is a fault of
+  // the robot's clock or a foreign stream, never a new time base to follow.
+  const std::int64_t dt = robotTimeNs(m) - robot_ns_;
+  if (dt <= 0) return FriRejection::kTimeNotIncreasing;
+  const auto periods =
+      static_cast<std::uint32_t>(m.header.sequence_counter - latest_.header.sequence_counter);
+  const std::int64_t expected =
+      static_cast<std::int64_t>(periods) * send_period_ms_ * kNanosecondsPerMillisecond;
+  if (dt > expected + max_time_jump_ns_) return FriRejection::kTimeJump;
+  return FriRejection::kNone;
+}
+
+FriSessionCheck FriClientProtocol::checkSession(const FriMonitoring& m) const noexcept {
+  const FriConnectionInfo& info = *m.connection_info;
+  if (info.send_period.value_or(0) != expected_.send_period_ms) {
+    return FriSessionCheck::kWrongSendPeriod;
+  }
+  if (info.receive_multiplier.value_or(0) != expected_.receive_multiplier) {
+    return FriSessionCheck::kWrongReceiveMultiplier;
+  }
+  if (!isCommanding(info.session_state)) return FriSessionCheck::kOk;
+  if (!m.robot_info || m.robot_info->control_mode != expected_.control_mode) {
+    return FriSessionCheck::kWrongControlMode;
+  }
+  if (!m.ipo_data || m.ipo_data->client_command_mode != expected_.command_mode) {
+    return FriSessionCheck::kWrongClientCommandMode;
+  }
+  return FriSessionCheck::kOk;
+}
+
+FriRxStatus FriClientProtocol::reject(FriRejection rejection, std::uint32_t sequence) noexcept {
+  // Its counter is seen (a later message is not counted lost for it), nothing else is used.
+  seen_ = true;
+  seen_sequence_ = sequence;
+  ++stats_.rejected;
+  ++stats_.rejected_by_reason[static_cast<std::size_t>(rejection)];
+  last_rejection_ = rejection;
+  return FriRxStatus::kRejected;
+}
+
 FriRxStatus FriClientProtocol::onMonitoring(const FriMonitoring& monitoring,
                                             std::int64_t now_ns) noexcept {
   const std::uint32_t sequence = monitoring.header.sequence_counter;
-  std::uint32_t periods = 1;
-  if (started_) {
+  if (seen_) {
     // Signed distance modulo 2^32: the counter wraps.
-    const auto delta = static_cast<std::int32_t>(sequence - latest_.header.sequence_counter);
+    const auto delta = static_cast<std::int32_t>(sequence - seen_sequence_);
     if (delta == 0) {
       ++stats_.duplicates;
       return FriRxStatus::kDuplicate;
@@ -112,16 +203,31 @@ FriRxStatus FriClientProtocol::onMonitoring(const FriMonitoring& monitoring,
       ++stats_.out_of_order;
       return FriRxStatus::kOutOfOrder;
     }
-    periods = static_cast<std::uint32_t>(delta);
-    if (periods > 1) {
+  }
+  if (const FriRejection rejection = check(monitoring); rejection != FriRejection::kNone) {
+    return reject(rejection, sequence);
+  }
+  if (seen_) {
+    const auto unseen = static_cast<std::uint32_t>(sequence - seen_sequence_) - 1;
+    if (unseen > 0) {
       ++stats_.gaps;
-      stats_.lost += periods - 1;
+      stats_.lost += unseen;
     }
   }
+  // Periods since the last accepted message (rejected ones passed as periods too).
+  const std::uint32_t periods =
+      started_ ? static_cast<std::uint32_t>(sequence - latest_.header.sequence_counter) : 1U;
+  seen_ = true;
+  seen_sequence_ = sequence;
   started_ = true;
   ++stats_.received;
   latest_ = monitoring;
   latest_ns_ = now_ns;
+  robot_ns_ = robotTimeNs(monitoring);
+  session_check_ = checkSession(monitoring);
+  if (session_check_ != FriSessionCheck::kOk) {
+    ++stats_.session_mismatches[static_cast<std::size_t>(session_check_)];
+  }
 
   if (monitoring.connection_info) {
     const FriConnectionInfo& info = *monitoring.connection_info;
@@ -238,9 +344,9 @@ rt::UdpStatus FriClient::open(const FriClientConfig& config) noexcept {
   rt::UdpSocketConfig socket_config;
   socket_config.local = config.local;
   socket_config.peer = config.robot;
-  socket_config.allowed_source = rt::Ipv4Endpoint{config.robot.address, 0};
+  if (!config.accept_any_source) socket_config.allowed_source = config.robot;
   socket_config.options = config.options;
-  protocol_ = FriClientProtocol{config.receive_timeout_ns};
+  protocol_ = FriClientProtocol{config.receive_timeout_ns, config.expected};
   return socket_.open(socket_config);
 }
 

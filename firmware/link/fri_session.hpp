@@ -29,6 +29,49 @@ inline constexpr std::int64_t kNanosecondsPerMillisecond = config::time::kNsPerM
 /// Number of FriDecodeError values (kOk included), for per-kind counters.
 inline constexpr std::size_t kFriDecodeErrorCount =
     static_cast<std::size_t>(FriDecodeError::kNonFinite) + 1;
+/// [ns] config::link::kFriMaxTimeJump.
+inline constexpr std::int64_t kFriMaxTimeJumpNs =
+    config::time::secondsToNsTruncated(config::link::kFriMaxTimeJump);
+
+/// Why a monitoring message that decoded was still rejected: the control loop needs each of
+/// these, and a message without them must not make it reuse the previous joints silently.
+enum class FriRejection : std::uint8_t {
+  kNone,
+  kNoConnectionInfo,    ///< connectionInfo absent: session state and quality unknown
+  kNoMeasuredPosition,  ///< monitorData.measuredJointPosition absent
+  kNoTimestamp,         ///< monitorData.timestamp (its sec) absent: no robot time
+  kTimeNotIncreasing,   ///< robot time equal to or before the last accepted message's
+  kTimeJump,            ///< robot time ahead of sequence x sendPeriod by > kFriMaxTimeJump
+};
+inline constexpr std::size_t kFriRejectionCount =
+    static_cast<std::size_t>(FriRejection::kTimeJump) + 1;
+
+[[nodiscard]] const char* toString(FriRejection rejection) noexcept;
+
+/// The robot's session against what the firmware is configured for (config::link): checked on
+/// every accepted message. The send period and receive multiplier in every state; the control
+/// mode and the client command mode in the commanding states (the robot reports the overlay's
+/// modes once it is started).
+enum class FriSessionCheck : std::uint8_t {
+  kOk,
+  kWrongSendPeriod,         ///< connectionInfo.sendPeriod absent or not the configured one
+  kWrongReceiveMultiplier,  ///< connectionInfo.receiveMultiplier absent or not the configured
+  kWrongControlMode,        ///< robotInfo.controlMode absent or not JOINT_IMPEDANCE
+  kWrongClientCommandMode,  ///< ipoData.clientCommandMode absent or not TORQUE
+};
+inline constexpr std::size_t kFriSessionCheckCount =
+    static_cast<std::size_t>(FriSessionCheck::kWrongClientCommandMode) + 1;
+
+[[nodiscard]] const char* toString(FriSessionCheck check) noexcept;
+
+/// What the session must be (config::link and FRI torque mode by default).
+struct FriExpectedSession {
+  std::uint32_t send_period_ms = static_cast<std::uint32_t>(config::link::kFriSendPeriodMs);
+  std::uint32_t receive_multiplier =
+      static_cast<std::uint32_t>(config::link::kFriReceiveMultiplier);
+  ControlMode control_mode = ControlMode::kJointImpedance;
+  ClientCommandMode command_mode = ClientCommandMode::kTorque;
+};
 
 /// What one received datagram was (a status of the traffic, not an error of the program).
 enum class FriRxStatus : std::uint8_t {
@@ -36,6 +79,7 @@ enum class FriRxStatus : std::uint8_t {
   kDuplicate,    ///< sequenceCounter equal to the last accepted one: counted, ignored
   kOutOfOrder,   ///< sequenceCounter older than the last accepted one: counted, ignored
   kMalformed,    ///< did not decode (or too large): counted by error kind, ignored
+  kRejected,     ///< decoded but unusable (FriRejection): counted by reason, ignored
   kTimeout,      ///< (FriClient) the deadline passed with no datagram from the robot
   kWrongSource,  ///< (FriClient) only datagrams from other addresses arrived: counted
   kInterrupted,  ///< (FriClient) a signal cut the wait: call again with the same deadline
@@ -93,6 +137,10 @@ struct FriStatistics {
   std::uint64_t out_of_order = 0;  ///< sequenceCounter older than the last accepted
   std::uint64_t malformed = 0;     ///< all decode errors
   std::array<std::uint64_t, kFriDecodeErrorCount> malformed_by_error{};  ///< by FriDecodeError
+  std::uint64_t rejected = 0;  ///< decoded messages rejected (missing field, robot time)
+  std::array<std::uint64_t, kFriRejectionCount> rejected_by_reason{};  ///< by FriRejection
+  /// Accepted messages whose session is not the configured one, by FriSessionCheck.
+  std::array<std::uint64_t, kFriSessionCheckCount> session_mismatches{};
   std::uint64_t wrong_source = 0;     ///< datagrams from other addresses (the socket's counter)
   std::uint64_t send_errors = 0;      ///< (FriClient) encode or socket failures of a send
   std::uint64_t session_changes = 0;  ///< session state transitions seen
@@ -111,8 +159,12 @@ struct FriStatistics {
 /// commanding states carry command data.
 class FriClientProtocol {
  public:
-  explicit FriClientProtocol(std::int64_t receive_timeout_ns = kFriReceiveTimeoutNs) noexcept
-      : receive_timeout_ns_(receive_timeout_ns) {}
+  explicit FriClientProtocol(std::int64_t receive_timeout_ns = kFriReceiveTimeoutNs,
+                             const FriExpectedSession& expected = {},
+                             std::int64_t max_time_jump_ns = kFriMaxTimeJumpNs) noexcept
+      : receive_timeout_ns_(receive_timeout_ns),
+        expected_(expected),
+        max_time_jump_ns_(max_time_jump_ns) {}
 
   /// A decoded monitoring message that arrived at now_ns.
   FriRxStatus onMonitoring(const FriMonitoring& monitoring, std::int64_t now_ns) noexcept;
@@ -139,6 +191,13 @@ class FriClientProtocol {
   /// The latest accepted monitoring message (valid when hasMonitoring()).
   [[nodiscard]] const FriMonitoring& latest() const noexcept { return latest_; }
   [[nodiscard]] std::int64_t latestTime() const noexcept { return latest_ns_; }
+  /// [ns] robot time (monitorData.timestamp) of the latest accepted message.
+  [[nodiscard]] std::int64_t latestRobotTime() const noexcept { return robot_ns_; }
+  /// The reason the last rejected message was rejected (kNone: none yet).
+  [[nodiscard]] FriRejection lastRejection() const noexcept { return last_rejection_; }
+  /// The latest accepted message's session against the expected one.
+  [[nodiscard]] FriSessionCheck sessionCheck() const noexcept { return session_check_; }
+  [[nodiscard]] const FriExpectedSession& expectedSession() const noexcept { return expected_; }
   [[nodiscard]] SessionState sessionState() const noexcept { return stats_.last_session_state; }
   [[nodiscard]] ConnectionQuality quality() const noexcept { return stats_.last_quality; }
   [[nodiscard]] ClientCommandMode commandMode() const noexcept { return command_mode_; }
@@ -147,10 +206,21 @@ class FriClientProtocol {
   [[nodiscard]] const FriStatistics& statistics() const noexcept { return stats_; }
 
  private:
+  [[nodiscard]] FriRejection check(const FriMonitoring& monitoring) const noexcept;
+  [[nodiscard]] FriSessionCheck checkSession(const FriMonitoring& monitoring) const noexcept;
+  FriRxStatus reject(FriRejection rejection, std::uint32_t sequence) noexcept;
+
   std::int64_t receive_timeout_ns_;
+  FriExpectedSession expected_;
+  std::int64_t max_time_jump_ns_;
   FriMonitoring latest_{};
   std::int64_t latest_ns_ = 0;
+  std::int64_t robot_ns_ = 0;
   bool started_ = false;
+  bool seen_ = false;                // a message with a valid sequence counter arrived
+  std::uint32_t seen_sequence_ = 0;  // its counter (accepted or rejected)
+  FriRejection last_rejection_ = FriRejection::kNone;
+  FriSessionCheck session_check_ = FriSessionCheck::kOk;
   std::uint32_t send_period_ms_ = 1;
   std::uint32_t receive_multiplier_ = 1;
   ClientCommandMode command_mode_ = ClientCommandMode::kNoCommandMode;
@@ -164,9 +234,13 @@ class FriClientProtocol {
 /// Where the client binds and whom it talks to.
 struct FriClientConfig {
   rt::Ipv4Endpoint local;  ///< bind address and port
-  rt::Ipv4Endpoint robot;  ///< the controller: destination of commands; its address is the
-                           ///< only accepted source (any port)
+  rt::Ipv4Endpoint robot;  ///< the controller: destination of commands and the only accepted
+                           ///< source (address and port)
+  /// Accept monitoring messages from any address and port (a bench behind NAT, a relay): off
+  /// by default; the firmware warns and reports it (--accept-any-source).
+  bool accept_any_source = false;
   std::int64_t receive_timeout_ns = kFriReceiveTimeoutNs;
+  FriExpectedSession expected;
   rt::UdpOptions options;
 };
 

@@ -118,6 +118,23 @@ softmpc_config_rejects(ZeroFriReceiveTimeout config/link.hpp "kFriReceiveTimeout
                        "kFriReceiveTimeout = 0.0;" "link: timeouts positive")
 softmpc_config_rejects(RdtPollDrainsNothing config/link.hpp "kRdtMaxDrainPerPoll = 64;"
                        "kRdtMaxDrainPerPoll = 0;" "link: an RDT poll drains at least one")
+softmpc_config_rejects(FriBindsEveryInterface config/link.hpp "192.170.10.1" "0.0.0.0"
+                       "link: bind one interface")
+softmpc_config_rejects(ZeroFriTimeJump config/link.hpp "kFriMaxTimeJump = 0.05;"
+                       "kFriMaxTimeJump = 0.0;" "link: FRI time jump tolerance positive")
+softmpc_config_rejects(RdtStartRetriesBeyondItsTimeout config/link.hpp
+                       "kRdtStartTimeout = 1.0;" "kRdtStartTimeout = 0.5;"
+                       "link: RDT start tried at least once")
+softmpc_config_rejects(EveryRdtStatusBitAWarning config/link.hpp
+                       "kRdtStatusWarningMask = 0x00000000U;"
+                       "kRdtStatusWarningMask = 0xFFFFFFFFU;" "link: RDT status bits that fault")
+softmpc_config_rejects(FrozenSooner config/link.hpp "kFtFrozenTimeout = 0.05;"
+                       "kFtFrozenTimeout = 0.005;" "link: a frozen sensor is judged")
+softmpc_config_rejects(RdtLossBoundBeyondItsWindow config/link.hpp
+                       "kRdtMaxMissingPerWindow = 50;" "kRdtMaxMissingPerWindow = 1000;"
+                       "link: RDT loss bound below its window")
+softmpc_config_rejects(TareResidualAboveContact config/link.hpp "kFtTareMaxResidual = 0.15;"
+                       "kFtTareMaxResidual = 0.5;" "link: tare residual positive")
 
 # control.hpp
 softmpc_config_rejects(ControlPeriodOffTheFriPeriod config/control.hpp "kPeriod = 0.001;"

@@ -45,8 +45,18 @@ FriMonitoring monitoring(std::uint32_t sequence,
   FriIpoData& ipo = m.ipo_data.emplace();
   ipo.joint_position = ramp(1.0);
   ipo.client_command_mode = mode;
-  m.monitor_data.emplace().measured_joint_position = ramp(2.0);
+  m.robot_info.emplace().control_mode = ControlMode::kJointImpedance;
+  FriMonitorData& data = m.monitor_data.emplace();
+  data.measured_joint_position = ramp(2.0);
+  // Robot time: one send period per sequence step, from 10 s.
+  const std::uint64_t t_ms = 10'000 + std::uint64_t{sequence} * send_period;
+  data.timestamp = FriTimeStamp{static_cast<std::uint32_t>(t_ms / 1000),
+                                static_cast<std::uint32_t>((t_ms % 1000) * 1'000'000)};
   return m;
+}
+
+void setRobotTime(FriMonitoring& m, std::uint32_t sec, std::uint32_t nanosec) {
+  m.monitor_data->timestamp = FriTimeStamp{sec, nanosec};
 }
 
 // Feeds `count` monitoring messages one period apart, answering at once whenever due; returns
@@ -148,13 +158,12 @@ TEST(FriClientProtocol, TorqueModeAlwaysCarriesJointPosition) {
   ASSERT_TRUE(command.command_data);
   EXPECT_EQ(command.command_data->joint_position, ramp(2.0));
 
-  // Nothing to echo at all: header only, reported.
+  // No measured position: the message is rejected, so nothing of it is ever echoed.
   m = monitoring(3);
   m.ipo_data->joint_position.reset();
   m.monitor_data.reset();
-  protocol.onMonitoring(m, 2 * kMs);
-  EXPECT_EQ(protocol.buildCommand({}, command), FriAnswerStatus::kNoPosition);
-  EXPECT_FALSE(command.command_data);
+  EXPECT_EQ(protocol.onMonitoring(m, 2 * kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(protocol.latest().header.sequence_counter, 2U);
 
   // The encoded command carries both arrays.
   protocol.onMonitoring(monitoring(4), 3 * kMs);
@@ -215,8 +224,9 @@ TEST(FriClientProtocol, MonitoringStatesAnswerWithTheHeaderOnly) {
 
 TEST(FriClientProtocol, CountsGapsDuplicatesAndOldMessages) {
   FriClientProtocol protocol;
-  EXPECT_EQ(protocol.onMonitoring(monitoring(std::numeric_limits<std::uint32_t>::max()), 0),
-            FriRxStatus::kMonitoring);
+  FriMonitoring last = monitoring(std::numeric_limits<std::uint32_t>::max());
+  setRobotTime(last, 9, 999'000'000);  // one period before the robot time of sequence 0
+  EXPECT_EQ(protocol.onMonitoring(last, 0), FriRxStatus::kMonitoring);
   EXPECT_EQ(protocol.onMonitoring(monitoring(0), kMs), FriRxStatus::kMonitoring);  // wraps
   EXPECT_EQ(protocol.onMonitoring(monitoring(4), 2 * kMs), FriRxStatus::kMonitoring);
   EXPECT_EQ(protocol.onMonitoring(monitoring(4), 3 * kMs), FriRxStatus::kDuplicate);
@@ -274,11 +284,139 @@ TEST(FriClientProtocol, TracksSessionStateAndQuality) {
   EXPECT_EQ(protocol.statistics().last_quality, ConnectionQuality::kExcellent);
   EXPECT_EQ(protocol.statistics().session_changes, 2U);
   EXPECT_EQ(protocol.commandMode(), ClientCommandMode::kPosition);
-  // A message without connectionInfo keeps the last known state.
+  // A message without connectionInfo is rejected: the last known state stays.
   m = monitoring(4);
   m.connection_info.reset();
-  protocol.onMonitoring(m, 3 * kMs);
+  EXPECT_EQ(protocol.onMonitoring(m, 3 * kMs), FriRxStatus::kRejected);
   EXPECT_EQ(protocol.sessionState(), SessionState::kCommandingActive);
+}
+
+TEST(FriClientProtocol, RejectsAndCountsARobotTimeStepBack) {
+  FriClientProtocol protocol;
+  ASSERT_EQ(protocol.onMonitoring(monitoring(1), 0), FriRxStatus::kMonitoring);
+  const std::int64_t t1 = protocol.latestRobotTime();
+  EXPECT_EQ(t1, 10'001 * kMs);
+  FriMonitoring back = monitoring(2);
+  setRobotTime(back, 10, 0);  // 1 ms before message 1's time
+  EXPECT_EQ(protocol.onMonitoring(back, kMs), FriRxStatus::kRejected);
+  FriMonitoring same = monitoring(3);
+  setRobotTime(same, 10, 1'000'000);  // equal to message 1's time
+  EXPECT_EQ(protocol.onMonitoring(same, 2 * kMs), FriRxStatus::kRejected);
+  const FriStatistics& s = protocol.statistics();
+  EXPECT_EQ(s.rejected, 2U);
+  EXPECT_EQ(s.rejected_by_reason[static_cast<std::size_t>(FriRejection::kTimeNotIncreasing)], 2U);
+  EXPECT_EQ(protocol.lastRejection(), FriRejection::kTimeNotIncreasing);
+  // Nothing of the rejected messages is used, and they are not counted lost either.
+  EXPECT_EQ(protocol.latest().header.sequence_counter, 1U);
+  EXPECT_EQ(protocol.latestRobotTime(), t1);
+  EXPECT_EQ(protocol.latestTime(), 0);
+  EXPECT_EQ(protocol.onMonitoring(monitoring(4), 3 * kMs), FriRxStatus::kMonitoring);
+  EXPECT_EQ(s.lost, 0U);
+  EXPECT_EQ(s.received, 2U);
+}
+
+TEST(FriClientProtocol, RejectsARobotTimeJumpButNotLostMessages) {
+  FriClientProtocol protocol;
+  ASSERT_EQ(protocol.onMonitoring(monitoring(1), 0), FriRxStatus::kMonitoring);
+  // Three messages lost: robot time 4 ms on with the sequence counter, accepted.
+  ASSERT_EQ(protocol.onMonitoring(monitoring(5), 4 * kMs), FriRxStatus::kMonitoring);
+  EXPECT_EQ(protocol.statistics().lost, 3U);
+  // One period on by the counter, 10.006 + 0.05 + 1 ms by the clock: beyond the tolerance.
+  FriMonitoring jump = monitoring(6);
+  setRobotTime(jump, 10, 5'000'000 + 1'000'000 + 50'000'000 + 1);
+  EXPECT_EQ(protocol.onMonitoring(jump, 5 * kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(
+      protocol.statistics().rejected_by_reason[static_cast<std::size_t>(FriRejection::kTimeJump)],
+      1U);
+  // Exactly at the tolerance: accepted.
+  FriMonitoring edge = monitoring(7);
+  setRobotTime(edge, 10, 5'000'000 + 2'000'000 + 50'000'000);
+  EXPECT_EQ(protocol.onMonitoring(edge, 6 * kMs), FriRxStatus::kMonitoring);
+}
+
+TEST(FriClientProtocol, RejectsMessagesMissingARequiredFieldByKind) {
+  FriClientProtocol protocol;
+  ASSERT_EQ(protocol.onMonitoring(monitoring(1), 0), FriRxStatus::kMonitoring);
+  FriMonitoring no_position = monitoring(2);
+  no_position.monitor_data->measured_joint_position.reset();
+  FriMonitoring no_monitor_data = monitoring(3);
+  no_monitor_data.monitor_data.reset();
+  FriMonitoring no_time = monitoring(4);
+  no_time.monitor_data->timestamp->sec.reset();
+  FriMonitoring no_connection = monitoring(5);
+  no_connection.connection_info.reset();
+  EXPECT_EQ(protocol.onMonitoring(no_position, kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(protocol.onMonitoring(no_monitor_data, 2 * kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(protocol.onMonitoring(no_time, 3 * kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(protocol.onMonitoring(no_connection, 4 * kMs), FriRxStatus::kRejected);
+  const FriStatistics& s = protocol.statistics();
+  EXPECT_EQ(s.rejected, 4U);
+  const auto count = [&s](FriRejection r) {
+    return s.rejected_by_reason[static_cast<std::size_t>(r)];
+  };
+  EXPECT_EQ(count(FriRejection::kNoMeasuredPosition), 2U);
+  EXPECT_EQ(count(FriRejection::kNoTimestamp), 1U);
+  EXPECT_EQ(count(FriRejection::kNoConnectionInfo), 1U);
+  // The joints of message 1 stay the latest: no message without them replaced them.
+  EXPECT_EQ(protocol.latest().header.sequence_counter, 1U);
+  // A rejected first message leaves the protocol without monitoring.
+  FriClientProtocol fresh;
+  EXPECT_EQ(fresh.onMonitoring(no_position, 0), FriRxStatus::kRejected);
+  EXPECT_FALSE(fresh.hasMonitoring());
+  FriCommand command;
+  EXPECT_EQ(fresh.buildCommand({}, command), FriAnswerStatus::kNoMonitoringYet);
+}
+
+TEST(FriClientProtocol, ChecksTheSessionAgainstTheConfiguration) {
+  FriClientProtocol protocol;
+  // Monitoring: the period and multiplier are checked, the modes are not yet.
+  FriMonitoring m =
+      monitoring(1, SessionState::kMonitoringReady, ClientCommandMode::kNoCommandMode);
+  m.robot_info->control_mode = ControlMode::kPosition;
+  protocol.onMonitoring(m, 0);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kOk);
+  // Commanding in position control: wrong control mode.
+  m = monitoring(2);
+  m.robot_info->control_mode = ControlMode::kPosition;
+  protocol.onMonitoring(m, kMs);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kWrongControlMode);
+  // Joint impedance but the overlay in position mode: wrong command mode.
+  protocol.onMonitoring(monitoring(3, SessionState::kCommandingWait, ClientCommandMode::kPosition),
+                        2 * kMs);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kWrongClientCommandMode);
+  // No robotInfo at all while commanding: the mode is unknown, so not the configured one.
+  m = monitoring(4);
+  m.robot_info.reset();
+  protocol.onMonitoring(m, 3 * kMs);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kWrongControlMode);
+  protocol.onMonitoring(monitoring(5), 4 * kMs);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kOk);
+  const FriStatistics& s = protocol.statistics();
+  EXPECT_EQ(s.session_mismatches[static_cast<std::size_t>(FriSessionCheck::kWrongControlMode)], 2U);
+  EXPECT_EQ(
+      s.session_mismatches[static_cast<std::size_t>(FriSessionCheck::kWrongClientCommandMode)], 1U);
+  EXPECT_EQ(s.received, 5U);  // a mismatch is reported, the message still accepted
+}
+
+TEST(FriClientProtocol, ChecksTheSendPeriodAndMultiplierInEveryState) {
+  FriClientProtocol protocol;  // expects config::link's 1 ms x 1
+  static_assert(config::link::kFriSendPeriodMs == 1 && config::link::kFriReceiveMultiplier == 1);
+  protocol.onMonitoring(
+      monitoring(1, SessionState::kMonitoringWait, ClientCommandMode::kTorque, 1, 2), 0);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kWrongSendPeriod);
+  // (Sequence 3: its robot time, at 1 ms per step, comes after message 1's at 2 ms per step.)
+  protocol.onMonitoring(
+      monitoring(3, SessionState::kCommandingActive, ClientCommandMode::kTorque, 2), kMs);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kWrongReceiveMultiplier);
+  FriMonitoring m = monitoring(4);
+  m.connection_info->send_period.reset();
+  protocol.onMonitoring(m, 2 * kMs);
+  EXPECT_EQ(protocol.sessionCheck(), FriSessionCheck::kWrongSendPeriod);
+  // Another configuration expects another period.
+  FriClientProtocol five_ms(kFriReceiveTimeoutNs, FriExpectedSession{.send_period_ms = 5});
+  five_ms.onMonitoring(
+      monitoring(1, SessionState::kCommandingActive, ClientCommandMode::kTorque, 1, 5), 0);
+  EXPECT_EQ(five_ms.sessionCheck(), FriSessionCheck::kOk);
 }
 
 TEST(FriClientProtocol, SilenceMakesTheRobotSilent) {
@@ -361,6 +499,19 @@ TEST(FriClient, DefaultConfigurationIsConfigLink) {
   EXPECT_EQ(config.receive_timeout_ns, kFriReceiveTimeoutNs);
 }
 
+TEST(FriClient, AcceptsAnySourceOnlyWhenAsked) {
+  FakeRobot robot;
+  FakeRobot stranger(kOtherLoopback);
+  FriClientConfig config = loopbackConfig(robot.endpoint());
+  config.accept_any_source = true;
+  FriClient client;
+  ASSERT_EQ(client.open(config), rt::UdpStatus::kOk) << client.errorText();
+  stranger.send(monitoring(1), client.localEndpoint());
+  const FriReceived received = client.receive(FriClient::now() + kGenerousWaitNs);
+  EXPECT_EQ(received.status, FriRxStatus::kMonitoring);
+  EXPECT_EQ(client.statistics().wrong_source, 0U);
+}
+
 TEST(FriClient, OpenReportsABusyPortClearly) {
   FakeRobot robot;
   FriClient first;
@@ -400,8 +551,12 @@ TEST(FriClient, RoundTripsWithAFakeRobotAndIgnoresOtherSources) {
     EXPECT_EQ(command.command_data->joint_torque, ramp(0.25));
   }
 
-  // A valid-looking monitoring message from another address, then the robot's.
+  // Valid-looking monitoring messages from another address and from the robot's address on
+  // another port, then the robot's.
+  FakeRobot other_port;
+  ASSERT_NE(other_port.endpoint().port, robot.endpoint().port);
   intruder.send(monitoring(100), client_endpoint);
+  other_port.send(monitoring(101), client_endpoint);
   robot.send(monitoring(4), client_endpoint);
   rt::AllocationScope scope;
   const FriReceived received = client.receive(FriClient::now() + kGenerousWaitNs);
@@ -423,7 +578,7 @@ TEST(FriClient, RoundTripsWithAFakeRobotAndIgnoresOtherSources) {
   const FriStatistics& s = client.statistics();
   EXPECT_EQ(s.received, 4U);
   EXPECT_EQ(s.answered, 4U);
-  EXPECT_EQ(s.wrong_source, 1U);
+  EXPECT_EQ(s.wrong_source, 2U);
   EXPECT_EQ(s.malformed, 1U);
   EXPECT_EQ(s.lost, 0U);
   EXPECT_EQ(s.last_session_state, SessionState::kCommandingActive);
