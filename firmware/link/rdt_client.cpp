@@ -26,6 +26,12 @@ const char* toString(RdtHealth health) noexcept {
       return "stale";
     case RdtHealth::kSensorFault:
       return "sensor fault";
+    case RdtHealth::kFrozen:
+      return "frozen";
+    case RdtHealth::kLossy:
+      return "lossy";
+    case RdtHealth::kNoResponse:
+      return "no response";
   }
   return "unknown";
 }
@@ -44,6 +50,8 @@ RdtRxStatus RdtClientProtocol::onDatagram(std::span<const std::byte> datagram,
 }
 
 RdtRxStatus RdtClientProtocol::onRecord(const RdtRecord& record, std::int64_t now_ns) noexcept {
+  const std::uint64_t missing_before = sequence_.missing;
+  const bool first = !sequence_.started;
   switch (sequence_.update(record.rdt_sequence)) {
     case RdtSequenceEvent::kDuplicate:
       return RdtRxStatus::kDuplicate;
@@ -54,20 +62,67 @@ RdtRxStatus RdtClientProtocol::onRecord(const RdtRecord& record, std::int64_t no
     case RdtSequenceEvent::kGap:
       break;
   }
+  if (first || record.counts != latest_.record.counts) counts_changed_ns_ = now_ns;
+  if (first || record.ft_sequence != latest_.record.ft_sequence) ft_sequence_changed_ns_ = now_ns;
   ++stats_.records;
   latest_.record = record;
   latest_.wrench = toWrench(record, scale_);
   latest_.time_ns = now_ns;
-  latest_.healthy = healthy(record);
+  latest_.healthy = (record.status & ~checks_.warning_mask) == 0;
+  status_warning_ = latest_.healthy && record.status != 0;
   stats_.last_status = record.status;
   if (!latest_.healthy) ++stats_.unhealthy;
+  if (status_warning_) ++stats_.status_warnings;
+  const bool frozen = frozenAt(now_ns);
+  if (frozen && !frozen_) ++stats_.frozen;
+  frozen_ = frozen;
+  countLoss(sequence_.missing - missing_before);
   return RdtRxStatus::kNewest;
 }
 
+bool RdtClientProtocol::frozenAt(std::int64_t t_ns) const noexcept {
+  return t_ns - counts_changed_ns_ > checks_.frozen_timeout_ns ||
+         t_ns - ft_sequence_changed_ns_ > checks_.frozen_timeout_ns;
+}
+
+void RdtClientProtocol::countLoss(std::uint64_t missing) noexcept {
+  // Lossy as soon as the window's count passes the bound; clear again only after a whole
+  // window within it.
+  ++window_records_;
+  window_missing_ += missing;
+  const bool over = window_missing_ > checks_.max_missing_per_window;
+  if (over && !lossy_) ++stats_.lossy_windows;
+  if (over) lossy_ = true;
+  if (window_records_ >= checks_.loss_window) {
+    lossy_ = over;
+    window_records_ = 0;
+    window_missing_ = 0;
+  }
+}
+
+bool RdtClientProtocol::startDue(std::int64_t now_ns) const noexcept {
+  if (sequence_.started || start_attempts_ >= checks_.start_attempts) return false;
+  return start_attempts_ == 0 || now_ns - last_start_ns_ >= checks_.start_retry_ns;
+}
+
+void RdtClientProtocol::onStartSent(std::int64_t now_ns) noexcept {
+  if (start_attempts_ == 0) first_start_ns_ = now_ns;
+  ++start_attempts_;
+  last_start_ns_ = now_ns;
+  ++stats_.start_requests;
+}
+
 RdtHealth RdtClientProtocol::health(std::int64_t now_ns) const noexcept {
-  if (!sequence_.started) return RdtHealth::kNoData;
+  if (!sequence_.started) {
+    return start_attempts_ > 0 && now_ns - first_start_ns_ > checks_.start_timeout_ns
+               ? RdtHealth::kNoResponse
+               : RdtHealth::kNoData;
+  }
   if (now_ns - latest_.time_ns > stale_timeout_ns_) return RdtHealth::kStale;
-  return latest_.healthy ? RdtHealth::kFresh : RdtHealth::kSensorFault;
+  if (!latest_.healthy) return RdtHealth::kSensorFault;
+  if (frozen_) return RdtHealth::kFrozen;
+  if (lossy_) return RdtHealth::kLossy;
+  return RdtHealth::kFresh;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -76,9 +131,11 @@ RdtHealth RdtClientProtocol::health(std::int64_t now_ns) const noexcept {
 RdtClientConfig defaultRdtClientConfig() noexcept {
   static constexpr auto kSensor = rt::parseIpv4(config::link::kSensorAddress,
                                                 static_cast<std::uint16_t>(config::link::kRdtPort));
-  static_assert(kSensor.has_value(), "link: the sensor address parses");
+  static constexpr auto kLocal = rt::parseIpv4(config::link::kRdtBindAddress, 0);
+  static_assert(kSensor.has_value() && kLocal.has_value(), "link: the RDT addresses parse");
   RdtClientConfig config;
   config.sensor = *kSensor;
+  config.local = *kLocal;
   return config;
 }
 
@@ -86,9 +143,9 @@ rt::UdpStatus RdtClient::open(const RdtClientConfig& config) noexcept {
   rt::UdpSocketConfig socket_config;
   socket_config.local = config.local;
   socket_config.peer = config.sensor;
-  socket_config.allowed_source = rt::Ipv4Endpoint{config.sensor.address, 0};
+  if (!config.accept_any_source) socket_config.allowed_source = config.sensor;
   socket_config.options = config.options;
-  protocol_ = RdtClientProtocol{config.scale, config.stale_timeout_ns};
+  protocol_ = RdtClientProtocol{config.scale, config.stale_timeout_ns, config.checks};
   max_drain_ = config.max_drain > 0 ? config.max_drain : 1;
   return socket_.open(socket_config);
 }
@@ -98,6 +155,14 @@ rt::UdpStatus RdtClient::request(const RdtRequest& request) noexcept {
   const rt::UdpStatus status = socket_.send(std::span<const std::byte>(tx_.data(), size));
   if (status != rt::UdpStatus::kOk) protocol_.onSendFailed();
   return status;
+}
+
+bool RdtClient::startIfDue(std::int64_t now_ns) noexcept {
+  if (!protocol_.startDue(now_ns)) return false;
+  // A failed send is counted by request() and still spends an attempt.
+  (void)startStreaming();
+  protocol_.onStartSent(now_ns);
+  return true;
 }
 
 RdtPoll RdtClient::poll(std::int64_t now_ns) noexcept {

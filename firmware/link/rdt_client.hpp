@@ -26,6 +26,24 @@ namespace firmware::link {
 inline constexpr std::int64_t kFtStaleTimeoutNs =
     config::time::secondsToNsTruncated(config::link::kFtStaleTimeout);
 
+/// The checks of the sensor's data (config::link by default; tests vary them).
+struct RdtChecks {
+  /// Status bits that are only a warning; any other non-zero bit is a sensor fault.
+  std::uint32_t warning_mask = config::link::kRdtStatusWarningMask;
+  /// [ns] identical counts or ft_sequence for longer than this: frozen.
+  std::int64_t frozen_timeout_ns =
+      config::time::secondsToNsTruncated(config::link::kFtFrozenTimeout);
+  std::uint32_t loss_window =
+      static_cast<std::uint32_t>(config::link::kRdtLossWindow);  ///< [records]
+  std::uint32_t max_missing_per_window =
+      static_cast<std::uint32_t>(config::link::kRdtMaxMissingPerWindow);  ///< [datagrams]
+  std::uint32_t start_attempts = static_cast<std::uint32_t>(config::link::kRdtStartAttempts);
+  std::int64_t start_retry_ns =
+      config::time::secondsToNsTruncated(config::link::kRdtStartRetryPeriod);
+  std::int64_t start_timeout_ns =
+      config::time::secondsToNsTruncated(config::link::kRdtStartTimeout);
+};
+
 /// What one datagram was.
 enum class RdtRxStatus : std::uint8_t {
   kNewest,     ///< a record newer than any before (in order or after a gap): now the latest
@@ -41,7 +59,10 @@ enum class RdtHealth : std::uint8_t {
   kNoData,       ///< no record yet
   kFresh,        ///< the newest record is healthy and at most kFtStaleTimeout old
   kStale,        ///< the newest record is older than kFtStaleTimeout
-  kSensorFault,  ///< the newest record is fresh but its status is non-zero
+  kSensorFault,  ///< the newest record is fresh but its status has a fault bit set
+  kFrozen,       ///< fresh datagrams, but counts or ft_sequence unchanged for kFtFrozenTimeout
+  kLossy,        ///< more than kRdtMaxMissingPerWindow datagrams missing in the loss window
+  kNoResponse,   ///< no record kRdtStartTimeout after the first start request
 };
 
 [[nodiscard]] const char* toString(RdtHealth health) noexcept;
@@ -51,24 +72,28 @@ struct RdtSample {
   RdtRecord record;
   Wrench wrench;             ///< [N], [N m] sensor frame
   std::int64_t time_ns = 0;  ///< [ns] arrival
-  bool healthy = false;      ///< record.status == 0
+  bool healthy = false;      ///< no fault bit in record.status (warning bits allowed)
 };
 
 struct RdtStatistics {
-  std::uint64_t records = 0;       ///< records accepted as the newest
-  std::uint64_t superseded = 0;    ///< (RdtClient) newest in their poll until a newer one came
-  std::uint64_t malformed = 0;     ///< datagrams that did not decode
-  std::uint64_t unhealthy = 0;     ///< accepted records with status != 0
-  std::uint64_t wrong_source = 0;  ///< (RdtClient) the socket's count
-  std::uint64_t send_errors = 0;   ///< (RdtClient) failed request sends
-  std::uint32_t last_status = 0;   ///< status word of the newest record
+  std::uint64_t records = 0;          ///< records accepted as the newest
+  std::uint64_t superseded = 0;       ///< (RdtClient) newest in their poll until a newer one came
+  std::uint64_t malformed = 0;        ///< datagrams that did not decode
+  std::uint64_t unhealthy = 0;        ///< accepted records with a fault bit in their status
+  std::uint64_t status_warnings = 0;  ///< accepted records with only warning bits set
+  std::uint64_t frozen = 0;           ///< times the data became frozen
+  std::uint64_t lossy_windows = 0;    ///< loss windows over the missing-datagram bound
+  std::uint64_t start_requests = 0;   ///< start requests sent (retries included)
+  std::uint64_t wrong_source = 0;     ///< (RdtClient) the socket's count
+  std::uint64_t send_errors = 0;      ///< (RdtClient) failed request sends
+  std::uint32_t last_status = 0;      ///< status word of the newest record
 };
 
 class RdtClientProtocol {
  public:
-  explicit RdtClientProtocol(RdtScale scale = {},
-                             std::int64_t stale_timeout_ns = kFtStaleTimeoutNs) noexcept
-      : scale_(scale), stale_timeout_ns_(stale_timeout_ns) {}
+  explicit RdtClientProtocol(RdtScale scale = {}, std::int64_t stale_timeout_ns = kFtStaleTimeoutNs,
+                             const RdtChecks& checks = {}) noexcept
+      : scale_(scale), stale_timeout_ns_(stale_timeout_ns), checks_(checks) {}
 
   /// Start high-speed real-time streaming of config::link::kRdtSampleCount samples (0: until
   /// stopped).
@@ -88,25 +113,54 @@ class RdtClientProtocol {
   void setWrongSource(std::uint64_t total) noexcept { stats_.wrong_source = total; }
   void onSendFailed() noexcept { ++stats_.send_errors; }
 
+  /// A start request is due at now_ns: no record yet, attempts left, and the retry period past
+  /// since the last one (the first at once).
+  [[nodiscard]] bool startDue(std::int64_t now_ns) const noexcept;
+  /// A start request went out at now_ns (sent or not: a failed send is an attempt too).
+  void onStartSent(std::int64_t now_ns) noexcept;
+  [[nodiscard]] std::uint32_t startAttempts() const noexcept { return start_attempts_; }
+
   [[nodiscard]] RdtHealth health(std::int64_t now_ns) const noexcept;
+  /// The newest record's status has warning bits set (and no fault bit).
+  [[nodiscard]] bool statusWarning() const noexcept { return status_warning_; }
   [[nodiscard]] bool hasSample() const noexcept { return sequence_.started; }
   [[nodiscard]] const RdtSample& latest() const noexcept { return latest_; }
   [[nodiscard]] const RdtSequenceTracker& sequence() const noexcept { return sequence_; }
   [[nodiscard]] const RdtStatistics& statistics() const noexcept { return stats_; }
 
  private:
+  [[nodiscard]] bool frozenAt(std::int64_t t_ns) const noexcept;
+  void countLoss(std::uint64_t missing) noexcept;
+
   RdtScale scale_;
   std::int64_t stale_timeout_ns_;
+  RdtChecks checks_;
   RdtSequenceTracker sequence_;
   RdtSample latest_;
   RdtStatistics stats_;
+  bool status_warning_ = false;
+  // Frozen sensor: when the counts and ft_sequence last changed [ns].
+  std::int64_t counts_changed_ns_ = 0;
+  std::int64_t ft_sequence_changed_ns_ = 0;
+  bool frozen_ = false;
+  // Loss window.
+  std::uint32_t window_records_ = 0;
+  std::uint64_t window_missing_ = 0;
+  bool lossy_ = false;
+  // Start of streaming.
+  std::uint32_t start_attempts_ = 0;
+  std::int64_t first_start_ns_ = 0;
+  std::int64_t last_start_ns_ = 0;
 };
 
 struct RdtClientConfig {
   rt::Ipv4Endpoint local;   ///< bind address and port (port 0: ephemeral)
-  rt::Ipv4Endpoint sensor;  ///< the Net F/T box; its address is the only accepted source
+  rt::Ipv4Endpoint sensor;  ///< the Net F/T box: the only accepted source (address and port)
   RdtScale scale;
   std::int64_t stale_timeout_ns = kFtStaleTimeoutNs;
+  RdtChecks checks;
+  /// Accept records from any address and port (see FriClientConfig::accept_any_source).
+  bool accept_any_source = false;
   /// Datagrams one poll drains at most.
   std::uint32_t max_drain = static_cast<std::uint32_t>(config::link::kRdtMaxDrainPerPoll);
   rt::UdpOptions options;
@@ -142,6 +196,9 @@ class RdtClient {
   [[nodiscard]] rt::UdpStatus setBias() noexcept {
     return request(RdtClientProtocol::biasRequest());
   }
+  /// Sends the start request when the protocol says one is due (RdtClientProtocol::startDue);
+  /// true if one went out.
+  bool startIfDue(std::int64_t now_ns) noexcept;
 
   /// Never blocks: drains the queued datagrams (at most max_drain), all stamped now_ns.
   [[nodiscard]] RdtPoll poll(std::int64_t now_ns) noexcept;

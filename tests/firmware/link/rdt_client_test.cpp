@@ -101,6 +101,121 @@ TEST(RdtClientProtocol, DataOlderThanTheTimeoutIsStale) {
   EXPECT_EQ(protocol.health(kT0), RdtHealth::kFresh);
 }
 
+TEST(RdtClientProtocol, StatusFaultBitsFaultAndWarningBitsAreCountedOnly) {
+  // The checks' mask, not config's (whose latch bit is not known): bit 16 a warning here.
+  constexpr std::uint32_t kLatch = 1U << 16;
+  RdtClientProtocol protocol({}, kFtStaleTimeoutNs, RdtChecks{.warning_mask = kLatch});
+  protocol.onRecord(record(1, kLatch), 0);
+  EXPECT_TRUE(protocol.latest().healthy);
+  EXPECT_TRUE(protocol.statusWarning());
+  EXPECT_EQ(protocol.health(0), RdtHealth::kFresh);
+  EXPECT_EQ(protocol.statistics().status_warnings, 1U);
+  EXPECT_EQ(protocol.statistics().unhealthy, 0U);
+  // A fault bit with the latch: a fault.
+  protocol.onRecord(record(2, kLatch | 0x80000000U), kMs);
+  EXPECT_EQ(protocol.health(kMs), RdtHealth::kSensorFault);
+  EXPECT_EQ(protocol.statistics().unhealthy, 1U);
+  EXPECT_EQ(protocol.statistics().status_warnings, 1U);
+  // With config's checks every non-zero bit is a fault.
+  static_assert(config::link::kRdtStatusWarningMask == 0U);
+  RdtClientProtocol strict;
+  strict.onRecord(record(1, kLatch), 0);
+  EXPECT_EQ(strict.health(0), RdtHealth::kSensorFault);
+  EXPECT_FALSE(strict.statusWarning());
+}
+
+TEST(RdtClientProtocol, IdenticalCountsMakeTheDataFrozenAfterTheTimeout) {
+  constexpr std::int64_t kFrozen = 20 * kMs;
+  RdtClientProtocol protocol({}, kFtStaleTimeoutNs, RdtChecks{.frozen_timeout_ns = kFrozen});
+  // Fresh datagrams (rdt_sequence and ft_sequence advance) with the same six counts.
+  for (std::uint32_t k = 0; k <= 20; ++k) protocol.onRecord(record(k + 1), k * kMs);
+  EXPECT_EQ(protocol.health(20 * kMs), RdtHealth::kFresh);  // exactly the timeout: not yet
+  protocol.onRecord(record(22), 21 * kMs);
+  EXPECT_EQ(protocol.health(21 * kMs), RdtHealth::kFrozen);
+  protocol.onRecord(record(23), 22 * kMs);
+  EXPECT_EQ(protocol.statistics().frozen, 1U);  // counted once per episode
+  RdtRecord moved = record(24);
+  moved.counts[2] += 1;
+  protocol.onRecord(moved, 23 * kMs);
+  EXPECT_EQ(protocol.health(23 * kMs), RdtHealth::kFresh);
+}
+
+TEST(RdtClientProtocol, AStuckFtSequenceMakesTheDataFrozen) {
+  constexpr std::int64_t kFrozen = 20 * kMs;
+  RdtClientProtocol protocol({}, kFtStaleTimeoutNs, RdtChecks{.frozen_timeout_ns = kFrozen});
+  for (std::uint32_t k = 0; k <= 21; ++k) {
+    RdtRecord r = record(k + 1);
+    r.counts[0] += static_cast<std::int32_t>(k);  // values change
+    r.ft_sequence = 7;                            // the sensor's sample counter does not
+    protocol.onRecord(r, k * kMs);
+  }
+  EXPECT_EQ(protocol.health(21 * kMs), RdtHealth::kFrozen);
+}
+
+TEST(RdtClientProtocol, SequenceGapsBeyondTheBoundMakeTheLinkLossy) {
+  RdtClientProtocol protocol({}, kFtStaleTimeoutNs,
+                             RdtChecks{.loss_window = 10, .max_missing_per_window = 2});
+  std::uint32_t sequence = 1;
+  std::int64_t t = 0;
+  const auto next = [&](std::uint32_t skip) {
+    sequence += skip + 1;
+    t += kMs;
+    RdtRecord r = record(sequence);
+    r.counts[0] = static_cast<std::int32_t>(sequence);  // never frozen
+    protocol.onRecord(r, t);
+  };
+  protocol.onRecord(record(sequence), t);  // record 1 of the window
+  next(1);                                 // 2: one missing
+  next(1);                                 // 3: two missing, at the bound
+  EXPECT_EQ(protocol.health(t), RdtHealth::kFresh);
+  next(1);  // 4: three missing, over it
+  EXPECT_EQ(protocol.health(t), RdtHealth::kLossy);
+  EXPECT_EQ(protocol.statistics().lossy_windows, 1U);
+  EXPECT_EQ(protocol.sequence().gaps, 3U);
+  EXPECT_EQ(protocol.sequence().missing, 3U);
+  for (int k = 0; k < 6; ++k) next(0);  // the window ends (10 records) still lossy
+  EXPECT_EQ(protocol.health(t), RdtHealth::kLossy);
+  for (int k = 0; k < 9; ++k) next(0);  // a clean window but its last record
+  EXPECT_EQ(protocol.health(t), RdtHealth::kLossy);
+  next(0);
+  EXPECT_EQ(protocol.health(t), RdtHealth::kFresh);
+  EXPECT_EQ(protocol.statistics().lossy_windows, 1U);
+}
+
+TEST(RdtClientProtocol, StartIsRetriedUntilTheAttemptsAreSpentThenNoResponse) {
+  const RdtChecks checks{
+      .start_attempts = 10, .start_retry_ns = 100 * kMs, .start_timeout_ns = 1'000 * kMs};
+  RdtClientProtocol protocol({}, kFtStaleTimeoutNs, checks);
+  constexpr std::int64_t kT0 = 5'000 * kMs;
+  std::vector<std::int64_t> sent;
+  for (std::int64_t t = kT0; t <= kT0 + 2'000 * kMs; t += kMs) {
+    if (protocol.startDue(t)) {
+      protocol.onStartSent(t);
+      sent.push_back(t - kT0);
+    }
+    if (t == kT0 + 1'000 * kMs) {
+      EXPECT_EQ(protocol.health(t), RdtHealth::kNoData);
+    }
+  }
+  std::vector<std::int64_t> expected;
+  for (std::int64_t k = 0; k < 10; ++k) expected.push_back(k * 100 * kMs);
+  EXPECT_EQ(sent, expected);
+  EXPECT_EQ(protocol.statistics().start_requests, 10U);
+  EXPECT_EQ(protocol.health(kT0 + 1'000 * kMs + 1), RdtHealth::kNoResponse);
+  // Data at last: no more requests, and the health is the data's.
+  protocol.onRecord(record(1), kT0 + 2'000 * kMs);
+  EXPECT_EQ(protocol.health(kT0 + 2'000 * kMs), RdtHealth::kFresh);
+}
+
+TEST(RdtClientProtocol, NoStartRequestOnceDataFlows) {
+  RdtClientProtocol protocol;
+  ASSERT_TRUE(protocol.startDue(0));
+  protocol.onStartSent(0);
+  protocol.onRecord(record(1), 50 * kMs);
+  EXPECT_FALSE(protocol.startDue(1'000 * kMs));
+  EXPECT_EQ(protocol.startAttempts(), 1U);
+}
+
 // ---------------------------------------------------------------------------------------------
 // RdtClient over loopback against a fake sensor.
 
@@ -143,6 +258,9 @@ RdtClientConfig loopbackConfig(rt::Ipv4Endpoint sensor) {
 TEST(RdtClient, DefaultConfigurationIsConfigLink) {
   const RdtClientConfig config = defaultRdtClientConfig();
   EXPECT_EQ(config.sensor, *rt::parseIpv4(config::link::kSensorAddress, 49152));
+  EXPECT_EQ(config.local, *rt::parseIpv4(config::link::kRdtBindAddress, 0));
+  EXPECT_NE(config.local.address, 0U);  // one interface, not INADDR_ANY
+  EXPECT_FALSE(config.accept_any_source);
   EXPECT_EQ(config.stale_timeout_ns, kFtStaleTimeoutNs);
 }
 
@@ -157,6 +275,40 @@ TEST(RdtClient, SendsTheRequestBytesToTheSensor) {
   EXPECT_EQ(sensor.receiveRequest(), bytes({0x12, 0x34, 0x00, 0x42, 0x00, 0x00, 0x00, 0x00}));
   ASSERT_EQ(client.stopStreaming(), rt::UdpStatus::kOk);
   EXPECT_EQ(sensor.receiveRequest(), bytes({0x12, 0x34, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00}));
+}
+
+TEST(RdtClient, RetriesTheStartRequestOnTheWire) {
+  FakeSensor sensor;
+  RdtClient client;
+  ASSERT_EQ(client.open(loopbackConfig(sensor.endpoint())), rt::UdpStatus::kOk);
+  const auto start = bytes({0x12, 0x34, 0x00, 0x02, 0x00, 0x00, 0x00, 0x00});
+  EXPECT_TRUE(client.startIfDue(0));
+  EXPECT_EQ(sensor.receiveRequest(), start);
+  EXPECT_FALSE(client.startIfDue(50 * kMs));  // within the retry period
+  EXPECT_TRUE(client.startIfDue(100 * kMs));
+  EXPECT_EQ(sensor.receiveRequest(), start);
+  EXPECT_EQ(client.statistics().start_requests, 2U);
+}
+
+TEST(RdtClient, RejectsRecordsFromTheSensorsAddressOnAnotherPort) {
+  FakeSensor sensor;
+  FakeSensor other_port;  // same address, its own port
+  ASSERT_NE(other_port.endpoint().port, sensor.endpoint().port);
+  RdtClient client;
+  ASSERT_EQ(client.open(loopbackConfig(sensor.endpoint())), rt::UdpStatus::kOk);
+  other_port.send(record(1), client.localEndpoint());
+  std::this_thread::sleep_for(kSettle);
+  EXPECT_FALSE(client.poll(0).new_sample);
+  EXPECT_EQ(client.statistics().wrong_source, 1U);
+  EXPECT_FALSE(client.protocol().hasSample());
+  // With any source accepted it is taken.
+  RdtClientConfig any = loopbackConfig(sensor.endpoint());
+  any.accept_any_source = true;
+  RdtClient open_client;
+  ASSERT_EQ(open_client.open(any), rt::UdpStatus::kOk);
+  other_port.send(record(1), open_client.localEndpoint());
+  std::this_thread::sleep_for(kSettle);
+  EXPECT_TRUE(open_client.poll(0).new_sample);
 }
 
 TEST(RdtClient, DrainKeepsTheNewestAndCountsTheRestSuperseded) {
