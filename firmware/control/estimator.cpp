@@ -1,5 +1,6 @@
 #include "firmware/control/estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -58,21 +59,26 @@ ForceEstimator::ForceEstimator() noexcept
     : ForceEstimator(config::robot::kTool.mass, planner::model::toEigen(config::robot::kGravity),
                      planner::model::toEigen(config::contact::kNormal),
                      config::control::kForceCutoff, config::control::kTareSamples,
-                     config::control::kMaxGap) {}
+                     config::control::kMaxGap, config::link::kFtTareMaxResidual,
+                     config::link::kFtTareMaxOffset) {}
 
 ForceEstimator::ForceEstimator(double tool_mass, const Vec3& gravity, const Vec3& normal,
-                               double cutoff_hz, int tare_samples, double max_gap_s) noexcept
+                               double cutoff_hz, int tare_samples, double max_gap_s,
+                               double max_tare_residual, double max_tare_offset) noexcept
     : weight_(tool_mass * gravity),
       n_(normal),
       cutoff_hz_(cutoff_hz),
       tare_samples_(tare_samples < 1 ? 1 : tare_samples),
-      max_gap_ns_(secondsToNs(max_gap_s)) {}
+      max_gap_ns_(secondsToNs(max_gap_s)),
+      max_tare_residual_(max_tare_residual),
+      max_tare_offset_(max_tare_offset) {}
 
 void ForceEstimator::startTare() noexcept {
   taring_ = true;
   tared_ = false;
   tare_count_ = 0;
   tare_sum_.setZero();
+  tare_square_sum_ = 0.0;
   filter_valid_ = false;
   raw_.setZero();
   force_.setZero();
@@ -84,12 +90,24 @@ ForceEstimateStatus ForceEstimator::update(std::int64_t t_ns, const Vec3& f_s,
   if (taring_) {
     // The weight seen in the sensor frame, R_s^T m g, is what a still tool in free air reads
     // apart from the offset.
-    tare_sum_ += f_s;
-    tare_sum_.noalias() -= R_s.transpose() * weight_;
+    Vec3 reading = f_s;
+    reading.noalias() -= R_s.transpose() * weight_;
+    tare_sum_ += reading;
+    tare_square_sum_ += reading.squaredNorm();
     if (++tare_count_ < tare_samples_) return ForceEstimateStatus::kTaring;
-    offset_ = tare_sum_ / static_cast<double>(tare_count_);
+    const double n = static_cast<double>(tare_count_);
+    offset_ = tare_sum_ / n;
+    // What the tared readings still show in free air: their RMS about the offset.
+    tare_residual_ = std::sqrt(std::max(0.0, tare_square_sum_ / n - offset_.squaredNorm()));
+    if (offset_.norm() > max_tare_offset_) {
+      tare_check_ = TareCheck::kOffsetTooLarge;
+    } else if (tare_residual_ > max_tare_residual_) {
+      tare_check_ = TareCheck::kResidualTooLarge;
+    } else {
+      tare_check_ = TareCheck::kPassed;
+    }
     taring_ = false;
-    tared_ = true;
+    tared_ = tare_check_ == TareCheck::kPassed;
     filter_valid_ = false;
     return ForceEstimateStatus::kTaring;  // the last tare sample carries no estimate
   }

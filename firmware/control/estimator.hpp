@@ -10,6 +10,7 @@
 // each sample, so a late or early packet is weighted by the time it covers.
 
 #include <cstdint>
+#include <limits>
 
 #include "config/config.hpp"
 #include "config/control.hpp"
@@ -92,6 +93,29 @@ enum class ForceEstimateStatus : std::uint8_t {
   return "unknown";
 }
 
+/// The tare's own check (config::link::kFtTareMaxResidual, kFtTareMaxOffset): a tare that fails
+/// it leaves the estimator untared, which the firmware reports as a refusal to start.
+enum class TareCheck : std::uint8_t {
+  kNotDone,           ///< no tare completed yet
+  kPassed,            ///< the tare holds: tared()
+  kResidualTooLarge,  ///< its readings spread beyond the bound (a touching or moving tool)
+  kOffsetTooLarge,    ///< the offset is implausibly large (a loaded sensor, a wrong tool mass)
+};
+
+[[nodiscard]] constexpr const char* toString(TareCheck check) noexcept {
+  switch (check) {
+    case TareCheck::kNotDone:
+      return "not done";
+    case TareCheck::kPassed:
+      return "passed";
+    case TareCheck::kResidualTooLarge:
+      return "free-air residual too large";
+    case TareCheck::kOffsetTooLarge:
+      return "offset too large";
+  }
+  return "unknown";
+}
+
 /// The sensor reads, in its frame, the load the tool puts on it: R_s f_s = m_tool g + F with
 /// F the contact force on the tool (world) and R_s the sensor frame in world (the flange's, from
 /// the forward kinematics of the arm). A reading also carries the sensor's offset o_s (its
@@ -103,8 +127,11 @@ class ForceEstimator {
   ForceEstimator() noexcept;
   /// tool_mass [kg] below the sensor, gravity [m/s^2] world, normal n (unit, world) of F_n,
   /// cutoff_hz [Hz], tare_samples [-] >= 1, max_gap_s [s].
+  /// max_tare_residual [N] and max_tare_offset [N] bound the tare (TareCheck; none by default).
   ForceEstimator(double tool_mass, const Vec3& gravity, const Vec3& normal, double cutoff_hz,
-                 int tare_samples, double max_gap_s) noexcept;
+                 int tare_samples, double max_gap_s,
+                 double max_tare_residual = std::numeric_limits<double>::infinity(),
+                 double max_tare_offset = std::numeric_limits<double>::infinity()) noexcept;
 
   /// Starts (or restarts) a tare: the next tare_samples finite readings are averaged into the
   /// offset; no estimate until it completes.
@@ -117,6 +144,10 @@ class ForceEstimator {
   void setNormal(const Vec3& normal) noexcept { n_ = normal; }
 
   [[nodiscard]] bool tared() const noexcept { return tared_; }
+  /// The last completed tare against its bounds.
+  [[nodiscard]] TareCheck tareCheck() const noexcept { return tare_check_; }
+  /// [N] RMS of the last tare's readings about its offset: the free-air force once tared.
+  [[nodiscard]] double tareResidual() const noexcept { return tare_residual_; }
   [[nodiscard]] bool taring() const noexcept { return taring_; }
   [[nodiscard]] const Vec3& offset() const noexcept { return offset_; }  ///< [N] o_s
   /// [N] filtered world contact force on the tool (zero until tared).
@@ -135,8 +166,13 @@ class ForceEstimator {
 
   bool tared_ = false;
   bool taring_ = false;
+  double max_tare_residual_;
+  double max_tare_offset_;
   int tare_count_ = 0;
   Vec3 tare_sum_ = Vec3::Zero();  // [N] sum of f_s - R_s^T m g
+  double tare_square_sum_ = 0.0;  // [N^2] sum of |f_s - R_s^T m g|^2
+  TareCheck tare_check_ = TareCheck::kNotDone;
+  double tare_residual_ = 0.0;
   Vec3 offset_ = Vec3::Zero();
 
   bool filter_valid_ = false;

@@ -19,6 +19,7 @@ using firmware::control::ForceEstimateStatus;
 using firmware::control::ForceEstimator;
 using firmware::control::JointEstimateStatus;
 using firmware::control::JointEstimator;
+using firmware::control::TareCheck;
 using planner::model::kNq;
 using planner::model::Mat3;
 using planner::model::Vec3;
@@ -207,6 +208,62 @@ TEST(ForceEstimator, TaringLastsItsSampleCountThenTheFilterStarts) {
   EXPECT_TRUE(est.force().isZero());
   EXPECT_EQ(est.update(t + 2 * kMs, reading(R, Vec3::Zero(), kOffset), R),
             ForceEstimateStatus::kTaring);
+}
+
+// The tare's check: readings alternating +-a about the offset along x have an RMS residual of
+// exactly a; an offset of |o| is checked against its own bound.
+ForceEstimator tareWithSpread(double spread, const Vec3& offset, double max_residual,
+                              double max_offset) {
+  ForceEstimator est(kToolMass, gravity(), Vec3::UnitZ(), kForceCutoff, kTareSamples, kMaxGap,
+                     max_residual, max_offset);
+  est.startTare();
+  const Mat3 R = rotation(0.4, Vec3(1, 2, 0));
+  for (int k = 0; k < kTareSamples; ++k) {
+    const Vec3 wobble(k % 2 == 0 ? spread : -spread, 0.0, 0.0);  // sensor frame
+    (void)est.update(k * kMs, reading(R, Vec3::Zero(), offset) + wobble, R);
+  }
+  return est;
+}
+
+TEST(ForceEstimator, TareWithinItsBoundsPasses) {
+  static_assert(kTareSamples % 2 == 0);  // the alternation averages out exactly
+  const ForceEstimator est = tareWithSpread(0.1, kOffset, 0.15, 30.0);
+  EXPECT_EQ(est.tareCheck(), TareCheck::kPassed);
+  EXPECT_TRUE(est.tared());
+  EXPECT_NEAR(est.tareResidual(), 0.1, 1e-9);
+}
+
+TEST(ForceEstimator, TareWithTooLargeAFreeAirResidualIsRefused) {
+  ForceEstimator est = tareWithSpread(0.2, kOffset, 0.15, 30.0);
+  EXPECT_EQ(est.tareCheck(), TareCheck::kResidualTooLarge);
+  EXPECT_NEAR(est.tareResidual(), 0.2, 1e-9);
+  EXPECT_FALSE(est.tared());  // no estimate: the supervisor never sees the F/T fresh
+  const Mat3 R = Mat3::Identity();
+  EXPECT_EQ(est.update(kTareSamples * kMs, reading(R, Vec3::Zero(), kOffset), R),
+            ForceEstimateStatus::kNotTared);
+}
+
+TEST(ForceEstimator, TareWithTooLargeAnOffsetIsRefused) {
+  const Vec3 loaded{0.0, 0.0, 31.0};  // [N] |o| beyond 30 N
+  const ForceEstimator est = tareWithSpread(0.0, loaded, 0.15, 30.0);
+  EXPECT_EQ(est.tareCheck(), TareCheck::kOffsetTooLarge);
+  EXPECT_FALSE(est.tared());
+  EXPECT_EQ(tareWithSpread(0.0, kOffset, 0.15, 30.0).tareCheck(), TareCheck::kPassed);
+}
+
+TEST(ForceEstimator, TheConfiguredEstimatorChecksItsTare) {
+  ForceEstimator est;  // config::link's bounds
+  est.startTare();
+  const Mat3 R = Mat3::Identity();
+  for (int k = 0; k < config::control::kTareSamples; ++k) {
+    const Vec3 wobble(k % 2 == 0 ? 1.0 : -1.0, 0.0, 0.0);  // 1 N RMS: far beyond the bound
+    (void)est.update(k * kMs,
+                     R.transpose() * (config::robot::kTool.mass *
+                                      planner::model::toEigen(config::robot::kGravity)) +
+                         wobble,
+                     R);
+  }
+  EXPECT_EQ(est.tareCheck(), TareCheck::kResidualTooLarge);
 }
 
 TEST(ForceEstimator, TareAtOneOrientationRemovesWeightAndOffsetAtOthers) {
