@@ -45,6 +45,10 @@ inline constexpr bool kRequireRtKernel = false;
 inline constexpr std::size_t kLogRingCapacity = std::size_t{1} << 13;
 /// [s] the logger drains the ring this often.
 inline constexpr double kLoggerDrainPeriod = 0.01;
+/// [B] the CSV log stops growing at this size (about 45 min of 1 kHz rows of ~750 B): rows past
+/// it are counted as capped, not written, so a long run cannot fill the disk under the robot.
+/// firmware --log-max-mb overrides it.
+inline constexpr std::size_t kLogMaxBytes = std::size_t{2} << 30;
 
 /// [s] the firmware gives up when the robot session does not start in this time.
 inline constexpr double kSessionStartTimeout = 30.0;
@@ -61,6 +65,7 @@ static_assert(kLoggerDrainPeriod > 0 &&
                   kLoggerDrainPeriod * 1000.0 < static_cast<double>(kLogRingCapacity) / 4,
               "firmware: the logger drains well before the ring fills");
 static_assert(kSessionStartTimeout > 0, "firmware: session start timeout");
+static_assert(kLogMaxBytes >= (std::size_t{1} << 20), "firmware: log cap of at least 1 MiB");
 static_assert(kThreadStackBytes >= (std::size_t{1} << 16), "firmware: thread stack");
 
 }  // namespace config::firmware

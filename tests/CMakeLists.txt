@@ -186,7 +186,8 @@ gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
 add_executable(firmware_options_tests firmware/app/firmware_options_test.cpp
                                       firmware/app/summary_json_test.cpp
                                       firmware/app/firmware_setup_test.cpp
-                                      firmware/app/planner_worker_test.cpp)
+                                      firmware/app/planner_worker_test.cpp
+                                      firmware/app/logger_test.cpp)
 target_link_libraries(firmware_options_tests PRIVATE firmware_app firmware_setup_json GTest::gtest
                                              GTest::gtest_main)
 softmpc_target(firmware_options_tests)

@@ -22,8 +22,10 @@ using config::time::kSecondsPerNs;
 constexpr double kUsPerNs = 1e-3;
 
 template <std::size_t N>
-void writeArray(const std::array<double, N>& values, std::FILE* out) noexcept {
-  for (const double v : values) std::fprintf(out, ",%.9g", v);
+long writeArray(const std::array<double, N>& values, std::FILE* out) noexcept {
+  long bytes = 0;
+  for (const double v : values) bytes += std::fprintf(out, ",%.9g", v);
+  return bytes;
 }
 
 }  // namespace
@@ -40,39 +42,40 @@ const char* csvHeader() noexcept {
          "cmd_band,cmd_rate,cmd_position,torque_joints\n";
 }
 
-bool writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
+long writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
   namespace sv = supervisor;
-  std::fprintf(out, "%.6f,%.6f,%s,%s,%s,%s,%u,%u,%d,%d",
-               static_cast<double>(r.t_ns) * kSecondsPerNs,
-               static_cast<double>(r.task_time_ns) * kSecondsPerNs,
-               sv::toString(static_cast<sv::SupervisorState>(r.state)),
-               sv::toString(static_cast<sv::Cause>(r.cause)),
-               link::toString(static_cast<link::SessionState>(r.session)),
-               link::toString(static_cast<link::ConnectionQuality>(r.quality)),
-               static_cast<unsigned>(r.plan_status), static_cast<unsigned>(r.law_status),
-               r.ft_fresh ? 1 : 0, r.torque_limited ? 1 : 0);
-  writeArray(r.q, out);
-  writeArray(r.qd, out);
-  writeArray(r.q_cmd, out);
-  writeArray(r.tau_cmd, out);
-  writeArray(r.force, out);
-  std::fprintf(out, ",%.9g,%.9g", r.normal_force, r.force_desired);
-  writeArray(r.force_plan, out);
-  writeArray(r.tip, out);
-  writeArray(r.tip_ref, out);
-  std::fprintf(out, ",%.9g", r.surface_offset);
+  long bytes = 0;
+  bytes += std::fprintf(out, "%.6f,%.6f,%s,%s,%s,%s,%u,%u,%d,%d",
+                        static_cast<double>(r.t_ns) * kSecondsPerNs,
+                        static_cast<double>(r.task_time_ns) * kSecondsPerNs,
+                        sv::toString(static_cast<sv::SupervisorState>(r.state)),
+                        sv::toString(static_cast<sv::Cause>(r.cause)),
+                        link::toString(static_cast<link::SessionState>(r.session)),
+                        link::toString(static_cast<link::ConnectionQuality>(r.quality)),
+                        static_cast<unsigned>(r.plan_status), static_cast<unsigned>(r.law_status),
+                        r.ft_fresh ? 1 : 0, r.torque_limited ? 1 : 0);
+  bytes += writeArray(r.q, out);
+  bytes += writeArray(r.qd, out);
+  bytes += writeArray(r.q_cmd, out);
+  bytes += writeArray(r.tau_cmd, out);
+  bytes += writeArray(r.force, out);
+  bytes += std::fprintf(out, ",%.9g,%.9g", r.normal_force, r.force_desired);
+  bytes += writeArray(r.force_plan, out);
+  bytes += writeArray(r.tip, out);
+  bytes += writeArray(r.tip_ref, out);
+  bytes += std::fprintf(out, ",%.9g", r.surface_offset);
   const double queued_us = r.queued_ns >= 0 ? static_cast<double>(r.queued_ns) * kUsPerNs
                                             : std::numeric_limits<double>::quiet_NaN();
-  std::fprintf(out, ",%llu,%.6f,%.3f,%.3f,%u,%u,%u,%u\n",
-               static_cast<unsigned long long>(r.plan_id),
-               static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
-               static_cast<double>(r.compute_ns) * kUsPerNs, queued_us,
-               static_cast<unsigned>(r.cmd_band), static_cast<unsigned>(r.cmd_rate),
-               static_cast<unsigned>(r.cmd_position), static_cast<unsigned>(r.torque_joints));
-  return std::ferror(out) == 0;
+  bytes += std::fprintf(
+      out, ",%llu,%.6f,%.3f,%.3f,%u,%u,%u,%u\n", static_cast<unsigned long long>(r.plan_id),
+      static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
+      static_cast<double>(r.compute_ns) * kUsPerNs, queued_us, static_cast<unsigned>(r.cmd_band),
+      static_cast<unsigned>(r.cmd_rate), static_cast<unsigned>(r.cmd_position),
+      static_cast<unsigned>(r.torque_joints));
+  return std::ferror(out) == 0 ? bytes : -1;
 }
 
-Logger::Logger(const std::string& path) {
+Logger::Logger(const std::string& path, std::size_t max_bytes) : max_bytes_(max_bytes) {
   if (path.empty()) return;
   file_ = std::fopen(path.c_str(), "w");
   if (file_ == nullptr) {
@@ -81,7 +84,7 @@ Logger::Logger(const std::string& path) {
   }
   buffer_ = std::make_unique<char[]>(kFileBufferBytes);
   std::setvbuf(file_, buffer_.get(), _IOFBF, kFileBufferBytes);
-  std::fputs(csvHeader(), file_);
+  if (std::fputs(csvHeader(), file_) >= 0) bytes_ = std::strlen(csvHeader());
 }
 
 Logger::~Logger() {
@@ -90,17 +93,33 @@ Logger::~Logger() {
 
 std::uint64_t Logger::drain(LogRing& ring) noexcept {
   std::uint64_t taken = 0;
+  std::uint64_t rows = 0;  // put in the stdio buffer by this drain
   LogRecord record;
   while (ring.try_pop(record)) {
     ++taken;
     if (file_ == nullptr) {
       ++discarded_;
-    } else if (writeCsvRow(record, file_)) {
-      ++written_;
+      continue;
+    }
+    if (bytes_ >= max_bytes_) {
+      ++capped_;
+      continue;
+    }
+    const long size = writeCsvRow(record, file_);
+    if (size >= 0) {
+      ++rows;
+      bytes_ += static_cast<std::size_t>(size);
     } else {
       ++write_errors_;
       std::clearerr(file_);
     }
+  }
+  // Flushed per drain: a full disk shows at once, charged to the rows it lost.
+  if (rows > 0 && std::fflush(file_) != 0) {
+    write_errors_ += rows;
+    std::clearerr(file_);
+  } else {
+    written_ += rows;
   }
   return taken;
 }
@@ -114,7 +133,6 @@ void Logger::run(LogRing& ring, const std::atomic<bool>& stop) noexcept {
     ::nanosleep(&t, nullptr);
   }
   (void)drain(ring);
-  if (file_ != nullptr && std::fflush(file_) != 0) ++write_errors_;
 }
 
 }  // namespace firmware::app

@@ -230,6 +230,8 @@ softmpc_config_rejects(LogRingNotAPowerOfTwo config/firmware.hpp
                        "kLogRingCapacity = std::size_t{3} << 12;" "firmware: log ring a power")
 softmpc_config_rejects(LoggerDrainsTooRarely config/firmware.hpp "kLoggerDrainPeriod = 0.01;"
                        "kLoggerDrainPeriod = 3.0;" "firmware: the logger drains well before")
+softmpc_config_rejects(TinyLogCap config/firmware.hpp "kLogMaxBytes = std::size_t{2} << 30;"
+                       "kLogMaxBytes = 4096;" "firmware: log cap of at least 1 MiB")
 softmpc_config_rejects(ZeroSessionStartTimeout config/firmware.hpp
                        "kSessionStartTimeout = 30.0;" "kSessionStartTimeout = 0.0;"
                        "firmware: session start timeout")
