@@ -301,7 +301,9 @@ TEST(FriClientProtocol, RejectsAndCountsARobotTimeStepBack) {
   EXPECT_EQ(protocol.onMonitoring(back, kMs), FriRxStatus::kRejected);
   FriMonitoring same = monitoring(3);
   setRobotTime(same, 10, 1'000'000);  // equal to message 1's time
+  rt::AllocationScope scope;
   EXPECT_EQ(protocol.onMonitoring(same, 2 * kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(scope.count(), 0U);  // a rejection allocates nothing
   const FriStatistics& s = protocol.statistics();
   EXPECT_EQ(s.rejected, 2U);
   EXPECT_EQ(s.rejected_by_reason[static_cast<std::size_t>(FriRejection::kTimeNotIncreasing)], 2U);

@@ -130,8 +130,10 @@ TEST(RdtClientProtocol, IdenticalCountsMakeTheDataFrozenAfterTheTimeout) {
   // Fresh datagrams (rdt_sequence and ft_sequence advance) with the same six counts.
   for (std::uint32_t k = 0; k <= 20; ++k) protocol.onRecord(record(k + 1), k * kMs);
   EXPECT_EQ(protocol.health(20 * kMs), RdtHealth::kFresh);  // exactly the timeout: not yet
+  rt::AllocationScope scope;
   protocol.onRecord(record(22), 21 * kMs);
   EXPECT_EQ(protocol.health(21 * kMs), RdtHealth::kFrozen);
+  EXPECT_EQ(scope.count(), 0U);
   protocol.onRecord(record(23), 22 * kMs);
   EXPECT_EQ(protocol.statistics().frozen, 1U);  // counted once per episode
   RdtRecord moved = record(24);
