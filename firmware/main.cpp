@@ -47,6 +47,11 @@ int main(int argc, char** argv) {
   }
   const app::FirmwareOptions& options = command_line.firmware;
 
+  if (options.fri.accept_any_source || options.rdt.accept_any_source) {
+    std::fprintf(stderr,
+                 "firmware: warning: --accept-any-source: FRI and RDT datagrams are accepted "
+                 "from any address and port, not only from the robot and the sensor\n");
+  }
   app::FirmwareSummary summary;
   try {
     rt::installStopSignals();

@@ -154,7 +154,8 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   const link::FriMonitoring& m = *in.monitoring;
   const State state = supervisor_.state();
   s.t_ns = in.t_ns;
-  s.session = m.connection_info ? m.connection_info->session_state : link::SessionState::kIdle;
+  s.session = m.connection_info && in.session_configured ? m.connection_info->session_state
+                                                         : link::SessionState::kIdle;
   s.quality = m.connection_info ? m.connection_info->quality : link::ConnectionQuality::kPoor;
   s.ft_fresh = in.ft_fresh && force_.tared();
   s.normal_force = force_.normalForce();

@@ -46,7 +46,10 @@ struct CycleInput {
   const link::FriMonitoring* monitoring = nullptr;  ///< the accepted message (required)
   const link::RdtSample* ft = nullptr;              ///< a new F/T sample, or nullptr
   bool ft_fresh = false;                            ///< the F/T link is healthy and fresh
-  const planner::mpc::MpcPlan* plan = nullptr;      ///< a new plan, or nullptr
+  /// The robot's session is as configured (link::FriSessionCheck): if not, the supervisor sees
+  /// no commanding session (it waits, or holds with kSessionLost).
+  bool session_configured = true;
+  const planner::mpc::MpcPlan* plan = nullptr;  ///< a new plan, or nullptr
   bool stop_requested = false;
 };
 

@@ -27,14 +27,6 @@ constexpr double kUsPerNs = 1e-3;
 /// settle and the logger gets the end of the run.
 constexpr double kLingerTime = 0.2;
 
-std::int64_t robotTime(const link::FriMonitoring& m, std::int64_t fallback_ns) noexcept {
-  if (m.monitor_data && m.monitor_data->timestamp && m.monitor_data->timestamp->sec) {
-    return static_cast<std::int64_t>(*m.monitor_data->timestamp->sec) * kNsPerSecond +
-           static_cast<std::int64_t>(m.monitor_data->timestamp->nanosec.value_or(0));
-  }
-  return fallback_ns;
-}
-
 /// The planner's and the control core's model of the arm on the robot: in FRI torque mode the
 /// robot's own joint impedance damps every joint motion (-D_j qd, on the measured velocity),
 /// so the model carries D_j as viscous friction on top of the arm's own.
@@ -72,7 +64,7 @@ Firmware::Firmware(const FirmwareOptions& options)
       snapshots_(std::make_unique<rt::LatestValue<StateSnapshot>>()),
       plans_(std::make_unique<rt::LatestValue<MpcPlan>>()),
       ring_(std::make_unique<LogRing>()),
-      logger_(std::make_unique<Logger>(options.log_path)),
+      logger_(std::make_unique<Logger>(options.log_path, options.log_max_bytes)),
       cycle_times_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
           secondsToNsTruncated(config::control::kPeriod))),
       receive_waits_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
@@ -130,6 +122,7 @@ Firmware::Firmware(const FirmwareOptions& options)
     throw setup::SetupError(setup::SetupFault::kIo, "RDT socket", rdt_.errorText(),
                             formatEndpoint(options_.rdt.local));
   }
+  summary_.accept_any_source = options_.fri.accept_any_source || options_.rdt.accept_any_source;
   summary_.mode = options_.task.mode;
   summary_.task = planner::reference::toString(options_.task.path.kind());
   summary_.pulsation_mm = options_.pulsation_mm;
@@ -153,7 +146,6 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   const std::int64_t linger = secondsToNsTruncated(kLingerTime);
   std::int64_t last_inline_solve = 0;
   std::int64_t first_t = -1, last_t = 0, ended_at = -1;
-  bool streaming = false;
 
   for (;;) {
     const bool stopping = stop != nullptr && stop->load(std::memory_order_relaxed);
@@ -174,6 +166,14 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
         summary_.error = true;
         summary_.error_text =
             fri_.protocol().hasMonitoring() ? "the robot went silent" : "no robot session";
+        if (fri_.statistics().rejected > 0) {
+          // Rejected messages do not count as the robot speaking: say so (this allocates, once:
+          // the run is over).
+          summary_.error_text +=
+              " (" + std::to_string(fri_.statistics().rejected) +
+              " messages rejected, the last: " + link::toString(fri_.protocol().lastRejection()) +
+              ")";
+        }
         summary_.robot_unreachable = !fri_.protocol().hasMonitoring();
         // The supervisor is never stepped again: the loss is the run's fault (the robot holds
         // the arm itself when its commands stop).
@@ -184,18 +184,21 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     }
     const link::FriMonitoring& m = *r.monitoring;
     if (r.queued_ns >= 0) receive_waits_->record(r.queued_ns);
-    const std::int64_t t = robotTime(m, t_rx);
+    // The robot's time, checked by the protocol to rise with its sequence counter.
+    const std::int64_t t = fri_.protocol().latestRobotTime();
     if (first_t < 0) first_t = t;
     last_t = t;
-    if (!streaming) {
-      streaming = rdt_.startStreaming() == rt::UdpStatus::kOk;
-    }
+    // Retried until data flows (config::link::kRdtStartAttempts); RdtHealth::kNoResponse after.
+    (void)rdt_.startIfDue(t);
     const link::RdtPoll poll = rdt_.poll(t);
     CycleInput in;
     in.t_ns = t;
     in.monitoring = &m;
     in.ft = poll.new_sample ? &rdt_.protocol().latest() : nullptr;
+    // Stale, sensor fault, frozen, lossy: all the supervisor's F/T fault (not fresh).
     in.ft_fresh = rdt_.protocol().health(t) == link::RdtHealth::kFresh;
+    // A session not as configured (mode, period) is no session to command in.
+    in.session_configured = fri_.protocol().sessionCheck() == link::FriSessionCheck::kOk;
     in.plan = plans_->fetch() ? &plans_->front() : nullptr;
     in.stop_requested = stopping;
     const CycleOutput& out = core_->cycle(in);
@@ -230,6 +233,9 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     }
 
     const SupervisorState state = core_->supervisor().state();
+    if (state == SupervisorState::kWaitSession && refuseToStart(t, t_rx > session_deadline)) {
+      break;
+    }
     if (state == SupervisorState::kDone || state == SupervisorState::kHold) {
       if (ended_at < 0) ended_at = t;
       if (t - ended_at >= linger) break;
@@ -238,6 +244,35 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   control_allocations_ = allocations.count();
   summary_.sim_seconds =
       first_t >= 0 ? static_cast<double>(last_t - first_t) * config::time::kSecondsPerNs : 0.0;
+}
+
+bool Firmware::refuseToStart(std::int64_t t_ns, bool session_timed_out) noexcept {
+  // Each refusal ends the run before the arm is moved, with the reason as the error (the text
+  // allocates, once, as the run ends).
+  const link::RdtHealth ft = rdt_.protocol().health(t_ns);
+  const control::TareCheck tare = core_->forceEstimator().tareCheck();
+  const link::FriSessionCheck session = fri_.protocol().sessionCheck();
+  std::string reason;
+  if (ft == link::RdtHealth::kNoResponse) {
+    reason = "the F/T sensor sent no data after " +
+             std::to_string(rdt_.protocol().startAttempts()) + " start requests to " +
+             formatEndpoint(options_.rdt.sensor);
+  } else if (tare != control::TareCheck::kNotDone && tare != control::TareCheck::kPassed) {
+    reason = std::string("the F/T tare failed its check: ") + control::toString(tare) +
+             " (residual " + std::to_string(core_->forceEstimator().tareResidual()) +
+             " N, offset " + std::to_string(core_->forceEstimator().offset().norm()) + " N)";
+  } else if (session_timed_out) {
+    reason = std::string("no commanding session within ") +
+             std::to_string(options_.session_timeout_s) + " s: robot session " +
+             link::toString(fri_.protocol().sessionState()) + ", " +
+             link::toString(fri_.protocol().quality()) + "; FRI configuration " +
+             link::toString(session) + "; F/T " + link::toString(ft);
+  } else {
+    return false;
+  }
+  summary_.error = true;
+  summary_.error_text = "refusing to start: " + reason;
+  return true;
 }
 
 FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
@@ -358,6 +393,10 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
   summary_.rdt = rdt_.statistics();
   summary_.allocations_after_init = control_allocations_ + planner_allocations;
   summary_.log_records_written = logger_->written();
+  summary_.log_write_errors = logger_->writeErrors();
+  summary_.log_records_capped = logger_->capped();
+  summary_.tare = core_->forceEstimator().tareCheck();
+  summary_.tare_residual_n = core_->forceEstimator().tareResidual();
   summary_.core = core_->counters();
   summary_.plans_rejected = summary_.core.plans.rejected();
   return summary_;

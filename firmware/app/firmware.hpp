@@ -12,6 +12,7 @@
 
 #include <array>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -54,7 +55,8 @@ struct FirmwareOptions {
   /// With realtime_threads: a SCHED_IDLE spinner keeps the control CPU awake
   /// (config::firmware::kIdlePollControlCpu).
   bool idle_poll = config::firmware::kIdlePollControlCpu;
-  std::string log_path;  ///< CSV of every cycle ("" = none)
+  std::string log_path;                                        ///< CSV of every cycle ("" = none)
+  std::size_t log_max_bytes = config::firmware::kLogMaxBytes;  ///< [B] the CSV's size cap
   double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
   double pulsation_mm = 0.0;  ///< label for the summary (the surface's, as the user knows it)
   /// Test seam of the plan-corruption drill (plan_fault.hpp): applied to every MPC plan after
@@ -93,6 +95,13 @@ struct FirmwareSummary {
   std::uint64_t allocations_after_init = 0;
   std::uint64_t log_records_dropped = 0;
   std::uint64_t log_records_written = 0;
+  std::uint64_t log_write_errors = 0;    ///< rows the disk refused (full, I/O error)
+  std::uint64_t log_records_capped = 0;  ///< rows past the CSV's size cap
+  /// FRI and RDT datagrams accepted from any source (--accept-any-source): a warning.
+  bool accept_any_source = false;
+  /// The F/T tare against its bounds, and its free-air residual [N] (control::ForceEstimator).
+  control::TareCheck tare = control::TareCheck::kNotDone;
+  double tare_residual_n = 0.0;
   link::FriStatistics fri;
   link::RdtStatistics rdt;
   std::uint64_t plans_rejected = 0;
@@ -129,6 +138,9 @@ class Firmware {
 
  private:
   void controlLoop(const std::atomic<bool>* stop) noexcept;
+  /// Before the arm moves: the F/T silent after its start requests, a failed tare, or no
+  /// commanding session by the session timeout end the run with the reason. True if so.
+  bool refuseToStart(std::int64_t t_ns, bool session_timed_out) noexcept;
   void recordTransitions() noexcept;
 
   FirmwareOptions options_;

@@ -22,6 +22,9 @@ constexpr int kMaxPort = 65535;
 constexpr double kMaxDuration = 3600.0;        // [s] of tracking: an hour is a long experiment
 constexpr double kMaxSessionTimeout = 3600.0;  // [s] wall
 constexpr double kMaxPulsationMm = 1000.0;     // [mm] a label, bounded only against typos
+constexpr double kBytesPerMb = 1024.0 * 1024.0;
+constexpr double kMinLogMb = 1.0;              // [MiB] as config::firmware::kLogMaxBytes' check
+constexpr double kMaxLogMb = 1024.0 * 1024.0;  // [MiB] a terabyte: against typos
 
 std::string parseDouble(std::string_view name, std::string_view text, double& out) {
   double value = 0.0;
@@ -168,6 +171,12 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
   if (name == "--pulsation-mm") {
     return parseInRange(name, value, 0.0, kMaxPulsationMm, false, o.pulsation_mm);
   }
+  if (name == "--log-max-mb") {
+    double mb = 0.0;
+    std::string error = parseInRange(name, value, kMinLogMb, kMaxLogMb, false, mb);
+    if (error.empty()) o.log_max_bytes = static_cast<std::size_t>(mb * kBytesPerMb);
+    return error;
+  }
   if (name == "--session-timeout") {
     return parseInRange(name, value, 0.0, kMaxSessionTimeout, true, o.session_timeout_s);
   }
@@ -188,9 +197,10 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   FirmwareCommandLine parsed = out;
   Pending pending;
   setup::CommandLine cl;
-  for (const char* name : {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind",
-                           "--task", "--force", "--duration", "--mode", "--planner", "--rt-policy",
-                           "--log", "--json", "--pulsation-mm", "--session-timeout"}) {
+  for (const char* name :
+       {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
+        "--duration", "--mode", "--planner", "--rt-policy", "--log", "--log-max-mb", "--json",
+        "--pulsation-mm", "--session-timeout"}) {
     cl.option(name, [name, &parsed, &pending](std::string_view value) {
       return parseValued(name, value, parsed, pending);
     });
@@ -198,6 +208,10 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   cl.flag("--no-rt-threads", [&parsed] { parsed.firmware.realtime_threads = false; });
   cl.flag("--spin-wait", [&parsed] { parsed.firmware.fri.options.spin_wait = true; });
   cl.flag("--no-idle-poll", [&parsed] { parsed.firmware.idle_poll = false; });
+  cl.flag("--accept-any-source", [&parsed] {
+    parsed.firmware.fri.accept_any_source = true;
+    parsed.firmware.rdt.accept_any_source = true;
+  });
   if (std::string error = cl.parse(tokens); !error.empty()) return error;
   parsed.help = parsed.help || cl.help();
   TaskSpec& task = parsed.firmware.task;
@@ -227,8 +241,8 @@ std::string firmwareCommandLineHelp() {
   return "usage: firmware [options]\n"
          "The force-controlled KUKA LBR iiwa 14 controller: FRI 1.x client (torque mode), ATI\n"
          "Net F/T over RDT, asynchronous MPC with admittance force control.\n"
-         "  --robot A[:P]        the KUKA controller: FRI commands go there, and only its\n"
-         "                       address is accepted as source (default " +
+         "  --robot A[:P]        the KUKA controller: FRI commands go there, and only from\n"
+         "                       this address and port are messages accepted (default " +
          formatEndpoint(d.fri.robot) +
          ")\n"
          "  --fri-bind A[:P]     local FRI address (default " +
@@ -241,6 +255,8 @@ std::string firmwareCommandLineHelp() {
          "  --rdt-bind A[:P]     local RDT address (default " +
          formatEndpoint(d.rdt.local) +
          ", port 0: ephemeral)\n"
+         "  --accept-any-source  accept FRI and RDT datagrams from any address and port (a\n"
+         "                       relay, NAT): warned about and reported in the summary\n"
          "  --task circle|eight|line|probe|slide|FILE.csv   reference path (default circle):\n"
          "                       probe and slide identify the pad (tools/sysid): cyclic\n"
          "                       indentation at the contact point, and the line at several\n"
@@ -269,6 +285,9 @@ std::string firmwareCommandLineHelp() {
          std::string(d.idle_poll ? "" : "; off by default") +
          ")\n"
          "  --log PATH.csv       every control cycle\n"
+         "  --log-max-mb M       the log stops growing at M MiB, rows past it counted (default " +
+         formatNumber(static_cast<double>(d.log_max_bytes) / kBytesPerMb) +
+         ")\n"
          "  --json PATH          run summary\n"
          "  --pulsation-mm X     the surface's pulsation, a label for the summary\n"
          "  --session-timeout S  wall seconds to wait for the robot session (default " +

@@ -46,6 +46,14 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                   {"non_finite", s.planner.non_finite},
                   {"rejected", s.plans_rejected},
                   {"start_solves", s.planner.start_solves}};
+  setup::Json rejected;
+  for (std::size_t k = 1; k < link::kFriRejectionCount; ++k) {
+    rejected[link::toString(static_cast<link::FriRejection>(k))] = s.fri.rejected_by_reason[k];
+  }
+  setup::Json mismatches;
+  for (std::size_t k = 1; k < link::kFriSessionCheckCount; ++k) {
+    mismatches[link::toString(static_cast<link::FriSessionCheck>(k))] = s.fri.session_mismatches[k];
+  }
   j["fri"] = {{"received", s.fri.received},
               {"answered", s.fri.answered},
               {"late", s.fri.late},
@@ -53,11 +61,23 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
               {"lost", s.fri.lost},
               {"malformed", s.fri.malformed},
               {"wrong_source", s.fri.wrong_source},
-              {"receive_timeouts", s.receive_timeouts}};
+              {"receive_timeouts", s.receive_timeouts},
+              {"rejected", s.fri.rejected},
+              {"rejected_by_reason", rejected},
+              {"session_mismatches", mismatches}};
   j["ft"] = {{"records", s.rdt.records},
              {"superseded", s.rdt.superseded},
              {"malformed", s.rdt.malformed},
-             {"unhealthy", s.rdt.unhealthy}};
+             {"unhealthy", s.rdt.unhealthy},
+             {"status_warnings", s.rdt.status_warnings},
+             {"last_status", s.rdt.last_status},
+             {"frozen", s.rdt.frozen},
+             {"lossy_windows", s.rdt.lossy_windows},
+             {"start_requests", s.rdt.start_requests},
+             {"wrong_source", s.rdt.wrong_source},
+             {"tare", control::toString(s.tare)},
+             {"tare_residual_n", rounded(s.tare_residual_n, 4)}};
+  j["accept_any_source"] = s.accept_any_source;
   const CoreCounters& c = s.core;
   j["core"] = {{"no_position", c.no_position},
                {"joints_rejected", c.joints_rejected},
@@ -81,6 +101,8 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                  {"q_cmd_accel", c.command.accel},  {"q_cmd_position", c.command.position},
                  {"torque_clamp", c.torque_clamps}, {"torque_rate", c.torque_rate_clamps}};
   j["log_records_written"] = s.log_records_written;
+  j["log_write_errors"] = s.log_write_errors;
+  j["log_records_capped"] = s.log_records_capped;
   j["error"] = s.error_text;
   return setup::writeJson(j, f);
 }

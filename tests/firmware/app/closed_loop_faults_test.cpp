@@ -86,6 +86,9 @@ struct Scenario {
   double corrupt_plans_after_s = -1.0;  ///< [s] task time (NonFinitePlansFrom; < 0: off)
   /// Periods the simulator goes on for after the firmware has returned (the robot's own hold).
   int periods_after = 0;
+  /// The overlay's client command mode the simulated robot runs (the firmware wants kTorque).
+  firmware::link::ClientCommandMode command_mode = firmware::link::ClientCommandMode::kTorque;
+  double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
 };
 
 struct LoopRun {
@@ -108,6 +111,7 @@ LoopRun runScenario(const Scenario& scenario) {
   so.link.robot = kLoopback;
   so.link.sensor = kLoopback;
   so.link.faults = scenario.faults;
+  so.link.fri.command_mode = scenario.command_mode;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
   so.truth_csv = prefix + "_truth.csv";
   kuka_sim::Simulator sim(so);
@@ -123,6 +127,7 @@ LoopRun runScenario(const Scenario& scenario) {
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine
   fw.task.duration_s = kTrackSeconds;
+  fw.session_timeout_s = scenario.session_timeout_s;
   NonFinitePlansFrom corrupt(scenario.corrupt_plans_after_s);
   if (scenario.corrupt_plans_after_s >= 0) fw.plan_fault = &corrupt;
   fw.log_path = prefix + "_firmware.csv";
@@ -383,6 +388,45 @@ TEST(ClosedLoopFaults, FtStallWhileTrackingRetractsAndHoldsWithFtStale) {
   // side: the last record before the stall, the cycle that notices).
   expectFaultRetractAndHold(run, sv::Cause::kFtStale, stall,
                             stall + config::link::kFtStaleTimeout + 2 * config::sim::kTimeStep);
+}
+
+// Refusals to start (issue 16, section 4): the arm never leaves its start, the reason is the
+// run's error.
+TEST(ClosedLoopFaults, AnFtSensorSilentFromTheStartIsRefusedAfterItsStartRetries) {
+  Scenario scenario;
+  scenario.name = "ft_silent";
+  scenario.faults.ft_stall_at_s = 0.0;
+  scenario.faults.ft_stall_for_s = 0.0;  // for ever
+  const LoopRun run = runScenario(scenario);
+  EXPECT_FALSE(run.hung);
+  EXPECT_TRUE(run.firmware.error);
+  EXPECT_NE(run.firmware.error_text.find("refusing to start: the F/T sensor sent no data"),
+            std::string::npos)
+      << run.firmware.error_text;
+  EXPECT_EQ(run.firmware.rdt.start_requests,
+            static_cast<std::uint64_t>(config::link::kRdtStartAttempts));
+  EXPECT_EQ(run.firmware.final_state, sv::SupervisorState::kWaitSession);
+  // Refused once kRdtStartTimeout of robot time passed after the first request.
+  EXPECT_GT(run.firmware.sim_seconds, config::link::kRdtStartTimeout);
+  EXPECT_LT(run.firmware.sim_seconds, config::link::kRdtStartTimeout + 0.1);
+}
+
+TEST(ClosedLoopFaults, ARobotOverlayInPositionModeIsRefusedAtTheSessionTimeout) {
+  Scenario scenario;
+  scenario.name = "position_mode";
+  scenario.command_mode = firmware::link::ClientCommandMode::kPosition;
+  scenario.session_timeout_s = 2.0;
+  const LoopRun run = runScenario(scenario);
+  EXPECT_FALSE(run.hung);
+  EXPECT_TRUE(run.firmware.error);
+  EXPECT_NE(run.firmware.error_text.find("no commanding session within"), std::string::npos)
+      << run.firmware.error_text;
+  EXPECT_NE(run.firmware.error_text.find("client command mode not TORQUE"), std::string::npos)
+      << run.firmware.error_text;
+  EXPECT_EQ(run.firmware.final_state, sv::SupervisorState::kWaitSession);
+  EXPECT_GT(run.firmware.fri.session_mismatches[static_cast<std::size_t>(
+                firmware::link::FriSessionCheck::kWrongClientCommandMode)],
+            0U);
 }
 
 // A stiffness step at constant indentation multiplies the contact force by the factor within

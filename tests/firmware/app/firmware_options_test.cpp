@@ -38,6 +38,13 @@ TEST(FirmwareOptions, DefaultsAreConfigs) {
   EXPECT_EQ(o.fri.robot, endpoint(config::link::kRobotAddress, config::link::kFriRobotPort));
   EXPECT_EQ(o.fri.local, endpoint(config::link::kFriBindAddress, config::link::kFriLocalPort));
   EXPECT_EQ(o.rdt.sensor, endpoint(config::link::kSensorAddress, config::link::kRdtPort));
+  EXPECT_EQ(o.rdt.local, endpoint(config::link::kRdtBindAddress, 0));
+  // One interface each, never INADDR_ANY, and only the robot's and sensor's datagrams.
+  EXPECT_NE(o.fri.local.address, 0U);
+  EXPECT_NE(o.rdt.local.address, 0U);
+  EXPECT_FALSE(o.fri.accept_any_source);
+  EXPECT_FALSE(o.rdt.accept_any_source);
+  EXPECT_EQ(o.log_max_bytes, config::firmware::kLogMaxBytes);
   EXPECT_EQ(o.task.path.kind(), ref::PathKind::kCircle);
   EXPECT_EQ(o.task.mode, RunMode::kMpcFc);
   EXPECT_DOUBLE_EQ(o.task.duration_s, config::task::kCirclePeriod);
@@ -112,6 +119,22 @@ TEST(FirmwareOptions, FriPortSetsTheLocalPortAlone) {
   FirmwareCommandLine d;
   ASSERT_EQ(parse({"--robot", "10.0.0.7"}, d), "");  // no port: FRI's default
   EXPECT_EQ(d.firmware.fri.robot, endpoint("10.0.0.7", config::link::kFriRobotPort));
+}
+
+TEST(FirmwareOptions, AcceptAnySourceLiftsBothSourceFilters) {
+  FirmwareCommandLine c;
+  ASSERT_EQ(parse({"--accept-any-source"}, c), "");
+  EXPECT_TRUE(c.firmware.fri.accept_any_source);
+  EXPECT_TRUE(c.firmware.rdt.accept_any_source);
+}
+
+TEST(FirmwareOptions, LogMaxMbSetsTheLogCap) {
+  FirmwareCommandLine c;
+  ASSERT_EQ(parse({"--log-max-mb", "5"}, c), "");
+  EXPECT_EQ(c.firmware.log_max_bytes, std::size_t{5} * 1024 * 1024);
+  FirmwareCommandLine d;
+  EXPECT_NE(parse({"--log-max-mb", "0.5"}, d).find("--log-max-mb"), std::string::npos);
+  EXPECT_EQ(d.firmware.log_max_bytes, config::firmware::kLogMaxBytes);  // unchanged on error
 }
 
 TEST(FirmwareOptions, DurationDefaultsToThePathsPeriodInAnyOrder) {
@@ -257,10 +280,26 @@ TEST(FirmwareOptions, FormatsEndpointsAsItParsesThem) {
 
 TEST(FirmwareOptions, HelpNamesEveryOption) {
   const std::string help = firmwareCommandLineHelp();
-  for (const char* option :
-       {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
-        "--duration", "--mode", "--planner", "--rt-policy", "--no-rt-threads", "--no-idle-poll",
-        "--log", "--json", "--pulsation-mm", "--session-timeout", "--help"}) {
+  for (const char* option : {"--robot",
+                             "--fri-bind",
+                             "--fri-port",
+                             "--sensor",
+                             "--rdt-bind",
+                             "--task",
+                             "--force",
+                             "--duration",
+                             "--mode",
+                             "--planner",
+                             "--rt-policy",
+                             "--no-rt-threads",
+                             "--no-idle-poll",
+                             "--log",
+                             "--log-max-mb",
+                             "--json",
+                             "--pulsation-mm",
+                             "--session-timeout",
+                             "--accept-any-source",
+                             "--help"}) {
     EXPECT_NE(help.find(option), std::string::npos) << option;
   }
 }

@@ -66,6 +66,9 @@ TEST(SummaryJson, HoldsEveryFieldTheIssueNames) {
                           "fri",
                           "ft",
                           "log_records_written",
+                          "log_write_errors",
+                          "log_records_capped",
+                          "accept_any_source",
                           "error"}) {
     EXPECT_TRUE(j.contains(key)) << key << " missing in\n" << text;
   }
@@ -82,6 +85,33 @@ TEST(SummaryJson, ErrorTextWithQuotesNewlinesAndBackslashesRoundTrips) {
   const Json j = Json::parse(written(s));  // throws on invalid JSON
   EXPECT_EQ(j.at("error").get<std::string>(), s.error_text);
   EXPECT_EQ(j.at("faults").get<std::string>(), s.faults);
+}
+
+TEST(SummaryJson, ReportsTheLinkChecksCounters) {
+  FirmwareSummary s;
+  s.accept_any_source = true;
+  s.fri.rejected = 3;
+  s.fri.rejected_by_reason[static_cast<std::size_t>(firmware::link::FriRejection::kTimeJump)] = 2;
+  s.fri.session_mismatches[static_cast<std::size_t>(
+      firmware::link::FriSessionCheck::kWrongControlMode)] = 4;
+  s.rdt.frozen = 1;
+  s.rdt.status_warnings = 5;
+  s.rdt.start_requests = 10;
+  s.log_write_errors = 6;
+  s.log_records_capped = 7;
+  s.tare = firmware::control::TareCheck::kResidualTooLarge;
+  const Json j = Json::parse(written(s));
+  EXPECT_EQ(j.at("accept_any_source"), true);
+  EXPECT_EQ(j.at("fri").at("rejected"), 3);
+  EXPECT_EQ(j.at("fri").at("rejected_by_reason").at("robot time jump"), 2);
+  EXPECT_EQ(j.at("fri").at("rejected_by_reason").at("no timestamp"), 0);
+  EXPECT_EQ(j.at("fri").at("session_mismatches").at("control mode not JOINT_IMPEDANCE"), 4);
+  EXPECT_EQ(j.at("ft").at("frozen"), 1);
+  EXPECT_EQ(j.at("ft").at("status_warnings"), 5);
+  EXPECT_EQ(j.at("ft").at("start_requests"), 10);
+  EXPECT_EQ(j.at("ft").at("tare"), "free-air residual too large");
+  EXPECT_EQ(j.at("log_write_errors"), 6);
+  EXPECT_EQ(j.at("log_records_capped"), 7);
 }
 
 TEST(SummaryJson, NonFiniteFiguresAreNull) {
