@@ -210,6 +210,16 @@ softmpc_firmware_exit(ReportsAnUnreachableRobot 5 "firmware: unreachable: no rob
                       --robot 127.0.0.1:9 --sensor 127.0.0.1:9 --fri-bind 127.0.0.1:0
                       --rdt-bind 127.0.0.1:0 --session-timeout 0.2 --planner inline
                       --rt-policy ignore --no-rt-threads)
+# Any source accepted (issue 16, section 5) is never silent: a warning before anything runs.
+softmpc_firmware_exit(WarnsWhenItAcceptsAnySource 5 "warning: --accept-any-source"
+                      --accept-any-source --robot 127.0.0.1:9 --sensor 127.0.0.1:9
+                      --fri-bind 127.0.0.1:0 --rdt-bind 127.0.0.1:0 --session-timeout 0.2
+                      --planner inline --rt-policy ignore --no-rt-threads)
+# By default the FRI socket binds config::link's KONI address, never every interface: on a
+# machine without that interface it fails, naming the address.
+softmpc_firmware_exit(BindsTheConfiguredInterfaceNotEvery 1
+                      "FRI socket: bind 192[.]170[.]10[.]1:30200" --session-timeout 0.2
+                      --planner inline --rt-policy ignore --no-rt-threads)
 softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
                       "--duration: the offline modes optimise at most" --mode offline --duration 30)
 
