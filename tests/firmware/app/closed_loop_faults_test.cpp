@@ -89,6 +89,7 @@ struct Scenario {
   /// The overlay's client command mode the simulated robot runs (the firmware wants kTorque).
   firmware::link::ClientCommandMode command_mode = firmware::link::ClientCommandMode::kTorque;
   double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
+  double force_noise_n = config::sim_link::kForceNoiseSigma;          ///< [N] the F/T's, per axis
 };
 
 struct LoopRun {
@@ -112,6 +113,7 @@ LoopRun runScenario(const Scenario& scenario) {
   so.link.sensor = kLoopback;
   so.link.faults = scenario.faults;
   so.link.fri.command_mode = scenario.command_mode;
+  so.link.rdt.force_sigma = scenario.force_noise_n;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
   so.truth_csv = prefix + "_truth.csv";
   kuka_sim::Simulator sim(so);
@@ -409,6 +411,23 @@ TEST(ClosedLoopFaults, AnFtSensorSilentFromTheStartIsRefusedAfterItsStartRetries
   // Refused once kRdtStartTimeout of robot time passed after the first request.
   EXPECT_GT(run.firmware.sim_seconds, config::link::kRdtStartTimeout);
   EXPECT_LT(run.firmware.sim_seconds, config::link::kRdtStartTimeout + 0.1);
+}
+
+TEST(ClosedLoopFaults, ATareBeyondItsFreeAirResidualIsRefused) {
+  Scenario scenario;
+  scenario.name = "noisy_tare";
+  // sqrt(3) x 0.2 N of RMS residual in free air, beyond config::link::kFtTareMaxResidual.
+  scenario.force_noise_n = 0.2;
+  static_assert(config::link::kFtTareMaxResidual < 0.3);
+  const LoopRun run = runScenario(scenario);
+  EXPECT_FALSE(run.hung);
+  EXPECT_TRUE(run.firmware.error);
+  EXPECT_NE(run.firmware.error_text.find("refusing to start: the F/T tare failed its check"),
+            std::string::npos)
+      << run.firmware.error_text;
+  EXPECT_EQ(run.firmware.tare, firmware::control::TareCheck::kResidualTooLarge);
+  EXPECT_NEAR(run.firmware.tare_residual_n, std::sqrt(3.0) * 0.2, 0.03);
+  EXPECT_EQ(run.firmware.final_state, sv::SupervisorState::kWaitSession);
 }
 
 TEST(ClosedLoopFaults, ARobotOverlayInPositionModeIsRefusedAtTheSessionTimeout) {
