@@ -20,7 +20,6 @@ using supervisor::SupervisorState;
 
 namespace {
 
-using config::time::kNsPerSecond;
 using config::time::secondsToNsTruncated;
 constexpr double kUsPerNs = 1e-3;
 /// [s] robot time the loop goes on after Done or Hold, so that the robot sees the hold command
