@@ -2,9 +2,11 @@
 // KUKA FRI 1.x client session (WIRE.md section 1), in two parts (PX4 habit):
 // - FriClientProtocol: pure. Fed each decoded monitoring message (or a decode error) with the
 //   time it arrived, it follows the robot's session state and quality, checks the sequence
-//   counter, says when an answer is due and builds it. No socket, no clock, no heap.
-// - FriClient: owns the UDP socket bound to the configured port, accepts datagrams only from the
-//   robot's address, and runs the protocol on what it receives and sends.
+//   counter, rejects a message missing what the loop needs or whose robot time does not rise
+//   with it, checks the session against the configuration, says when an answer is due and
+//   builds it. No socket, no clock, no heap.
+// - FriClient: owns the UDP socket bound to the configured address and port, accepts datagrams
+//   only from the robot's address and port, and runs the protocol on what it receives and sends.
 //
 // Times are [ns] on CLOCK_MONOTONIC (as rt::PosixClock), passed in by the caller.
 

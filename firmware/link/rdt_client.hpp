@@ -2,8 +2,9 @@
 // ATI Net F/T RDT client (WIRE.md section 2), in two parts (PX4 habit):
 // - RdtClientProtocol: pure. Builds the requests (start / stop streaming, software bias), takes
 //   each received datagram with its arrival time, decodes it, tracks rdt_sequence
-//   (RdtSequenceTracker), flags a non-zero status, converts counts to SI and says when the data
-//   is stale. No socket, no clock, no heap.
+//   (RdtSequenceTracker), flags the status word's fault and warning bits, converts counts to SI
+//   and says when the data is stale, frozen or lossy, and when a start request is due (retried
+//   until data flows). No socket, no clock, no heap.
 // - RdtClient: owns the UDP socket, sends the requests to the sensor (port 49152) and polls
 //   without blocking: it drains every queued record, keeps the newest and counts the others
 //   as superseded (received, then replaced by a newer one in the same poll; not lost).
