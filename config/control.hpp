@@ -144,6 +144,10 @@ inline constexpr double kCommandSpeedFraction = 0.5;
 /// tracked plans need below 1 rad/s^2 (a 5 mm, 1.5 Hz pulsation: 0.44 m/s^2 at the tip), but
 /// their joint speed steps at each knot (linear between 20 ms knots) and plan switch.
 inline constexpr double kCommandAccelLimit = 10.0;
+/// [s] a plan that starts farther than this ahead of now is refused (control::PlanTracker,
+/// counted as too_early): an MPC plan starts config::mpc::kExpectedSolveTime (5 ms) ahead; one
+/// that waits as pending would let the running plan age out unseen.
+inline constexpr double kMaxPlanLead = 0.1;
 /// [rad] the speed and acceleration limits count as acting (counted, logged) where they hold
 /// q_cmd more than this off its target: 0.1 mrad, 0.1 mm at the tip on joint 1. Below, they
 /// only smooth the micro-steps of plan switches and knots.
@@ -219,6 +223,10 @@ static_assert(bandTorqueWithin(0.1),
 static_assert(kCommandSpeedFraction > 0 && kCommandSpeedFraction <= 1 && kCommandAccelLimit > 0 &&
                   kCommandReportTolerance >= 0,
               "control: command speed a fraction in (0, 1] of qd_max, acceleration positive");
+static_assert(kMaxPlanLead > 0, "control: the plan lead bound positive");
+static_assert(kCommandJointMargin < supervisor::kJointLimitMargin,
+              "control: the command's joint margin inside the supervisor's (its joint-limit "
+              "fault fires before the command reaches its own margin)");
 static_assert(kCommandJointMargin > 0 && kCommandJointMargin < 0.1,
               "control: the command's joint-limit margin positive and below 0.1 rad");
 

@@ -19,7 +19,15 @@ inline constexpr double kRetractSpeed = 0.02;
 /// [s] after contact, the press: the tip moves (min-jerk) to the Hertz depth of the desired
 /// force below the surface found, while the pressing torque ramps from the contact force to the
 /// desired one (the robot's joint impedance then agrees with the force instead of resisting it).
-inline constexpr double kPressTime = 0.5;
+/// Measured on the static pad (lockstep, 3 N): over 0.5 s the arm lags the line by 0.9 mm and
+/// overshoots 20 % (3.58 N); over 1.5 s, 3 % (3.08 N).
+inline constexpr double kPressTime = 1.5;
+/// [N] the press's force ramp leads the measured normal force by at most this.
+inline constexpr double kPressForceLead = 0.5;
+/// Hold the force loop's integral during the press (it runs once the ramp has ended). Measured
+/// (lockstep, 3 N): held, the static pad peaks at 3.10 N and the pulsing one at 3.45 N; running
+/// (its error bounded by the lead above), 3.08 N and 3.37 N: it runs.
+inline constexpr bool kPressHoldsIntegral = false;
 /// [m^2] Levenberg damping of the per-cycle differential IK of the moves.
 inline constexpr double kIkDamping = 1e-6;
 /// [rad/s] no joint of a move's reference moves faster than this: one IK step corrects what it
@@ -32,7 +40,8 @@ inline constexpr double kReachTolerance = 2e-4;
 static_assert(kApproachHeight > 0 && kApproachSpeed > 0 && kDescentSpeed > 0 &&
                   kRetractDistance > 0 && kRetractSpeed > 0,
               "motion: heights, distances and speeds positive");
-static_assert(kPressTime > 0 && kIkDamping > 0 && kReachTolerance > 0 && kMaxJointRate > 0,
+static_assert(kPressTime > 0 && kPressForceLead > 0 && kIkDamping > 0 && kReachTolerance > 0 &&
+                  kMaxJointRate > 0,
               "motion: IK damping and tolerance");
 static_assert(kDescentSpeed <= 0.05 && kRetractSpeed <= 0.25 && kApproachSpeed <= 0.25,
               "motion: speeds within what a cell next to a person allows");

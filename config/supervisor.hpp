@@ -8,8 +8,8 @@
 #include <cstdint>
 
 #include "config/contact.hpp"
-#include "config/control.hpp"
 #include "config/motion.hpp"
+#include "config/planner.hpp"
 #include "config/robot.hpp"
 #include "config/task.hpp"
 #include "config/types.hpp"
@@ -44,7 +44,8 @@ inline constexpr double kContactLostTime = 0.1;
 /// kMaxPlaneOffset aside: 0.38 m) at config::motion::kApproachSpeed takes 19 s.
 inline constexpr double kApproachTimeout = 30.0;
 inline constexpr double kDescendTimeout = 10.0;  ///< [s]
-inline constexpr double kSettleTimeout = 5.0;    ///< [s] press 0.5 s + the settle filter's ~1.5 s
+inline constexpr double kSettleTimeout =
+    8.0;  ///< [s] press 1.5 s, settle filter ~1.5 s, first plan
 inline constexpr double kRetractTimeout = 10.0;  ///< [s] then hold where the arm is
 
 // Geometry.
@@ -80,6 +81,22 @@ enum class FriQuality : std::uint8_t { kPoor = 0, kFair = 1, kGood = 2, kExcelle
 inline constexpr FriQuality kMinFriQuality = FriQuality::kGood;
 /// [-] a plan older than this fraction of its horizon is stale (1: the plan has run out).
 inline constexpr double kPlanAgeFraction = 1.0;
+/// [s] ... and an MPC plan older than this is stale whatever its horizon: five solve periods
+/// at config::mpc::kMinRate (a plan is a command: MoveIt Servo halts 0.1 s after the last one).
+/// Before, up to the whole 1 s horizon of an old plan drove the arm. Not for the offline
+/// modes' whole-task plan, which is the command for the whole task.
+inline constexpr double kMaxPlanAge = 0.1;
+/// [s] the planner thread's heartbeat (its age in robot time: since the control cycle that first
+/// saw it) older than this while tracking: the planner is stalled
+/// (told apart from a planner whose solves fail, which goes on beating; both end in the same
+/// fallback). The thread beats at least once per solve, which its budget stops at
+/// 1 / config::mpc::kMinRate (20 ms); below kMaxPlanAge, so that a stall is named before the
+/// plan it leaves goes stale.
+inline constexpr double kPlannerHeartbeatTimeout = 0.05;
+/// [s] the fallback when the plan is lost while tracking (stale, missing, non-finite, planner
+/// stalled): hold the force on the surface with the force loop, where the arm is, for this long,
+/// then the fault retract (a sudden lift off soft tissue is a jolt too).
+inline constexpr double kForceHoldTime = 0.5;
 /// [rad] the task's first plan must start within this of the measured joints on every joint
 /// (libfranka refuses a first command off the measured state: start_pose_invalid). The MPC's
 /// is solved from the settled arm and starts within a few mrad; a fixed (offline) plan solved
@@ -133,12 +150,12 @@ static_assert(kMaxPlaneOffset > task::kLineLength && kMaxPlaneOffset > task::kCi
               "supervisor: the workspace holds the task's paths");
 static_assert(kJointLimitMargin > 0 && 2 * kJointLimitMargin < smallestJointRange(),
               "supervisor: joint-limit margin positive and leaving each joint room to move");
-static_assert(kJointLimitMargin > control::kCommandJointMargin,
-              "supervisor: the joint-limit fault fires before the command reaches its own "
-              "margin (config::control::kCommandJointMargin)");
 static_assert(kMaxTrackingError > 0, "supervisor: tracking error bound positive");
 static_assert(kPlanAgeFraction > 0 && kPlanAgeFraction <= 1,
               "supervisor: plan age fraction in (0, 1]");
+static_assert(kMaxPlanAge > 1.0 / mpc::kMinRate && kPlannerHeartbeatTimeout > 1.0 / mpc::kMinRate &&
+                  kPlannerHeartbeatTimeout < kMaxPlanAge && kForceHoldTime > 0,
+              "supervisor: plan age and heartbeat bounds beyond a solve period, a force hold");
 static_assert(kMaxStartGap > 0 && kStartPlanTimeout > 0 && kStartPlanTimeout < kSettleTimeout,
               "supervisor: first-plan gap and timeout positive, the timeout within the settle's");
 

@@ -32,7 +32,8 @@ softmpc_target(firmware_motion)
 
 # The supervisor's phases (firmware/phase): each makes the law's reference for its cycles from
 # what it needs, pure units over the control units and the moves.
-add_library(firmware_phase STATIC phase/moves.cpp phase/settle.cpp phase/track.cpp)
+add_library(firmware_phase STATIC phase/moves.cpp phase/settle.cpp phase/track.cpp
+                                  phase/force_hold.cpp)
 target_link_libraries(firmware_phase PUBLIC firmware_control firmware_motion planner config)
 target_include_directories(firmware_phase PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_phase)

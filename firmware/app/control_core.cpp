@@ -125,7 +125,7 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
 
 void ControlCore::receivePlan(const mpc::MpcPlan* plan) noexcept {
   // Refusals are counted by the tracker (counters()).
-  plan_.offer(plan);
+  plan_.offer(plan, taskTime(now_.t_ns), tracking_);
   plan_.handOver(taskTime(now_.t_ns), tracking_);
   if (tracking_) {
     plan_.sample(taskTime(now_.t_ns));
@@ -171,6 +171,8 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   s.plan_finite = plan_.status() != mpc::PlanSampleStatus::kNonFinite;
   s.plan_age_ns = task_ns - plan.start_ns;
   s.plan_horizon_ns = plan.end_ns - plan.start_ns;
+  s.plan_fixed = plan_.tracksFixed();
+  s.planner_heartbeat_age_ns = in.planner_heartbeat_age_ns;
   s.task_complete = tracking_ && task_ns >= duration_ns_;
   const model::VecQ& q = joints_.q();
   s.joint_margin =
@@ -226,6 +228,10 @@ void ControlCore::enter(State state) noexcept {
       track_.enter(ref_);
       plan_.sample(taskTime(now_.t_ns));  // the first plan is active already (before tracking)
       break;
+    case State::kForceHold:
+      // Task time runs on (the task's force); no plan is followed.
+      force_hold_.enter(now_, surface_.offset(), ref_);
+      break;
     case State::kRetract:
     case State::kFaultRetract:
       tracking_ = false;
@@ -250,6 +256,7 @@ void ControlCore::reference(State state) noexcept {
   li.K.setZero();
   li.has_gains = false;
   li.force_control = false;
+  li.force_integrate = true;
   li.use_feedback = false;
   li.F_d = 0.0;
   li.u_ff = pressing_(now_.q, 0.0, n_);  // G(q): no overlay unless a phase asks for one
@@ -264,12 +271,15 @@ void ControlCore::reference(State state) noexcept {
       countMotion(descend_.reference(now_, ref_, li, tip_ref_));
       break;
     case State::kSettle:
-      countMotion(settle_.reference(now_, desiredForce(now_.t_ns), pressing_, surface_, ref_, li,
-                                    tip_ref_));
+      countMotion(settle_.reference(now_, desiredForce(now_.t_ns), force_.normalForce(), pressing_,
+                                    surface_, ref_, li, tip_ref_));
       break;
     case State::kTrack:
       track_.reference(now_, taskSeconds(now_.t_ns), desiredForce(now_.t_ns), plan_, surface_, ref_,
                        li, tip_ref_);
+      break;
+    case State::kForceHold:
+      force_hold_.reference(now_, desiredForce(now_.t_ns), pressing_, surface_, ref_, li, tip_ref_);
       break;
     case State::kRetract:
     case State::kFaultRetract:

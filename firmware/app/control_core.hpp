@@ -9,7 +9,7 @@
 //   plan        control::PlanTracker: the hand-over at the plan's start, sampled at task time
 //   supervisor  supervisor::Supervisor decides the phase from what was measured
 //   reference   the phase's own (firmware/phase): wait, approach, descend, settle, track,
-//               retract, hold
+//               force hold, retract, hold
 //   law         control::ControlLaw: feed-forward, feedback, force control, limits
 //
 // Task time is [ns] since tracking began (the plans' time base). No socket, no clock (times
@@ -29,6 +29,7 @@
 #include "firmware/link/fri_messages.hpp"
 #include "firmware/link/fri_session.hpp"
 #include "firmware/link/rdt_client.hpp"
+#include "firmware/phase/force_hold.hpp"
 #include "firmware/phase/hold.hpp"
 #include "firmware/phase/moves.hpp"
 #include "firmware/phase/settle.hpp"
@@ -51,6 +52,9 @@ struct CycleInput {
   bool session_configured = true;
   const planner::mpc::MpcPlan* plan = nullptr;  ///< a new plan, or nullptr
   bool stop_requested = false;
+  /// [ns] robot time since the cycle that first saw the planner thread's last heartbeat (0: the
+  /// planner runs inline).
+  std::int64_t planner_heartbeat_age_ns = 0;
 };
 
 /// What one cycle decided.
@@ -146,6 +150,7 @@ class ControlCore {
   phase::Settle settle_;
   phase::Track track_;
   phase::Retract retract_;
+  phase::ForceHold force_hold_;
   control::PressingTorque pressing_;
   control::ControlLaw law_;
 

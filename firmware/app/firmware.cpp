@@ -200,6 +200,16 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     in.session_configured = fri_.protocol().sessionCheck() == link::FriSessionCheck::kOk;
     in.plan = plans_->fetch() ? &plans_->front() : nullptr;
     in.stop_requested = stopping;
+    if (options_.planner == PlannerMode::kThread && offline_plan_ == nullptr) {
+      // The heartbeat's age in robot time, as every other timeout (the same as wall time on the
+      // robot; in lockstep the simulator's clock): since the cycle that first saw its value.
+      const std::int64_t beat = worker_->heartbeatNs();
+      if (beat != last_beat_ || last_beat_t_ < 0) {
+        last_beat_ = beat;
+        last_beat_t_ = t;
+      }
+      in.planner_heartbeat_age_ns = t - last_beat_t_;
+    }
     const CycleOutput& out = core_->cycle(in);
     // A failed send is counted by the protocol (FriStatistics), and the robot counts the
     // missing answer against the connection's quality, which the supervisor watches.

@@ -164,7 +164,9 @@ class Firmware {
   static constexpr std::size_t kMaxFaults = 16;
   std::array<supervisor::Transition, kMaxFaults> faults_{};
   std::size_t fault_count_ = 0;
-  bool robot_lost_ = false;  // the robot went silent during the run
+  bool robot_lost_ = false;        // the robot went silent during the run
+  std::int64_t last_beat_ = 0;     // the planner's heartbeat value last seen
+  std::int64_t last_beat_t_ = -1;  // [ns] robot time of the cycle that first saw it
 };
 
 }  // namespace firmware::app

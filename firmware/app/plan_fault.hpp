@@ -1,7 +1,8 @@
 #pragma once
 // The test seam of the plan-corruption fault drill: a PlanFault handed to the firmware
 // (FirmwareOptions::plan_fault) sees every MPC plan after its solve and before it is published,
-// and may spoil it as a broken solver would. Production passes none (nullptr): no command-line
+// and may spoil it as a broken solver would, or stall the planner thread or run every solve
+// past its budget. Production passes none (nullptr): no command-line
 // option reaches it, so a customer cannot turn it on at the robot. The closed-loop fault tests
 // implement it (tests/firmware/app/closed_loop_faults_test.cpp).
 
@@ -23,6 +24,12 @@ class PlanFault {
   /// Called on the planner loop with the plan solved from the snapshot at task_time_ns [ns],
   /// before it is published. No heap, no exceptions, no waiting.
   virtual void apply(std::int64_t task_time_ns, planner::mpc::MpcPlan& plan) noexcept = 0;
+  /// The planner thread hangs from the snapshot at task_time_ns on (no solve, no heartbeat)
+  /// until it is stopped: a stalled planner.
+  [[nodiscard]] virtual bool stalls(std::int64_t /*task_time_ns*/) noexcept { return false; }
+  /// The solve from the snapshot at task_time_ns runs past its budget (it is stopped at once,
+  /// as a solve that never finishes in time): a slow planner.
+  [[nodiscard]] virtual bool overBudget(std::int64_t /*task_time_ns*/) noexcept { return false; }
 };
 
 }  // namespace firmware::app

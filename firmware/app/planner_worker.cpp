@@ -100,9 +100,11 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
                                    rt::LatestValue<MpcPlan>& plans) noexcept {
   const std::int64_t t0 = wallNow();
   ++counters_.solves;
-  last_ = planner_.replan(snapshot.task_time_ns, snapshot.x,
-                          planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_,
-                          *next_, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
+  const bool over = fault_ != nullptr && fault_->overBudget(snapshot.task_time_ns);
+  last_ =
+      planner_.replan(snapshot.task_time_ns, snapshot.x,
+                      planner::mpc::secondsToNs(config::mpc::kExpectedSolveTime), *current_, *next_,
+                      [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
   solve_times_->record(wallNow() - t0);
   count(last_.status);
   if (last_.status == MpcStatus::kPublished) publish(plans, snapshot.seq, snapshot.task_time_ns);
@@ -118,6 +120,11 @@ void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestVal
     const bool fresh = snapshots.fetch();
     const StateSnapshot& snapshot = snapshots.front();
     const std::int64_t now = wallNow();
+    if (fault_ != nullptr && snapshot.tracking && fault_->stalls(snapshot.task_time_ns)) {
+      sleepUntil(now + kIdlePollNs);  // the drill's hung thread: no heartbeat, no solve
+      continue;
+    }
+    heartbeat_ns_.store(now, std::memory_order_relaxed);
     if (fresh && startWanted(snapshot)) {
       // Its status is counted in counters_; a failed one is tried again from a newer state.
       (void)solveStart(snapshot, now + config::time::secondsToNs(config::mpc::kStartPlanBudget),

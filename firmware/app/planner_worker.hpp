@@ -96,6 +96,11 @@ class PlannerWorker {
     return *solve_times_;
   }
   [[nodiscard]] const planner::mpc::MpcOutcome& lastOutcome() const noexcept { return last_; }
+  /// [ns] CLOCK_MONOTONIC of the planner thread's last pass through its loop (0: none yet):
+  /// the control thread tells a stalled planner from a failing one by it.
+  [[nodiscard]] std::int64_t heartbeatNs() const noexcept {
+    return heartbeat_ns_.load(std::memory_order_relaxed);
+  }
 
   /// [ns] CLOCK_MONOTONIC now.
   [[nodiscard]] static std::int64_t wallNow() noexcept;
@@ -114,6 +119,7 @@ class PlannerWorker {
   PlannerCounters counters_;
   PlanFault* fault_ = nullptr;        // the test seam; nullptr in production
   std::uint64_t served_request_ = 0;  // the newest start request with a published plan
+  std::atomic<std::int64_t> heartbeat_ns_{0};
 };
 
 }  // namespace firmware::app

@@ -103,8 +103,10 @@ void ControlLaw::forceControl(const ControlInput& in) noexcept {
   // Forward Euler: the first update of a run is the paper's proportional law alone.
   const double f =
       std::clamp(gains_.force_kp * e + integral_, -gains_.correction_max, gains_.correction_max);
-  integral_ = std::clamp(integral_ + gains_.force_ki * e * fc_period_, -gains_.integral_clamp,
-                         gains_.integral_clamp);
+  if (in.force_integrate) {
+    integral_ = std::clamp(integral_ + gains_.force_ki * e * fc_period_, -gains_.integral_clamp,
+                           gains_.integral_clamp);
+  }
   planner::model::forwardKinematics(model_, data_, in.q);
   Jp_ = planner::model::contactJacobian(model_, data_).topRows<3>();
   // The surface pushes on the tool with +F_n n; pressing harder is torque along -J_p^T n.

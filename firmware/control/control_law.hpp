@@ -83,7 +83,8 @@ struct ControlInput {
   bool has_gains = false;                 ///< K valid
   double F_d = 0.0;                       ///< [N] desired normal force
   Vec3 n = planner::model::toEigen(config::contact::kNormal);  ///< surface normal (unit, world)
-  bool force_control = false;                         ///< add du_FC (else it is 0 and reset)
+  bool force_control = false;   ///< add du_FC (else it is 0 and reset)
+  bool force_integrate = true;  ///< with force_control: the integral runs (else it is held)
   bool use_feedback = config::control::kUseFeedback;  ///< add fb
 };
 

@@ -5,7 +5,9 @@
 
 namespace firmware::control {
 
-PlanTracker::PlanTracker() { setTracked(*active_, true); }
+PlanTracker::PlanTracker(std::int64_t max_lead_ns) : max_lead_ns_(max_lead_ns) {
+  setTracked(*active_, true);
+}
 
 template <int Knots>
 void PlanTracker::setTracked(const Plan<Knots>& plan, bool follow_surface) noexcept {
@@ -23,7 +25,7 @@ void PlanTracker::trackFixed(const OfflinePlan* plan) noexcept {
   setTracked(*fixed_, false);
 }
 
-PlanOffer PlanTracker::offer(const MpcPlan* plan) noexcept {
+PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tracking) noexcept {
   if (plan == nullptr) return PlanOffer::kNone;
   ++counters_.offered;
   if (fixed_ != nullptr) {
@@ -41,6 +43,10 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan) noexcept {
   if (plan->state_seq < min_state_seq_) {
     ++counters_.old_state;
     return PlanOffer::kOldState;
+  }
+  if (tracking && plan->start_ns - task_ns > max_lead_ns_) {
+    ++counters_.too_early;
+    return PlanOffer::kTooEarly;
   }
   *pending_ = *plan;
   newest_id_ = plan->id;

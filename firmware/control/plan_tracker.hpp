@@ -15,6 +15,8 @@
 #include <cstdint>
 #include <memory>
 
+#include "config/control.hpp"
+#include "config/time.hpp"
 #include "firmware/control/plan.hpp"
 
 namespace firmware::control {
@@ -29,6 +31,7 @@ enum class PlanOffer : std::uint8_t {
   kNotNewer,      ///< refused: its id is not above the active's and the pending's
   kFixedTracked,  ///< refused: a fixed (offline) plan is tracked
   kOldState,      ///< refused: solved from a state older than requireStateFrom's
+  kTooEarly,      ///< refused: while tracking, it starts beyond config::control::kMaxPlanLead
 };
 
 [[nodiscard]] constexpr const char* toString(PlanOffer offer) noexcept {
@@ -45,6 +48,8 @@ enum class PlanOffer : std::uint8_t {
       return "fixed plan tracked";
     case PlanOffer::kOldState:
       return "old state";
+    case PlanOffer::kTooEarly:
+      return "too early";
   }
   return "unknown";
 }
@@ -56,9 +61,10 @@ struct PlanTrackerCounters {
   std::uint64_t not_newer = 0;
   std::uint64_t refused_fixed = 0;  ///< offered while a fixed (offline) plan is tracked
   std::uint64_t old_state = 0;      ///< solved from a state older than the one required
+  std::uint64_t too_early = 0;      ///< starting too far ahead of now while tracking
   std::uint64_t handovers = 0;      ///< pending plans that became active
   [[nodiscard]] std::uint64_t rejected() const noexcept {
-    return empty + not_newer + refused_fixed + old_state;
+    return empty + not_newer + refused_fixed + old_state + too_early;
   }
 };
 
@@ -76,14 +82,18 @@ struct TrackedPlanInfo {
 
 class PlanTracker {
  public:
-  PlanTracker();  // allocates the active and pending MPC plans
+  /// Allocates the active and pending MPC plans. max_lead_ns [ns]: config::control::kMaxPlanLead.
+  explicit PlanTracker(
+      std::int64_t max_lead_ns = config::time::secondsToNs(config::control::kMaxPlanLead));
 
   /// Tracks `plan` (the whole task, optimised once; it must outlive the tracker) from now on;
   /// offered plans are then refused.
   void trackFixed(const OfflinePlan* plan) noexcept;
 
-  /// The planner's newest plan, or nullptr. Copies it into the pending plan if accepted.
-  PlanOffer offer(const MpcPlan* plan) noexcept;
+  /// The planner's newest plan, or nullptr, at task time task_ns while `tracking` (a plan that
+  /// would wait beyond max_lead_ns as the pending one is refused; before tracking every plan
+  /// is the first). Copies it into the pending plan if accepted.
+  PlanOffer offer(const MpcPlan* plan, std::int64_t task_ns = 0, bool tracking = false) noexcept;
   /// From now on only plans solved from state `seq` or newer: the active and pending plans
   /// solved from older ones are dropped (a fixed plan stays).
   void requireStateFrom(std::uint64_t seq) noexcept;
@@ -114,6 +124,7 @@ class PlanTracker {
   const OfflinePlan* fixed_ = nullptr;
   std::uint64_t newest_id_ = 0;      // of every plan accepted (ids only grow)
   std::uint64_t min_state_seq_ = 0;  // requireStateFrom's
+  std::int64_t max_lead_ns_;
   TrackedPlanInfo info_;
   PlanSample sample_;
   PlanSampleStatus status_ = PlanSampleStatus::kNoPlan;

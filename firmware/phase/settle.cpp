@@ -33,7 +33,7 @@ MotionStatus Settle::enter(const Cycle& c, const Vec3& from, double contact_forc
                        motion::Profile::kMinJerk, c.t_ns);
 }
 
-MotionStatus Settle::reference(const Cycle& c, double desired_force,
+MotionStatus Settle::reference(const Cycle& c, double desired_force, double normal_force,
                                control::PressingTorque& pressing, control::SurfaceFollower& surface,
                                JointReference& ref, control::ControlInput& li,
                                Vec3& tip_ref) noexcept {
@@ -41,7 +41,17 @@ MotionStatus Settle::reference(const Cycle& c, double desired_force,
   tip_ref = motion_.target();
   const double tau =
       static_cast<double>(c.t_ns - start_ns_) * kSecondsPerNs / config::motion::kPressTime;
-  li.F_d = from_force_ + (desired_force - from_force_) * planner::reference::minJerk(tau);
+  const double ramp =
+      from_force_ + (desired_force - from_force_) * planner::reference::minJerk(tau);
+  // The ramp leads the measurement by at most the lead: a tool that lost the pad (a pulsing pad
+  // drew away faster than the arm followed) is not pushed at it with the ramp's force, and the
+  // force loop's error stays bounded. NaN (no measurement) keeps the ramp's.
+  li.F_d = std::isfinite(normal_force)
+               ? std::min(ramp, std::max(normal_force, 0.0) + config::motion::kPressForceLead)
+               : ramp;
+  // The integral waits for the ramp's end: what it would gather while the force lags the ramp
+  // is the landing's overshoot.
+  li.force_integrate = tau >= 1.0 || !config::motion::kPressHoldsIntegral;
   li.q_ref = ref.q;
   li.qd_ref = ref.qd;
   li.u_ff = pressing(c.q, li.F_d, n_);

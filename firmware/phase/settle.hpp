@@ -28,8 +28,10 @@ class Settle {
   motion::MotionStatus enter(const Cycle& c, const Vec3& from, double contact_force,
                              double desired_force, double surface_offset,
                              JointReference& ref) noexcept;
-  /// desired_force [N] the task's now; the law's torque is pressing(q, the ramped force).
-  motion::MotionStatus reference(const Cycle& c, double desired_force,
+  /// desired_force [N] the task's now, normal_force [N] the measured one; the law's torque is
+  /// pressing(q, the ramped force), the ramp never more than config::motion::kPressForceLead
+  /// ahead of the measured force (a tool that lost the pad is not pushed at it).
+  motion::MotionStatus reference(const Cycle& c, double desired_force, double normal_force,
                                  control::PressingTorque& pressing,
                                  control::SurfaceFollower& surface, JointReference& ref,
                                  control::ControlInput& li, Vec3& tip_ref) noexcept;

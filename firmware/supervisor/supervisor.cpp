@@ -1,5 +1,6 @@
 #include "firmware/supervisor/supervisor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace firmware::supervisor {
@@ -64,15 +65,21 @@ struct Decision {
   return {};
 }
 
-/// check_age false: the plan's age does not matter (the task has ended).
+/// check_age false: the plan's age does not matter (the task has ended). Every plan fault
+/// falls back to the force hold.
 [[nodiscard]] Decision planFault(const SupervisorInput& in, const SupervisorLimits& lim,
                                  double in_state_s, bool check_age) noexcept {
-  if (!in.plan_valid) return {State::kFaultRetract, Cause::kPlanMissing, in_state_s};
-  if (!in.plan_finite) return {State::kFaultRetract, Cause::kPlanNonFinite, in_state_s};
+  constexpr State kTo = State::kForceHold;
+  if (!(in.planner_heartbeat_age_ns <= lim.heartbeat_timeout_ns)) {
+    return {kTo, Cause::kPlannerStalled, nsToSeconds(in.planner_heartbeat_age_ns)};
+  }
+  if (!in.plan_valid) return {kTo, Cause::kPlanMissing, in_state_s};
+  if (!in.plan_finite) return {kTo, Cause::kPlanNonFinite, in_state_s};
   if (!check_age) return {};
-  const double max_age = lim.plan_age_fraction * static_cast<double>(in.plan_horizon_ns);
+  double max_age = lim.plan_age_fraction * static_cast<double>(in.plan_horizon_ns);
+  if (!in.plan_fixed) max_age = std::min(max_age, static_cast<double>(lim.max_plan_age_ns));
   if (!(in.plan_horizon_ns > 0 && static_cast<double>(in.plan_age_ns) <= max_age)) {
-    return {State::kFaultRetract, Cause::kPlanStale, nsToSeconds(in.plan_age_ns)};
+    return {kTo, Cause::kPlanStale, nsToSeconds(in.plan_age_ns)};
   }
   return {};
 }
@@ -91,6 +98,7 @@ bool Supervisor::commanding() const noexcept {
     case State::kDescend:
     case State::kSettle:
     case State::kTrack:
+    case State::kForceHold:
     case State::kRetract:
     case State::kFaultRetract:
       return true;
@@ -115,6 +123,7 @@ SupervisorState Supervisor::step(const SupervisorInput& input) noexcept {
     case State::kDescend:
     case State::kSettle:
     case State::kTrack:
+    case State::kForceHold:
     case State::kRetract:
     case State::kFaultRetract:
       stepMotion(input);
@@ -164,7 +173,7 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
       settled_ = true;
       settled_ns_ = in.t_ns;
     }
-  } else if (state_ == State::kTrack) {
+  } else if (state_ == State::kTrack || state_ == State::kForceHold) {
     const bool low = in.normal_force < lim.contact_lost_force;
     if (low && !force_low_) force_low_ns_ = in.t_ns;
     force_low_ = low;
@@ -233,6 +242,16 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
           d = {State::kRetract, Cause::kTaskComplete, in_state_s};
         } else if (in.stop_requested) {
           d = {State::kRetract, Cause::kStopRequested, in_state_s};
+        }
+        break;
+      case State::kForceHold:
+        if (force_low_ && in.t_ns - force_low_ns_ > lim.contact_lost_ns) {
+          d = {State::kFaultRetract, Cause::kContactLost, in.normal_force};
+        } else if (in.stop_requested) {
+          d = {State::kFaultRetract, Cause::kStopRequested, in_state_s};
+        } else {
+          d = timeout(in_state_ns, lim.force_hold_ns, State::kFaultRetract,
+                      Cause::kForceHoldTimeout);
         }
         break;
       case State::kRetract:

@@ -9,6 +9,8 @@
 //
 //   WaitSession -> Approach -> Descend -> Settle -> Track -> Retract -> Done
 //                     |           |         |         |        |
+//                     |           |         |     ForceHold    |
+//                     |           |         |         |        |
 //                     +-----------+---------+---------+--------+--> FaultRetract -> Hold
 //   (link lost or quality low in any commanding state, and a retract timeout: straight to Hold)
 //
@@ -21,13 +23,19 @@
 //   F/T stale                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   workspace                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
-//   plan missing/non-finite/stale  |  -   |  -   |  -   |  FR   |  -   |    -
+//   planner stalled, plan missing, |  -   |  -   |  -   |  FH   |  -   |    -
+//   non-finite or stale            |      |      |      |       |      |
 //   first plan late or off the arm |  -   |  -   |  FR  |   -   |  -   |    -
 //   tracking error (after grace)   |  -   |  -   |  -   |  FR   |  -   |    -
 //   contact lost                   |  -   |  -   |  -   |  FR   |  -   |    -
 //   no contact (descent too deep)  |  -   |  FR  |  -   |   -   |  -   |    -
 //   phase timeout                  |  FR  |  FR  |  FR  |   -   |  H   |    H
-//   (H: to Hold, FR: to FaultRetract, -: not checked)
+//   (H: to Hold, FR: to FaultRetract, FH: to ForceHold, -: not checked)
+//
+// ForceHold is the fallback when the plan is lost while tracking: the force held on the surface
+// where the arm is, with the force loop, for force_hold (every check of the motion states but
+// the plan's applies, and a lost contact or a stop request ends it early), then FaultRetract
+// (cause force_hold_timeout; the run's fault stays the plan's).
 //
 // Settled, the supervisor waits for the task's first plan, solved from the settled arm (the
 // caller asks for it when forceSettled()): it tracks once that plan is there and starts within
@@ -66,6 +74,7 @@ enum class SupervisorState : std::uint8_t {
   kDescend,       ///< moving down along the normal until contact
   kSettle,        ///< in contact, waiting for the force to settle at the desired value
   kTrack,         ///< tracking the plan (path and force)
+  kForceHold,     ///< the plan lost: the force held where the arm is, then the fault retract
   kRetract,       ///< leaving the surface along its normal after the task or a stop
   kDone,          ///< terminal: the run ended normally
   kFaultRetract,  ///< leaving the surface along its normal after a fault
@@ -83,6 +92,9 @@ enum class Cause : std::uint8_t {
   kTaskComplete,     ///< the caller reports the task done
   kRetracted,        ///< the caller reports the retract point reached
   kStopRequested,    ///< an operator or process stop
+  /// The force hold after a lost plan ended: the fault retract (the end of the fallback, not a
+  /// new fault: the run's fault is the plan's).
+  kForceHoldTimeout,
   // Faults.
   kSessionLost,      ///< FRI session no longer COMMANDING_ACTIVE while commanding
   kFriQuality,       ///< FRI connection quality below the minimum while commanding
@@ -101,6 +113,7 @@ enum class Cause : std::uint8_t {
   kSettleTimeout,    ///< force not settled in time
   kRetractTimeout,   ///< retract point not reached in time
   kStartMismatch,    ///< the first plan starts too far from the measured joints
+  kPlannerStalled,   ///< the planner thread's heartbeat stopped while tracking
 };
 
 /// Stable snake_case names, for logs.
@@ -116,6 +129,8 @@ enum class Cause : std::uint8_t {
       return "settle";
     case SupervisorState::kTrack:
       return "track";
+    case SupervisorState::kForceHold:
+      return "force_hold";
     case SupervisorState::kRetract:
       return "retract";
     case SupervisorState::kDone:
@@ -182,6 +197,10 @@ enum class Cause : std::uint8_t {
       return "retract_timeout";
     case Cause::kStartMismatch:
       return "start_mismatch";
+    case Cause::kPlannerStalled:
+      return "planner_stalled";
+    case Cause::kForceHoldTimeout:
+      return "force_hold_timeout";
   }
   return "unknown";
 }
@@ -197,6 +216,7 @@ enum class Cause : std::uint8_t {
     case Cause::kTaskComplete:
     case Cause::kRetracted:
     case Cause::kStopRequested:
+    case Cause::kForceHoldTimeout:
       return false;
     case Cause::kSessionLost:
     case Cause::kFriQuality:
@@ -215,6 +235,7 @@ enum class Cause : std::uint8_t {
     case Cause::kSettleTimeout:
     case Cause::kRetractTimeout:
     case Cause::kStartMismatch:
+    case Cause::kPlannerStalled:
       return true;
   }
   return true;  // an out-of-range value is not a reason to carry on
@@ -241,11 +262,14 @@ struct SupervisorInput {
   bool plan_finite = false;          ///< its knots around this time are finite
   std::int64_t plan_age_ns = 0;      ///< [ns] t - the plan's start time
   std::int64_t plan_horizon_ns = 0;  ///< [ns] the plan's end - its start time
-  bool task_complete = false;        ///< the task's path and force profile are done
-  double joint_margin = 0.0;         ///< [rad] min over joints of the distance to the nearer limit
-  double tip_plane_offset = 0.0;     ///< [m] distance from kPoint in the surface plane
-  double tip_height = 0.0;      ///< [m] height above the surface plane along n (< 0: pressed in)
-  double tracking_error = 0.0;  ///< [m] in-plane distance of the tip from the plan's at t
+  bool plan_fixed = false;           ///< the offline modes' whole-task plan (no age bound)
+  /// [ns] since the planner thread's last heartbeat (0: no thread, planner inline).
+  std::int64_t planner_heartbeat_age_ns = 0;
+  bool task_complete = false;     ///< the task's path and force profile are done
+  double joint_margin = 0.0;      ///< [rad] min over joints of the distance to the nearer limit
+  double tip_plane_offset = 0.0;  ///< [m] distance from kPoint in the surface plane
+  double tip_height = 0.0;        ///< [m] height above the surface plane along n (< 0: pressed in)
+  double tracking_error = 0.0;    ///< [m] in-plane distance of the tip from the plan's at t
   /// Settle: the task's first plan is there (solved from the settled arm, or the fixed plan).
   bool start_plan_ready = false;
   double start_gap = 0.0;  ///< [rad] max over joints |its first knot's q - the measured q|
@@ -289,6 +313,9 @@ struct SupervisorLimits {
   double plan_age_fraction = 0.0;          ///< [-] stale when age > fraction x horizon
   double max_start_gap = 0.0;              ///< [rad] the first plan's start off the measured joints
   std::int64_t start_plan_timeout_ns = 0;  ///< [ns] settled without the first plan this long
+  std::int64_t max_plan_age_ns = 0;        ///< [ns] an MPC plan older is stale
+  std::int64_t heartbeat_timeout_ns = 0;   ///< [ns] planner heartbeat older: stalled
+  std::int64_t force_hold_ns = 0;          ///< [ns] of the force hold after a lost plan
 
   [[nodiscard]] static constexpr SupervisorLimits fromConfig() noexcept {
     namespace cfg = config::supervisor;
@@ -314,6 +341,9 @@ struct SupervisorLimits {
         .plan_age_fraction = cfg::kPlanAgeFraction,
         .max_start_gap = cfg::kMaxStartGap,
         .start_plan_timeout_ns = secondsToNs(cfg::kStartPlanTimeout),
+        .max_plan_age_ns = secondsToNs(cfg::kMaxPlanAge),
+        .heartbeat_timeout_ns = secondsToNs(cfg::kPlannerHeartbeatTimeout),
+        .force_hold_ns = secondsToNs(cfg::kForceHoldTime),
     };
   }
 
@@ -326,7 +356,8 @@ struct SupervisorLimits {
            max_plane_offset > 0 && max_tip_height > min_tip_height && joint_margin > 0 &&
            max_tracking_error > 0 && tracking_grace_ns >= 0 &&
            static_cast<int>(min_quality) <= link::kEnumMax<link::ConnectionQuality> &&
-           plan_age_fraction > 0 && max_start_gap > 0 && start_plan_timeout_ns > 0;
+           plan_age_fraction > 0 && max_start_gap > 0 && start_plan_timeout_ns > 0 &&
+           max_plan_age_ns > 0 && heartbeat_timeout_ns > 0 && force_hold_ns > 0;
   }
 };
 
@@ -335,7 +366,7 @@ static_assert(SupervisorLimits::fromConfig().valid(), "config::supervisor gives 
 /// [-] transitions the log holds until drained. The state graph has no cycle, so one run makes
 /// at most kLongestRun transitions; the margin is for graphs to come (the overflow is counted).
 inline constexpr std::size_t kTransitionLogCapacity = 32;
-/// started, session ready, approach reached, contact, settled, task complete, fault, retracted.
+/// started, session ready, approach reached, contact, settled, plan lost, hold timeout, retracted.
 inline constexpr std::size_t kLongestRun = 8;
 static_assert(kTransitionLogCapacity >= kLongestRun, "the log holds a whole run undrained");
 

@@ -160,6 +160,8 @@ softmpc_config_rejects(CommandBandTooWide config/control.hpp "0.05,  0.05,  0.05
 softmpc_config_rejects(CommandFasterThanTheJoints config/control.hpp
                        "kCommandSpeedFraction = 0.5;" "kCommandSpeedFraction = 1.5;"
                        "control: command speed a fraction")
+softmpc_config_rejects(NoPlanLead config/control.hpp "kMaxPlanLead = 0.1;" "kMaxPlanLead = 0.0;"
+                       "control: the plan lead bound")
 softmpc_config_rejects(NoCommandJointMargin config/control.hpp
                        "kCommandJointMargin = deg(3.0);" "kCommandJointMargin = deg(0.0);"
                        "control: the command's joint-limit margin")
@@ -186,18 +188,20 @@ softmpc_config_rejects(SettleToleranceBeyondContact config/supervisor.hpp
                        "kSettleTolerance = 0.3;" "kSettleTolerance = 3.0;"
                        "supervisor: settle tolerance positive")
 softmpc_config_rejects(SettleHoldBeyondTheTimeout config/supervisor.hpp "kSettleHoldTime = 0.2;"
-                       "kSettleHoldTime = 6.0;" "supervisor: hold and grace times")
+                       "kSettleHoldTime = 9.0;" "supervisor: hold and grace times")
 softmpc_config_rejects(ZeroRetractTimeout config/supervisor.hpp "kRetractTimeout = 10.0;"
                        "kRetractTimeout = 0.0;" "supervisor: timeouts positive")
 softmpc_config_rejects(ApproachTimeoutShorterThanTheWorkspace config/supervisor.hpp
                        "kApproachTimeout = 30.0;" "kApproachTimeout = 10.0;"
                        "supervisor: the approach timeout covers")
+softmpc_config_rejects(PlanAgeBelowASolvePeriod config/supervisor.hpp "kMaxPlanAge = 0.1;"
+                       "kMaxPlanAge = 0.01;" "supervisor: plan age and heartbeat bounds")
 softmpc_config_rejects(StartPlanTimeoutPastTheSettle config/supervisor.hpp
                        "kStartPlanTimeout = 2.0;" "kStartPlanTimeout = 9.0;"
                        "supervisor: first-plan gap and timeout")
-softmpc_config_rejects(JointFaultInsideTheCommandMargin config/supervisor.hpp
-                       "kJointLimitMargin = deg(5.0);" "kJointLimitMargin = deg(2.0);"
-                       "supervisor: the joint-limit fault fires before")
+softmpc_config_rejects(CommandMarginOutsideTheJointFault config/control.hpp
+                       "kCommandJointMargin = deg(3.0);" "kCommandJointMargin = deg(5.5);"
+                       "control: the command's joint margin inside the supervisor's")
 softmpc_config_rejects(WorkspaceBelowTheApproach config/supervisor.hpp "kMaxTipHeight = 0.35;"
                        "kMaxTipHeight = 0.005;" "supervisor: the approach point lies above")
 softmpc_config_rejects(DescentNoDeeperThanTheApproach config/supervisor.hpp

@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -300,6 +301,24 @@ TEST(SimulatorStep, LockstepRunsOnWithoutWaitingOnceTheRobotIsSilent) {
   EXPECT_EQ(s.periods, static_cast<std::uint64_t>(kSilentPeriods));
   EXPECT_EQ(s.advanced_by_timeout, 0U);
   EXPECT_EQ(s.link.faults.silenced, static_cast<std::uint64_t>(kSilentPeriods));
+}
+
+// Paced: a lockstep that runs no faster than real time (for clients with a wall-time thread).
+TEST(SimulatorStep, PacedLockstepRunsNoFasterThanRealTime) {
+  constexpr int kPeriods = 200;
+  SimulatorOptions options = cellOptions();
+  options.clock = ClockKind::kPaced;
+  options.lockstep_timeout_ns = 100'000;  // no client: each period waits this, then advances
+  Simulator sim{options};
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < kPeriods; ++k) ASSERT_TRUE(sim.step());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const SimulatorSummary s = sim.finish();
+  EXPECT_EQ(s.clock, ClockKind::kPaced);
+  EXPECT_EQ(s.periods, static_cast<std::uint64_t>(kPeriods));
+  // The first period starts the clock; each of the others waits for its wall time.
+  EXPECT_GE(wall, (kPeriods - 1) * config::sim::kTimeStep);
+  EXPECT_EQ(std::string(toString(ClockKind::kPaced)), "paced");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -87,8 +87,9 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
   if (name == "--clock") {
     return firmware::setup::parseChoice(
         name, value,
-        std::array<std::pair<std::string_view, ClockKind>, 2>{
-            {{"lockstep", ClockKind::kLockstep}, {"realtime", ClockKind::kRealTime}}},
+        std::array<std::pair<std::string_view, ClockKind>, 3>{{{"lockstep", ClockKind::kLockstep},
+                                                               {"realtime", ClockKind::kRealTime},
+                                                               {"paced", ClockKind::kPaced}}},
         o.clock);
   }
   if (name == "--lockstep-timeout") {
@@ -287,7 +288,8 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
 std::string commandLineHelp() {
   return "usage: kuka_sim [options] [fault options]\n"
          "The KUKA LBR iiwa 14 (FRI 1.x) and the ATI Net F/T (RDT) on loopback, simulated.\n"
-         "  --clock lockstep|realtime   lockstep: one period per answer (default)\n"
+         "  --clock lockstep|realtime|paced   lockstep: one period per answer (default);\n"
+         "                              paced: lockstep no faster than real time\n"
          "  --lockstep-timeout S        wall wait for an answer before advancing anyway\n"
          "  --duration S                simulated seconds (0: until SIGINT/SIGTERM)\n"
          "  --mode torque|position      FRI client command mode (default torque)\n"

@@ -1,5 +1,7 @@
 #include "tools/kuka_sim/simulator.hpp"
 
+#include <time.h>
+
 #include "firmware/setup/json.hpp"
 #include "firmware/setup/setup_error.hpp"
 
@@ -47,6 +49,8 @@ const char* toString(ClockKind clock) noexcept {
       return "lockstep";
     case ClockKind::kRealTime:
       return "realtime";
+    case ClockKind::kPaced:
+      return "paced";
   }
   return "unknown";
 }
@@ -135,7 +139,7 @@ bool Simulator::step() noexcept {
     wall_start_ns_ = wall;
     real_time_.start(wall);
   }
-  const bool lockstep = options_.clock == ClockKind::kLockstep;
+  const bool lockstep = options_.clock != ClockKind::kRealTime;
   const std::int64_t sim_ns = lockstep ? lockstep_.simNow() : real_time_.simNow();
   const std::int64_t deadline = lockstep ? lockstep_.deadline(wall) : real_time_.deadline();
   const SimStep io = link_.step(state_, wrench_, sim_ns, deadline, lockstep);
@@ -146,6 +150,13 @@ bool Simulator::step() noexcept {
   std::int64_t steps = 1;
   if (lockstep) {
     lockstep_.advance(io.answered);
+    if (options_.clock == ClockKind::kPaced) {
+      // No faster than real time: the next period begins no earlier than its wall time.
+      const std::int64_t due = wall_start_ns_ + lockstep_.simNow();
+      const timespec t{static_cast<time_t>(due / kNsPerS), static_cast<long>(due % kNsPerS)};
+      while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) != 0) {
+      }
+    }
   } else {
     const std::uint64_t skipped_before = real_time_.skipped();
     real_time_.advance(SimLink::wallNow());

@@ -32,6 +32,10 @@ namespace kuka_sim {
 enum class ClockKind : std::uint8_t {
   kLockstep,  ///< one period per answered command (or per wall timeout): tests, fast runs
   kRealTime,  ///< one period per sendPeriod of wall time: demos, timing tests
+  /// Lockstep (one period per answer) but no faster than real time: a client with a thread of
+  /// its own in wall time (the firmware's planner) sees robot time close to wall time, and a
+  /// late answer still costs nothing (tests of the real threads).
+  kPaced,
 };
 
 [[nodiscard]] const char* toString(ClockKind clock) noexcept;

@@ -65,25 +65,53 @@ constexpr double kHalfPeriod = 0.5 * config::sim::kTimeStep;
 // ---------------------------------------------------------------------------------------------
 // One closed-loop run.
 
-/// The plan-corruption drill through the firmware's test seam (firmware/app/plan_fault.hpp):
-/// from task time `from_s` on, every published plan carries NaN in its knots, as a broken solver
-/// would deliver; the control thread must reject it.
-class NonFinitePlansFrom final : public firmware::app::PlanFault {
+/// The planner drills through the firmware's test seam (firmware/app/plan_fault.hpp), from task
+/// time `from_s` on: every plan carries NaN in its knots (a broken solver), starts 0.3 s in
+/// the past or 0.5 s in the future (a clock gone wrong), every solve runs past its budget (a
+/// slow planner), or the planner thread hangs (no solve, no heartbeat).
+enum class PlanDrill { kNone, kNonFinite, kPast, kFuture, kSlow, kStall };
+
+class PlanDrillFault final : public firmware::app::PlanFault {
  public:
-  explicit NonFinitePlansFrom(double from_s) : from_ns_(planner::mpc::secondsToNs(from_s)) {}
+  PlanDrillFault(PlanDrill drill, double from_s)
+      : drill_(drill), from_ns_(planner::mpc::secondsToNs(from_s)) {}
   void apply(std::int64_t task_time_ns, planner::mpc::MpcPlan& plan) noexcept override {
     if (task_time_ns < from_ns_) return;
-    for (auto& x : plan.x) x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    switch (drill_) {
+      case PlanDrill::kNonFinite:
+        for (auto& x : plan.x) x.setConstant(std::numeric_limits<double>::quiet_NaN());
+        break;
+      case PlanDrill::kPast:
+        plan.start_ns -= planner::mpc::secondsToNs(0.3);
+        break;
+      case PlanDrill::kFuture:
+        plan.start_ns += planner::mpc::secondsToNs(0.5);
+        break;
+      case PlanDrill::kNone:
+      case PlanDrill::kSlow:
+      case PlanDrill::kStall:
+        break;
+    }
+  }
+  bool stalls(std::int64_t task_time_ns) noexcept override {
+    return drill_ == PlanDrill::kStall && task_time_ns >= from_ns_;
+  }
+  bool overBudget(std::int64_t task_time_ns) noexcept override {
+    return drill_ == PlanDrill::kSlow && task_time_ns >= from_ns_;
   }
 
  private:
+  PlanDrill drill_;
   std::int64_t from_ns_;
 };
 
 struct Scenario {
   std::string name;
   kuka_sim::FaultOptions faults;
-  double corrupt_plans_after_s = -1.0;  ///< [s] task time (NonFinitePlansFrom; < 0: off)
+  PlanDrill plan_drill = PlanDrill::kNone;  ///< from kFaultAfter into tracking
+  /// The planner on its own thread (the real threads: its heartbeat, its wall-time budget), not
+  /// inline at its rate in robot time.
+  bool planner_thread = false;
   /// Periods the simulator goes on for after the firmware has returned (the robot's own hold).
   int periods_after = 0;
   /// The overlay's client command mode the simulated robot runs (the firmware wants kTorque).
@@ -115,6 +143,9 @@ LoopRun runScenario(const Scenario& scenario) {
   so.link.fri.command_mode = scenario.command_mode;
   so.link.rdt.force_sigma = scenario.force_noise_n;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
+  // With the planner on its thread (wall time) robot time must not run ahead of wall time: a
+  // lockstep no faster than real time (inline, lockstep runs as fast as the answers come).
+  if (scenario.planner_thread) so.clock = kuka_sim::ClockKind::kPaced;
   so.truth_csv = prefix + "_truth.csv";
   kuka_sim::Simulator sim(so);
 
@@ -125,13 +156,13 @@ LoopRun runScenario(const Scenario& scenario) {
   fw.rdt.sensor = sim.sensorEndpoint();
   // A scenario of silence tests the robot's own timeout; the others wait out a loaded machine.
   if (!scenario.faults.silence_at_s) fw.fri.receive_timeout_ns = kLockstepTimeoutNs;
-  fw.planner = PlannerMode::kInline;
+  fw.planner = scenario.planner_thread ? PlannerMode::kThread : PlannerMode::kInline;
   fw.rt_policy = rt::RtPolicy::kIgnore;
   fw.realtime_threads = false;  // a shared CI machine
   fw.task.duration_s = kTrackSeconds;
   fw.session_timeout_s = scenario.session_timeout_s;
-  NonFinitePlansFrom corrupt(scenario.corrupt_plans_after_s);
-  if (scenario.corrupt_plans_after_s >= 0) fw.plan_fault = &corrupt;
+  PlanDrillFault drill(scenario.plan_drill, kFaultAfter);
+  if (scenario.plan_drill != PlanDrill::kNone) fw.plan_fault = &drill;
   fw.log_path = prefix + "_firmware.csv";
   Firmware firmware(fw);
   sim.setClient(firmware.friEndpoint());
@@ -302,7 +333,8 @@ ContactAfter contactAfter(const Csv& truth, double t_from) {
 /// [t_min, t_max] with `cause` and was the only one (the retract arrived: no retract timeout);
 /// the retract never pressed harder than the fault found the tool, released the contact
 /// before the hold, did not touch again, and ended the kRetractDistance away with no force.
-void expectFaultRetractAndHold(const LoopRun& run, sv::Cause cause, double t_min, double t_max) {
+void expectFaultRetractAndHold(const LoopRun& run, sv::Cause cause, double t_min, double t_max,
+                               bool via_force_hold = false) {
   const FirmwareSummary& s = run.firmware;
   EXPECT_FALSE(s.completed);
   EXPECT_EQ(s.fault, cause) << describe(run);
@@ -310,9 +342,31 @@ void expectFaultRetractAndHold(const LoopRun& run, sv::Cause cause, double t_min
   EXPECT_EQ(s.faults.find(' '), std::string::npos) << "one fault only: " << s.faults;
   const double t_fault = firstTimeIn(run.log, "fault_retract");
   ASSERT_TRUE(std::isfinite(t_fault)) << describe(run);
-  EXPECT_GE(t_fault, t_min - kHalfPeriod);
-  EXPECT_LE(t_fault, t_max + kHalfPeriod);
-  EXPECT_EQ(stateAt(run.log, t_fault - 2 * kHalfPeriod), "track");
+  if (via_force_hold) {
+    // The plan lost: the force held on the surface for its time, then the retract.
+    const double t_lost = firstTimeIn(run.log, "force_hold");
+    ASSERT_TRUE(std::isfinite(t_lost)) << describe(run);
+    EXPECT_GE(t_lost, t_min - kHalfPeriod);
+    EXPECT_LE(t_lost, t_max + kHalfPeriod);
+    EXPECT_EQ(stateAt(run.log, t_lost - 2 * kHalfPeriod), "track");
+    EXPECT_NEAR(t_fault - t_lost, config::supervisor::kForceHoldTime, 3 * kHalfPeriod);
+    EXPECT_EQ(stateAt(run.log, t_fault - 2 * kHalfPeriod), "force_hold");
+    const std::size_t t = run.truth.column("t"), f = run.truth.column("normal_force");
+    double lo = 1e9, hi = 0.0;
+    for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+      const double ti = run.truth.number(i, t);
+      if (ti < t_lost || ti >= t_fault) continue;
+      lo = std::min(lo, run.truth.number(i, f));
+      hi = std::max(hi, run.truth.number(i, f));
+    }
+    std::printf("  force hold %.3f-%.3f s: true force %.3f-%.3f N\n", t_lost, t_fault, lo, hi);
+    EXPECT_GT(lo, config::task::kNormalForce - 1.0) << "the force was not held";
+    EXPECT_LT(hi, config::task::kNormalForce + 1.0) << "the force was not held";
+  } else {
+    EXPECT_GE(t_fault, t_min - kHalfPeriod);
+    EXPECT_LE(t_fault, t_max + kHalfPeriod);
+    EXPECT_EQ(stateAt(run.log, t_fault - 2 * kHalfPeriod), "track");
+  }
   const double t_hold = firstTimeIn(run.log, "hold");
   ASSERT_TRUE(std::isfinite(t_hold)) << describe(run);
 
@@ -581,19 +635,83 @@ TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl
   EXPECT_LT(last.rmse_force, kDoublingForceRmse);
 }
 
-TEST(ClosedLoopFaults, NonFinitePlansWhileTrackingRetractAndHoldWithPlanNonFinite) {
+TEST(ClosedLoopFaults, NonFinitePlansWhileTrackingHoldTheForceThenRetract) {
   const double track = trackingStart();
   ASSERT_TRUE(std::isfinite(track));
   Scenario scenario;
   scenario.name = "non_finite_plan";
-  scenario.corrupt_plans_after_s = kFaultAfter;
+  scenario.plan_drill = PlanDrill::kNonFinite;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);  // among others: the law never sent a non-finite command
   // The first corrupted plan is the first solved from kFaultAfter on (an inline solve every
   // 1 / kMinRate) and is sampled once its start comes: within two solve periods.
   const double first = track + kFaultAfter;
   expectFaultRetractAndHold(run, sv::Cause::kPlanNonFinite, first,
-                            first + 2.0 / config::mpc::kMinRate);
+                            first + 2.0 / config::mpc::kMinRate, true);
+}
+
+// Plans that start 0.3 s in the past: taken (ids grow), then older than kMaxPlanAge at once.
+TEST(ClosedLoopFaults, PlansFromThePastAreStaleAndHoldTheForceThenRetract) {
+  const double track = trackingStart();
+  ASSERT_TRUE(std::isfinite(track));
+  Scenario scenario;
+  scenario.name = "past_plan";
+  scenario.plan_drill = PlanDrill::kPast;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  const double first = track + kFaultAfter;
+  expectFaultRetractAndHold(run, sv::Cause::kPlanStale, first, first + 2.0 / config::mpc::kMinRate,
+                            true);
+}
+
+// Plans that start 0.5 s ahead: refused (too_early), so the last good plan ages out: stale
+// kMaxPlanAge after it started.
+TEST(ClosedLoopFaults, PlansFarInTheFutureAreRefusedAndTheLastOneGoesStale) {
+  const double track = trackingStart();
+  ASSERT_TRUE(std::isfinite(track));
+  Scenario scenario;
+  scenario.name = "future_plan";
+  scenario.plan_drill = PlanDrill::kFuture;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  EXPECT_GT(run.firmware.core.plans.too_early, 0U);
+  const double first = track + kFaultAfter;
+  expectFaultRetractAndHold(run, sv::Cause::kPlanStale, first,
+                            first + config::supervisor::kMaxPlanAge + 2.0 / config::mpc::kMinRate,
+                            true);
+}
+
+// The real threads: every solve past its budget publishes nothing (counted as deadline), the
+// planner goes on beating, so the plan goes stale (not a stall).
+TEST(ClosedLoopFaults, ASlowPlannerThreadLetsThePlanGoStaleAndHoldsTheForce) {
+  Scenario scenario;
+  scenario.name = "slow_planner";
+  scenario.planner_thread = true;
+  scenario.plan_drill = PlanDrill::kSlow;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  EXPECT_GT(run.firmware.planner.deadline, 0U);
+  const double track = firstTimeIn(run.log, "track");
+  ASSERT_TRUE(std::isfinite(track)) << describe(run);
+  // The snapshot the planner sees first at kFaultAfter; robot time runs in lockstep, the
+  // planner in wall time: a bound, not a cycle.
+  expectFaultRetractAndHold(run, sv::Cause::kPlanStale, track + kFaultAfter,
+                            track + kFaultAfter + 0.5, true);
+}
+
+// The real threads: the planner thread hangs; its heartbeat stops and the stall is named before
+// the plan it left goes stale.
+TEST(ClosedLoopFaults, AStalledPlannerThreadIsNamedAndHoldsTheForce) {
+  Scenario scenario;
+  scenario.name = "stalled_planner";
+  scenario.planner_thread = true;
+  scenario.plan_drill = PlanDrill::kStall;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  const double track = firstTimeIn(run.log, "track");
+  ASSERT_TRUE(std::isfinite(track)) << describe(run);
+  expectFaultRetractAndHold(run, sv::Cause::kPlannerStalled, track + kFaultAfter,
+                            track + kFaultAfter + 0.5, true);
 }
 
 }  // namespace

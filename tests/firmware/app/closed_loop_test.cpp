@@ -126,15 +126,17 @@ void printScores(const char* name, const LoopRun& run, const TruthScore& truth) 
 // (the same in both builds); the issue's later target is at most 10 % over F_d (3.3 N), so
 // these peak bounds tighten once the landing does. All on the truth (the firmware's own
 // figures: the printout).
-/// Static pad, mpc_fc: path 0.448 mm (asan 0.435), force 0.0190 N (asan 0.0280), peak 3.695 N.
-constexpr Bounds kStaticPad{0.9e-3, 0.05, 4.1};
-/// The paper's pulsing pad, mpc_fc: path 0.460 mm (asan 0.508), force 0.0958 N (asan 0.0984),
-/// peak 4.306 N.
-constexpr Bounds kPulsingPad{1.0e-3, 0.2, 4.75};
-/// offline_fc on the pulsing pad: path 3.888 mm (asan 3.901), force 0.537 N (asan 0.536),
-/// peak 4.306 N (the same landing as mpc_fc's). 1.5x, not 2x: 2x of an open loop's error
-/// would let through what the old bounds (10 mm, 1 N) already caught.
-constexpr Bounds kOfflineFc{6e-3, 0.8, 4.75};
+/// Static pad, mpc_fc: path 0.601 mm, force 0.0269 N, peak 3.076 N (issue 16's landing: the
+/// press over 1.5 s, its force at most 0.5 N ahead of the measured; before, 0.448 mm, 0.0190 N,
+/// 3.695 N).
+constexpr Bounds kStaticPad{1.2e-3, 0.06, 3.4};
+/// The paper's pulsing pad, mpc_fc: path 0.457 mm, force 0.0886 N, peak 3.373 N in the settle
+/// (before: 0.460 mm, 0.0958 N, 4.306 N).
+constexpr Bounds kPulsingPad{1.0e-3, 0.2, 3.75};
+/// offline_fc on the pulsing pad: path 3.684 mm, force 0.516 N, peak 3.661 N (the same
+/// landing as mpc_fc's; before 3.888 mm, 0.537 N, 4.306 N). 1.5x, not 2x: 2x of an open loop's
+/// error would let through what the old bounds (10 mm, 1 N) already caught.
+constexpr Bounds kOfflineFc{6e-3, 0.8, 4.05};
 /// The other pad (otherPad()), mpc_fc, release only (the asan preset leaves ClosedLoopSysid
 /// out): with the nominal model path 0.475 mm, force 0.0303 N, peak 3.777 N; with the
 /// identified model 0.418-0.440 mm, 0.019-0.023 N, 3.73-3.74 N (the identified values vary
@@ -301,10 +303,12 @@ TEST(ClosedLoopSysid, IdentifiedPadInTheModelDoesNotDegradeTracking) {
 // by up to 0.4 rad) the firmware completes the pulsing circle, its first plan solved from the
 // settled arm; q_cmd never leaves the band about the measured joints (the robot's impedance
 // torque K_j (q_cmd - q) stays bounded) nor moves faster than its limit.
-/// Measured over the 20 seeds (lockstep, release): path at most 0.623 mm, force at most 0.222 N
-/// (the first second after the landing dominates), the peak true force, the landing's, at most
-/// 6.16 N: 2x and +10 %. The issue's bound, 1.1 F_d at landing, is its next step.
-constexpr Bounds kRandomStart{1.25e-3, 0.45, 6.8};
+/// Measured over the 20 seeds (lockstep, release): path at most 0.691 mm, force at most 0.244 N
+/// (the first second after the landing dominates), the peak true force, the landing's, 3.26 to
+/// 4.14 N (before the press's force lead: 5.4-6.2 N): 2x and +10 %. A landing at the top of the
+/// pad's stroke still loses the pad as it draws away and meets it again at up to 4.1 N: the
+/// issue's 1.1 F_d is its next step.
+constexpr Bounds kRandomStart{1.4e-3, 0.5, 4.6};
 
 class ClosedLoopStarts : public ::testing::TestWithParam<std::uint64_t> {};
 

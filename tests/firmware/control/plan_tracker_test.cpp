@@ -82,6 +82,23 @@ TEST(PlanTracker, RequiringANewerStateDropsAndRefusesPlansFromOlderOnes) {
   EXPECT_EQ(t.offer(late.get()), PlanOffer::kNotNewer);
 }
 
+// A plan far in the future would wait as the pending one while the running plan ages out.
+TEST(PlanTracker, WhileTrackingAPlanStartingTooFarAheadIsRefused) {
+  PlanTracker t(100 * kMs);
+  const auto near = markedPlan<MpcPlan>(1, 1100 * kMs, 1.0);
+  EXPECT_EQ(t.offer(near.get(), 1000 * kMs, true), PlanOffer::kPending) << "100 ms ahead";
+  const auto far = markedPlan<MpcPlan>(2, 1101 * kMs, 2.0);
+  EXPECT_EQ(t.offer(far.get(), 1000 * kMs, true), PlanOffer::kTooEarly);
+  EXPECT_EQ(t.counters().too_early, 1U);
+  EXPECT_EQ(t.counters().rejected(), 1U);
+  // Before tracking there is no "now" to be ahead of: the first plan is taken.
+  PlanTracker before(100 * kMs);
+  EXPECT_EQ(before.offer(far.get(), 0, false), PlanOffer::kPending);
+  // One in the past is taken (its knots are past: the supervisor's age check sees it).
+  const auto past = markedPlan<MpcPlan>(3, 0, 3.0);
+  EXPECT_EQ(t.offer(past.get(), 1000 * kMs, true), PlanOffer::kPending);
+}
+
 TEST(PlanTracker, BeforeTrackingTheFirstPlanTakesOverAtOnce) {
   PlanTracker t;
   const auto p = markedPlan<MpcPlan>(1, 500 * kMs, 1.0, 0.002);

@@ -142,16 +142,52 @@ TEST_F(PhaseTest, SettlePressesToTheDesiredIndentationAndRampsTheForce) {
   const auto press_steps = static_cast<std::int64_t>(config::motion::kPressTime / kDt);
   for (std::int64_t k = 1; k <= press_steps + 500; ++k) {
     const phase::Cycle c = cycleAt(k, ref.q);
-    ASSERT_NE(settle.reference(c, F_d, pressing, surface, ref, li, tip_ref),
-              MotionStatus::kNonFinite);
     const double tau = std::min(static_cast<double>(k) * kDt / config::motion::kPressTime, 1.0);
-    EXPECT_NEAR(li.F_d, F_contact + (F_d - F_contact) * minJerkWrittenOut(tau), 1e-9) << k;
+    const double ramp = F_contact + (F_d - F_contact) * minJerkWrittenOut(tau);
+    // The measured force follows the ramp: the lead never binds.
+    ASSERT_NE(settle.reference(c, F_d, ramp, pressing, surface, ref, li, tip_ref),
+              MotionStatus::kNonFinite);
+    EXPECT_NEAR(li.F_d, ramp, 1e-9) << k;
     EXPECT_TRUE(li.force_control);
+    // With config::motion::kPressHoldsIntegral the integral waits for the ramp's end.
+    EXPECT_EQ(li.force_integrate, tau >= 1.0 || !config::motion::kPressHoldsIntegral);
     ASSERT_LT((li.u_ff - check(c.q, li.F_d, normal())).cwiseAbs().maxCoeff(), 1e-12);
   }
   EXPECT_EQ(settle.motion().status(), MotionStatus::kReached);
   EXPECT_LT((tipOf(ref.q) - pressed).norm(), config::motion::kReachTolerance);
   EXPECT_DOUBLE_EQ(li.F_d, F_d);
+}
+
+// A pulsing pad that draws away faster than the arm follows: the tool loses it during the
+// press. The ramp may not push it back at the pad with the ramp's force (it then hit at 6 N).
+TEST_F(PhaseTest, SettleRampLeadsTheMeasuredForceByAtMostTheLead) {
+  const double E = coupled.contact.E_star, R = coupled.contact.R;
+  phase::JointReference ref;
+  ref.q = nominalPosture();
+  const phase::Cycle c0 = cycleAt(0, ref.q);
+  phase::Settle settle(coupled.robot, E, R, normal());
+  ASSERT_EQ(settle.enter(c0, c0.tip, 0.3, 3.0, 0.0, ref), MotionStatus::kMoving);
+  control::SurfaceTrackerParams params;
+  params.E_star = E;
+  params.R = R;
+  control::SurfaceFollower surface(coupled.robot, params, VecQ::Zero());
+  control::PressingTorque pressing(coupled.robot), check(coupled.robot);
+  const auto half = static_cast<std::int64_t>(0.5 * config::motion::kPressTime / kDt);
+  for (std::int64_t k = 1; k <= half; ++k) {
+    const phase::Cycle c = cycleAt(k, ref.q);
+    (void)settle.reference(c, 3.0, 0.0, pressing, surface, ref, li, tip_ref);
+    ASSERT_LE(li.F_d, config::motion::kPressForceLead + 1e-12) << k;
+    // The torque presses with the capped force, not the ramp's.
+    ASSERT_LT((li.u_ff - check(c.q, li.F_d, normal())).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  EXPECT_DOUBLE_EQ(li.F_d, config::motion::kPressForceLead) << "the ramp is past it by now";
+  // Back in contact at 1 N: the ramp may lead it by the lead again.
+  (void)settle.reference(cycleAt(half + 1, ref.q), 3.0, 1.0, pressing, surface, ref, li, tip_ref);
+  EXPECT_DOUBLE_EQ(li.F_d, 1.0 + config::motion::kPressForceLead);
+  // No measurement (NaN): the ramp's own.
+  (void)settle.reference(cycleAt(half + 2, ref.q), 3.0, std::nan(""), pressing, surface, ref, li,
+                         tip_ref);
+  EXPECT_GT(li.F_d, 1.5);
 }
 
 TEST_F(PhaseTest, SettleForceIsLowPassedWhileSettlingAndTheForceOtherwise) {

@@ -27,9 +27,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// [s] time in the state at the first step after entering it (one cycle).
 constexpr double kOneCycleS = 0.001;
 
-constexpr std::array<State, 6> kMotionStates{State::kApproach, State::kDescend,
-                                             State::kSettle,   State::kTrack,
-                                             State::kRetract,  State::kFaultRetract};
+constexpr std::array<State, 7> kMotionStates{
+    State::kApproach,  State::kDescend, State::kSettle,      State::kTrack,
+    State::kForceHold, State::kRetract, State::kFaultRetract};
 
 std::string camel(State s) {
   std::string out;
@@ -86,6 +86,7 @@ SupervisorInput sitting(State s) {
       in.normal_force = in.settle_force = 2.0;
       break;
     case State::kTrack:
+    case State::kForceHold:
       in.tip_height = -0.004;
       in.descent_depth = 0.024;
       in.normal_force = in.settle_force = 3.0;
@@ -142,6 +143,11 @@ class Rig {
     for (int i = 0; i < 1000 && sup.state() == State::kSettle; ++i) step(in);
     if (target == State::kTrack) return sup.state() == target;
     in = sitting(State::kTrack);
+    if (target == State::kForceHold) {
+      in.plan_valid = false;
+      step(in);
+      return sup.state() == target;
+    }
     if (target == State::kRetract || target == State::kDone) {
       in.task_complete = true;
       step(in);
@@ -151,7 +157,7 @@ class Rig {
       step(in);
       return sup.state() == target;
     }
-    in.plan_valid = false;
+    in.normal_force = 50.0;  // over the force limit
     step(in);
     if (target == State::kFaultRetract) return sup.state() == target;
     in = sitting(State::kFaultRetract);
@@ -343,8 +349,8 @@ struct FaultKind {
 
 std::vector<FaultPath> faultPaths() {
   const std::vector<State> all(kMotionStates.begin(), kMotionStates.end());
-  const std::vector<State> not_fault_retract{State::kApproach, State::kDescend, State::kSettle,
-                                             State::kTrack, State::kRetract};
+  const std::vector<State> not_fault_retract{State::kApproach, State::kDescend,   State::kSettle,
+                                             State::kTrack,    State::kForceHold, State::kRetract};
   const std::vector<FaultKind> kinds{
       {"SessionLost", [](SupervisorInput& in) { in.session = SessionState::kCommandingWait; },
        Cause::kSessionLost, static_cast<double>(SessionState::kCommandingWait), all, true},
@@ -420,7 +426,9 @@ std::vector<FaultPath> faultPaths() {
   std::vector<FaultPath> paths;
   for (const FaultKind& k : kinds) {
     for (State s : k.states) {
-      const State to = k.link ? State::kHold : State::kFaultRetract;
+      const bool plan = k.cause == Cause::kPlanMissing || k.cause == Cause::kPlanNonFinite ||
+                        k.cause == Cause::kPlanStale || k.cause == Cause::kPlannerStalled;
+      const State to = k.link ? State::kHold : plan ? State::kForceHold : State::kFaultRetract;
       paths.push_back({std::string(k.name) + "From" + camel(s), s, k.inject, k.cause, k.value, to});
     }
   }
@@ -452,6 +460,20 @@ TEST_P(FaultPathTest, EndsInHoldWithTheCauseAndValue) {
   ASSERT_EQ(log.size(), 1U);
   expectTransition(log[0], run.last(), p.from, p.to, p.cause, p.value);
 
+  if (p.to == State::kForceHold) {
+    // The plan lost: the force held for its time, then the fault retract (the run's fault
+    // stays the plan's).
+    const std::int64_t entered = run.last();
+    const std::int64_t hold = config::time::secondsToNs(config::supervisor::kForceHoldTime);
+    EXPECT_EQ(run.stepAt(entered + hold, in), State::kForceHold);
+    EXPECT_TRUE(run.sup.commanding());
+    EXPECT_EQ(run.stepAt(entered + hold + 1, in), State::kFaultRetract);
+    EXPECT_EQ(run.sup.lastCause(), Cause::kForceHoldTimeout);
+    EXPECT_EQ(run.sup.faultCause(), p.cause);
+    SupervisorInput arrived = sitting(State::kFaultRetract);
+    arrived.retract_reached = true;
+    EXPECT_EQ(run.step(arrived), State::kHold);
+  }
   if (p.to == State::kFaultRetract) {
     // The fault persisting does not restart the retract; arriving ends it in Hold.
     EXPECT_EQ(run.step(in), State::kFaultRetract);
@@ -462,7 +484,7 @@ TEST_P(FaultPathTest, EndsInHoldWithTheCauseAndValue) {
     ASSERT_EQ(log.size(), 1U);
     expectTransition(log[0], run.last(), State::kFaultRetract, State::kHold, Cause::kRetracted,
                      2 * kOneCycleS);
-    EXPECT_EQ(run.sup.faultCause(), p.cause);
+    EXPECT_EQ(run.sup.faultCause(), isFault(earlier_fault) ? earlier_fault : p.cause);
     EXPECT_TRUE(run.sup.faulted());
   }
   EXPECT_FALSE(run.sup.commanding());
@@ -489,8 +511,8 @@ std::vector<QuietCase> quietCases() {
     void (*inject)(SupervisorInput&);
     std::vector<State> states;
   };
-  const std::vector<State> not_tracking{State::kApproach, State::kDescend, State::kSettle,
-                                        State::kRetract, State::kFaultRetract};
+  const std::vector<State> not_tracking{State::kApproach,  State::kDescend, State::kSettle,
+                                        State::kForceHold, State::kRetract, State::kFaultRetract};
   const std::vector<Kind> kinds{
       {"PlanMissing", [](SupervisorInput& in) { in.plan_valid = false; }, not_tracking},
       {"PlanNonFinite", [](SupervisorInput& in) { in.plan_finite = false; }, not_tracking},
@@ -520,10 +542,12 @@ std::vector<QuietCase> quietCases() {
        {State::kRetract, State::kFaultRetract}},
       {"TaskComplete",
        [](SupervisorInput& in) { in.task_complete = true; },
-       {State::kApproach, State::kDescend, State::kSettle}},
+       {State::kApproach, State::kDescend, State::kSettle, State::kForceHold}},
       {"RetractReached",
        [](SupervisorInput& in) { in.retract_reached = true; },
-       {State::kApproach, State::kDescend, State::kSettle, State::kTrack}},
+       {State::kApproach, State::kDescend, State::kSettle, State::kTrack, State::kForceHold}},
+      {"PlannerStalled", [](SupervisorInput& in) { in.planner_heartbeat_age_ns = 10 * kS; },
+       not_tracking},
   };
   std::vector<QuietCase> cases;
   for (const Kind& k : kinds) {
@@ -548,8 +572,10 @@ TEST_P(QuietTest, StaysInTheStateForASecond) {
   const Cause cause = run.sup.lastCause();
   SupervisorInput in = sitting(c.in_state);
   c.inject(in);
-  // 1 s: below every phase timeout, past the tracking grace and contact-lost times.
-  for (int i = 0; i < 1000; ++i) ASSERT_EQ(run.step(in), c.in_state) << "cycle " << i;
+  // 1 s: below every phase timeout, past the tracking grace and contact-lost times (the force
+  // hold ends at its time: 0.4 s there).
+  const int cycles = c.in_state == State::kForceHold ? 400 : 1000;
+  for (int i = 0; i < cycles; ++i) ASSERT_EQ(run.step(in), c.in_state) << "cycle " << i;
   EXPECT_EQ(run.sup.transitionCount(), transitions);
   EXPECT_EQ(run.sup.lastCause(), cause);
 }
@@ -608,7 +634,8 @@ TEST(Supervisor, ChecksInPriorityOrder) {
   for (std::size_t i = 0; i < expected.size(); ++i) {
     Rig run;
     ASSERT_TRUE(run.driveTo(State::kTrack));
-    EXPECT_EQ(run.step(in), State::kFaultRetract);
+    // The plan's fault falls back to the force hold, the others retract.
+    EXPECT_EQ(run.step(in), i == 4 ? State::kForceHold : State::kFaultRetract);
     EXPECT_EQ(run.sup.lastCause(), expected[i]) << toString(run.sup.lastCause());
     switch (i) {  // clear the fault just seen
       case 0:
@@ -688,7 +715,7 @@ TEST(Supervisor, LinkLossDuringAFaultRetractHoldsAtOnce) {
   in.quality = ConnectionQuality::kFair;
   EXPECT_EQ(run.step(in), State::kHold);
   EXPECT_EQ(run.sup.lastCause(), Cause::kFriQuality);
-  EXPECT_EQ(run.sup.faultCause(), Cause::kPlanMissing);  // the first fault of the run
+  EXPECT_EQ(run.sup.faultCause(), Cause::kForceLimit);  // the first fault of the run
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -935,15 +962,68 @@ TEST(Supervisor, ForceBetweenTheContactThresholdsIsStillContact) {
   for (int i = 0; i < 1000; ++i) ASSERT_EQ(run.step(in), State::kTrack);
 }
 
-TEST(Supervisor, PlanAtTheEndOfItsHorizonIsStillValid) {
+TEST(Supervisor, AnMpcPlanIsStaleAfterTheMaximumAgeAndFallsBackToTheForceHold) {
+  // Before, up to the whole horizon (1 s) of an old plan drove the arm.
   Rig run;
   ASSERT_TRUE(run.driveTo(State::kTrack));
   SupervisorInput in = sitting(State::kTrack);
+  const auto max_age = config::time::secondsToNs(config::supervisor::kMaxPlanAge);
+  ASSERT_LT(max_age, in.plan_horizon_ns);
+  in.plan_age_ns = max_age;
+  EXPECT_EQ(run.step(in), State::kTrack);
+  in.plan_age_ns = max_age + 1;
+  EXPECT_EQ(run.step(in), State::kForceHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kPlanStale);
+  EXPECT_TRUE(run.sup.commanding()) << "the force is held on the surface";
+}
+
+TEST(Supervisor, AFixedPlanIsValidToTheEndOfItsHorizon) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.plan_fixed = true;  // the offline modes' whole-task plan
   in.plan_age_ns = in.plan_horizon_ns;
   EXPECT_EQ(run.step(in), State::kTrack);
   in.plan_age_ns = in.plan_horizon_ns + 1;
-  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_EQ(run.step(in), State::kForceHold);
   EXPECT_EQ(run.sup.lastCause(), Cause::kPlanStale);
+}
+
+TEST(Supervisor, AStalledPlannerIsToldApartAndFallsBackToTheForceHold) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  const auto timeout = config::time::secondsToNs(config::supervisor::kPlannerHeartbeatTimeout);
+  in.planner_heartbeat_age_ns = timeout;
+  EXPECT_EQ(run.step(in), State::kTrack);
+  in.planner_heartbeat_age_ns = timeout + 1;
+  in.plan_valid = false;  // the stall outranks what it causes
+  EXPECT_EQ(run.step(in), State::kForceHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kPlannerStalled);
+  EXPECT_NEAR(run.drain().back().value, config::supervisor::kPlannerHeartbeatTimeout, 1e-8);
+}
+
+TEST(Supervisor, TheForceHoldEndsEarlyOnALostContactOrAStop) {
+  for (const bool stop : {false, true}) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(State::kForceHold));
+    SupervisorInput in = sitting(State::kForceHold);
+    if (stop) {
+      in.stop_requested = true;
+    } else {
+      in.normal_force = 0.0;
+    }
+    State s = State::kForceHold;
+    int cycles = 0;
+    while (s == State::kForceHold && cycles < 1000) {
+      s = run.step(in);
+      ++cycles;
+    }
+    EXPECT_EQ(s, State::kFaultRetract);
+    EXPECT_EQ(run.sup.lastCause(), stop ? Cause::kStopRequested : Cause::kContactLost);
+    EXPECT_LT(cycles, stop ? 2 : 150);
+    EXPECT_EQ(run.sup.faultCause(), Cause::kPlanMissing);
+  }
 }
 
 TEST(Supervisor, APlanThatEndsWithTheTaskDoesNotFaultItsCompletion) {
@@ -961,7 +1041,7 @@ TEST(Supervisor, APlanThatEndsWithTheTaskDoesNotFaultItsCompletion) {
   Rig broken;
   ASSERT_TRUE(broken.driveTo(State::kTrack));
   in.plan_finite = false;
-  EXPECT_EQ(broken.step(in), State::kFaultRetract);
+  EXPECT_EQ(broken.step(in), State::kForceHold);
   EXPECT_EQ(broken.sup.lastCause(), Cause::kPlanNonFinite);
 }
 
@@ -971,10 +1051,11 @@ TEST(Supervisor, PlanAgeFractionComesFromTheLimits) {
   Rig run(limits);
   ASSERT_TRUE(run.driveTo(State::kTrack));
   SupervisorInput in = sitting(State::kTrack);
+  in.plan_fixed = true;  // no maximum age: the fraction alone
   in.plan_age_ns = 500 * kMs;
   EXPECT_EQ(run.step(in), State::kTrack);
   in.plan_age_ns = 600 * kMs;
-  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  EXPECT_EQ(run.step(in), State::kForceHold);
   EXPECT_NEAR(run.drain().back().value, 0.6, 1e-12);
 }
 
@@ -1099,7 +1180,7 @@ TEST(Supervisor, NamesAreDistinctSnakeCase) {
     EXPECT_TRUE(names.insert(name).second) << name;
   }
   names.clear();
-  for (int i = 0; i <= static_cast<int>(Cause::kStartMismatch); ++i) {
+  for (int i = 0; i <= static_cast<int>(Cause::kPlannerStalled); ++i) {
     const std::string_view name = toString(static_cast<Cause>(i));
     EXPECT_TRUE(snakeCase(name)) << name;
     EXPECT_NE(name, "unknown");
@@ -1113,10 +1194,10 @@ TEST(Supervisor, NamesAreDistinctSnakeCase) {
 TEST(Supervisor, OnlyFaultCausesAreFaults) {
   for (Cause c : {Cause::kNone, Cause::kStarted, Cause::kSessionReady, Cause::kApproachReached,
                   Cause::kContact, Cause::kForceSettled, Cause::kTaskComplete, Cause::kRetracted,
-                  Cause::kStopRequested}) {
+                  Cause::kStopRequested, Cause::kForceHoldTimeout}) {
     EXPECT_FALSE(isFault(c)) << toString(c);
   }
-  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kStartMismatch);
+  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kPlannerStalled);
        ++i) {
     EXPECT_TRUE(isFault(static_cast<Cause>(i))) << toString(static_cast<Cause>(i));
   }
