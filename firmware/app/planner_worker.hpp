@@ -9,7 +9,9 @@
 // customer's arm never starts where the header says): the control thread asks for it with its
 // snapshot (start_plan), the worker answers with a cold solve from that state (solveStart).
 //
-// run() is the thread body (paced between kMinRate and kMaxRate, idle while not tracking);
+// run() is the thread body (the first plan when asked; then paced between kMinRate and
+// kMaxRate while tracking, idle otherwise; a heartbeat every pass, which the control thread
+// watches);
 // solveOnce() is one solve, also called inline by the control thread in the deterministic
 // lockstep mode of the tests, where the planner runs at its configured rate in robot time.
 

@@ -18,8 +18,8 @@ class ForceHold {
   void enter(const Cycle& c, double surface_offset, JointReference& ref) noexcept;
   /// desired_force [N] the task's now.
   void reference(const Cycle& c, double desired_force, control::PressingTorque& pressing,
-                 control::SurfaceFollower& surface, JointReference& ref,
-                 control::ControlInput& li, Vec3& tip_ref) noexcept;
+                 control::SurfaceFollower& surface, JointReference& ref, control::ControlInput& li,
+                 Vec3& tip_ref) noexcept;
 
  private:
   double surface_offset_ = 0.0;  // [m] the surface estimate at entry
