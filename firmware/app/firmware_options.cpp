@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "config/config.hpp"
+#include "config/time.hpp"
 #include "firmware/app/path_csv.hpp"
 #include "firmware/setup/command_line.hpp"
 
@@ -21,7 +22,12 @@ namespace ref = planner::reference;
 constexpr int kMaxPort = 65535;
 constexpr double kMaxDuration = 3600.0;        // [s] of tracking: an hour is a long experiment
 constexpr double kMaxSessionTimeout = 3600.0;  // [s] wall
-constexpr double kMaxPulsationMm = 1000.0;     // [mm] a label, bounded only against typos
+/// [s] wall: the robot counts as silent after this long without a message (default
+/// config::link::kFriReceiveTimeout); longer only where robot time waits for both sides
+/// (a lockstep simulator, whose process a loaded machine may stall for longer).
+constexpr double kMinReceiveTimeout = 0.005;
+constexpr double kMaxReceiveTimeout = 60.0;
+constexpr double kMaxPulsationMm = 1000.0;  // [mm] a label, bounded only against typos
 constexpr double kBytesPerMb = 1024.0 * 1024.0;
 constexpr double kMinLogMb = 1.0;              // [MiB] as config::firmware::kLogMaxBytes' check
 constexpr double kMaxLogMb = 1024.0 * 1024.0;  // [MiB] a terabyte: against typos
@@ -180,6 +186,13 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
   if (name == "--session-timeout") {
     return parseInRange(name, value, 0.0, kMaxSessionTimeout, true, o.session_timeout_s);
   }
+  if (name == "--receive-timeout") {
+    double seconds = 0.0;
+    std::string error =
+        parseInRange(name, value, kMinReceiveTimeout, kMaxReceiveTimeout, false, seconds);
+    if (error.empty()) o.fri.receive_timeout_ns = config::time::secondsToNs(seconds);
+    return error;
+  }
   return "unknown option '" + std::string(name) + "'";  // not in the list of parse...()
 }
 
@@ -200,7 +213,7 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   for (const char* name :
        {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
         "--duration", "--mode", "--planner", "--rt-policy", "--log", "--log-max-mb", "--json",
-        "--pulsation-mm", "--session-timeout"}) {
+        "--pulsation-mm", "--session-timeout", "--receive-timeout"}) {
     cl.option(name, [name, &parsed, &pending](std::string_view value) {
       return parseValued(name, value, parsed, pending);
     });
@@ -293,6 +306,10 @@ std::string firmwareCommandLineHelp() {
          "  --session-timeout S  wall seconds to wait for the robot session (default " +
          formatNumber(d.session_timeout_s) +
          ")\n"
+         "  --receive-timeout S  wall seconds without a robot message before it counts as\n"
+         "                       silent (default " +
+         formatNumber(config::time::nsToSeconds(d.fri.receive_timeout_ns)) +
+         "; longer only against a lockstep simulator)\n"
          "  --help\n"
          "Exit status: 0 task completed, 1 set-up I/O or run-time error, 2 bad command line,\n"
          "3 the run ended in a fault (hold) or was stopped, 4 bad configuration (task, plan,\n"

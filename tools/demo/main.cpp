@@ -429,6 +429,10 @@ std::string firmwareArgs(const DemoOptions& o, const Paths& paths, const RunFile
   // side, each planning inline on the control CPU) three runs saw their simulator go quiet for
   // the firmware's 50 ms receive timeout; without it none in three grids.
   if (!o.idle_poll || o.lockstep) args.emplace_back("--no-idle-poll");
+  // In lockstep robot time waits for both sides: the firmware waits for the simulator as long
+  // as the simulator waits for it (a loaded CI machine stalled the simulator's process past the
+  // firmware's 50 ms and ended a grid run "robot silent").
+  if (o.lockstep) args.insert(args.end(), {"--receive-timeout", format(kLockstepTimeout)});
   const std::vector<std::string_view> tokens(args.begin() + 1, args.end());
   return app::parseFirmwareCommandLine(tokens, checked);
 }

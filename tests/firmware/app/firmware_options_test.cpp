@@ -88,6 +88,8 @@ TEST(FirmwareOptions, ParsesEveryOption) {
                                    "3",
                                    "--session-timeout",
                                    "5",
+                                   "--receive-timeout",
+                                   "1.5",
                                    "--help"},
                                   c);
   ASSERT_EQ(error, "");
@@ -109,6 +111,7 @@ TEST(FirmwareOptions, ParsesEveryOption) {
   EXPECT_EQ(c.json_path, "/tmp/fw.json");
   EXPECT_DOUBLE_EQ(o.pulsation_mm, 3.0);
   EXPECT_DOUBLE_EQ(o.session_timeout_s, 5.0);
+  EXPECT_EQ(o.fri.receive_timeout_ns, 1'500'000'000);
   EXPECT_TRUE(c.help);
 }
 
@@ -246,6 +249,8 @@ TEST(FirmwareOptions, RejectsBadValuesNamingTheOptionAndLeavesTheOptionsUntouche
       {"--duration", "nan"},
       {"--duration", "1e9"},
       {"--session-timeout", "0"},
+      {"--receive-timeout", "0"},
+      {"--receive-timeout", "100"},
       {"--pulsation-mm", "-1"},
       {"--log", ""},
       {"--json="},
