@@ -53,11 +53,11 @@ constexpr double kFaultAfter = 0.3;    // [s] into tracking: past the first plan
 /// message before it calls the robot silent (the real robot's 50 ms, config::link, are for a
 /// robot that never stalls). Far above an inline solve (a few ms in release, up to about a
 /// second under sanitizers on a loaded machine; the task's first plan, a cold solve from the
-/// settled arm, 170 ms in release, took more than 3 s under asan in CI) and above a thread's
-/// stall on a loaded machine (runs ended "robot silent" at a load of 10 on 2 cores), so that the
-/// run is deterministic; each run pays it once at the end, when the firmware has returned and
-/// the simulator waits for an answer in vain.
-constexpr std::int64_t kLockstepTimeoutNs = 10 * kuka_sim::kNsPerS;
+/// settled arm, 170 ms in release, took 3-15 s under asan with two tests side by side in CI)
+/// and above a thread's stall on a loaded machine (runs ended "robot silent" at a load of 10 on
+/// 2 cores), so that the run is deterministic; each run pays it once at the end, when the
+/// firmware has returned and the simulator waits for an answer in vain.
+constexpr std::int64_t kLockstepTimeoutNs = 20 * kuka_sim::kNsPerS;
 /// [s] wall after which the firmware counts as hung: it is then asked to stop.
 constexpr auto kHangTimeout = std::chrono::seconds(90);
 /// [s] of truth rows: a row is at a time if within half a period of it.
