@@ -384,6 +384,17 @@ void Plant::applyContact() noexcept {
   const double v_n = dot(v_rel, n);
   double v_t[3];
   for (int k = 0; k < 3; ++k) v_t[k] = v_rel[k] - v_n * n[k];
+  // The contact's geometry for the truth record, whichever law makes the force.
+  const auto recordGeometry = [&] {
+    for (int k = 0; k < 3; ++k) {
+      tr.contact_point[k] = point[k];
+      tr.normal[k] = n[k];
+      tr.tangential_velocity[k] = v_t[k];
+      tr.tip_position[k] = centre[k];
+      tr.tip_velocity[k] = tip_vel[3 + k];
+    }
+    copyMat(block(d_->site_xmat, 9, tip_site_), tr.tool_rotation);
+  };
 
   if (options_.contact == ContactLaw::kMujoco) {
     // MuJoCo's solver makes the force (readMujocoContact); the truth keeps the geometry.
@@ -393,14 +404,7 @@ void Plant::applyContact() noexcept {
     tr.local_modulus = surface_.young_modulus * surface_.stiffness_map.scale(u, v);
     tr.local_friction = surface_.friction * surface_.friction_map.scale(u, v);
     setMujocoMaterial(u, v);
-    for (int k = 0; k < 3; ++k) {
-      tr.contact_point[k] = point[k];
-      tr.normal[k] = n[k];
-      tr.tangential_velocity[k] = v_t[k];
-      tr.tip_position[k] = centre[k];
-      tr.tip_velocity[k] = tip_vel[3 + k];
-    }
-    copyMat(block(d_->site_xmat, 9, tip_site_), tr.tool_rotation);
+    recordGeometry();
     return;
   }
   double force[3] = {0, 0, 0};
@@ -460,15 +464,8 @@ void Plant::applyContact() noexcept {
   cross(r_pad, force, pad_wrench + 3);
   for (int k = 3; k < 6; ++k) pad_wrench[k] = -pad_wrench[k];
 
-  for (int k = 0; k < 3; ++k) {
-    tr.contact_force[k] = force[k];
-    tr.contact_point[k] = point[k];
-    tr.normal[k] = n[k];
-    tr.tangential_velocity[k] = v_t[k];
-    tr.tip_position[k] = centre[k];
-    tr.tip_velocity[k] = tip_vel[3 + k];
-  }
-  copyMat(block(d_->site_xmat, 9, tip_site_), tr.tool_rotation);
+  for (int k = 0; k < 3; ++k) tr.contact_force[k] = force[k];
+  recordGeometry();
 }
 
 // After mj_step2 the kinematics, the sensors and cfrc_int still describe the start of the
