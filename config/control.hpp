@@ -215,6 +215,8 @@ static_assert(kSurfaceBandwidth > 0 && kSurfaceBandwidth < 0.05 / kPeriod && kSu
                   allNonNegative(kRobotJointDamping),
               "control: surface observer bandwidth well below the control rate (its Euler "
               "discretisation), force threshold, coast speed, feed-forward scales");
+static_assert(motion::kPressStartForce >= kSurfaceMinForce,
+              "control: the press starts at a force the surface observer measures");
 static_assert(kTorqueLimitFraction > 0 && kTorqueLimitFraction <= 1 && kTorqueRateLimit > 0,
               "control: torque limit a fraction in (0, 1] of tau_max, rate limit positive");
 static_assert(bandTorqueWithin(0.1),

@@ -24,6 +24,13 @@ inline constexpr double kRetractSpeed = 0.02;
 inline constexpr double kPressTime = 1.5;
 /// [N] the press's force ramp leads the measured normal force by at most this.
 inline constexpr double kPressForceLead = 0.5;
+/// [N] the press's force ramp starts here (or at the force found at contact, if higher): a
+/// firm first touch, twice the force from which the surface observer measures
+/// (config::control::kSurfaceMinForce). Ramped from the contact threshold's 0.3 N, a pad
+/// rising under the tool swung the light touch below that, the observer coasted on the rise,
+/// the tool was lifted off at the pad's turn and met it again at up to 1.16 F_d (lockstep, 20
+/// random starts, 3 mm at 1 Hz); from 1 N, 1.08 F_d at most and no contact lost.
+inline constexpr double kPressStartForce = 1.0;
 /// Hold the force loop's integral during the press (it runs once the ramp has ended). Measured
 /// (lockstep, 3 N): held, the static pad peaks at 3.10 N and the pulsing one at 3.45 N; running
 /// (its error bounded by the lead above), 3.08 N and 3.37 N: it runs.
@@ -40,8 +47,8 @@ inline constexpr double kReachTolerance = 2e-4;
 static_assert(kApproachHeight > 0 && kApproachSpeed > 0 && kDescentSpeed > 0 &&
                   kRetractDistance > 0 && kRetractSpeed > 0,
               "motion: heights, distances and speeds positive");
-static_assert(kPressTime > 0 && kPressForceLead > 0 && kIkDamping > 0 && kReachTolerance > 0 &&
-                  kMaxJointRate > 0,
+static_assert(kPressTime > 0 && kPressForceLead > 0 && kPressStartForce >= 0 && kIkDamping > 0 &&
+                  kReachTolerance > 0 && kMaxJointRate > 0,
               "motion: IK damping and tolerance");
 static_assert(kDescentSpeed <= 0.05 && kRetractSpeed <= 0.25 && kApproachSpeed <= 0.25,
               "motion: speeds within what a cell next to a person allows");

@@ -220,7 +220,8 @@ void ControlCore::enter(State state) noexcept {
       break;
     case State::kSettle:
       countMotion(settle_.enter(now_, descend_.motion().reached(), force_.normalForce(),
-                                desiredForce(now_.t_ns), surface_.offset(), ref_));
+                                desiredForce(now_.t_ns), model::toEigen(config::contact::kPoint),
+                                ref_));
       break;
     case State::kTrack:
       tracking_ = true;

@@ -20,13 +20,17 @@ Settle::Settle(const planner::model::RobotModel& robot, double E_star, double R,
     : motion_(robot), E_star_(E_star), R_(R), n_(n) {}
 
 MotionStatus Settle::enter(const Cycle& c, const Vec3& from, double contact_force,
-                           double desired_force, double surface_offset,
-                           JointReference& ref) noexcept {
+                           double desired_force, const Vec3& p0, JointReference& ref) noexcept {
   start_ns_ = c.t_ns;
   from_force_ = std::max(contact_force, 0.0);
-  surface_offset_ = surface_offset;
   ref.qd.setZero();
   const Vec3 surface = c.tip + hertz::indentation(from_force_, E_star_, R_) * n_;
+  // The surface the press is aimed at, as the observer measures it (tip height plus
+  // indentation): the follower moves the press by what the surface moves from here. The
+  // observer's own estimate cannot be the base: at the contact threshold it has none yet (its
+  // 0 put the pad's whole displacement at contact into the press, lifting the tool off a pad
+  // that had risen 2.5 mm, whose re-impact then pressed 1.4 F_d).
+  surface_offset_ = n_.dot(surface - p0);
   const Vec3 pressed = surface - hertz::indentation(std::max(desired_force, 0.0), E_star_, R_) * n_;
   const double distance = std::max((pressed - from).norm(), config::motion::kReachTolerance);
   return motion_.start(ref.q, pressed, n_, distance / config::motion::kPressTime,
@@ -41,8 +45,10 @@ MotionStatus Settle::reference(const Cycle& c, double desired_force, double norm
   tip_ref = motion_.target();
   const double tau =
       static_cast<double>(c.t_ns - start_ns_) * kSecondsPerNs / config::motion::kPressTime;
-  const double ramp =
-      from_force_ + (desired_force - from_force_) * planner::reference::minJerk(tau);
+  // From a firm touch (config::motion::kPressStartForce), never past the task's force.
+  const double from =
+      std::min(std::max(from_force_, config::motion::kPressStartForce), desired_force);
+  const double ramp = from + (desired_force - from) * planner::reference::minJerk(tau);
   // The ramp leads the measurement by at most the lead: a tool that lost the pad (a pulsing pad
   // drew away faster than the arm followed) is not pushed at it with the ramp's force, and the
   // force loop's error stays bounded. NaN (no measurement) keeps the ramp's.

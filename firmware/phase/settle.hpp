@@ -24,10 +24,10 @@ class Settle {
 
   /// From the reference the descent left, whose contact point is `from` [m]: the surface is
   /// where the measured tip is plus the indentation of contact_force [N]; the press goes to the
-  /// indentation of desired_force [N] below it. surface_offset [m]: the surface estimate now.
+  /// indentation of desired_force [N] below it. p0 [m]: a point of the configured surface plane,
+  /// from which the surface observer measures the surface's displacement along n.
   motion::MotionStatus enter(const Cycle& c, const Vec3& from, double contact_force,
-                             double desired_force, double surface_offset,
-                             JointReference& ref) noexcept;
+                             double desired_force, const Vec3& p0, JointReference& ref) noexcept;
   /// desired_force [N] the task's now, normal_force [N] the measured one; the law's torque is
   /// pressing(q, the ramped force), the ramp never more than config::motion::kPressForceLead
   /// ahead of the measured force (a tool that lost the pad is not pushed at it).
@@ -49,7 +49,7 @@ class Settle {
   Vec3 n_;
   std::int64_t start_ns_ = 0;
   double from_force_ = 0.0;      // [N] at contact
-  double surface_offset_ = 0.0;  // [m] the surface estimate when the press began
+  double surface_offset_ = 0.0;  // [m] the surface's displacement at contact, measured
   double settle_force_ = 0.0;    // [N] the filtered force of the settle check
 };
 

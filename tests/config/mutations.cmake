@@ -177,6 +177,10 @@ softmpc_config_rejects(ZeroReachTolerance config/motion.hpp "kReachTolerance = 2
                        "kReachTolerance = 0.0;" "motion: IK damping and tolerance")
 softmpc_config_rejects(FastDescent config/motion.hpp "kDescentSpeed = 0.01;"
                        "kDescentSpeed = 0.1;" "motion: speeds within what a cell")
+softmpc_config_rejects(NegativePressStartForce config/motion.hpp "kPressStartForce = 1.0;"
+                       "kPressStartForce = -1.0;" "motion: IK damping and tolerance")
+softmpc_config_rejects(PressStartBelowTheObserver config/motion.hpp "kPressStartForce = 1.0;"
+                       "kPressStartForce = 0.3;" "control: the press starts at a force")
 
 # supervisor.hpp
 softmpc_config_rejects(ForceLimitAtTheTaskForce config/supervisor.hpp "kForceLimit = 10.0;"

@@ -122,26 +122,33 @@ void printScores(const char* name, const LoopRun& run, const TruthScore& truth) 
 // release and the asan build (the same figures run after run in release; asan's differ by up
 // to 50 %: other floating-point code, and 5-8 periods the simulator advanced on its 1 s
 // lockstep timeout when an inline solve took longer), so that noise cannot fail a test but a
-// regression does, and the measured peak + about 10 %. The peak is the landing's overshoot
-// (the same in both builds); the issue's later target is at most 10 % over F_d (3.3 N), so
-// these peak bounds tighten once the landing does. All on the truth (the firmware's own
-// figures: the printout).
-/// Static pad, mpc_fc: path 0.601 mm, force 0.0269 N, peak 3.076 N (issue 16's landing: the
-/// press over 1.5 s, its force at most 0.5 N ahead of the measured; before, 0.448 mm, 0.0190 N,
-/// 3.695 N).
-constexpr Bounds kStaticPad{1.2e-3, 0.06, 3.4};
-/// The paper's pulsing pad, mpc_fc: path 0.457 mm, force 0.0886 N, peak 3.373 N in the settle
-/// (before: 0.460 mm, 0.0958 N, 4.306 N).
-constexpr Bounds kPulsingPad{1.0e-3, 0.2, 3.75};
-/// offline_fc on the pulsing pad: path 3.684 mm, force 0.516 N, peak 3.661 N (the same
-/// landing as mpc_fc's; before 3.888 mm, 0.537 N, 4.306 N). 1.5x, not 2x: 2x of an open loop's
-/// error would let through what the old bounds (10 mm, 1 N) already caught.
+// regression does. The peak is the issue's target, at most 10 % over F_d (1.1 F_d = 3.3 N),
+// where a run meets it (the landing's overshoot and the tracking's swing, the same in both
+// builds). All on the truth (the firmware's own figures: the printout).
+/// Static pad, mpc_fc: path 0.486 mm, force 0.0321 N, peak 3.104 N (issue 16's landing from a
+/// firm first touch; before it, 0.601 mm, 0.0269 N, 3.076 N; before the press's force lead,
+/// 0.448 mm, 0.0190 N, 3.695 N).
+constexpr Bounds kStaticPad{1.0e-3, 0.065, 1.1 * config::task::kNormalForce};
+/// The paper's pulsing pad, mpc_fc: path 0.477 mm, force 0.0728 N, peak 3.203 N (before the
+/// firm first touch: 0.457 mm, 0.0886 N, 3.373 N in the settle; before the force lead 4.306 N).
+constexpr Bounds kPulsingPad{1.0e-3, 0.15, 1.1 * config::task::kNormalForce};
+/// offline_fc on the pulsing pad: path 3.810 mm, force 0.509 N, peak 3.798 N while tracking
+/// (an open loop's plan on a moving pad; before the firm first touch 3.684 mm, 0.516 N,
+/// 3.661 N). 1.5x, not 2x: 2x of an open loop's error would let through what the old bounds
+/// (10 mm, 1 N) already caught.
 constexpr Bounds kOfflineFc{6e-3, 0.8, 4.05};
+/// The pulsing pad on MuJoCo's contact: path 0.375 mm, force 0.0780 N, peak 3.208 N.
+constexpr Bounds kPulsingPadMujoco{0.8e-3, 0.16, 1.1 * config::task::kNormalForce};
+/// ... with the mismatch set: path 0.639 mm, force 0.0827 N, peak 3.514 N (+10 %): not the
+/// landing's overshoot but the settle's swing, +-0.5 N at the pad's 1 Hz, of a force loop
+/// that follows the pad through joint friction and damping it does not model.
+constexpr Bounds kMismatchSet{1.3e-3, 0.17, 3.9};
 /// The other pad (otherPad()), mpc_fc, release only (the asan preset leaves ClosedLoopSysid
-/// out): with the nominal model path 0.475 mm, force 0.0303 N, peak 3.777 N; with the
-/// identified model 0.418-0.440 mm, 0.019-0.023 N, 3.73-3.74 N (the identified values vary
+/// out): with the nominal model path 0.377 mm, force 0.0295 N, peak 3.122 N; with the
+/// identified model 0.407 mm, 0.0238 N, 3.088 N (before the firm first touch 0.475 mm,
+/// 0.0303 N, 3.777 N and 0.418-0.440 mm, 0.019-0.023 N, 3.73-3.74 N; the identified values vary
 /// with the probe's fit: E 40042 or 40720 Pa).
-constexpr Bounds kOtherPad{0.95e-3, 0.06, 4.15};
+constexpr Bounds kOtherPad{0.95e-3, 0.06, 1.1 * config::task::kNormalForce};
 
 void expectTracked(const LoopRun& run, const char* name, const Bounds& bounds) {
   const FirmwareSummary& s = run.firmware;
@@ -177,6 +184,33 @@ TEST(ClosedLoop, CircleOnThePaperPulsingPad) {
   sim.surface.pulse_amplitude = kPaperPulsation;
   sim.surface.pulse_frequency = config::sim::kPulseFrequency;
   expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing"), "pulsing", kPulsingPad);
+}
+
+// The plant the controller was not written against (issue 16): MuJoCo's own soft contact,
+// calibrated to the pad at the task force but not the planner's Hertz/friction law.
+TEST(ClosedLoop, CircleOnThePaperPulsingPadWithMujocoContact) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  sim.plant.contact = kuka_sim::ContactLaw::kMujoco;
+  expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing_mujoco"), "pulsing_mujoco",
+                kPulsingPadMujoco);
+}
+
+// ... and with the issue's mismatch set on top: links 8 % heavier (the emulated KUKA
+// compensates the true gravity; the firmware's model is the nominal one), joint friction
+// 0.3 N m, extra joint damping 0.5 N m s/rad, F/T noise 0.05 N.
+TEST(ClosedLoop, CircleOnThePaperPulsingPadWithMujocoContactAndTheMismatchSet) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  sim.plant.contact = kuka_sim::ContactLaw::kMujoco;
+  sim.plant.mass_scale = 1.08;
+  sim.plant.compensate_true_gravity = true;
+  sim.plant.joint_friction = 0.3;
+  sim.plant.joint_viscous = 0.5;
+  sim.link.rdt.force_sigma = 0.05;
+  sim.link.rdt.torque_sigma = 0.05 * config::sim::kFtNoiseTorqueLever;  // as kuka_sim --ft-noise
+  expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing_mismatch"), "pulsing_mismatch",
+                kMismatchSet);
 }
 
 // The paper's open-loop case with force control: the whole task optimised once before the run
@@ -303,20 +337,40 @@ TEST(ClosedLoopSysid, IdentifiedPadInTheModelDoesNotDegradeTracking) {
 // by up to 0.4 rad) the firmware completes the pulsing circle, its first plan solved from the
 // settled arm; q_cmd never leaves the band about the measured joints (the robot's impedance
 // torque K_j (q_cmd - q) stays bounded) nor moves faster than its limit.
-/// Measured over the 20 seeds (lockstep, release): path at most 0.691 mm, force at most 0.244 N
-/// (the first second after the landing dominates), the peak true force, the landing's, 3.26 to
-/// 4.14 N (before the press's force lead: 5.4-6.2 N): 2x and +10 %. A landing at the top of the
-/// pad's stroke still loses the pad as it draws away and meets it again at up to 4.1 N: the
-/// issue's 1.1 F_d is its next step.
-constexpr Bounds kRandomStart{1.4e-3, 0.5, 4.6};
+/// Measured over the 20 seeds (lockstep, release): path at most 0.626 mm, force at most
+/// 0.083 N, the peak true force 3.19 to 3.26 N, no contact lost in the landing (before the firm
+/// first touch: 0.691 mm, 0.244 N, 3.26-4.14 N, the pad lost and met again in 17 of 20; before
+/// the press's force lead: 5.4-6.2 N). The peak bound is the issue's 1.1 F_d.
+constexpr Bounds kRandomStart{1.25e-3, 0.17, 1.1 * config::task::kNormalForce};
+/// The same 20 starts on MuJoCo's contact (kuka_sim --contact mujoco): path at most 0.742 mm,
+/// force at most 0.088 N, peak 3.19 to 3.29 N.
+constexpr Bounds kRandomStartMujoco{1.5e-3, 0.18, 1.1 * config::task::kNormalForce};
 
-class ClosedLoopStarts : public ::testing::TestWithParam<std::uint64_t> {};
+/// A start seed on one contact law of the plant.
+struct StartCase {
+  kuka_sim::ContactLaw law = kuka_sim::ContactLaw::kHertz;
+  std::uint64_t seed = 1;
+};
+
+std::vector<StartCase> startCases(kuka_sim::ContactLaw law) {
+  std::vector<StartCase> cases;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) cases.push_back({law, seed});
+  return cases;
+}
+
+const char* lawName(kuka_sim::ContactLaw law) {
+  return law == kuka_sim::ContactLaw::kMujoco ? "mujoco" : "hertz";
+}
+
+class ClosedLoopStarts : public ::testing::TestWithParam<StartCase> {};
 
 TEST_P(ClosedLoopStarts, PulsingCircleFromARandomStartWithABoundedCommand) {
   kuka_sim::SimulatorOptions sim;
   sim.surface.pulse_amplitude = kPaperPulsation;
-  sim.start_seed = GetParam();
-  const std::string name = "start" + std::to_string(GetParam());
+  sim.plant.contact = GetParam().law;
+  sim.start_seed = GetParam().seed;
+  const std::string name =
+      std::string("start_") + lawName(GetParam().law) + std::to_string(GetParam().seed);
   const LoopRun run = runClosedLoop(sim, kTrackSeconds, name);
   std::printf("start q %s\n",
               [&] {
@@ -325,7 +379,9 @@ TEST_P(ClosedLoopStarts, PulsingCircleFromARandomStartWithABoundedCommand) {
                 return q;
               }()
                   .c_str());
-  expectTracked(run, name.c_str(), kRandomStart);
+  expectTracked(
+      run, name.c_str(),
+      GetParam().law == kuka_sim::ContactLaw::kMujoco ? kRandomStartMujoco : kRandomStart);
   EXPECT_EQ(run.firmware.planner.start_solves, 1U);
   EXPECT_EQ(run.firmware.core.plans.handovers, run.firmware.planner.published);
   // The command, cycle by cycle, from the firmware's log.
@@ -354,6 +410,16 @@ TEST_P(ClosedLoopStarts, PulsingCircleFromARandomStartWithABoundedCommand) {
   EXPECT_LE(worst_step, 1.0 + 1e-6);
 }
 
-INSTANTIATE_TEST_SUITE_P(TwentySeeds, ClosedLoopStarts, ::testing::Range<std::uint64_t>(1, 21));
+std::string startCaseName(const ::testing::TestParamInfo<StartCase>& info) {
+  return std::string(lawName(info.param.law)) + "_seed" + std::to_string(info.param.seed);
+}
+
+INSTANTIATE_TEST_SUITE_P(TwentySeeds, ClosedLoopStarts,
+                         ::testing::ValuesIn(startCases(kuka_sim::ContactLaw::kHertz)),
+                         startCaseName);
+// The same starts on MuJoCo's own soft contact: a law the planner was not written against.
+INSTANTIATE_TEST_SUITE_P(TwentySeedsMujocoContact, ClosedLoopStarts,
+                         ::testing::ValuesIn(startCases(kuka_sim::ContactLaw::kMujoco)),
+                         startCaseName);
 
 }  // namespace

@@ -125,14 +125,23 @@ TEST_F(PhaseTest, DescendGoesDownAtConstantSpeedFromWhereTheApproachLeft) {
   EXPECT_LT((tipOf(ref.q) - tip_ref).norm(), 1e-4) << "the joints follow the line";
 }
 
-TEST_F(PhaseTest, SettlePressesToTheDesiredIndentationAndRampsTheForce) {
+/// A point of the configured surface plane (the surface observer's origin).
+Vec3 planePoint() { return model::toEigen(config::contact::kPoint); }
+
+class SettleRamp : public PhaseTest, public ::testing::WithParamInterface<double> {};
+
+// From a light contact (the contact threshold's) and from a firm one: the ramp starts at the
+// firmer of the contact force and the configured first touch.
+TEST_P(SettleRamp, PressesToTheDesiredIndentationAndRampsTheForce) {
   const double E = coupled.contact.E_star, R = coupled.contact.R;
-  const double F_contact = 0.8, F_d = 3.0, s0 = 1e-3;
+  const double F_contact = GetParam(), F_d = 3.0;
+  const double F_from =
+      F_contact > config::motion::kPressStartForce ? F_contact : config::motion::kPressStartForce;
   phase::JointReference ref;
   ref.q = nominalPosture();
   const phase::Cycle c0 = cycleAt(0, ref.q);
   phase::Settle settle(coupled.robot, E, R, normal());
-  ASSERT_EQ(settle.enter(c0, c0.tip, F_contact, F_d, s0, ref), MotionStatus::kMoving);
+  ASSERT_EQ(settle.enter(c0, c0.tip, F_contact, F_d, planePoint(), ref), MotionStatus::kMoving);
   const Vec3 pressed = c0.tip + (hertzDepth(F_contact, E, R) - hertzDepth(F_d, E, R)) * normal();
   control::SurfaceTrackerParams params;
   params.E_star = E;
@@ -143,7 +152,7 @@ TEST_F(PhaseTest, SettlePressesToTheDesiredIndentationAndRampsTheForce) {
   for (std::int64_t k = 1; k <= press_steps + 500; ++k) {
     const phase::Cycle c = cycleAt(k, ref.q);
     const double tau = std::min(static_cast<double>(k) * kDt / config::motion::kPressTime, 1.0);
-    const double ramp = F_contact + (F_d - F_contact) * minJerkWrittenOut(tau);
+    const double ramp = F_from + (F_d - F_from) * minJerkWrittenOut(tau);
     // The measured force follows the ramp: the lead never binds.
     ASSERT_NE(settle.reference(c, F_d, ramp, pressing, surface, ref, li, tip_ref),
               MotionStatus::kNonFinite);
@@ -158,6 +167,48 @@ TEST_F(PhaseTest, SettlePressesToTheDesiredIndentationAndRampsTheForce) {
   EXPECT_DOUBLE_EQ(li.F_d, F_d);
 }
 
+INSTANTIATE_TEST_SUITE_P(ContactForces, SettleRamp, ::testing::Values(0.3, 1.6));
+
+// The press is moved by what the surface moved since the contact. A pad measured where the
+// contact found it moves nothing, however far it is from the configured plane (with the surface
+// observer's then-empty estimate as the base, a pad 2.5 mm above the plane lifted the press by
+// 2.5 mm off it); one measured 1 mm higher moves it by 1 mm.
+TEST_F(PhaseTest, SettleFollowsTheSurfaceFromWhereTheContactFoundIt) {
+  const double E = coupled.contact.E_star, R = coupled.contact.R;
+  phase::JointReference ref;
+  ref.q = nominalPosture();
+  const phase::Cycle c0 = cycleAt(0, ref.q);
+  const double F_contact = 0.3;
+  phase::Settle settle(coupled.robot, E, R, normal());
+  ASSERT_EQ(settle.enter(c0, c0.tip, F_contact, 3.0, planePoint(), ref), MotionStatus::kMoving);
+  const double surface_at_contact =
+      (c0.tip - planePoint()).dot(normal()) + hertzDepth(F_contact, E, R);
+  ASSERT_GT(std::abs(surface_at_contact), 1e-3) << "the case needs a pad off the plane";
+  control::SurfaceTrackerParams params;
+  params.E_star = E;
+  params.R = R;
+  for (const double moved : {0.0, 1e-3}) {
+    control::SurfaceFollower surface(coupled.robot, params, VecQ::Zero());
+    // The first measurement starts the observer at it: a 1.5 N contact at a tip placed so that
+    // the surface it measures has moved by `moved` since the contact.
+    const double F = 1.5;
+    const Vec3 tip =
+        c0.tip + (moved + hertzDepth(F_contact, E, R) - hertzDepth(F, E, R)) * normal();
+    model::RobotData at_tip{coupled.robot};
+    model::forwardKinematics(coupled.robot, at_tip, ref.q);
+    at_tip.contact_pos = tip;
+    ASSERT_EQ(surface.estimate(kMs, at_tip, normal(), planePoint(), F * normal(), true),
+              control::SurfaceStatus::kStarted);
+    ASSERT_NEAR(surface.offset(), surface_at_contact + moved, 1e-12);
+    control::PressingTorque pressing(coupled.robot);
+    phase::JointReference r = ref;
+    const phase::Cycle c = cycleAt(1, r.q);
+    (void)settle.reference(c, 3.0, F, pressing, surface, r, li, tip_ref);
+    const VecQ expected = r.q + moved * surface.jointMotionPerMetre();
+    EXPECT_LT((li.q_ref - expected).cwiseAbs().maxCoeff(), 1e-12) << "moved " << moved;
+  }
+}
+
 // A pulsing pad that draws away faster than the arm follows: the tool loses it during the
 // press. The ramp may not push it back at the pad with the ramp's force (it then hit at 6 N).
 TEST_F(PhaseTest, SettleRampLeadsTheMeasuredForceByAtMostTheLead) {
@@ -166,7 +217,7 @@ TEST_F(PhaseTest, SettleRampLeadsTheMeasuredForceByAtMostTheLead) {
   ref.q = nominalPosture();
   const phase::Cycle c0 = cycleAt(0, ref.q);
   phase::Settle settle(coupled.robot, E, R, normal());
-  ASSERT_EQ(settle.enter(c0, c0.tip, 0.3, 3.0, 0.0, ref), MotionStatus::kMoving);
+  ASSERT_EQ(settle.enter(c0, c0.tip, 0.3, 3.0, planePoint(), ref), MotionStatus::kMoving);
   control::SurfaceTrackerParams params;
   params.E_star = E;
   params.R = R;
