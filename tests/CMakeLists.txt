@@ -227,6 +227,15 @@ softmpc_firmware_exit(RejectsAnOfflineTaskLongerThanItsPlan 2
 add_test(NAME ScoreRun.ScoresASyntheticRun
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/score_run_test.py)
 
+# The demo's --sim passes the plant's options to kuka_sim, but never one the demo sets itself.
+if(TARGET demo)
+  add_test(NAME DemoExecutable.RejectsASimOptionItSetsItself
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:demo>
+                   "-DARGS=--sim;--contact mujoco --robot 1.2.3.4:5"
+                   -DEXPECT_STATUS=2 "-DEXPECT_OUTPUT=--sim: --robot is set by the demo itself"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/app/expect_exit.cmake)
+endif()
+
 # The paper's tracking grid, quick (tools/experiments/grid.py --quick): the 18 runs of the demo
 # in lockstep, 5 s each; every run completes, force control beats the open loop on force and
 # MPC + FC beats offline + FC on path and force under pulsation (10 % margin), mpc_fc meets
@@ -237,6 +246,14 @@ if(TARGET demo)
                    --check --margin 0.1 --build-dir ${PROJECT_BINARY_DIR}
                    --out ${CMAKE_CURRENT_BINARY_DIR}/experiments_quick)
   set_tests_properties(ExperimentsGrid.QuickGridShowsThePapersOrdering
+                       PROPERTIES LABELS grid PROCESSORS 2 TIMEOUT 900)
+  # The same grid on MuJoCo's own soft contact (issue 16): a plant the planner was not written
+  # against keeps the ordering and the targets.
+  add_test(NAME ExperimentsGrid.QuickGridOnMujocoContactShowsThePapersOrdering
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/experiments/grid.py --quick
+                   --check --margin 0.1 --contact mujoco --build-dir ${PROJECT_BINARY_DIR}
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/experiments_quick_mujoco)
+  set_tests_properties(ExperimentsGrid.QuickGridOnMujocoContactShowsThePapersOrdering
                        PROPERTIES LABELS grid PROCESSORS 2 TIMEOUT 900)
 endif()
 

@@ -25,6 +25,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <chrono>
@@ -33,6 +34,7 @@
 #include <filesystem>
 #include <optional>
 #include <span>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -86,8 +88,15 @@ struct DemoOptions {
   bool idle_poll = true;
   bool lockstep = false;
   int sim_priority = kSimPriority;
+  /// kuka_sim options of the plant (--sim): its contact law, mismatch, faults.
+  std::vector<std::string> sim_options;
   bool help = false;
 };
+
+/// kuka_sim options the demo sets itself (a --sim that gave them would break the run).
+constexpr std::array<std::string_view, 10> kDemoSimOptions{
+    "--clock", "--robot", "--sensor",   "--client", "--pulse-amplitude",
+    "--truth", "--json",  "--duration", "--model",  "--lockstep-timeout"};
 
 std::string usage() {
   return "usage: demo [options]\n"
@@ -117,6 +126,11 @@ std::string usage() {
          "                     always so in lockstep, where wake-up latency does not count)\n"
          "  --sim-priority N   SCHED_FIFO priority of kuka_sim (default 60; 0: normal; falls\n"
          "                     back to normal scheduling if not permitted)\n"
+         "  --sim \"OPTIONS\"    more kuka_sim options, space-separated (kuka_sim --help): the\n"
+         "                     plant's contact law, mismatch and faults, e.g. --sim \"--contact\n"
+         "                     mujoco --mass-scale 1.08 --true-gravity\"; not those the demo\n"
+         "                     sets (--clock, --robot, --sensor, --client, --pulse-amplitude,\n"
+         "                     --truth, --json, --duration, --model, --lockstep-timeout)\n"
          "  --help\n"
          "Exit status: 0 completed, 1 error, 2 bad command line, 3 fault or stopped (scored).\n";
 }
@@ -174,6 +188,18 @@ std::string parseDemoOptions(std::span<const std::string_view> tokens, DemoOptio
       return std::string("--sim-priority: an integer in [0, 99]");
     }
     parsed.sim_priority = static_cast<int>(p);
+    return std::string();
+  });
+  cl.option("--sim", [&parsed](std::string_view value) {
+    std::istringstream words{std::string(value)};
+    for (std::string word; words >> word;) {
+      const std::string_view name = std::string_view(word).substr(0, word.find('='));
+      if (std::find(kDemoSimOptions.begin(), kDemoSimOptions.end(), name) !=
+          kDemoSimOptions.end()) {
+        return "--sim: " + std::string(name) + " is set by the demo itself";
+      }
+      parsed.sim_options.push_back(word);
+    }
     return std::string();
   });
   cl.flag("--no-rt-threads", [&parsed] { parsed.rt_threads = false; });
@@ -462,6 +488,7 @@ std::string startSimulator(const DemoOptions& o, const Paths& paths, const RunFi
                                 files.sim_json};
   if (o.lockstep) args.insert(args.end(), {"--lockstep-timeout", format(kLockstepTimeout)});
   if (!paths.model.empty()) args.insert(args.end(), {"--model", paths.model});
+  args.insert(args.end(), o.sim_options.begin(), o.sim_options.end());
   std::string error = sim.spawn(args, true, o.sim_priority);
   if (!error.empty() && o.sim_priority > 0) {
     std::fprintf(stderr, "demo: kuka_sim at SCHED_FIFO %d: %s; normal scheduling\n", o.sim_priority,

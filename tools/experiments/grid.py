@@ -27,7 +27,7 @@ allows a loose margin: the better one's RMSE <= (1 + --margin) x the other's.
 
 usage: /usr/bin/python3 grid.py [--quick] [--build-dir DIR | --demo EXE] [--out DIR] [--check]
            [--margin X] [--clock realtime|lockstep] [--duration S] [--jobs N] [--tasks LIST]
-           [--modes LIST]
+           [--modes LIST] [--contact hertz|mujoco]
 exit status: 0 done (and the checks pass with --check), 1 a run or a check failed,
              2 bad arguments or a missing executable
 """
@@ -44,6 +44,7 @@ import time
 
 TASKS = ("circle", "eight", "line")
 MODES = ("offline", "offline_fc", "mpc_fc")
+CONTACTS = ("hertz", "mujoco")  # kuka_sim --contact: the planner's own law, MuJoCo's
 SURFACES = (("static", 0.0), ("pulsing", 3.0))  # [mm] pulsation amplitude at 1 Hz
 QUICK_SECONDS = 5.0  # [s] of tracking per run in --quick
 MODE_LABEL = {"offline": "without FC", "offline_fc": "with FC", "mpc_fc": "MPC + FC"}
@@ -66,10 +67,10 @@ PAPER = {
 }
 # The firmware issue's targets for mpc_fc in simulation: (path [m], force [N]) per surface.
 TARGETS = {"static": (0.002, 0.1), "pulsing": (0.003, 0.3)}
-CSV_COLUMNS = ("task", "surface", "pulsation_mm", "mode", "completed", "exit_status",
-               "rmse_path_m", "rmse_force_n", "max_force_n", "tracking_seconds", "mpc_rate_hz",
-               "cycle_p50_us", "cycle_p99_us", "cycle_max_us", "deadline_misses", "faults",
-               "wall_seconds", "figure")
+CSV_COLUMNS = ("task", "surface", "pulsation_mm", "mode", "contact", "completed",
+               "exit_status", "rmse_path_m", "rmse_force_n", "max_force_n", "tracking_seconds",
+               "mpc_rate_hz", "cycle_p50_us", "cycle_p99_us", "cycle_max_us", "deadline_misses",
+               "faults", "wall_seconds", "figure")
 
 
 def load_json(path: str) -> dict:
@@ -84,7 +85,7 @@ def number(value) -> float:
 
 
 def run_one(demo: str, out: str, task: str, surface: str, pulsation: float, mode: str,
-            clock: str, duration: float | None) -> dict:
+            clock: str, duration: float | None, contact: str = "hertz") -> dict:
     run_dir = os.path.join(out, "runs", f"{task}-{surface}-{mode}")
     os.makedirs(run_dir, exist_ok=True)
     summary_path = os.path.join(run_dir, "summary.json")
@@ -94,6 +95,7 @@ def run_one(demo: str, out: str, task: str, surface: str, pulsation: float, mode
            run_dir, "--json", summary_path, "--clock", clock]
     if duration is not None:
         cmd += ["--duration", f"{duration:g}"]
+    cmd += ["--sim", f"--contact {contact}"]
     start = time.monotonic()
     with open(os.path.join(run_dir, "demo.log"), "w") as log:
         status = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
@@ -102,6 +104,7 @@ def run_one(demo: str, out: str, task: str, surface: str, pulsation: float, mode
     cycle = summary.get("control_cycle_us") or {}
     row = {
         "task": task, "surface": surface, "pulsation_mm": pulsation, "mode": mode,
+        "contact": contact,
         "completed": bool(summary.get("completed")) and status == 0, "exit_status": status,
         "rmse_path_m": number(summary.get("rmse_path_m")),
         "rmse_force_n": number(summary.get("rmse_force_n")),
@@ -267,6 +270,9 @@ def main() -> int:
                         help="lockstep runs side by side (default 2 in lockstep, else 1)")
     parser.add_argument("--tasks", type=lambda s: parse_list(s, TASKS), default=list(TASKS))
     parser.add_argument("--modes", type=lambda s: parse_list(s, MODES), default=list(MODES))
+    parser.add_argument("--contact", choices=CONTACTS, default=CONTACTS[0],
+                        help="the plant's contact law (kuka_sim --contact): hertz (default), "
+                        "the planner's own law; mujoco, MuJoCo's soft contact")
     args = parser.parse_args()
     if args.duration is not None and not (args.duration > 0):
         parser.error("--duration must be > 0")
@@ -285,15 +291,16 @@ def main() -> int:
         parser.error("--jobs: >= 1, and 1 for real-time runs")
     duration = args.duration if args.duration is not None else (
         QUICK_SECONDS if args.quick else None)
-    out = args.out or os.path.join(source, "build",
-                                   "experiments-quick" if args.quick else "experiments")
+    out = args.out or os.path.join(
+        source, "build", ("experiments-quick" if args.quick else "experiments") +
+        ("" if args.contact == CONTACTS[0] else "-" + args.contact))
     os.makedirs(out, exist_ok=True)
 
     start = time.monotonic()
     runs = [(t, s, p, m) for s, p in SURFACES for t in args.tasks for m in args.modes]
     rows = []
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        pending = [pool.submit(run_one, demo, out, t, s, p, m, clock, duration)
+        pending = [pool.submit(run_one, demo, out, t, s, p, m, clock, duration, args.contact)
                    for t, s, p, m in runs]
         for i, future in enumerate(concurrent.futures.as_completed(pending), 1):
             row = future.result()
@@ -308,7 +315,7 @@ def main() -> int:
     wall = time.monotonic() - start
     kind = (f"quick ({duration:g} s per run, {clock})" if args.quick else
             f"{clock}" + (f", {duration:g} s per run" if duration else ", one period per path"))
-    title = f"Tracking grid: {kind}, {len(rows)} runs in {wall:.0f} s"
+    title = f"Tracking grid: {kind}, {args.contact} contact, {len(rows)} runs in {wall:.0f} s"
     with open(os.path.join(out, "grid.md"), "w") as f:
         f.write(markdown(rows, results, title))
     with open(os.path.join(out, "grid.csv"), "w", newline="") as f:
@@ -318,6 +325,7 @@ def main() -> int:
             writer.writerow({k: csv_value(r[k]) for k in CSV_COLUMNS})
     with open(os.path.join(out, "grid.json"), "w") as f:
         json.dump(json_value({"title": title, "quick": args.quick, "clock": clock,
+                              "contact": args.contact,
                               "duration_s": duration, "wall_seconds": round(wall, 1),
                               "margin": args.margin, "runs": rows, "checks": results}), f,
                   indent=2)
