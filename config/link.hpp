@@ -107,6 +107,26 @@ inline constexpr int kRdtMaxDrainPerPoll = 64;
 inline constexpr double kFriMaxTimeJump = 0.05;
 
 // ---------------------------------------------------------------------------------------------
+// Timing as the robot sees it (firmware/link/answer_timing): every answer timed from its
+// message's kernel arrival stamp (kFriReceiveTimestamps), the robot's own measure.
+
+/// [s] the robot's command timeout: with no answer for this long the robot ends commanding and
+/// holds the arm (KUKA's torque example wants a command at least every 5 ms; kuka_sim
+/// --command-timeout, 5 ms by default). Set it to the Sunrise application's value. An answer
+/// sent later than this after its message arrived is counted and recorded as a late answer.
+inline constexpr double kRobotCommandTimeout = 0.005;
+/// [s] an answer sent later than this after its message arrived is a stall of the control
+/// thread (woken late or computing long): one send period, when the robot's next message is due.
+inline constexpr double kControlStallLimit = 0.001;
+/// [s] a monitoring message arriving later than this after the previous one and after the
+/// control thread was back waiting for it is late on the robot's side (the controller, the wire
+/// or this PC's network stack before the stamp): one and a half send periods.
+inline constexpr double kRobotLateLimit = 0.0015;
+/// [-] late answers the firmware records one by one (time, state, latency); later ones are
+/// only counted.
+inline constexpr int kLateAnswerEvents = 64;
+
+// ---------------------------------------------------------------------------------------------
 // Input checks of the sensor link (firmware/link/rdt_client).
 
 /// Start of streaming: the request is sent again every kRdtStartRetryPeriod until a record
@@ -172,5 +192,15 @@ static_assert(kRdtLossWindow >= 1 && kRdtMaxMissingPerWindow >= 0 &&
 static_assert(kFtTareMaxResidual > 0 && kFtTareMaxResidual < supervisor::kContactForce &&
                   kFtTareMaxOffset > kFtTareMaxResidual,
               "link: tare residual positive and below the contact force");
+
+static_assert(kRobotCommandTimeout > kFriSendPeriodMs * 1e-3 * kFriReceiveMultiplier &&
+                  kRobotCommandTimeout < kFriReceiveTimeout,
+              "link: the robot's command timeout beyond one answer period, below the receive "
+              "timeout");
+static_assert(kControlStallLimit > 0 && kControlStallLimit <= kRobotCommandTimeout,
+              "link: control stall limit positive, at most the command timeout");
+static_assert(kRobotLateLimit > kFriSendPeriodMs * 1e-3 && kRobotLateLimit < kFriReceiveTimeout,
+              "link: robot late limit beyond one send period, below the receive timeout");
+static_assert(kLateAnswerEvents >= 1, "link: at least one late answer recorded");
 
 }  // namespace config::link

@@ -4,7 +4,7 @@
 # Wire codecs and client sessions of the KUKA FRI 1.x and ATI RDT links: no heap in the loop,
 # no exceptions, no planner.
 add_library(firmware_link STATIC link/fri_codec.cpp link/rdt_codec.cpp link/fri_session.cpp
-                             link/rdt_client.cpp)
+                             link/rdt_client.cpp link/answer_timing.cpp)
 target_link_libraries(firmware_link PUBLIC rt config)
 target_include_directories(firmware_link PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_link)

@@ -89,6 +89,7 @@ add_executable(link_tests
   firmware/link/rdt_codec_test.cpp
   firmware/link/fri_session_test.cpp
   firmware/link/rdt_client_test.cpp
+  firmware/link/answer_timing_test.cpp
 )
 target_link_libraries(link_tests PRIVATE firmware_link fri_oracle GTest::gtest GTest::gtest_main)
 softmpc_target(link_tests)
@@ -180,6 +181,13 @@ target_link_libraries(closed_loop_faults_tests PRIVATE firmware_app kuka_sim_cel
                                                        GTest::gtest_main)
 softmpc_target(closed_loop_faults_tests)
 gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
+
+# Timing as the robot sees it, in the closed loop: the firmware's own stall against a late robot.
+add_executable(closed_loop_timing_tests firmware/app/closed_loop_timing_test.cpp)
+target_link_libraries(closed_loop_timing_tests PRIVATE firmware_app kuka_sim_cell GTest::gtest
+                                                       GTest::gtest_main)
+softmpc_target(closed_loop_timing_tests)
+gtest_discover_tests(closed_loop_timing_tests DISCOVERY_TIMEOUT 60)
 
 # The firmware executable: its command line (firmware/app/firmware_options), its summary, its
 # real-time set-up and, on the process, --help and the usage status of bad options.

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <thread>
 
 #include "config/time.hpp"
@@ -67,7 +68,8 @@ Firmware::Firmware(const FirmwareOptions& options)
       cycle_times_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
           secondsToNsTruncated(config::control::kPeriod))),
       receive_waits_(std::make_unique<rt::LatencyHistogram<kCycleHistogramBins>>(
-          secondsToNsTruncated(config::control::kPeriod))) {
+          secondsToNsTruncated(config::control::kPeriod))),
+      answer_timing_(std::make_unique<link::AnswerTiming>()) {
   core_ = std::make_unique<ControlCore>(*model_, options_.task);
   worker_ = std::make_unique<PlannerWorker>(*model_, options_.task.path, options_.task.force);
   const auto start = planner::mpc::pressedStart(
@@ -145,6 +147,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   const std::int64_t linger = secondsToNsTruncated(kLingerTime);
   std::int64_t last_inline_solve = 0;
   std::int64_t first_t = -1, last_t = 0, ended_at = -1;
+  std::uint64_t messages = 0;
 
   for (;;) {
     const bool stopping = stop != nullptr && stop->load(std::memory_order_relaxed);
@@ -211,11 +214,25 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
       in.planner_heartbeat_age_ns = t - last_beat_t_;
     }
     const CycleOutput& out = core_->cycle(in);
+    if (++messages == options_.control_stall.at_message) {
+      using config::time::kNsPerSecond;
+      const timespec pause{static_cast<time_t>(options_.control_stall.sleep_ns / kNsPerSecond),
+                           static_cast<long>(options_.control_stall.sleep_ns % kNsPerSecond)};
+      (void)::clock_nanosleep(CLOCK_MONOTONIC, 0, &pause, nullptr);
+    }
     // A failed send is counted by the protocol (FriStatistics), and the robot counts the
     // missing answer against the connection's quality, which the supervisor watches.
-    if (fri_.protocol().answerDue()) (void)fri_.answer(out.set_point);
+    const bool sent =
+        fri_.protocol().answerDue() && fri_.answer(out.set_point) == link::FriTxStatus::kSent;
     const std::int64_t compute = link::FriClient::now() - t_rx;
     cycle_times_->record(compute);
+    // The robot's command timeout applies while it is commanding (AnswerTiming counts then).
+    const link::SessionState session = fri_.protocol().sessionState();
+    const bool commanding = session == link::SessionState::kCommandingWait ||
+                            session == link::SessionState::kCommandingActive;
+    const link::AnswerSample timing = answer_timing_->onMessage(
+        r.arrival_ns, r.taken_ns, sent ? fri_.lastSendTime() : -1, commanding);
+    if (timing.late && commanding) recordLateAnswer(t, out.record.state, timing);
 
     StateSnapshot& snap = snapshots_->writeBuffer();
     snap = out.snapshot;
@@ -223,6 +240,8 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     LogRecord record = out.record;
     record.compute_ns = compute;
     record.queued_ns = r.queued_ns;
+    record.answer_ns = timing.answer_ns;
+    record.robot_wait_ns = timing.robot_wait_ns;
     if (!ring_->try_push(record)) ++summary_.log_records_dropped;
     if (out.transition) recordTransitions();
 
@@ -241,6 +260,8 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
       (void)worker_->solveOnce(out.snapshot, link::FriClient::now() + inline_period * 100, *plans_);
     }
 
+    answer_timing_->onReady(link::FriClient::now());
+
     const SupervisorState state = core_->supervisor().state();
     if (state == SupervisorState::kWaitSession && refuseToStart(t, t_rx > session_deadline)) {
       break;
@@ -253,6 +274,21 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   control_allocations_ = allocations.count();
   summary_.sim_seconds =
       first_t >= 0 ? static_cast<double>(last_t - first_t) * config::time::kSecondsPerNs : 0.0;
+}
+
+void Firmware::recordLateAnswer(std::int64_t t_ns, std::uint8_t state,
+                                const link::AnswerSample& timing) noexcept {
+  if (late_answer_count_ == late_answers_.size()) {
+    ++late_answers_dropped_;
+    return;
+  }
+  LateAnswer& e = late_answers_[late_answer_count_++];
+  e.t_ns = t_ns;
+  e.state = state;
+  e.session = static_cast<std::uint8_t>(fri_.protocol().sessionState());
+  e.answer_ns = timing.answer_ns;
+  e.wait_ns = timing.wait_ns;
+  e.robot_wait_ns = timing.robot_wait_ns;
 }
 
 bool Firmware::refuseToStart(std::int64_t t_ns, bool session_timed_out) noexcept {
@@ -397,6 +433,16 @@ FirmwareSummary Firmware::run(const std::atomic<bool>* stop) {
     summary_.receive_wait_p99_us = static_cast<double>(receive_waits_->percentile(0.99)) * kUsPerNs;
     summary_.receive_wait_max_us = static_cast<double>(receive_waits_->max()) * kUsPerNs;
   }
+  summary_.robot_timing = answer_timing_->counters();
+  const link::AnswerTiming::Histogram& answers = answer_timing_->answers();
+  summary_.answer_p50_us = static_cast<double>(answers.percentile(0.5)) * kUsPerNs;
+  summary_.answer_p99_us = static_cast<double>(answers.percentile(0.99)) * kUsPerNs;
+  summary_.answer_p999_us = static_cast<double>(answers.percentile(0.999)) * kUsPerNs;
+  summary_.answer_max_us = static_cast<double>(answers.max()) * kUsPerNs;
+  summary_.late_answer_events.assign(
+      late_answers_.begin(),
+      late_answers_.begin() + static_cast<std::ptrdiff_t>(late_answer_count_));
+  summary_.late_answer_events_dropped = late_answers_dropped_;
   summary_.fri = fri_.statistics();
   summary_.deadline_misses = summary_.fri.late + summary_.fri.missed;
   summary_.rdt = rdt_.statistics();

@@ -17,11 +17,13 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "config/firmware.hpp"
 #include "firmware/app/control_core.hpp"
 #include "firmware/app/logger.hpp"
 #include "firmware/app/planner_worker.hpp"
+#include "firmware/link/answer_timing.hpp"
 #include "firmware/link/fri_session.hpp"
 #include "firmware/link/rdt_client.hpp"
 #include "rt/latency_histogram.hpp"
@@ -39,6 +41,25 @@ struct PadMaterial {
   double young_modulus = config::contact::kYoungModulus;  ///< [Pa] E
   double friction = config::contact::kFriction;           ///< [-] mu
   double damping = config::contact::kDamping;             ///< [N s/m] k_d
+};
+
+/// Test seam of the timing drill: the control loop sleeps once, sleep_ns [ns], in the cycle of
+/// the at_message-th accepted monitoring message (from 1; 0: never), before it answers. No
+/// command-line option sets it.
+struct ControlStall {
+  std::uint64_t at_message = 0;
+  std::int64_t sleep_ns = 0;
+};
+
+/// An answer later than the robot's command timeout (config::link::kRobotCommandTimeout), as
+/// the control thread recorded it.
+struct LateAnswer {
+  std::int64_t t_ns = 0;           ///< [ns] robot time of the message
+  std::uint8_t state = 0;          ///< supervisor::SupervisorState (the phase) of its cycle
+  std::uint8_t session = 0;        ///< FRI session state (wire value)
+  std::int64_t answer_ns = 0;      ///< [ns] its kernel arrival -> the answer's send
+  std::int64_t wait_ns = 0;        ///< [ns] of which it waited in the kernel
+  std::int64_t robot_wait_ns = 0;  ///< [ns] how long the robot had kept us waiting for it
 };
 
 struct FirmwareOptions {
@@ -62,6 +83,7 @@ struct FirmwareOptions {
   /// Test seam of the plan-corruption drill (plan_fault.hpp): applied to every MPC plan after
   /// the first before it is published. nullptr in production; no command-line option sets it.
   PlanFault* plan_fault = nullptr;
+  ControlStall control_stall{};  ///< test seam (above)
 };
 
 /// [us] bins of the control cycle histogram.
@@ -92,6 +114,13 @@ struct FirmwareSummary {
   double receive_wait_p50_us = 0.0, receive_wait_p99_us = 0.0, receive_wait_max_us = 0.0;
   std::uint64_t receive_waits = 0, receive_waits_over_period = 0;
   std::uint64_t deadline_misses = 0;  ///< FRI answers sent after their due time (wall)
+  /// Timing as the robot sees it (link::AnswerTiming): [us] each answer from its message's
+  /// kernel arrival stamp to its send, late answers, the control thread's stalls told apart from
+  /// a late robot; the late answers one by one (the first config::link::kLateAnswerEvents).
+  link::AnswerTimingCounters robot_timing;
+  double answer_p50_us = 0.0, answer_p99_us = 0.0, answer_p999_us = 0.0, answer_max_us = 0.0;
+  std::vector<LateAnswer> late_answer_events;
+  std::uint64_t late_answer_events_dropped = 0;  ///< late answers past the record's capacity
   std::uint64_t allocations_after_init = 0;
   std::uint64_t log_records_dropped = 0;
   std::uint64_t log_records_written = 0;
@@ -142,6 +171,9 @@ class Firmware {
   /// commanding session by the session timeout end the run with the reason. True if so.
   bool refuseToStart(std::int64_t t_ns, bool session_timed_out) noexcept;
   void recordTransitions() noexcept;
+  /// Keeps a late answer for the summary (fixed storage; counted when it is full).
+  void recordLateAnswer(std::int64_t t_ns, std::uint8_t state,
+                        const link::AnswerSample& timing) noexcept;
 
   FirmwareOptions options_;
   std::unique_ptr<planner::model::CoupledModel> model_;
@@ -154,6 +186,10 @@ class Firmware {
   std::unique_ptr<Logger> logger_;
   std::unique_ptr<rt::LatencyHistogram<kCycleHistogramBins>> cycle_times_;
   std::unique_ptr<rt::LatencyHistogram<kCycleHistogramBins>> receive_waits_;
+  std::unique_ptr<link::AnswerTiming> answer_timing_;
+  std::array<LateAnswer, static_cast<std::size_t>(config::link::kLateAnswerEvents)> late_answers_{};
+  std::size_t late_answer_count_ = 0;
+  std::uint64_t late_answers_dropped_ = 0;
   link::FriClient fri_;
   link::RdtClient rdt_;
   std::atomic<bool> planner_stop_{false};

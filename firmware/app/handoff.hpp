@@ -70,6 +70,11 @@ struct LogRecord {
   /// [ns] how long the monitoring message waited queued in the kernel before the control thread
   /// took it (the wake-up latency the robot sees and the cycle time does not); -1 unknown.
   std::int64_t queued_ns = -1;
+  /// [ns] the message's kernel arrival -> its answer's send, the robot's view of the answer
+  /// (-1: not answered); and how long the robot kept the control thread waiting for it
+  /// (link::AnswerSample; -1: the first message).
+  std::int64_t answer_ns = -1;
+  std::int64_t robot_wait_ns = -1;
   // Which limits acted on the command this cycle, bit i for joint i (control::CommandFlags,
   // ControlCommand::torque_joints): q_cmd's band, its speed or acceleration, its joint limits;
   // the torque clamp or rate limit.

@@ -1,10 +1,17 @@
 // The firmware's run summary as JSON (the demo, the grid and the report read it): keys in the
 // order written, numbers rounded to the precision they are measured to, strings escaped.
 
+#include "config/link.hpp"
+#include "config/time.hpp"
 #include "firmware/app/firmware.hpp"
 #include "firmware/setup/json.hpp"
 
 namespace firmware::app {
+
+namespace {
+constexpr double kUsPerNs = 1e-3;
+constexpr double kMsPerS = 1e3;
+}  // namespace
 
 bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   using setup::rounded;
@@ -31,6 +38,38 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                           {"max", rounded(s.receive_wait_max_us, 2)},
                           {"samples", s.receive_waits},
                           {"over_period", s.receive_waits_over_period}};
+  const link::AnswerTimingCounters& timing = s.robot_timing;
+  setup::Json late = setup::Json::array();
+  for (const LateAnswer& e : s.late_answer_events) {
+    late.push_back(
+        {{"t", rounded(static_cast<double>(e.t_ns) * config::time::kSecondsPerNs, 6)},
+         {"state", supervisor::toString(static_cast<supervisor::SupervisorState>(e.state))},
+         {"session", link::toString(static_cast<link::SessionState>(e.session))},
+         {"answer_us", rounded(static_cast<double>(e.answer_ns) * kUsPerNs, 1)},
+         {"wait_us", rounded(static_cast<double>(e.wait_ns) * kUsPerNs, 1)},
+         {"robot_wait_us", rounded(static_cast<double>(e.robot_wait_ns) * kUsPerNs, 1)}});
+  }
+  // What the robot sees: each answer from its message's kernel arrival stamp (counted while
+  // commanding, link::AnswerTiming).
+  j["robot_timing"] = {
+      {"answer_us",
+       {{"p50", rounded(s.answer_p50_us, 2)},
+        {"p99", rounded(s.answer_p99_us, 2)},
+        {"p999", rounded(s.answer_p999_us, 2)},
+        {"max", rounded(s.answer_max_us, 2)},
+        {"samples", timing.answers}}},
+      {"messages", timing.messages},
+      {"commanding", timing.commanding},
+      {"command_timeout_ms", rounded(config::link::kRobotCommandTimeout * kMsPerS, 3)},
+      {"late_answers", timing.late_answers},
+      {"answer_gaps_over_timeout", timing.answer_gaps_over_timeout},
+      {"max_answer_gap_us", rounded(static_cast<double>(timing.max_answer_gap_ns) * kUsPerNs, 1)},
+      {"control_stalls", timing.control_stalls},
+      {"wake_stalls", timing.wake_stalls},
+      {"robot_late", timing.robot_late},
+      {"max_robot_wait_us", rounded(static_cast<double>(timing.max_robot_wait_ns) * kUsPerNs, 1)},
+      {"late_answer_events", late},
+      {"late_answer_events_dropped", s.late_answer_events_dropped}};
   j["log_records_dropped"] = s.log_records_dropped;
   j["faults"] = s.faults;
   j["completed"] = s.completed;

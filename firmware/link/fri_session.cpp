@@ -360,7 +360,9 @@ FriReceived FriClient::receive(std::int64_t deadline_ns) noexcept {
   const rt::UdpReceived r = socket_.receiveUntil(rx_, toTimespec(deadline_ns));
   protocol_.setWrongSource(socket_.counters().wrong_source);
   FriReceived out;
+  out.taken_ns = now();
   out.queued_ns = r.queued_ns;
+  out.arrival_ns = r.queued_ns >= 0 ? out.taken_ns - r.queued_ns : out.taken_ns;
   switch (r.status) {
     case rt::UdpStatus::kOk: {
       const auto payload = Fri1Framing::unframe(std::span<const std::byte>(rx_.data(), r.size));
@@ -407,7 +409,8 @@ FriTxStatus FriClient::send(const FriCommand& command) noexcept {
     protocol_.onSendFailed();
     return FriTxStatus::kNotSent;
   }
-  protocol_.onSent(now());
+  last_send_ns_ = now();
+  protocol_.onSent(last_send_ns_);
   return FriTxStatus::kSent;
 }
 

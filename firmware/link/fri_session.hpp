@@ -254,6 +254,10 @@ struct FriReceived {
   const FriMonitoring* monitoring = nullptr;  ///< the accepted message when kMonitoring
   std::int64_t queued_ns =
       -1;  ///< [ns] it waited in the kernel (-1: no stamps, see rt::UdpOptions)
+  /// [ns] CLOCK_MONOTONIC: when the socket handed it over, and its arrival, the kernel's stamp
+  /// moved to this clock (taken_ns - queued_ns; taken_ns without stamps).
+  std::int64_t taken_ns = 0;
+  std::int64_t arrival_ns = 0;
 };
 
 /// The FRI client over UDP. open() is the set-up step; everything after it is noexcept and
@@ -282,6 +286,8 @@ class FriClient {
   [[nodiscard]] const FriStatistics& statistics() const noexcept { return protocol_.statistics(); }
   [[nodiscard]] const rt::UdpSocket& socket() const noexcept { return socket_; }
   [[nodiscard]] const char* errorText() const noexcept { return socket_.errorText(); }
+  /// [ns] CLOCK_MONOTONIC of the last command sent (-1: none yet).
+  [[nodiscard]] std::int64_t lastSendTime() const noexcept { return last_send_ns_; }
 
   /// [ns] CLOCK_MONOTONIC now (the clock of deadlines and of the protocol's times).
   [[nodiscard]] static std::int64_t now() noexcept;
@@ -293,6 +299,7 @@ class FriClient {
   FriCommand command_{};
   std::array<std::byte, kFriMaxDatagramBytes> rx_{};
   std::array<std::byte, kFriMaxDatagramBytes> tx_{};
+  std::int64_t last_send_ns_ = -1;
 };
 
 }  // namespace firmware::link

@@ -135,6 +135,16 @@ softmpc_config_rejects(RdtLossBoundBeyondItsWindow config/link.hpp
                        "link: RDT loss bound below its window")
 softmpc_config_rejects(TareResidualAboveContact config/link.hpp "kFtTareMaxResidual = 0.15;"
                        "kFtTareMaxResidual = 0.5;" "link: tare residual positive")
+softmpc_config_rejects(CommandTimeoutWithinAPeriod config/link.hpp
+                       "kRobotCommandTimeout = 0.005;" "kRobotCommandTimeout = 0.001;"
+                       "link: the robot's command timeout beyond one answer period")
+softmpc_config_rejects(StallLimitBeyondTheCommandTimeout config/link.hpp
+                       "kControlStallLimit = 0.001;" "kControlStallLimit = 0.006;"
+                       "link: control stall limit positive")
+softmpc_config_rejects(RobotLateWithinAPeriod config/link.hpp "kRobotLateLimit = 0.0015;"
+                       "kRobotLateLimit = 0.0005;" "link: robot late limit beyond one send period")
+softmpc_config_rejects(NoLateAnswerEvents config/link.hpp "kLateAnswerEvents = 64;"
+                       "kLateAnswerEvents = 0;" "link: at least one late answer recorded")
 
 # control.hpp
 softmpc_config_rejects(ControlPeriodOffTheFriPeriod config/control.hpp "kPeriod = 0.001;"

@@ -114,6 +114,52 @@ TEST(SummaryJson, ReportsTheLinkChecksCounters) {
   EXPECT_EQ(j.at("log_records_capped"), 7);
 }
 
+TEST(SummaryJson, ReportsTheRobotsViewOfTheAnswers) {
+  FirmwareSummary s;
+  s.robot_timing.answers = 1000;
+  s.robot_timing.late_answers = 2;
+  s.robot_timing.answer_gaps_over_timeout = 1;
+  s.robot_timing.control_stalls = 5;
+  s.robot_timing.wake_stalls = 3;
+  s.robot_timing.robot_late = 4;
+  s.robot_timing.max_answer_gap_ns = 7'250'000;
+  s.robot_timing.max_robot_wait_ns = 2'500'000;
+  s.answer_p99_us = 81.0;
+  s.answer_p999_us = 640.0;
+  firmware::app::LateAnswer e;
+  e.t_ns = 12'345'678'000;
+  e.state = static_cast<std::uint8_t>(firmware::supervisor::SupervisorState::kSettle);
+  e.session = static_cast<std::uint8_t>(firmware::link::SessionState::kCommandingActive);
+  e.answer_ns = 6'100'000;
+  e.wait_ns = 5'900'000;
+  e.robot_wait_ns = 20'000;
+  s.late_answer_events = {e};
+  s.late_answer_events_dropped = 1;
+  const Json j = Json::parse(written(s));
+  const Json& t = j.at("robot_timing");
+  EXPECT_EQ(t.at("answer_us").at("samples"), 1000);
+  EXPECT_DOUBLE_EQ(t.at("answer_us").at("p99").get<double>(), 81.0);
+  EXPECT_DOUBLE_EQ(t.at("answer_us").at("p999").get<double>(), 640.0);
+  EXPECT_DOUBLE_EQ(t.at("command_timeout_ms").get<double>(),
+                   config::link::kRobotCommandTimeout * 1e3);
+  EXPECT_EQ(t.at("late_answers"), 2);
+  EXPECT_EQ(t.at("answer_gaps_over_timeout"), 1);
+  EXPECT_EQ(t.at("control_stalls"), 5);
+  EXPECT_EQ(t.at("wake_stalls"), 3);
+  EXPECT_EQ(t.at("robot_late"), 4);
+  EXPECT_DOUBLE_EQ(t.at("max_answer_gap_us").get<double>(), 7250.0);
+  EXPECT_DOUBLE_EQ(t.at("max_robot_wait_us").get<double>(), 2500.0);
+  EXPECT_EQ(t.at("late_answer_events_dropped"), 1);
+  ASSERT_EQ(t.at("late_answer_events").size(), 1U);
+  const Json& event = t.at("late_answer_events")[0];
+  EXPECT_DOUBLE_EQ(event.at("t").get<double>(), 12.345678);
+  EXPECT_EQ(event.at("state"), "settle");
+  EXPECT_EQ(event.at("session"), "COMMANDING_ACTIVE");
+  EXPECT_DOUBLE_EQ(event.at("answer_us").get<double>(), 6100.0);
+  EXPECT_DOUBLE_EQ(event.at("wait_us").get<double>(), 5900.0);
+  EXPECT_DOUBLE_EQ(event.at("robot_wait_us").get<double>(), 20.0);
+}
+
 TEST(SummaryJson, NonFiniteFiguresAreNull) {
   FirmwareSummary s;
   s.mpc_rate_hz = std::numeric_limits<double>::quiet_NaN();
