@@ -269,6 +269,19 @@ endif()
 add_test(NAME ExperimentsGrid.ChecksAndTablesOfSyntheticRuns
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/grid_test.py)
 
+# The soak (tools/soak/soak.py): its aggregation and verdict on synthetic summaries, and with the
+# demo two short lockstep runs end to end (its figures summed and its exit status, not a timing
+# goal: timing is what the real-time soak measures). Label soak: the end-to-end run is cheap
+# (about a minute) but spawns the demo's two processes.
+add_test(NAME Soak.AggregatesSyntheticRuns
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/soak_test.py Aggregation)
+if(TARGET demo)
+  add_test(NAME Soak.ShortLockstepRun
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/soak_test.py
+                   --demo $<TARGET_FILE:demo> ShortLockstepRun)
+  set_tests_properties(Soak.ShortLockstepRun PROPERTIES LABELS soak PROCESSORS 2 TIMEOUT 600)
+endif()
+
 # The report (tools/report/report.py) from the checked-in outputs of a quick run
 # (tools/report/quick_run): it builds and every figure it names exists.
 add_test(NAME Report.BuildsFromTheCheckedInQuickRun
