@@ -104,7 +104,7 @@ class Aggregation(unittest.TestCase):
 
     def test_each_counter_fails_it(self):
         for name in ("allocations_after_init", "log_records_dropped", "log_write_errors",
-                     "log_records_capped", "deadline_misses", "answer_gaps_over_timeout"):
+                     "log_records_capped", "deadline_misses"):
             with self.subTest(name):
                 rows = self.clean()
                 rows[0] = soak.run_figures("circle", 0, firmware(**{name: 2}), sim(), 40)
@@ -124,11 +124,12 @@ class Aggregation(unittest.TestCase):
     def test_stalls_and_a_late_robot_are_told_but_do_not_fail_it(self):
         rows = self.clean()
         rows[0] = soak.run_figures("circle", 0, firmware(control_stalls=3, wake_stalls=2,
-                                                         robot_late=5), sim(), 40)
+                                                         robot_late=5,
+                                                         answer_gaps_over_timeout=1), sim(), 40)
         agg, bad = verdict(rows)
         self.assertEqual(bad, [])
-        self.assertEqual((agg["control_stalls"], agg["wake_stalls"], agg["robot_late"]),
-                         (3, 2, 5))
+        self.assertEqual((agg["control_stalls"], agg["wake_stalls"], agg["robot_late"],
+                          agg["answer_gaps_over_timeout"]), (3, 2, 5, 1))
 
     def test_lockstep_does_not_judge_timing_but_the_rest(self):
         rows = self.clean()

@@ -10,8 +10,9 @@ the same place. At the end it prints, summed over the runs from the firmware's s
 
   allocations after start-up, log records dropped / not written / past the size cap,
   deadline misses (FRI late + missed), the robot's view of the answers (issue 16 section 9:
-  late answers over the robot's command timeout, answer gaps over it, control-thread stalls,
-  wake-up stalls, late robot messages), faults (none is injected: any is one too many), runs
+  late answers over the robot's command timeout; and, not failed on, answer gaps over it,
+  control-thread stalls, wake-up stalls, late robot messages), faults (none is injected: any
+  is one too many), runs
   not completed, the simulator's late and lost commands and commanding ends, and per
   histogram (control cycle, receive wait, answer latency from the kernel stamp) the median of
   the runs' p50, the worst p99 and p99.9 and the worst max [us]. The timing figures are judged
@@ -41,15 +42,17 @@ TASKS = ("circle", "eight", "line")
 # Counters that must stay 0 over the soak: (name in the report, where in a run's figures).
 MUST_BE_ZERO = (
     "allocations_after_init", "log_records_dropped", "log_write_errors", "log_records_capped",
-    "deadline_misses", "late_answers", "answer_gaps_over_timeout", "faults", "runs_failed",
+    "deadline_misses", "late_answers", "faults", "runs_failed",
     "sim_late_commands", "sim_lost_commands", "sim_commanding_ends", "sim_faults_injected")
 # Timing figures, judged in real time only: in lockstep robot time waits for the firmware (an
 # inline solve after the answer leaves the simulator's next message queued for milliseconds), so
 # they are not what a robot would see.
-TIMING = ("deadline_misses", "late_answers", "answer_gaps_over_timeout", "sim_late_commands")
+TIMING = ("deadline_misses", "late_answers", "sim_late_commands")
 # Told apart for the reader (which side was late), not failed on by themselves: a stall or a
-# late robot message that made no answer late is within what the robot accepts.
-INFORMATION = ("control_stalls", "wake_stalls", "robot_late")
+# late robot message that made no answer late is within what the robot accepts, and an answer
+# gap over the timeout is also one the robot made by sending late (the simulator's counts judge
+# what the robot saw).
+INFORMATION = ("control_stalls", "wake_stalls", "robot_late", "answer_gaps_over_timeout")
 HISTOGRAMS = (("control_cycle_us", ("control_cycle_us",)),
               ("receive_wait_us", ("receive_wait_us",)),
               ("answer_us", ("robot_timing", "answer_us")))
