@@ -258,7 +258,9 @@ void expectSafeRun(const LoopRun& run, const Scenario& scenario) {
   EXPECT_EQ(non_finite, 0U) << "non-finite command values in " << run.log.rows.size() << " cycles";
   std::size_t bad_q = 0;
   for (int j = 1; j <= 7; ++j) {
-    const std::size_t c = run.truth.column("q" + std::to_string(j));
+    // std::string("q"), not "q": GCC 12 inlines `const char* + string&&` here into a false
+    // -Wrestrict (GCC bug 105329).
+    const std::size_t c = run.truth.column(std::string("q") + std::to_string(j));
     for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
       if (!std::isfinite(run.truth.number(i, c))) ++bad_q;
     }
