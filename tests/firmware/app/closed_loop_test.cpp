@@ -362,6 +362,11 @@ const char* lawName(kuka_sim::ContactLaw law) {
   return law == kuka_sim::ContactLaw::kMujoco ? "mujoco" : "hertz";
 }
 
+/// For gtest's names and messages (else a dump of the struct's bytes).
+void PrintTo(const StartCase& c, std::ostream* out) {
+  *out << lawName(c.law) << " seed " << c.seed;
+}
+
 class ClosedLoopStarts : public ::testing::TestWithParam<StartCase> {};
 
 TEST_P(ClosedLoopStarts, PulsingCircleFromARandomStartWithABoundedCommand) {
