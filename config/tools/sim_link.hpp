@@ -41,6 +41,9 @@ inline constexpr double kForceNoiseSigma = 0.02;
 inline constexpr double kTorqueNoiseSigma = 0.0005;
 inline constexpr unsigned long long kNoiseSeed = 1;  ///< [-] sensor noise PRNG seed
 inline constexpr unsigned long long kFaultSeed = 2;  ///< [-] fault injection PRNG seed
+/// [-] the status word of the F/T records after kuka_sim --ft-status-at (--ft-status): bit 31,
+/// a fault bit by config::link::kRdtStatusWarningMask (WIRE.md gives only "0 = healthy").
+inline constexpr unsigned kFtFaultStatusWord = 0x80000000U;
 /// [-] datagrams a fault filter can hold back at once (delay, reorder, duplicate).
 inline constexpr int kFaultMaxHeld = 32;
 /// [-] datagrams one receive pump drains at most (bounds what a flood costs a period).
@@ -48,6 +51,10 @@ inline constexpr int kMaxDrainPerPeriod = 64;
 /// [s] lockstep: wall time the simulator waits for the answer before advancing anyway, so that
 /// a silent client still sees simulated time pass (and the command timeout fires).
 inline constexpr double kLockstepWallTimeout = 0.02;
+/// [s] lockstep: the wait for an answer is cut into slices of at most this, so that a caller
+/// who knows the client is gone (Simulator::clientGone) ends a long wait within a slice instead
+/// of at its timeout (the drills wait 20 s for a slow client).
+inline constexpr double kLockstepPollSlice = 0.005;
 
 static_assert(kCommandTimeout > 0, "sim_link: command timeout positive");
 static_assert(kQualityWindow >= 1 && kQualityFair > 0 && kQualityFair <= kQualityGood &&
@@ -66,5 +73,7 @@ static_assert(kRdtRate > 0 && kRdtRate <= 7000, "sim_link: RDT rate in (0, 7000]
 static_assert(kForceNoiseSigma >= 0 && kTorqueNoiseSigma >= 0, "sim_link: noise sigma >= 0");
 static_assert(kFaultMaxHeld >= 2 && kMaxDrainPerPeriod >= 1 && kLockstepWallTimeout > 0,
               "sim_link: fault queue, drain, lockstep timeout");
+static_assert(kLockstepPollSlice > 0 && kLockstepPollSlice <= kLockstepWallTimeout,
+              "sim_link: lockstep poll slice positive, within the lockstep timeout");
 
 }  // namespace config::sim_link

@@ -322,6 +322,9 @@ softmpc_config_rejects(NegativeTorqueNoise config/tools/sim_link.hpp
                        "sim_link: noise sigma >= 0")
 softmpc_config_rejects(FaultQueueOfOne config/tools/sim_link.hpp "kFaultMaxHeld = 32;"
                        "kFaultMaxHeld = 1;" "sim_link: fault queue, drain, lockstep timeout")
+softmpc_config_rejects(LockstepPollSliceOfZero config/tools/sim_link.hpp
+                       "kLockstepPollSlice = 0.005;" "kLockstepPollSlice = 0.0;"
+                       "sim_link: lockstep poll slice positive")
 
 # tools/sysid.hpp
 softmpc_config_rejects(TooFewSysidSamples config/tools/sysid.hpp "kMinSamples = 20;"

@@ -246,6 +246,37 @@ TEST(FriRobotSide, LateAnswersDegradeQualityAndEndCommanding) {
                          (config::sim_link::kQualityExcellent - config::sim_link::kQualityFair)));
 }
 
+TEST(FriRobotSide, AQualityCapGradesAtMostItAndPoorEndsCommanding) {
+  PureSession s;
+  ASSERT_GE(s.runUntil(SessionState::kCommandingActive, kPeriodsToActive), 0);
+  s.robot_.capQuality(ConnectionQuality::kFair);
+  s.run(5);
+  EXPECT_EQ(s.robot_.quality(), ConnectionQuality::kFair);              // every answer on time
+  EXPECT_EQ(s.robot_.sessionState(), SessionState::kCommandingActive);  // FAIR still commands
+  s.robot_.capQuality(ConnectionQuality::kPoor);
+  s.run(1);
+  EXPECT_EQ(s.robot_.quality(), ConnectionQuality::kPoor);
+  EXPECT_EQ(s.robot_.sessionState(), SessionState::kMonitoringWait);
+  EXPECT_EQ(s.robot_.summary().last_end, CommandingEnd::kPoorQuality);
+  EXPECT_TRUE(s.robot_.holdRequested());
+}
+
+TEST(FriRobotSide, StopCommandingHoldsWhereTheArmIsAndDoesNotRestart) {
+  PureSession s;
+  ASSERT_GE(s.runUntil(SessionState::kCommandingActive, kPeriodsToActive), 0);
+  s.plant_ = plantAt(2.0);
+  s.robot_.stopCommanding(s.plant_);
+  EXPECT_EQ(s.robot_.sessionState(), SessionState::kMonitoringReady);
+  EXPECT_EQ(s.robot_.summary().last_end, CommandingEnd::kStopped);
+  EXPECT_TRUE(s.robot_.holdRequested());
+  EXPECT_EQ(s.robot_.holdPosition(), ramp(2.0));
+  s.run(2 * kPeriodsToActive);
+  EXPECT_EQ(s.robot_.sessionState(), SessionState::kMonitoringReady);
+  EXPECT_EQ(s.robot_.summary().commanding_ends, 1U);
+  s.robot_.stopCommanding(s.plant_);  // not commanding: nothing to end
+  EXPECT_EQ(s.robot_.summary().commanding_ends, 1U);
+}
+
 TEST(FriRobotSide, MalformedStaleAndIncompleteCommandsAreCountedNotApplied) {
   PureSession s;
   ASSERT_GE(s.runUntil(SessionState::kCommandingActive, kPeriodsToActive), 0);
@@ -374,6 +405,37 @@ TEST(RdtSensorSide, StreamsRecordsAtTheRateInCountsOnlyWhenAsked) {
   for (std::int64_t t = 30 * kMs; t < 40 * kMs; t += kMs) records += sensor.produce({}, t, out) > 0;
   EXPECT_EQ(records, 3);
   EXPECT_FALSE(sensor.streaming());
+}
+
+TEST(RdtSensorSide, AStatusWordAndAFreezeReachTheFirmwareClient) {
+  RdtSensorSide sensor;  // with noise: a live sensor's counts change every record
+  std::array<std::byte, fl::kRdtRecordBytes> out{};
+  ASSERT_EQ(sensor.onRequest(request(fl::RdtClientProtocol::startRequest())),
+            RdtRequestStatus::kStarted);
+  fl::RdtClientProtocol client;
+  std::int64_t t = 0;
+  const auto stream = [&](int records) {
+    for (int k = 0; k < records; ++k, t += kMs) {
+      const std::size_t size = sensor.produce(wrench(1.0, 0.1), t, out);
+      ASSERT_GT(size, 0U);
+      ASSERT_EQ(client.onDatagram(std::span<const std::byte>(out.data(), size), t),
+                fl::RdtRxStatus::kNewest);
+    }
+  };
+  stream(100);
+  EXPECT_EQ(client.health(t - kMs), fl::RdtHealth::kFresh);
+  sensor.freeze();
+  const std::uint32_t ft_sequence = client.latest().record.ft_sequence;
+  const auto counts = client.latest().record.counts;
+  stream(100);  // 100 ms: beyond config::link::kFtFrozenTimeout
+  EXPECT_EQ(client.latest().record.ft_sequence, ft_sequence);
+  EXPECT_EQ(client.latest().record.counts, counts);
+  EXPECT_EQ(client.latest().record.rdt_sequence, 200U);  // the box still streams
+  EXPECT_EQ(client.health(t - kMs), fl::RdtHealth::kFrozen);
+  sensor.setStatus(config::sim_link::kFtFaultStatusWord);
+  stream(1);
+  EXPECT_EQ(client.latest().record.status, config::sim_link::kFtFaultStatusWord);
+  EXPECT_EQ(client.health(t - kMs), fl::RdtHealth::kSensorFault);
 }
 
 TEST(RdtSensorSide, SoftwareBiasSubtractsTheWrenchAtBiasTime) {
@@ -649,6 +711,44 @@ TEST(SimLink, RealTimeStepWaitsOutItsDeadline) {
   EXPECT_GE(SimLink::wallNow(), deadline);  // loose: never early, however late
 }
 
+// Lockstep waits for the owed answer, but not past a client known to be gone (the drills' end)
+// and not for a message the wire lost (the client has nothing to answer). Wall bounds far below
+// the 10 s deadline, loose for a loaded machine.
+TEST(SimLink, LockstepStopsWaitingOnceTheClientIsGone) {
+  auto sim = std::make_unique<SimLink>();
+  ASSERT_EQ(sim->open(loopbackSimConfig()), rt::UdpStatus::kOk) << sim->errorText();
+  const std::int64_t start = SimLink::wallNow();
+  std::thread gone([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    sim->clientGone();
+  });
+  const SimStep s = sim->step(plantAt(0.0), {}, 0, start + 10 * kNsPerS, /*stop_on_answer=*/true);
+  gone.join();
+  const std::int64_t took = SimLink::wallNow() - start;
+  EXPECT_FALSE(s.answered);
+  EXPECT_FALSE(s.excused);
+  EXPECT_GE(took, 50 * kMs);
+  EXPECT_LT(took, 5 * kNsPerS);
+  // And no later period waits.
+  const std::int64_t again = SimLink::wallNow();
+  (void)sim->step(plantAt(0.0), {}, kPeriod, again + 10 * kNsPerS, true);
+  EXPECT_LT(SimLink::wallNow() - again, 5 * kNsPerS);
+}
+
+TEST(SimLink, LockstepOwesNoWaitForAMessageTheWireLost) {
+  SimLinkConfig config = loopbackSimConfig();
+  config.faults.drop_rate = 1.0;
+  auto sim = std::make_unique<SimLink>();
+  ASSERT_EQ(sim->open(config), rt::UdpStatus::kOk) << sim->errorText();
+  const std::int64_t start = SimLink::wallNow();
+  const SimStep s = sim->step(plantAt(0.0), {}, 0, start + 10 * kNsPerS, true);
+  EXPECT_LT(SimLink::wallNow() - start, 5 * kNsPerS);
+  EXPECT_TRUE(s.monitoring_sent);
+  EXPECT_TRUE(s.excused);
+  EXPECT_TRUE(s.answered);
+  EXPECT_EQ(sim->summary().faults.dropped, 1U);
+}
+
 TEST(Clocks, RealTimeDeadlinesAreAbsoluteAndSkipWhenBehind) {
   RealTimeClock clock(kPeriod);
   clock.start(1000 * kMs);
@@ -834,6 +934,43 @@ TEST(Faults, SilenceAfterTAndStiffnessJumpFlag) {
   EXPECT_FALSE(stiffnessJumped(o, 1.4999));
   EXPECT_TRUE(stiffnessJumped(o, 1.5));
   EXPECT_FALSE(stiffnessJumped(FaultOptions{}, 100.0));
+}
+
+TEST(Faults, DatagramFaultsBeginAtTheirStartTime) {
+  FaultOptions o;
+  o.drop_rate = 1.0;
+  o.datagram_faults_from_s = 0.003;
+  FaultCounters c;
+  EXPECT_EQ(runFilter(o, 6, &c), (std::vector<std::uint32_t>{0, 1, 2}));
+  EXPECT_EQ(c.dropped, 3U);
+  o.pad_removed_at_s = 0.5;
+  EXPECT_FALSE(padRemoved(o, 0.4999));
+  EXPECT_TRUE(padRemoved(o, 0.5));
+  EXPECT_FALSE(padRemoved(FaultOptions{}, 100.0));
+}
+
+TEST(Faults, ParsesTheTimeFaultsOfTheLinkAndTheSensor) {
+  const std::vector<std::string_view> tokens{
+      "--faults-from",       "1.5", "--quality-drop-at", "2", "--quality-drop-to", "fair",
+      "--end-commanding-at", "3",   "--ft-status-at",    "4", "--ft-status",       "65536",
+      "--ft-freeze-at",      "5",   "--pad-remove-at",   "6"};
+  FaultOptions o;
+  ASSERT_EQ(parseFaultOptions(tokens, o), "");
+  EXPECT_DOUBLE_EQ(*o.datagram_faults_from_s, 1.5);
+  EXPECT_DOUBLE_EQ(*o.quality_drop_at_s, 2.0);
+  EXPECT_EQ(o.quality_drop_to, ConnectionQuality::kFair);
+  EXPECT_DOUBLE_EQ(*o.commanding_end_at_s, 3.0);
+  EXPECT_DOUBLE_EQ(*o.ft_status_at_s, 4.0);
+  EXPECT_EQ(o.ft_status_word, 65536U);
+  EXPECT_DOUBLE_EQ(*o.ft_freeze_at_s, 5.0);
+  EXPECT_DOUBLE_EQ(*o.pad_removed_at_s, 6.0);
+  EXPECT_EQ(FaultOptions{}.quality_drop_to, ConnectionQuality::kPoor);
+  EXPECT_EQ(FaultOptions{}.ft_status_word, config::sim_link::kFtFaultStatusWord);
+  FaultOptions bad;
+  const std::vector<std::string_view> excellent{"--quality-drop-to", "excellent"};
+  EXPECT_NE(parseFaultOptions(excellent, bad).find("poor, fair or good"), std::string::npos);
+  const std::vector<std::string_view> healthy{"--ft-status", "0"};
+  EXPECT_NE(parseFaultOptions(healthy, bad).find("healthy"), std::string::npos);
 }
 
 TEST(Faults, ParsesCommandLineOptionsAndRejectsBadOnes) {

@@ -75,7 +75,10 @@ void DatagramFaults::push(std::span<const std::byte> datagram, std::int64_t now_
     return;
   }
 
-  if (active_) {
+  const bool faulting =
+      active_ && (!options_.datagram_faults_from_s ||
+                  now_ns >= secondsToNsTruncated(*options_.datagram_faults_from_s));
+  if (faulting) {
     if (burst_left_ > 0) {
       --burst_left_;
       ++counters_.burst_dropped;
@@ -113,7 +116,7 @@ void DatagramFaults::push(std::span<const std::byte> datagram, std::int64_t now_
   std::copy_n(datagram.begin(), slot->size, slot->bytes.begin());
   slot->release_ns = now_ns;
   slot->order = next_order_++;
-  if (!active_) return;
+  if (!faulting) return;
 
   if (slot->size > 0 && chance(options_.corrupt_rate)) {
     for (std::uint32_t k = 0; k < options_.corrupt_bits; ++k) {
@@ -198,6 +201,21 @@ std::string parseStreams(std::string_view text, FaultOptions& out) {
   return {};
 }
 
+std::string parseQuality(std::string_view name, std::string_view value,
+                         firmware::link::ConnectionQuality& out) {
+  using firmware::link::ConnectionQuality;
+  if (value == "poor") {
+    out = ConnectionQuality::kPoor;
+  } else if (value == "fair") {
+    out = ConnectionQuality::kFair;
+  } else if (value == "good") {
+    out = ConnectionQuality::kGood;
+  } else {
+    return std::string(name) + ": poor, fair or good, not '" + std::string(value) + "'";
+  }
+  return {};
+}
+
 std::string parseOne(std::string_view name, std::string_view value, FaultOptions& o) {
   if (name == "--drop-rate") return parseRate(name, value, o.drop_rate);
   if (name == "--burst") {
@@ -219,6 +237,7 @@ std::string parseOne(std::string_view name, std::string_view value, FaultOptions
   }
   if (name == "--truncate-rate") return parseRate(name, value, o.truncate_rate);
   if (name == "--fault-streams") return parseStreams(value, o);
+  if (name == "--faults-from") return parseOptionalTime(name, value, o.datagram_faults_from_s);
   if (name == "--ft-stall-at") return parseOptionalTime(name, value, o.ft_stall_at_s);
   if (name == "--ft-stall-for") return parseTime(name, value, o.ft_stall_for_s);
   if (name == "--stop-at") return parseOptionalTime(name, value, o.silence_at_s);
@@ -230,6 +249,19 @@ std::string parseOne(std::string_view name, std::string_view value, FaultOptions
     }
     return error;
   }
+  if (name == "--quality-drop-at") return parseOptionalTime(name, value, o.quality_drop_at_s);
+  if (name == "--quality-drop-to") return parseQuality(name, value, o.quality_drop_to);
+  if (name == "--end-commanding-at") {
+    return parseOptionalTime(name, value, o.commanding_end_at_s);
+  }
+  if (name == "--ft-status-at") return parseOptionalTime(name, value, o.ft_status_at_s);
+  if (name == "--ft-status") {
+    std::string error = parseNumber(name, value, o.ft_status_word);
+    if (error.empty() && o.ft_status_word == 0) error = "--ft-status: 0 is healthy, not a fault";
+    return error;
+  }
+  if (name == "--ft-freeze-at") return parseOptionalTime(name, value, o.ft_freeze_at_s);
+  if (name == "--pad-remove-at") return parseOptionalTime(name, value, o.pad_removed_at_s);
   if (name == "--fault-seed") return parseNumber(name, value, o.seed);
   return "unknown option '" + std::string(name) + "'";  // not in addFaultOptions' list
 }
@@ -240,17 +272,41 @@ std::string faultOptionsHelp() {
   return "fault options (rates in [0, 1], times in s of simulated time):\n"
          "  --drop-rate R  --burst K  --burst-rate R  --burst-at T  --delay N  --delay-rate R\n"
          "  --duplicate-rate R  --reorder-rate R  --corrupt-rate R  --corrupt-bits B\n"
-         "  --truncate-rate R  --fault-streams fri-out,fri-in,rdt-out  --ft-stall-at T\n"
+         "  --truncate-rate R  --fault-streams fri-out,fri-in,rdt-out  --faults-from T\n"
+         "  --ft-stall-at T\n"
          "  --ft-stall-for D  --stop-at T  --stiffness-jump-at T  --stiffness-factor F\n"
+         "  --quality-drop-at T  --quality-drop-to poor|fair|good  --end-commanding-at T\n"
+         "  --ft-status-at T  --ft-status WORD  --ft-freeze-at T  --pad-remove-at T\n"
          "  --fault-seed S\n";
 }
 
 void addFaultOptions(firmware::setup::CommandLine& cl, FaultOptions& out) {
-  for (const char* name :
-       {"--drop-rate", "--burst", "--burst-rate", "--burst-at", "--delay", "--delay-rate",
-        "--duplicate-rate", "--reorder-rate", "--corrupt-rate", "--corrupt-bits", "--truncate-rate",
-        "--fault-streams", "--ft-stall-at", "--ft-stall-for", "--stop-at", "--stiffness-jump-at",
-        "--stiffness-factor", "--fault-seed"}) {
+  for (const char* name : {"--drop-rate",
+                           "--burst",
+                           "--burst-rate",
+                           "--burst-at",
+                           "--delay",
+                           "--delay-rate",
+                           "--duplicate-rate",
+                           "--reorder-rate",
+                           "--corrupt-rate",
+                           "--corrupt-bits",
+                           "--truncate-rate",
+                           "--fault-streams",
+                           "--faults-from",
+                           "--ft-stall-at",
+                           "--ft-stall-for",
+                           "--stop-at",
+                           "--stiffness-jump-at",
+                           "--stiffness-factor",
+                           "--quality-drop-at",
+                           "--quality-drop-to",
+                           "--end-commanding-at",
+                           "--ft-status-at",
+                           "--ft-status",
+                           "--ft-freeze-at",
+                           "--pad-remove-at",
+                           "--fault-seed"}) {
     cl.option(name, [name, &out](std::string_view value) { return parseOne(name, value, out); });
   }
 }

@@ -6,8 +6,10 @@
 // no heap after construction; the same seed gives the same faults.
 //
 // Time-based faults: an F/T stall (RDT records dropped from T for D), the robot going silent
-// after T (FRI monitoring dropped), and the surface stiffness jump at T (a flag for the plant
-// driver: stiffnessJumped()). parseFaultOptions() reads them from command-line tokens.
+// after T (FRI monitoring dropped), the connection quality capped from T, the robot ending
+// commanding at T, the F/T status word set or the sensor frozen from T (SimLink applies these),
+// the surface stiffness jump and the pad removed at T (for the plant driver: stiffnessJumped(),
+// padRemoved()). parseFaultOptions() reads them from command-line tokens.
 
 #include <array>
 #include <cstddef>
@@ -44,12 +46,26 @@ struct FaultOptions {
   bool on_fri_out = true;          ///< monitoring messages (what the client receives)
   bool on_fri_in = false;          ///< commands (what the robot receives)
   bool on_rdt_out = false;         ///< F/T records
+  /// [s] the per-datagram faults begin at T (else from the start: a session never starts on a
+  /// link that loses 10 %).
+  std::optional<double> datagram_faults_from_s;
   // Time-based faults.
   std::optional<double> ft_stall_at_s;        ///< [s] RDT records stop at T ...
   double ft_stall_for_s = 0.0;                ///< [s] ... for D (0: for ever)
   std::optional<double> silence_at_s;         ///< [s] the robot stops sending after T
   std::optional<double> stiffness_jump_at_s;  ///< [s] surface stiffness jump at T (plant)
   double stiffness_jump_factor = 1.0;         ///< [-] stiffness multiplier after the jump
+  std::optional<double> quality_drop_at_s;    ///< [s] from T the robot grades the link ...
+  firmware::link::ConnectionQuality quality_drop_to =
+      firmware::link::ConnectionQuality::kPoor;  ///< ... at most this
+  /// [s] the robot ends commanding at T (the application stops the FRI motion) and holds.
+  std::optional<double> commanding_end_at_s;
+  std::optional<double> ft_status_at_s;  ///< [s] from T the F/T records carry ...
+  std::uint32_t ft_status_word = config::sim_link::kFtFaultStatusWord;  ///< ... this status
+  /// [s] from T the F/T sensor is frozen: its records repeat the last counts and ft_sequence
+  /// (the box still streams, rdt_sequence still counts).
+  std::optional<double> ft_freeze_at_s;
+  std::optional<double> pad_removed_at_s;  ///< [s] the pad is gone from under the tool at T
   std::uint64_t seed = config::sim_link::kFaultSeed;
 };
 
@@ -122,6 +138,11 @@ class DatagramFaults {
 /// The plant's view of the time-based surface fault.
 [[nodiscard]] inline bool stiffnessJumped(const FaultOptions& options, double sim_s) noexcept {
   return options.stiffness_jump_at_s && sim_s >= *options.stiffness_jump_at_s;
+}
+
+/// The plant's view of the time-based pad removal.
+[[nodiscard]] inline bool padRemoved(const FaultOptions& options, double sim_s) noexcept {
+  return options.pad_removed_at_s && sim_s >= *options.pad_removed_at_s;
 }
 
 /// Parses fault options from command-line tokens ("--drop-rate 0.1" or "--drop-rate=0.1").

@@ -30,6 +30,8 @@ const char* toString(CommandingEnd reason) noexcept {
       return "command timeout";
     case CommandingEnd::kPoorQuality:
       return "poor quality";
+    case CommandingEnd::kStopped:
+      return "stopped";
   }
   return "unknown";
 }
@@ -87,6 +89,11 @@ void FriRobotSide::gradePeriod(std::int64_t now_ns) noexcept {
   } else {
     summary_.quality = ConnectionQuality::kPoor;
   }
+  if (summary_.quality > quality_cap_) summary_.quality = quality_cap_;
+}
+
+void FriRobotSide::stopCommanding(const PlantState& plant) noexcept {
+  if (isCommanding()) endCommanding(CommandingEnd::kStopped, plant);
 }
 
 void FriRobotSide::setState(SessionState state) noexcept {

@@ -81,7 +81,12 @@ enum class FriCommandStatus : std::uint8_t {
 [[nodiscard]] const char* toString(FriCommandStatus status) noexcept;
 
 /// Why commanding ended last.
-enum class CommandingEnd : std::uint8_t { kNone, kTimeout, kPoorQuality };
+enum class CommandingEnd : std::uint8_t {
+  kNone,
+  kTimeout,
+  kPoorQuality,
+  kStopped,  ///< the application ended the FRI motion (stopCommanding: a fault drill)
+};
 
 [[nodiscard]] const char* toString(CommandingEnd reason) noexcept;
 using firmware::link::toString;  // SessionState, ConnectionQuality: KUKA's names
@@ -128,6 +133,12 @@ class FriRobotSide {
   /// still over it, so the messages in flight, the quality window and the command timeout do not
   /// count the simulator's delay against the client.
   void excuseStall(std::int64_t stall_ns) noexcept;
+  /// From now on the graded quality is at most `cap` (a degraded network: a fault drill); POOR
+  /// ends commanding at the next message, as a graded POOR does.
+  void capQuality(ConnectionQuality cap) noexcept { quality_cap_ = cap; }
+  /// The application ends the FRI motion now (a stop of the Sunrise application, a safety
+  /// stop): commanding ends and the arm is held where it is; it does not restart by itself.
+  void stopCommanding(const PlantState& plant) noexcept;
   /// A datagram from the client that arrived at now_ns.
   FriCommandStatus onDatagram(std::span<const std::byte> datagram, std::int64_t now_ns) noexcept;
 
@@ -192,6 +203,7 @@ class FriRobotSide {
   std::int64_t last_valid_command_ns_ = 0;
   std::uint32_t consecutive_valid_ = 0;
   bool commanding_ended_ = false;
+  ConnectionQuality quality_cap_ = ConnectionQuality::kExcellent;
 
   JointValues hold_position_{};
   RobotSetPoint set_point_;

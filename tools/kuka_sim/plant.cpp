@@ -286,6 +286,14 @@ void Plant::setSurface(const SurfaceParams& surface) noexcept {
   surface_.normal = normal;
 }
 
+void Plant::removePad() noexcept {
+  pad_removed_ = true;
+  bristle_ = {};
+  // MuJoCo's law: the pair no longer collides.
+  m_->geom_contype[pad_geom_] = 0;
+  m_->geom_conaffinity[pad_geom_] = 0;
+}
+
 void Plant::reset(const JointVector& q0) {
   mj_resetData(m_, d_);
   for (int i = 0; i < kNq; ++i) d_->qpos[arm_qpos_[i]] = q0[i];
@@ -398,7 +406,7 @@ void Plant::applyContact() noexcept {
 
   if (options_.contact == ContactLaw::kMujoco) {
     // MuJoCo's solver makes the force (readMujocoContact); the truth keeps the geometry.
-    tr.in_contact = depth > 0 && std::abs(u) <= size[0] && std::abs(v) <= size[1];
+    tr.in_contact = !pad_removed_ && depth > 0 && std::abs(u) <= size[0] && std::abs(v) <= size[1];
     tr.indentation = std::max(depth, 0.0);
     tr.indentation_rate = -v_n;
     tr.local_modulus = surface_.young_modulus * surface_.stiffness_map.scale(u, v);
@@ -408,7 +416,7 @@ void Plant::applyContact() noexcept {
     return;
   }
   double force[3] = {0, 0, 0};
-  tr.in_contact = depth > 0 && std::abs(u) <= size[0] && std::abs(v) <= size[1];
+  tr.in_contact = !pad_removed_ && depth > 0 && std::abs(u) <= size[0] && std::abs(v) <= size[1];
   tr.indentation = std::max(depth, 0.0);
   tr.indentation_rate = -v_n;
   tr.sticking = false;

@@ -183,6 +183,10 @@ class Plant {
 
   /// Material and pulse of the surface from now on (e.g. a stiffness jump); the tilt is kept.
   void setSurface(const SurfaceParams& surface) noexcept;
+  /// The pad is gone from under the tool from now on (a fault drill): no contact, with either
+  /// law; the truth still records the geometry against the face where it was.
+  void removePad() noexcept;
+  [[nodiscard]] bool padRemoved() const noexcept { return pad_removed_; }
 
   /// Set-up helper (allocates, not for the loop): joint positions that put the tip centre at
   /// `tip_center` with the tool axis along -normal (damped least squares from `seed`).
@@ -205,6 +209,7 @@ class Plant {
   mjData_* d_ = nullptr;
   mjData_* scratch_ = nullptr;  // gravity and IK evaluations
   SurfaceParams surface_;
+  bool pad_removed_ = false;
   SimOptions options_;
   PlantOutput out_;
 

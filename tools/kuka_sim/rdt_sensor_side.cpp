@@ -128,8 +128,15 @@ std::size_t RdtSensorSide::produce(const fl::Wrench& wrench, std::int64_t now_ns
   }
 
   record_.rdt_sequence = ++rdt_sequence_;
+  record_.status = status_;
+  if (frozen_ && have_record_) {
+    const std::size_t size = fl::encodeRecord(record_, out);
+    ++summary_.records_sent;
+    if (!infinite_ && --remaining_ == 0) summary_.streaming = false;
+    return size;
+  }
+  have_record_ = true;
   record_.ft_sequence = ++ft_sequence_;
-  record_.status = fl::kRdtStatusHealthy;
   const std::size_t axes = wrench.force.size();  // force axes, then as many torque axes
   for (std::size_t i = 0; i < axes; ++i) {
     const double force = wrench.force[i] - bias_.force[i] + options_.force_sigma * rng_.gaussian();

@@ -83,6 +83,13 @@ class RdtSensorSide {
   [[nodiscard]] std::size_t produce(const firmware::link::Wrench& wrench, std::int64_t now_ns,
                                     std::span<std::byte> out) noexcept;
 
+  /// Fault drills: every later record carries this status word (0: healthy) ...
+  void setStatus(std::uint32_t status) noexcept { status_ = status; }
+  /// ... or repeats the last record's counts and ft_sequence (a frozen sensor behind a box
+  /// that still streams: rdt_sequence still counts).
+  void freeze() noexcept { frozen_ = true; }
+  [[nodiscard]] bool frozen() const noexcept { return frozen_; }
+
   [[nodiscard]] const firmware::link::Wrench& bias() const noexcept { return bias_; }
   [[nodiscard]] const firmware::link::RdtRecord& lastRecord() const noexcept { return record_; }
   [[nodiscard]] const RdtSensorSummary& summary() const noexcept { return summary_; }
@@ -98,6 +105,9 @@ class RdtSensorSide {
   std::uint32_t remaining_ = 0;  // samples left of a finite request (0 with infinite_)
   bool infinite_ = true;
   bool bias_pending_ = false;
+  std::uint32_t status_ = firmware::link::kRdtStatusHealthy;
+  bool frozen_ = false;
+  bool have_record_ = false;
   firmware::link::Wrench bias_{};
   firmware::link::RdtRecord record_{};
   RdtSensorSummary summary_;

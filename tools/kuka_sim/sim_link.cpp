@@ -2,6 +2,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <cerrno>
 
 #include <span>
@@ -14,6 +15,16 @@ namespace {
 
 timespec toTimespec(std::int64_t ns) noexcept {
   return {static_cast<time_t>(ns / kNsPerS), static_cast<long>(ns % kNsPerS)};
+}
+
+/// What a fault filter did to its datagrams that keeps them from the far end as sent: lost,
+/// held back or damaged (a duplicate still delivers the original).
+std::uint64_t tampered(const FaultCounters& c) noexcept {
+  return c.dropped + c.burst_dropped + c.delayed + c.reordered + c.corrupted + c.truncated;
+}
+
+bool reached(const std::optional<double>& at_s, std::int64_t sim_ns) noexcept {
+  return at_s && sim_ns >= secondsToNsTruncated(*at_s);
 }
 
 void sleepUntil(std::int64_t wall_ns) noexcept {
@@ -53,6 +64,8 @@ rt::UdpStatus SimLink::open(const SimLinkConfig& config) noexcept {
   fri_out_.emplace(config.faults, FaultStream::kFriOut, robot_.periodNs());
   fri_in_.emplace(config.faults, FaultStream::kFriIn, robot_.periodNs());
   rdt_out_.emplace(config.faults, FaultStream::kRdtOut, sensor_.periodNs());
+  faults_ = config.faults;
+  client_gone_.store(false, std::memory_order_relaxed);
   client_ = config.client;
   have_requester_ = false;
   max_drain_ = config.max_drain > 0 ? config.max_drain : 1;
@@ -116,9 +129,20 @@ void SimLink::deliverCommands(std::int64_t sim_ns) noexcept {
   while (const HeldDatagram* d = fri_in_->pop(sim_ns)) (void)robot_.onDatagram(d->view(), sim_ns);
 }
 
+void SimLink::applyTimeFaults(const PlantState& plant, std::int64_t sim_ns) noexcept {
+  if (reached(faults_.quality_drop_at_s, sim_ns)) robot_.capQuality(faults_.quality_drop_to);
+  if (reached(faults_.commanding_end_at_s, sim_ns)) {
+    robot_.stopCommanding(plant);
+    faults_.commanding_end_at_s.reset();  // once: the robot does not restart by itself
+  }
+  if (reached(faults_.ft_status_at_s, sim_ns)) sensor_.setStatus(faults_.ft_status_word);
+  if (reached(faults_.ft_freeze_at_s, sim_ns)) sensor_.freeze();
+}
+
 SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::int64_t sim_ns,
                       std::int64_t wall_deadline_ns, bool stop_on_answer) noexcept {
   SimStep out;
+  applyTimeFaults(plant, sim_ns);
   takeRequests();
   // The F/T record of this instant goes out before the monitoring message: a client that reads
   // the sensor when the robot's message arrives then always finds it (loopback delivers at
@@ -128,10 +152,13 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
     out.record_sent = true;
   }
   sendRdt(sim_ns);
+  bool message_tampered = false;  // this period's message lost, held back or damaged
   if (robot_.due(sim_ns)) {
     const fl::FriEncodeResult encoded = robot_.produce(plant, sim_ns, tx_);
     if (encoded.ok()) {
+      const std::uint64_t before = tampered(fri_out_->counters());
       fri_out_->push(std::span<const std::byte>(tx_.data(), encoded.size), sim_ns);
+      message_tampered = tampered(fri_out_->counters()) != before;
       out.monitoring_sent = true;
     }
   }
@@ -141,6 +168,13 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
   // A silent robot's client has nothing to answer: lockstep then owes no wait (it only takes
   // what has come), and simulated time runs on at once instead of on wall timeouts.
   const bool nothing_owed = stop_on_answer && fri_out_->silent(sim_ns);
+  if (stop_on_answer && message_tampered && !nothing_owed) {
+    // Nothing the client could answer for sure; what it does answer (a damaged message that
+    // still decodes, an older one released now) is taken next period, whenever it comes.
+    out.excused = true;
+    out.answered = true;
+    return out;
+  }
   // Real time: sleep out the period, then take what came. The robot's controller is another
   // machine: a simulator blocked on its socket would instead be woken by every answer inside
   // the firmware's own send (loopback delivers in the sender's system call), and that wake-up,
@@ -149,12 +183,19 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
   // period unless its kernel arrival stamp is more than a period after the last message sent,
   // the robot's own measure: this thread waking late neither makes it late nor excuses it.
   if (!stop_on_answer) sleepUntil(wall_deadline_ns);
-  const timespec deadline = toTimespec(nothing_owed || !stop_on_answer ? 0 : wall_deadline_ns);
+  const bool waits = stop_on_answer && !nothing_owed;
+  const std::int64_t slice = secondsToNsTruncated(config::sim_link::kLockstepPollSlice);
   for (;;) {
-    out.answered = !robot_.answerExpected() || nothing_owed;
-    if (stop_on_answer && out.answered && !nothing_owed) break;
-    const rt::UdpReceived r = fri_.receiveUntil(rx_, deadline);
-    if (r.status == rt::UdpStatus::kTimeout) break;
+    out.answered = !robot_.answerExpected() || nothing_owed || out.excused;
+    if (waits && out.answered) break;
+    if (waits && client_gone_.load(std::memory_order_relaxed)) break;
+    // Lockstep waits in slices, so that a client gone is noticed within one.
+    const std::int64_t until = waits ? std::min(wall_deadline_ns, wallNow() + slice) : 0;
+    const rt::UdpReceived r = fri_.receiveUntil(rx_, toTimespec(until));
+    if (r.status == rt::UdpStatus::kTimeout) {
+      if (waits && wallNow() < wall_deadline_ns) continue;
+      break;
+    }
     if (r.status == rt::UdpStatus::kInterrupted || r.status == rt::UdpStatus::kWrongSource) {
       continue;
     }
@@ -168,12 +209,15 @@ SimStep SimLink::step(const PlantState& plant, const fl::Wrench& wrench, std::in
     const std::size_t size = r.status == rt::UdpStatus::kOversize ? rx_.size() : r.size;
     const bool next_period = !stop_on_answer && r.queued_ns >= 0 &&
                              wallNow() - r.queued_ns - last_fri_send_wall_ns_ > robot_.periodNs();
+    const std::uint64_t before = tampered(fri_in_->counters());
     fri_in_->push(std::span<const std::byte>(rx_.data(), size),
                   next_period ? sim_ns + robot_.periodNs() : sim_ns);
+    // The client answered and the wire lost, held or damaged it: nothing more is owed.
+    if (stop_on_answer && tampered(fri_in_->counters()) != before) out.excused = true;
     deliverCommands(sim_ns);
     if (out.datagrams >= max_drain_ && (!stop_on_answer || nothing_owed)) break;
   }
-  out.answered = !robot_.answerExpected() || nothing_owed;
+  out.answered = !robot_.answerExpected() || nothing_owed || out.excused;
   return out;
 }
 

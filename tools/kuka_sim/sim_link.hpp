@@ -16,6 +16,7 @@
 // simulation freezing until the client speaks.
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -49,7 +50,10 @@ struct SimStep {
   bool record_sent = false;      ///< an F/T record was produced
   bool answered = false;         ///< the client's owed answer arrived (or none was owed)
   std::uint32_t datagrams = 0;   ///< FRI datagrams taken from the socket
-  bool socket_error = false;     ///< see errorText()
+  /// Lockstep: this period owed no answer because the fault filters ate or held its message or
+  /// the client's answer (the client could not answer, or did and the wire lost it).
+  bool excused = false;
+  bool socket_error = false;  ///< see errorText()
 };
 
 /// Run summary for --json.
@@ -82,9 +86,18 @@ class SimLink {
   /// wall_deadline_ns [ns, CLOCK_MONOTONIC]; with stop_on_answer it returns as soon as the owed
   /// answer has arrived (lockstep), else it sleeps to the deadline and then takes what came
   /// (real time), an answer that arrived more than a period after the last message went out
-  /// (kernel stamp) counting in the next period.
+  /// (kernel stamp) counting in the next period. Lockstep owes no wait for a period whose
+  /// monitoring message the faults dropped, held back or damaged (its answers, if any, are
+  /// taken the next period, so that runs repeat), nor once a faulted answer of the client's
+  /// has arrived; it waits in slices of config::sim_link::kLockstepPollSlice and not at all
+  /// once clientGone() was called. The time faults of config.faults apply here too (quality
+  /// drop, end of commanding, F/T status and freeze).
   SimStep step(const PlantState& plant, const firmware::link::Wrench& wrench, std::int64_t sim_ns,
                std::int64_t wall_deadline_ns, bool stop_on_answer) noexcept;
+
+  /// The client has gone (its process or thread ended): a lockstep wait ends within a poll
+  /// slice and no later period waits. Thread-safe: for the thread that ran the client.
+  void clientGone() noexcept { client_gone_.store(true, std::memory_order_relaxed); }
 
   [[nodiscard]] const FriRobotSide& robot() const noexcept { return robot_; }
   /// The simulator stalled for stall_ns (see FriRobotSide::excuseStall).
@@ -104,6 +117,7 @@ class SimLink {
   void sendRdt(std::int64_t sim_ns) noexcept;
   void takeRequests() noexcept;
   void deliverCommands(std::int64_t sim_ns) noexcept;
+  void applyTimeFaults(const PlantState& plant, std::int64_t sim_ns) noexcept;
 
   rt::UdpSocket fri_;
   rt::UdpSocket rdt_;
@@ -118,6 +132,8 @@ class SimLink {
   std::optional<DatagramFaults> fri_out_;
   std::optional<DatagramFaults> fri_in_;
   std::optional<DatagramFaults> rdt_out_;
+  FaultOptions faults_;
+  std::atomic<bool> client_gone_{false};
   std::uint64_t send_errors_ = 0;
   const char* error_ = "";
   std::array<std::byte, firmware::link::kFriMaxDatagramBytes> tx_{};

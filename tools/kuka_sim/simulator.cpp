@@ -172,6 +172,10 @@ bool Simulator::step() noexcept {
       plant_->setSurface(surface);
       counters_.stiffness_jumped = true;
     }
+    if (!counters_.pad_removed && padRemoved(options_.link.faults, simTime())) {
+      plant_->removePad();
+      counters_.pad_removed = true;
+    }
     if (plant_->step(command_).torque_limited) ++counters_.torque_limited_periods;
     ++counters_.periods;
     if (counters_.periods % static_cast<std::uint64_t>(options_.truth_every) == 0) logTruth();
@@ -269,6 +273,7 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
   j["final_session_state"] = toString(fri.session_state);
   j["final_quality"] = toString(fri.quality);
   j["stiffness_jumped"] = s.stiffness_jumped;
+  j["pad_removed"] = s.pad_removed;
   j["socket_error"] = s.socket_error;
   j["truth_rows"] = s.truth_rows;
   j["start_q"] = firmware::setup::Json::array();

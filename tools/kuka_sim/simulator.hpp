@@ -69,6 +69,7 @@ struct SimulatorSummary {
   std::uint64_t skipped_periods = 0;         ///< real time: periods lost to a late simulator
   std::uint64_t truth_rows = 0;
   bool stiffness_jumped = false;
+  bool pad_removed = false;
   bool socket_error = false;
   /// The pad at the end of the run (after a stiffness jump, the jumped one): the truth that
   /// an identification from this run's logs is scored against.
@@ -101,6 +102,9 @@ class Simulator {
   [[nodiscard]] rt::Ipv4Endpoint sensorEndpoint() const noexcept { return link_.sensorEndpoint(); }
   /// Talk to another client (before run()).
   void setClient(rt::Ipv4Endpoint client) noexcept { link_.setClient(client); }
+  /// The client has gone (SimLink::clientGone): a lockstep wait for its answer ends within a
+  /// poll slice, not at the lockstep timeout. Thread-safe.
+  void clientGone() noexcept { link_.clientGone(); }
 
   /// One period. False when the socket failed (see errorText()). No heap.
   bool step() noexcept;

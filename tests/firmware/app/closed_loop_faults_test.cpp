@@ -55,8 +55,8 @@ constexpr double kFaultAfter = 0.3;    // [s] into tracking: past the first plan
 /// second under sanitizers on a loaded machine; the task's first plan, a cold solve from the
 /// settled arm, 170 ms in release, took 3-15 s under asan with two tests side by side in CI)
 /// and above a thread's stall on a loaded machine (runs ended "robot silent" at a load of 10 on
-/// 2 cores), so that the run is deterministic; each run pays it once at the end, when the
-/// firmware has returned and the simulator waits for an answer in vain.
+/// 2 cores), so that the run is deterministic. At the end, when the firmware has returned, the
+/// simulator is told the client is gone (Simulator::clientGone) and stops waiting.
 constexpr std::int64_t kLockstepTimeoutNs = 20 * kuka_sim::kNsPerS;
 /// [s] wall after which the firmware counts as hung: it is then asked to stop.
 constexpr auto kHangTimeout = std::chrono::seconds(90);
@@ -187,12 +187,15 @@ LoopRun runScenario(const Scenario& scenario) {
   try {
     run.firmware = result.get();
   } catch (...) {
+    sim.clientGone();
     firmware_done.store(true);
     sim_thread.join();
     throw;
   }
   run.firmware_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The simulator's lockstep wait for an answer ends now, not at its 20 s timeout.
+  sim.clientGone();
   firmware_done.store(true);
   sim_thread.join();
   run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
