@@ -154,10 +154,12 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   const link::FriMonitoring& m = *in.monitoring;
   const State state = supervisor_.state();
   s.t_ns = in.t_ns;
-  s.session = m.connection_info && in.session_configured ? m.connection_info->session_state
-                                                         : link::SessionState::kIdle;
+  s.session = m.connection_info ? m.connection_info->session_state : link::SessionState::kIdle;
+  s.session_configured = in.session_configured;
   s.quality = m.connection_info ? m.connection_info->quality : link::ConnectionQuality::kPoor;
   s.ft_fresh = in.ft_fresh && force_.tared();
+  s.ft_fault = in.ft_health == link::RdtHealth::kSensorFault;
+  s.ft_frozen = in.ft_health == link::RdtHealth::kFrozen;
   s.normal_force = force_.normalForce();
   s.settle_force = settle_.settleForce(state == State::kSettle, now_, s.normal_force);
   s.force_desired = desiredForce(in.t_ns);

@@ -47,8 +47,10 @@ struct CycleInput {
   const link::FriMonitoring* monitoring = nullptr;  ///< the accepted message (required)
   const link::RdtSample* ft = nullptr;              ///< a new F/T sample, or nullptr
   bool ft_fresh = false;                            ///< the F/T link is healthy and fresh
+  /// Why it is not, when it is not (the supervisor names the fault by it).
+  link::RdtHealth ft_health = link::RdtHealth::kNoData;
   /// The robot's session is as configured (link::FriSessionCheck): if not, the supervisor sees
-  /// no commanding session (it waits, or holds with kSessionLost).
+  /// no session to command in (it waits, or holds with kFriConfig).
   bool session_configured = true;
   const planner::mpc::MpcPlan* plan = nullptr;  ///< a new plan, or nullptr
   bool stop_requested = false;

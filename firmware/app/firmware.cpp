@@ -197,8 +197,9 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
     in.t_ns = t;
     in.monitoring = &m;
     in.ft = poll.new_sample ? &rdt_.protocol().latest() : nullptr;
-    // Stale, sensor fault, frozen, lossy: all the supervisor's F/T fault (not fresh).
-    in.ft_fresh = rdt_.protocol().health(t) == link::RdtHealth::kFresh;
+    // Stale, sensor fault, frozen, lossy: not fresh, a fault the supervisor names by the health.
+    in.ft_health = rdt_.protocol().health(t);
+    in.ft_fresh = in.ft_health == link::RdtHealth::kFresh;
     // A session not as configured (mode, period) is no session to command in.
     in.session_configured = fri_.protocol().sessionCheck() == link::FriSessionCheck::kOk;
     in.plan = plans_->fetch() ? &plans_->front() : nullptr;

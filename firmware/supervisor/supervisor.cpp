@@ -31,8 +31,13 @@ struct Decision {
 }
 
 /// Without a commanding session of good quality no motion can be commanded, a retract neither.
+/// A robot that ends commanding on a POOR link reports both at once: the quality is why.
 [[nodiscard]] Decision linkFault(const SupervisorInput& in, const SupervisorLimits& lim) noexcept {
+  if (!in.session_configured) return {State::kHold, Cause::kFriConfig, wireValue(in.session)};
   if (in.session != SessionState::kCommandingActive) {
+    if (in.quality == ConnectionQuality::kPoor) {
+      return {State::kHold, Cause::kFriQuality, wireValue(in.quality)};
+    }
     return {State::kHold, Cause::kSessionLost, wireValue(in.session)};
   }
   if (!qualityAtLeast(in.quality, lim.min_quality)) {
@@ -47,7 +52,12 @@ struct Decision {
   if (!(std::abs(in.normal_force) <= lim.force_limit)) {
     return {State::kFaultRetract, Cause::kForceLimit, in.normal_force};
   }
-  if (!in.ft_fresh) return {State::kFaultRetract, Cause::kFtStale, in_state_s};
+  if (!in.ft_fresh) {
+    const Cause cause = in.ft_fault    ? Cause::kFtFault
+                        : in.ft_frozen ? Cause::kFtFrozen
+                                       : Cause::kFtStale;
+    return {State::kFaultRetract, cause, in_state_s};
+  }
   return {};
 }
 
@@ -151,7 +161,7 @@ void Supervisor::stepWaitSession(const SupervisorInput& in) noexcept {
   const double in_state_s = nsToSeconds(in.t_ns - entered_ns_);
   if (in.stop_requested) {
     enter(in, State::kDone, Cause::kStopRequested, in_state_s);
-  } else if (in.session == SessionState::kCommandingActive &&
+  } else if (in.session == SessionState::kCommandingActive && in.session_configured &&
              qualityAtLeast(in.quality, limits_.min_quality) && in.ft_fresh) {
     enter(in, State::kApproach, Cause::kSessionReady, wireValue(in.quality));
   }

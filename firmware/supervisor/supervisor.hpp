@@ -18,9 +18,10 @@
 // per step; progress is considered only when no fault fired):
 //
 //   check                          | Appr | Desc | Sett | Track | Retr | FaultRetr
-//   session lost, FRI quality low  |  H   |  H   |  H   |   H   |  H   |    H
+//   FRI quality low, FRI session   |  H   |  H   |  H   |   H   |  H   |    H
+//   not as configured, session lost|      |      |      |       |      |
 //   |F| over the force limit       |  FR  |  FR  |  FR  |  FR   |  FR  |    -
-//   F/T stale                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   F/T fault, frozen or stale     |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   workspace                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   planner stalled, plan missing, |  -   |  -   |  -   |  FH   |  -   |    -
@@ -114,6 +115,9 @@ enum class Cause : std::uint8_t {
   kRetractTimeout,   ///< retract point not reached in time
   kStartMismatch,    ///< the first plan starts too far from the measured joints
   kPlannerStalled,   ///< the planner thread's heartbeat stopped while tracking
+  kFtFault,          ///< the F/T record's status word has a fault bit (sensor error)
+  kFtFrozen,         ///< fresh F/T records whose counts or ft_sequence stopped changing
+  kFriConfig,        ///< the FRI session no longer as configured (control mode, period)
 };
 
 /// Stable snake_case names, for logs.
@@ -201,6 +205,12 @@ enum class Cause : std::uint8_t {
       return "planner_stalled";
     case Cause::kForceHoldTimeout:
       return "force_hold_timeout";
+    case Cause::kFtFault:
+      return "ft_fault";
+    case Cause::kFtFrozen:
+      return "ft_frozen";
+    case Cause::kFriConfig:
+      return "fri_config";
   }
   return "unknown";
 }
@@ -236,6 +246,9 @@ enum class Cause : std::uint8_t {
     case Cause::kRetractTimeout:
     case Cause::kStartMismatch:
     case Cause::kPlannerStalled:
+    case Cause::kFtFault:
+    case Cause::kFtFrozen:
+    case Cause::kFriConfig:
       return true;
   }
   return true;  // an out-of-range value is not a reason to carry on
@@ -248,7 +261,14 @@ struct SupervisorInput {
   std::int64_t t_ns = 0;  ///< [ns] time of this cycle, non-decreasing
   link::SessionState session = link::SessionState::kIdle;
   link::ConnectionQuality quality = link::ConnectionQuality::kPoor;
-  bool ft_fresh = false;      ///< the F/T sample is recent (config::link::kFtStaleTimeout)
+  /// The robot's session is as configured (link::FriSessionCheck: send period, control and
+  /// command mode); when not, no session to command in (kFriConfig).
+  bool session_configured = true;
+  bool ft_fresh = false;  ///< the F/T sample is recent (config::link::kFtStaleTimeout), healthy
+  /// Why not fresh, when known: the newest record's status has a fault bit (kFtFault), or the
+  /// sensor is frozen (kFtFrozen); neither: no fresh data (kFtStale).
+  bool ft_fault = false;
+  bool ft_frozen = false;
   double normal_force = 0.0;  ///< [N] filtered, of the surface on the tool, > 0 pressing
   /// [N] the normal force as the settle check sees it: low-passed over
   /// config::supervisor::kSettleFilterTime, so that a pulsing surface's swing does not keep the

@@ -233,6 +233,14 @@ std::string describe(const LoopRun& run) {
   return out.str();
 }
 
+/// A joint's column name ("q_cmd", 3: "q_cmd3"), appended rather than by operator+, which GCC
+/// 12 flags with a false -Wrestrict once inlined.
+std::string jointColumn(const char* prefix, std::size_t joint) {
+  std::string name(prefix);
+  name += std::to_string(joint);
+  return name;
+}
+
 /// What every scenario must keep: the firmware returned in bounded wall time, every command it
 /// sent (the law's q_cmd and tau_cmd, logged every cycle) is finite, the log is whole, the arm's
 /// true joint positions are finite, and the lockstep ran on answers (not on timeouts) until the
@@ -249,8 +257,8 @@ void expectSafeRun(const LoopRun& run, const Scenario& scenario) {
   ASSERT_FALSE(run.truth.rows.empty());
   std::vector<std::size_t> commands;
   for (int j = 1; j <= 7; ++j) {
-    commands.push_back(run.log.column("q_cmd" + std::to_string(j)));
-    commands.push_back(run.log.column("tau_cmd" + std::to_string(j)));
+    commands.push_back(run.log.column(jointColumn("q_cmd", static_cast<std::size_t>(j))));
+    commands.push_back(run.log.column(jointColumn("tau_cmd", static_cast<std::size_t>(j))));
   }
   std::size_t non_finite = 0;
   for (std::size_t i = 0; i < run.log.rows.size(); ++i) {
@@ -261,9 +269,7 @@ void expectSafeRun(const LoopRun& run, const Scenario& scenario) {
   EXPECT_EQ(non_finite, 0U) << "non-finite command values in " << run.log.rows.size() << " cycles";
   std::size_t bad_q = 0;
   for (int j = 1; j <= 7; ++j) {
-    // std::string("q"), not "q": GCC 12 inlines `const char* + string&&` here into a false
-    // -Wrestrict (GCC bug 105329).
-    const std::size_t c = run.truth.column(std::string("q") + std::to_string(j));
+    const std::size_t c = run.truth.column(jointColumn("q", static_cast<std::size_t>(j)));
     for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
       if (!std::isfinite(run.truth.number(i, c))) ++bad_q;
     }

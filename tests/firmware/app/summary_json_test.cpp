@@ -91,6 +91,11 @@ TEST(SummaryJson, ReportsTheLinkChecksCounters) {
   FirmwareSummary s;
   s.accept_any_source = true;
   s.fri.rejected = 3;
+  s.fri.lost = 11;
+  s.fri.gaps = 8;
+  s.fri.duplicates = 12;
+  s.fri.out_of_order = 13;
+  s.fault = firmware::supervisor::Cause::kFtFrozen;
   s.fri.rejected_by_reason[static_cast<std::size_t>(firmware::link::FriRejection::kTimeJump)] = 2;
   s.fri.session_mismatches[static_cast<std::size_t>(
       firmware::link::FriSessionCheck::kWrongControlMode)] = 4;
@@ -103,6 +108,11 @@ TEST(SummaryJson, ReportsTheLinkChecksCounters) {
   const Json j = Json::parse(written(s));
   EXPECT_EQ(j.at("accept_any_source"), true);
   EXPECT_EQ(j.at("fri").at("rejected"), 3);
+  EXPECT_EQ(j.at("fri").at("lost"), 11);
+  EXPECT_EQ(j.at("fri").at("gaps"), 8);
+  EXPECT_EQ(j.at("fri").at("duplicates"), 12);
+  EXPECT_EQ(j.at("fri").at("out_of_order"), 13);
+  EXPECT_EQ(j.at("first_fault"), "ft_frozen");
   EXPECT_EQ(j.at("fri").at("rejected_by_reason").at("robot time jump"), 2);
   EXPECT_EQ(j.at("fri").at("rejected_by_reason").at("no timestamp"), 0);
   EXPECT_EQ(j.at("fri").at("session_mismatches").at("control mode not JOINT_IMPEDANCE"), 4);

@@ -9,6 +9,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <vector>
 
 #include "tests/support/no_alloc.hpp"
@@ -292,6 +293,9 @@ TEST(Supervisor, WaitsForCommandingActiveGoodQualityAndFreshForceData) {
   in.quality = ConnectionQuality::kFair;
   EXPECT_EQ(run.step(in), State::kWaitSession);
   in = sitting(State::kApproach);
+  in.session_configured = false;
+  EXPECT_EQ(run.step(in), State::kWaitSession);
+  in = sitting(State::kApproach);
   in.quality = ConnectionQuality::kExcellent;
   EXPECT_EQ(run.step(in), State::kApproach);
   EXPECT_EQ(run.sup.lastCause(), Cause::kSessionReady);
@@ -370,6 +374,20 @@ std::vector<FaultPath> faultPaths() {
        Cause::kForceLimit, kInf, not_fault_retract, false},
       {"FtStale", [](SupervisorInput& in) { in.ft_fresh = false; }, Cause::kFtStale, kOneCycleS,
        not_fault_retract, false},
+      {"FtStatusFault",
+       [](SupervisorInput& in) {
+         in.ft_fresh = false;
+         in.ft_fault = true;
+       },
+       Cause::kFtFault, kOneCycleS, not_fault_retract, false},
+      {"FtFrozen",
+       [](SupervisorInput& in) {
+         in.ft_fresh = false;
+         in.ft_frozen = true;
+       },
+       Cause::kFtFrozen, kOneCycleS, not_fault_retract, false},
+      {"SessionNotAsConfigured", [](SupervisorInput& in) { in.session_configured = false; },
+       Cause::kFriConfig, static_cast<double>(SessionState::kCommandingActive), all, true},
       {"JointNearLimit", [](SupervisorInput& in) { in.joint_margin = 0.05; }, Cause::kJointLimit,
        0.05, not_fault_retract, false},
       {"JointBeyondLimit", [](SupervisorInput& in) { in.joint_margin = -0.01; }, Cause::kJointLimit,
@@ -618,6 +636,56 @@ TEST(Supervisor, LinkLossOutranksEveryOtherFault) {
   in.plan_valid = false;
   EXPECT_EQ(run.step(in), State::kHold);
   EXPECT_EQ(run.sup.lastCause(), Cause::kSessionLost);
+}
+
+// A robot that ends commanding on a POOR link reports both in one message: the quality is why.
+TEST(Supervisor, APoorLinkIsWhyTheSessionEnded) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.session = SessionState::kMonitoringWait;
+  in.quality = ConnectionQuality::kPoor;
+  EXPECT_EQ(run.step(in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kFriQuality);
+  // Ended at FAIR, the robot had another reason (its command timeout): the session's loss.
+  Rig fair;
+  ASSERT_TRUE(fair.driveTo(State::kTrack));
+  in.quality = ConnectionQuality::kFair;
+  EXPECT_EQ(fair.step(in), State::kHold);
+  EXPECT_EQ(fair.sup.lastCause(), Cause::kSessionLost);
+}
+
+TEST(Supervisor, ASessionNotAsConfiguredOutranksItsState) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.session = SessionState::kMonitoringReady;
+  in.session_configured = false;
+  EXPECT_EQ(run.step(in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kFriConfig);
+}
+
+// The F/T's own diagnosis names the fault; without one, no fresh data is stale. A fault bit
+// outranks a frozen reading (both can hold: a faulted sensor's counts may stop).
+TEST(Supervisor, FtFaultsAreNamedByTheSensorsDiagnosis) {
+  for (const auto& [fault, frozen, cause] :
+       {std::tuple{false, false, Cause::kFtStale}, std::tuple{true, false, Cause::kFtFault},
+        std::tuple{false, true, Cause::kFtFrozen}, std::tuple{true, true, Cause::kFtFault}}) {
+    Rig run;
+    ASSERT_TRUE(run.driveTo(State::kTrack));
+    SupervisorInput in = sitting(State::kTrack);
+    in.ft_fresh = false;
+    in.ft_fault = fault;
+    in.ft_frozen = frozen;
+    EXPECT_EQ(run.step(in), State::kFaultRetract);
+    EXPECT_EQ(run.sup.lastCause(), cause);
+  }
+  // Fresh data wins over stale flags (the diagnosis only says why it is not fresh).
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.ft_fault = in.ft_frozen = true;
+  EXPECT_EQ(run.step(in), State::kTrack);
 }
 
 TEST(Supervisor, ChecksInPriorityOrder) {
@@ -1197,7 +1265,7 @@ TEST(Supervisor, OnlyFaultCausesAreFaults) {
                   Cause::kStopRequested, Cause::kForceHoldTimeout}) {
     EXPECT_FALSE(isFault(c)) << toString(c);
   }
-  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kPlannerStalled);
+  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kFriConfig);
        ++i) {
     EXPECT_TRUE(isFault(static_cast<Cause>(i))) << toString(static_cast<Cause>(i));
   }
