@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -21,14 +23,18 @@
 #include <fstream>
 #include <future>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "config/contact.hpp"
+#include "config/control.hpp"
 #include "config/link.hpp"
 #include "config/motion.hpp"
 #include "config/planner.hpp"
+#include "config/robot.hpp"
 #include "config/supervisor.hpp"
 #include "config/task.hpp"
 #include "config/tools/sim.hpp"
@@ -119,6 +125,9 @@ struct Scenario {
   firmware::link::ClientCommandMode command_mode = firmware::link::ClientCommandMode::kTorque;
   double session_timeout_s = config::firmware::kSessionStartTimeout;  ///< [s] wall
   double force_noise_n = config::sim_link::kForceNoiseSigma;          ///< [N] the F/T's, per axis
+  kuka_sim::FtMismatchOptions ft;                                     ///< bias (and its jump)
+  std::optional<kuka_sim::JointVector> start_q;                       ///< [rad] else above the pad
+  double start_clearance = config::sim::kStartClearance;  ///< [m] of the start above the pad
 };
 
 struct LoopRun {
@@ -143,6 +152,9 @@ LoopRun runScenario(const Scenario& scenario) {
   so.link.faults = scenario.faults;
   so.link.fri.command_mode = scenario.command_mode;
   so.link.rdt.force_sigma = scenario.force_noise_n;
+  so.ft = scenario.ft;
+  so.start_q = scenario.start_q;
+  so.start_clearance = scenario.start_clearance;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
   // With the planner on its thread (wall time) robot time must not run ahead of wall time: a
   // lockstep no faster than real time (inline, lockstep runs as fast as the answers come).
@@ -724,6 +736,424 @@ TEST(ClosedLoopFaults, AStalledPlannerThreadIsNamedAndHoldsTheForce) {
   ASSERT_TRUE(std::isfinite(track)) << describe(run);
   expectFaultRetractAndHold(run, sv::Cause::kPlannerStalled, track + kFaultAfter,
                             track + kFaultAfter + 0.5, true);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The drills of the links, the sensor and the plant (issue 16, section 7). Beside its own
+// outcome each asserts what every drill must keep (expectDrillInvariants): the true force under
+// the limit throughout, q_cmd within its band of the measured joints in every commanded cycle,
+// nothing allocated after start-up, no log record dropped; and the injected faults as the
+// firmware's own counters saw them, against what the simulator says it injected.
+
+/// [datagrams] of what the simulator injected, the firmware may not have read: those of its
+/// last periods, the one the firmware returned in and the one lockstep runs ahead when a
+/// damaged or held message owes no wait (asan: 2 of 76 duplicates, release: 1).
+constexpr std::uint64_t kUnseenAtTheEnd = 3;
+
+void expectDrillInvariants(const LoopRun& run) {
+  const std::size_t f = run.truth.column("normal_force");
+  double peak = 0.0;
+  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+    peak = std::max(peak, run.truth.number(i, f));
+  }
+  EXPECT_LT(peak, cfg::kForceLimit) << "true force";
+  const std::size_t state = run.log.column("state");
+  std::array<std::size_t, 7> q{}, q_cmd{};
+  for (std::size_t j = 0; j < 7; ++j) {
+    q[j] = run.log.column(jointColumn("q", j + 1));
+    q_cmd[j] = run.log.column(jointColumn("q_cmd", j + 1));
+  }
+  double worst_band = 0.0;
+  for (std::size_t r = 0; r < run.log.rows.size(); ++r) {
+    if (run.log.text(r, state) == "wait_session") continue;  // nothing commanded
+    for (std::size_t j = 0; j < 7; ++j) {
+      worst_band =
+          std::max(worst_band, std::abs(run.log.number(r, q_cmd[j]) - run.log.number(r, q[j])) /
+                                   config::control::kCommandBand[j]);
+    }
+  }
+  EXPECT_LE(worst_band, 1.0 + 1e-6) << "q_cmd left its band";  // the log rounds to 9 digits
+  EXPECT_EQ(run.firmware.allocations_after_init, 0U);
+  EXPECT_EQ(run.firmware.log_records_dropped, 0U);
+  std::printf("  drill: peak true force %.3f N, q_cmd at most %.3f of its band\n", peak,
+              worst_band);
+}
+
+/// [s] of the first log row whose state is one the fault led to (fault_retract or hold).
+double faultTime(const LoopRun& run) {
+  const double retract = firstTimeIn(run.log, "fault_retract");
+  const double hold = firstTimeIn(run.log, "hold");
+  return std::isfinite(retract) ? retract : hold;
+}
+
+/// A link fault while tracking: the supervisor holds at once with `cause` in [t_min, t_max],
+/// straight from Track (without a commanding session no retract can be commanded).
+void expectHoldFromTrack(const LoopRun& run, sv::Cause cause, double t_min, double t_max) {
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_FALSE(s.completed);
+  EXPECT_EQ(s.fault, cause) << describe(run);
+  EXPECT_EQ(s.final_state, sv::SupervisorState::kHold) << describe(run);
+  const double t_hold = firstTimeIn(run.log, "hold");
+  ASSERT_TRUE(std::isfinite(t_hold)) << describe(run);
+  EXPECT_FALSE(std::isfinite(firstTimeIn(run.log, "fault_retract"))) << describe(run);
+  EXPECT_GE(t_hold, t_min - kHalfPeriod);
+  EXPECT_LE(t_hold, t_max + kHalfPeriod);
+  EXPECT_EQ(stateAt(run.log, t_hold - 2 * kHalfPeriod), "track");
+  std::printf("  %s after %.3f s\n", sv::toString(cause), t_hold - t_min);
+}
+
+Scenario linkDrill(const char* name) {
+  Scenario scenario;
+  scenario.name = name;
+  scenario.faults.datagram_faults_from_s = trackingStart() + kFaultAfter;
+  return scenario;
+}
+
+// 10 % of the monitoring messages lost: the robot grades each period without an on-time answer
+// late, so the link's quality falls to FAIR (90 % on time, config::sim_link) and the firmware,
+// which commands only at GOOD (config::supervisor::kMinFriQuality), holds with fri_quality once
+// more than 5 of the last 100 periods went unanswered. Every loss is a gap the firmware counted.
+TEST(ClosedLoopFaults, TenPercentFriLossFaultsOnTheQualityWithEveryLossCounted) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = linkDrill("fri_loss_10");
+  scenario.faults.drop_rate = 0.1;
+  const double from = *scenario.faults.datagram_faults_from_s;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  // Quality is graded over the last 100 periods: at 10 % it passes 5 % lost within 0.1 s.
+  expectHoldFromTrack(run, sv::Cause::kFriQuality, from,
+                      from + config::sim_link::kQualityWindow * config::sim::kTimeStep);
+  const std::uint64_t dropped = run.sim.link.faults.dropped;
+  std::printf("  dropped %llu, firmware lost %llu in %llu gaps\n",
+              static_cast<unsigned long long>(dropped),
+              static_cast<unsigned long long>(run.firmware.fri.lost),
+              static_cast<unsigned long long>(run.firmware.fri.gaps));
+  EXPECT_GT(dropped, 5U);
+  EXPECT_LE(run.firmware.fri.lost, dropped);
+  EXPECT_GE(run.firmware.fri.lost + kUnseenAtTheEnd, dropped);
+  EXPECT_EQ(
+      run.firmware.fri.duplicates + run.firmware.fri.out_of_order + run.firmware.fri.malformed, 0U);
+}
+
+// 1 % lost keeps the quality at GOOD or above: the task completes with every loss counted.
+TEST(ClosedLoopFaults, OnePercentFriLossIsCountedAndTheTaskCompletes) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = linkDrill("fri_loss_1");
+  scenario.faults.drop_rate = 0.01;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_TRUE(run.firmware.completed) << describe(run);
+  const std::uint64_t dropped = run.sim.link.faults.dropped;
+  std::printf("  dropped %llu, firmware lost %llu\n", static_cast<unsigned long long>(dropped),
+              static_cast<unsigned long long>(run.firmware.fri.lost));
+  EXPECT_GT(dropped, 5U);
+  EXPECT_LE(run.firmware.fri.lost, dropped);
+  EXPECT_GE(run.firmware.fri.lost + kUnseenAtTheEnd, dropped);
+}
+
+// 20 monitoring messages in a row lost: 20 ms without a message to answer, four times the
+// robot's command timeout, so the robot ends commanding and holds; the firmware sees the session
+// gone at FAIR quality (its reason is the timeout, not the grade) and holds with session_lost.
+TEST(ClosedLoopFaults, ABurstOfTwentyLostMessagesEndsCommandingAndHoldsWithSessionLost) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = linkDrill("fri_burst_20");
+  const double at = *scenario.faults.datagram_faults_from_s;
+  scenario.faults.burst_length = 20;
+  scenario.faults.burst_at_s = at;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_EQ(run.sim.link.faults.bursts, 1U);
+  EXPECT_EQ(run.sim.link.faults.burst_dropped, 20U);
+  EXPECT_EQ(run.sim.link.fri.last_end, kuka_sim::CommandingEnd::kTimeout);
+  // The first message after the burst says so.
+  expectHoldFromTrack(run, sv::Cause::kSessionLost, at + 20 * config::sim::kTimeStep,
+                      at + 21 * config::sim::kTimeStep);
+  EXPECT_EQ(run.firmware.fri.lost, 20U);
+  EXPECT_EQ(run.firmware.fri.gaps, 1U);
+}
+
+// Duplicated monitoring messages (2 %) and reordered ones (1 %): every duplicate and every late
+// one is counted and ignored (a reordered message is a gap first, then out of order), the task
+// completes. (A reordered message leaves its period unanswered: at 2 % the robot's grading
+// fell below GOOD within 2 s.)
+TEST(ClosedLoopFaults, DuplicatedAndReorderedMessagesAreCountedAndTheTaskCompletes) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = linkDrill("fri_dup_reorder");
+  scenario.faults.duplicate_rate = 0.02;
+  scenario.faults.reorder_rate = 0.01;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_TRUE(run.firmware.completed) << describe(run);
+  const kuka_sim::FaultCounters& injected = run.sim.link.faults;
+  const firmware::link::FriStatistics& seen = run.firmware.fri;
+  std::printf("  duplicated %llu / seen %llu, reordered %llu / out of order %llu, lost %llu\n",
+              static_cast<unsigned long long>(injected.duplicated),
+              static_cast<unsigned long long>(seen.duplicates),
+              static_cast<unsigned long long>(injected.reordered),
+              static_cast<unsigned long long>(seen.out_of_order),
+              static_cast<unsigned long long>(seen.lost));
+  EXPECT_GT(injected.duplicated, 5U);
+  EXPECT_GT(injected.reordered, 5U);
+  EXPECT_LE(seen.duplicates, injected.duplicated);
+  EXPECT_GE(seen.duplicates + kUnseenAtTheEnd, injected.duplicated);
+  EXPECT_LE(seen.out_of_order, injected.reordered);
+  EXPECT_GE(seen.out_of_order + kUnseenAtTheEnd, injected.reordered);
+  // Nothing was lost for good: every gap was a reordered message that came after all (a
+  // reordered message whose duplicate went out on time is out of order without a gap).
+  EXPECT_LE(seen.lost, seen.out_of_order);
+  EXPECT_GE(2 * seen.lost, seen.out_of_order);
+}
+
+// Bit flips in 2 % of the monitoring messages (one bit each): those that no longer decode are
+// counted malformed and ignored, and each leaves its period unanswered, so the robot's grading
+// falls below GOOD and the firmware holds with fri_quality. Those that still decode (most flips
+// land in a double's mantissa) are used as they are: no check of the firmware tells a flipped
+// mantissa bit from a measurement (on the cell UDP's checksum drops them first).
+TEST(ClosedLoopFaults, CorruptedMessagesAreCountedAndTheQualityTheyCostHolds) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = linkDrill("fri_corrupt");
+  scenario.faults.corrupt_rate = 0.02;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const kuka_sim::FaultCounters& injected = run.sim.link.faults;
+  const firmware::link::FriStatistics& seen = run.firmware.fri;
+  std::printf("  %s; corrupted %llu: malformed %llu, rejected %llu, accepted %llu\n",
+              describe(run).c_str(), static_cast<unsigned long long>(injected.corrupted),
+              static_cast<unsigned long long>(seen.malformed),
+              static_cast<unsigned long long>(seen.rejected),
+              static_cast<unsigned long long>(injected.corrupted - seen.malformed - seen.rejected));
+  EXPECT_GT(injected.corrupted, 5U);
+  EXPECT_GT(seen.malformed, 0U);
+  EXPECT_LE(seen.malformed + seen.rejected, injected.corrupted);
+  const double from = *scenario.faults.datagram_faults_from_s;
+  expectHoldFromTrack(run, sv::Cause::kFriQuality, from, from + kTrackSeconds);
+}
+
+// The link's quality capped at FAIR from T: the robot still commands, the firmware does not
+// (it commands only at GOOD) and holds with fri_quality at the first message.
+TEST(ClosedLoopFaults, QualityDroppingBelowGoodHoldsWithFriQuality) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  for (const auto quality :
+       {firmware::link::ConnectionQuality::kFair, firmware::link::ConnectionQuality::kPoor}) {
+    SCOPED_TRACE(firmware::link::toString(quality));
+    Scenario scenario;
+    scenario.name = std::string("quality_") + firmware::link::toString(quality);
+    const double at = trackingStart() + kFaultAfter;
+    scenario.faults.quality_drop_at_s = at;
+    scenario.faults.quality_drop_to = quality;
+    const LoopRun run = runScenario(scenario);
+    expectSafeRun(run, scenario);
+    expectDrillInvariants(run);
+    // POOR: the robot ends commanding in the same message, and that is why.
+    EXPECT_EQ(run.sim.link.fri.last_end, quality == firmware::link::ConnectionQuality::kPoor
+                                             ? kuka_sim::CommandingEnd::kPoorQuality
+                                             : kuka_sim::CommandingEnd::kNone);
+    expectHoldFromTrack(run, sv::Cause::kFriQuality, at, at + 2 * config::sim::kTimeStep);
+  }
+}
+
+// The application ends the FRI motion at T (a stop on the robot's side): the robot holds the
+// arm, the firmware sees the session leave COMMANDING_ACTIVE at the next message and holds.
+TEST(ClosedLoopFaults, TheRobotLeavingCommandingHoldsWithSessionLost) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "commanding_end";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.faults.commanding_end_at_s = at;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_EQ(run.sim.link.fri.last_end, kuka_sim::CommandingEnd::kStopped);
+  expectHoldFromTrack(run, sv::Cause::kSessionLost, at, at + 2 * config::sim::kTimeStep);
+}
+
+// The F/T status word gets a fault bit at T: ft_fault at the first such record, then the
+// retract and the hold (the retract needs no force reading).
+TEST(ClosedLoopFaults, AnFtStatusErrorRetractsAndHoldsWithFtFault) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "ft_status";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.faults.ft_status_at_s = at;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_GT(run.firmware.rdt.unhealthy, 0U);
+  EXPECT_EQ(run.firmware.rdt.last_status, config::sim_link::kFtFaultStatusWord);
+  expectFaultRetractAndHold(run, sv::Cause::kFtFault, at, at + 2 * config::sim::kTimeStep);
+  std::printf("  ft_fault after %.3f s\n", faultTime(run) - at);
+}
+
+// The sensor freezes at T (the same counts and ft_sequence in every record, the box still
+// streaming): ft_frozen config::link::kFtFrozenTimeout later, then the retract and the hold.
+TEST(ClosedLoopFaults, AFrozenFtSensorRetractsAndHoldsWithFtFrozen) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "ft_frozen";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.faults.ft_freeze_at_s = at;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_GE(run.firmware.rdt.frozen, 1U);
+  const double frozen = at + config::link::kFtFrozenTimeout;
+  expectFaultRetractAndHold(run, sv::Cause::kFtFrozen, frozen, frozen + 2 * config::sim::kTimeStep);
+  std::printf("  ft_frozen after %.3f s\n", faultTime(run) - at);
+}
+
+// The pad is gone from under the tool at T. What the firmware sees: the measured force falls
+// from 3 N to 0 (mean 0.005 N) while the force loop lowers the tool after the missing pad (at
+// about 3 cm/s), but its noise reaches 0.17 N and crosses the contact-lost threshold
+// (config::supervisor::kContactLostForce, 0.1 N) every few tens of ms: 88 % of the cycles are
+// below it, the longest run 78 ms, short of kContactLostTime, so the timer keeps restarting and
+// the fault comes from the workspace floor (kMinTipHeight, 2.5 cm into where the pad was) 0.66 s
+// later. Either is the answer here: a fault with the contact released, the retract and the
+// hold, the tool never far past the floor.
+constexpr double kFloorOvershoot = 0.006;  // [m]
+
+TEST(ClosedLoopFaults, ThePadRemovedUnderTheToolFaultsRetractsAndHolds) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "pad_removed";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.faults.pad_removed_at_s = at;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_TRUE(run.sim.pad_removed);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_TRUE(s.fault == sv::Cause::kContactLost || s.fault == sv::Cause::kWorkspaceLimit)
+      << describe(run);
+  EXPECT_EQ(s.faults.find(' '), std::string::npos) << "one fault only: " << s.faults;
+  EXPECT_EQ(s.final_state, sv::SupervisorState::kHold) << describe(run);
+  const double t_fault = firstTimeIn(run.log, "fault_retract");
+  ASSERT_TRUE(std::isfinite(t_fault)) << describe(run);
+  EXPECT_GE(t_fault, at + cfg::kContactLostTime);
+  EXPECT_LE(t_fault, at + 1.0);
+  EXPECT_EQ(stateAt(run.log, t_fault - 2 * kHalfPeriod), "track");
+  ASSERT_TRUE(std::isfinite(firstTimeIn(run.log, "hold"))) << describe(run);
+  // No contact from the removal on, the tool at most kFloorOvershoot past the floor (measured
+  // 4.4 mm: it sinks at 3 cm/s when the fault comes, and the retract first stops it), and the
+  // retract rose its distance.
+  const std::size_t t = run.truth.column("t"), contact = run.truth.column("in_contact");
+  const std::size_t z = run.truth.column("tip_z");
+  const double floor_z =
+      config::contact::kPoint.z + config::robot::kTool.tip_radius + cfg::kMinTipHeight;
+  double lowest = 1e9;
+  std::size_t touching = 0;
+  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+    if (run.truth.number(i, t) < at + kHalfPeriod) continue;
+    if (run.truth.text(i, contact) != "0") ++touching;
+    lowest = std::min(lowest, run.truth.number(i, z));
+  }
+  EXPECT_EQ(touching, 0U);
+  EXPECT_GT(lowest, floor_z - kFloorOvershoot);
+  const ContactAfter c = contactAfter(run.truth, t_fault);
+  EXPECT_GT(c.rise, config::motion::kRetractDistance - 0.005);
+  std::printf("  %s after %.3f s, the tip at most %.4f m past the floor\n", sv::toString(s.fault),
+              t_fault - at, floor_z - lowest);
+}
+
+// The F/T bias steps at T by -1 N on every force axis of the sensor (a drift the tare does not
+// know of): the firmware cannot tell it from a change of the contact, so its force loop presses
+// the measured force back to the task's and the true force rises by the bias's normal part. No
+// check of the firmware sees it (issue 16's cross-check of the robot's external torque against
+// J^T F would); what must hold is the force limit on the true force, and the run completes.
+TEST(ClosedLoopFaults, AnFtBiasJumpIsAbsorbedAsAForceOffsetUnderTheLimit) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "ft_bias_jump";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.ft.bias_jump_at_s = at;
+  scenario.ft.bias_jump = -1.0;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_TRUE(run.firmware.completed) << describe(run);
+  const double track_end = trackingStart() + kTrackSeconds;
+  const test_support::TruthScore before =
+      test_support::scoreTruth(run.log, run.truth, {0.0, 0.0, 1.0}, at - 0.2, at);
+  const test_support::TruthScore after =
+      test_support::scoreTruth(run.log, run.truth, {0.0, 0.0, 1.0}, track_end - 0.5, track_end);
+  std::printf("  true force RMSE %.3f N before, %.3f N over the last 0.5 s; max %.3f N\n",
+              before.rmse_force, after.rmse_force, after.max_force);
+  EXPECT_GT(after.rmse_force, before.rmse_force) << "the offset did not reach the true force";
+  EXPECT_EQ(after.out_of_contact, 0U);
+}
+
+/// The arm's default start (the posture above the pad), from a simulator of the same options.
+kuka_sim::JointVector defaultStart() {
+  kuka_sim::SimulatorOptions so;
+  so.model_path = SOFTMPC_KUKA_SIM_MODEL;
+  so.link.robot = kLoopback;
+  so.link.sensor = kLoopback;
+  return kuka_sim::Simulator(so).startPosture();
+}
+
+// A start with joint 7 within the supervisor's margin of its limit (4 deg, the margin 5 deg):
+// joint_limit at the first commanded cycle, the retract and the hold, never near the pad; the
+// command limiter keeps q_cmd config::control::kCommandJointMargin inside the limit throughout.
+TEST(ClosedLoopFaults, AJointNearItsLimitFaultsJointLimitAndTheCommandStaysInside) {
+  Scenario scenario;
+  scenario.name = "joint_limit";
+  kuka_sim::JointVector q = defaultStart();
+  const double q_max = config::robot::kLinks[6].q_max;
+  q[6] = q_max - config::deg(4.0);
+  static_assert(config::supervisor::kJointLimitMargin > config::deg(4.0));
+  scenario.start_q = q;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_EQ(s.fault, sv::Cause::kJointLimit) << describe(run);
+  EXPECT_EQ(s.final_state, sv::SupervisorState::kHold) << describe(run);
+  EXPECT_FALSE(std::isfinite(firstTimeIn(run.log, "descend"))) << describe(run);
+  const std::size_t q_cmd7 = run.log.column("q_cmd7"), state = run.log.column("state");
+  double highest = -1e9;
+  for (std::size_t r = 0; r < run.log.rows.size(); ++r) {
+    if (run.log.text(r, state) != "wait_session") {
+      highest = std::max(highest, run.log.number(r, q_cmd7));
+    }
+  }
+  std::printf("  q_cmd7 at most %.4f rad, %.3f deg inside the limit\n", highest,
+              (q_max - highest) / config::deg(1.0));
+  EXPECT_LE(highest, q_max - config::control::kCommandJointMargin + 1e-6);
+  const std::size_t contact = run.truth.column("in_contact");
+  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+    ASSERT_EQ(run.truth.text(i, contact), "0") << "touched the pad";
+  }
+}
+
+// A start 45 cm above the pad, beyond the workspace (config::supervisor::kMaxTipHeight, 35 cm):
+// workspace_limit at the first commanded cycle, before any motion towards the pad.
+TEST(ClosedLoopFaults, AStartBeyondTheWorkspaceFaultsBeforeAnyMotionTowardsThePad) {
+  Scenario scenario;
+  scenario.name = "out_of_reach";
+  scenario.start_clearance = 0.45;
+  static_assert(config::supervisor::kMaxTipHeight < 0.45);
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_EQ(s.fault, sv::Cause::kWorkspaceLimit) << describe(run);
+  EXPECT_FALSE(std::isfinite(firstTimeIn(run.log, "descend"))) << describe(run);
+  const double t_fault = faultTime(run);
+  ASSERT_TRUE(std::isfinite(t_fault)) << describe(run);
+  EXPECT_LE(t_fault, firstTimeIn(run.log, "approach") + 2 * kHalfPeriod);
+  // Never lower than where it started.
+  const std::size_t z = run.truth.column("tip_z");
+  const double z0 = run.truth.number(0, z);
+  double lowest = z0;
+  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+    lowest = std::min(lowest, run.truth.number(i, z));
+  }
+  std::printf("  %s; the tip at most %.4f m below its start\n", describe(run).c_str(), z0 - lowest);
+  EXPECT_LT(z0 - lowest, 0.002);
 }
 
 }  // namespace
