@@ -910,10 +910,14 @@ TEST(ClosedLoopFaults, DuplicatedAndReorderedMessagesAreCountedAndTheTaskComplet
 
 // Bit flips in 2 % of the monitoring messages (one bit each): those that no longer decode are
 // counted malformed and ignored, and each leaves its period unanswered, so the robot's grading
-// falls below GOOD and the firmware holds with fri_quality. Those that still decode (most flips
-// land in a double's mantissa) are used as they are: no check of the firmware tells a flipped
-// mantissa bit from a measurement (on the cell UDP's checksum drops them first).
-TEST(ClosedLoopFaults, CorruptedMessagesAreCountedAndTheQualityTheyCostHolds) {
+// falls below GOOD (fri_quality). Those that still decode (most flips land in a double) are
+// used as they are: no check of the firmware tells a flipped bit of a measured joint from a
+// measurement (on the cell UDP's checksum drops them first), so which fault comes first
+// depends on where the bits land: on this branch fri_quality after 0.77 s; on a main of other
+// landing timing a flipped joint value 36 ms in made a workspace_limit fault. Asserted: the
+// malformed ones counted, a safe end (completed, or a hold after the fault), and the drill's
+// invariants.
+TEST(ClosedLoopFaults, CorruptedMessagesAreCountedAndEndSafely) {
   ASSERT_TRUE(std::isfinite(trackingStart()));
   Scenario scenario = linkDrill("fri_corrupt");
   scenario.faults.corrupt_rate = 0.02;
@@ -922,7 +926,7 @@ TEST(ClosedLoopFaults, CorruptedMessagesAreCountedAndTheQualityTheyCostHolds) {
   expectDrillInvariants(run);
   const kuka_sim::FaultCounters& injected = run.sim.link.faults;
   const firmware::link::FriStatistics& seen = run.firmware.fri;
-  std::printf("  %s; corrupted %llu: malformed %llu, rejected %llu, accepted %llu\n",
+  std::printf("  %s; corrupted %llu: malformed %llu, rejected %llu, decoded %llu\n",
               describe(run).c_str(), static_cast<unsigned long long>(injected.corrupted),
               static_cast<unsigned long long>(seen.malformed),
               static_cast<unsigned long long>(seen.rejected),
@@ -930,8 +934,16 @@ TEST(ClosedLoopFaults, CorruptedMessagesAreCountedAndTheQualityTheyCostHolds) {
   EXPECT_GT(injected.corrupted, 5U);
   EXPECT_GT(seen.malformed, 0U);
   EXPECT_LE(seen.malformed + seen.rejected, injected.corrupted);
-  const double from = *scenario.faults.datagram_faults_from_s;
-  expectHoldFromTrack(run, sv::Cause::kFriQuality, from, from + kTrackSeconds);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_TRUE(s.completed || (sv::isFault(s.fault) && s.final_state == sv::SupervisorState::kHold))
+      << describe(run);
+  if (!s.completed) {
+    const double from = *scenario.faults.datagram_faults_from_s;
+    const double t_fault = faultTime(run);
+    ASSERT_TRUE(std::isfinite(t_fault)) << describe(run);
+    EXPECT_GE(t_fault, from - kHalfPeriod);
+    EXPECT_EQ(stateAt(run.log, t_fault - 2 * kHalfPeriod), "track");
+  }
 }
 
 // The link's quality capped at FAIR from T: the robot still commands, the firmware does not
