@@ -186,7 +186,14 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
   } else if (state_ == State::kTrack || state_ == State::kForceHold) {
     const bool low = in.normal_force < lim.contact_lost_force;
     if (low && !force_low_) force_low_ns_ = in.t_ns;
-    force_low_ = low;
+    // Back in contact only at the contact threshold (hysteresis): the noise of an unloaded
+    // sensor about the lost threshold (+-0.17 N filtered) kept restarting the timer under a
+    // tool whose pad had been taken away, until the workspace limit caught it 0.66 s later.
+    if (low) {
+      force_low_ = true;
+    } else if (in.normal_force >= lim.contact_force) {
+      force_low_ = false;
+    }
   }
 
   Decision d = linkFault(in, lim);

@@ -1019,14 +1019,16 @@ TEST(ClosedLoopFaults, AFrozenFtSensorRetractsAndHoldsWithFtFrozen) {
 }
 
 // The pad is gone from under the tool at T. What the firmware sees: the measured force falls
-// from 3 N to 0 (mean 0.005 N) while the force loop lowers the tool after the missing pad (at
-// about 3 cm/s), but its noise reaches 0.17 N and crosses the contact-lost threshold
-// (config::supervisor::kContactLostForce, 0.1 N) every few tens of ms: 88 % of the cycles are
-// below it, the longest run 78 ms, short of kContactLostTime, so the timer keeps restarting and
-// the fault comes from the workspace floor (kMinTipHeight, 2.5 cm into where the pad was) 0.66 s
-// later. Either is the answer here: a fault with the contact released, the retract and the
-// hold, the tool never far past the floor.
+// from 3 N to 0 (mean 0.005 N) while the force loop lowers the tool after the missing pad, its
+// noise reaching 0.17 N about the contact-lost threshold (config::supervisor::kContactLostForce,
+// 0.1 N). Contact counts as regained only at the contact threshold (the supervisor's
+// hysteresis), so the noise does not restart the timer: contact_lost 0.146 s after the removal
+// (before the hysteresis the timer kept restarting, the longest run below 0.1 N was 78 ms, and
+// the workspace floor, kMinTipHeight, caught the sinking tool 0.66 s later, 4.4 mm past it).
 constexpr double kFloorOvershoot = 0.006;  // [m]
+/// [s] for the measured force to fall below the lost threshold once the pad is gone (the force
+/// filter, the tool's rebound): 46 ms measured.
+constexpr double kForceFallTime = 0.1;
 
 TEST(ClosedLoopFaults, ThePadRemovedUnderTheToolFaultsRetractsAndHolds) {
   ASSERT_TRUE(std::isfinite(trackingStart()));
@@ -1039,14 +1041,13 @@ TEST(ClosedLoopFaults, ThePadRemovedUnderTheToolFaultsRetractsAndHolds) {
   expectDrillInvariants(run);
   EXPECT_TRUE(run.sim.pad_removed);
   const FirmwareSummary& s = run.firmware;
-  EXPECT_TRUE(s.fault == sv::Cause::kContactLost || s.fault == sv::Cause::kWorkspaceLimit)
-      << describe(run);
+  EXPECT_EQ(s.fault, sv::Cause::kContactLost) << describe(run);
   EXPECT_EQ(s.faults.find(' '), std::string::npos) << "one fault only: " << s.faults;
   EXPECT_EQ(s.final_state, sv::SupervisorState::kHold) << describe(run);
   const double t_fault = firstTimeIn(run.log, "fault_retract");
   ASSERT_TRUE(std::isfinite(t_fault)) << describe(run);
   EXPECT_GE(t_fault, at + cfg::kContactLostTime);
-  EXPECT_LE(t_fault, at + 1.0);
+  EXPECT_LE(t_fault, at + cfg::kContactLostTime + kForceFallTime);
   EXPECT_EQ(stateAt(run.log, t_fault - 2 * kHalfPeriod), "track");
   ASSERT_TRUE(std::isfinite(firstTimeIn(run.log, "hold"))) << describe(run);
   // No contact from the removal on, the tool at most kFloorOvershoot past the floor (measured

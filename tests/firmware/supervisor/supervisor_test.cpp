@@ -1021,6 +1021,22 @@ TEST(Supervisor, ABriefUnloadingRestartsTheContactLostTimer) {
   EXPECT_FALSE(run.sup.faulted());
 }
 
+// Noise about the lost threshold, never back to the contact threshold: still lost (the
+// timer runs from the first low sample).
+TEST(Supervisor, NoiseAboutTheLostThresholdDoesNotRestartTheContactLostTimer) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput below = sitting(State::kTrack), above = sitting(State::kTrack);
+  below.normal_force = below.settle_force = 0.05;
+  above.normal_force = above.settle_force = 0.2;
+  const std::int64_t t_low = run.t;
+  for (int i = 0; run.t <= t_low + 100 * kMs; ++i) {
+    ASSERT_EQ(run.step(i % 2 == 0 ? below : above), State::kTrack) << i;
+  }
+  EXPECT_EQ(run.step(below), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kContactLost);
+}
+
 TEST(Supervisor, ForceBetweenTheContactThresholdsIsStillContact) {
   Rig run;
   ASSERT_TRUE(run.driveTo(State::kTrack));
