@@ -599,7 +599,9 @@ TEST(ClosedLoopFaults, RetractAfterAForceSpikeDoesNotReturnIntoThePad) {
 
 // Steps too small for an instant spike over the limit (3x: 9 N) must not make one later: the
 // true force stays under twice the limit whatever the controller does with the stiffer pad,
-// and a fault, if any, is the force limit's. Twice: the supervisor acts on the filtered F/T
+// and a fault, if any, is the force limit's, or contact_lost when the stiffer pad threw the tool
+// off and it did not press again (to the 0.3 N contact threshold) within the grace time (3x at
+// +0.345 s: off 0.28 s, touching at most lightly). Twice: the supervisor acts on the filtered F/T
 // force a few periods late, and the tool's momentum is stopped by the robot's joint impedance;
 // the limit itself is 2.5x the task's force (config::supervisor), so 2x it is the most a pad
 // or probe is meant to see. A few step times: where on the circle the step falls decides how
@@ -622,7 +624,8 @@ TEST(ClosedLoopFaults, ModerateStiffnessStepsNeverPressPastTwiceTheForceLimit) {
     const ContactAfter c = contactAfter(run.truth, jump);
     EXPECT_LT(c.max_force, std::max(2.0 * cfg::kForceLimit, 1.05 * step.factor * c.force_at));
     EXPECT_TRUE(run.firmware.fault == sv::Cause::kNone ||
-                run.firmware.fault == sv::Cause::kForceLimit)
+                run.firmware.fault == sv::Cause::kForceLimit ||
+                run.firmware.fault == sv::Cause::kContactLost)
         << describe(run);
     EXPECT_FALSE(c.final_in_contact && !run.firmware.completed) << describe(run);
   }
