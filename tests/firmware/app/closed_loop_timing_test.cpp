@@ -3,8 +3,8 @@
 // cycle, before the answer) is counted as a late answer and a stall of the control thread, and
 // recorded with its state; a robot that sends late (kuka_sim delays monitoring messages) is
 // counted as the robot's. Lockstep: the simulator waits for each answer up to its wall timeout,
-// so the stall is the firmware's alone, and a message the filter holds back costs that whole
-// timeout on the robot's side.
+// so the stall is the firmware's alone; the late robot runs paced by the wall clock, its lost
+// messages a silence of the robot's in wall time.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "config/control.hpp"
 #include "config/link.hpp"
 #include "firmware/app/firmware.hpp"
 #include "tests/support/csv.hpp"
@@ -28,7 +29,7 @@ namespace sv = firmware::supervisor;
 constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
 constexpr std::int64_t kMs = 1'000'000;
 /// [ns] the simulator's lockstep wall timeout: longer than the stall, so that the robot waits
-/// for the stalled answer; each held-back message costs the robot this much.
+/// for the stalled answer.
 constexpr std::int64_t kLockstepTimeoutNs = 60 * kMs;
 /// [s] simulated: the session, then the approach (no tracking needed to time the answers).
 constexpr double kSimSeconds = 2.5;
@@ -43,7 +44,8 @@ struct TimingRun {
 };
 
 TimingRun runTimed(const kuka_sim::FaultOptions& faults, const ControlStall& stall,
-                   const std::string& name) {
+                   const std::string& name,
+                   kuka_sim::ClockKind clock = kuka_sim::ClockKind::kLockstep) {
   kuka_sim::SimulatorOptions so;
   so.model_path = SOFTMPC_KUKA_SIM_MODEL;
   so.link.robot = kLoopback;
@@ -51,6 +53,7 @@ TimingRun runTimed(const kuka_sim::FaultOptions& faults, const ControlStall& sta
   so.link.faults = faults;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
   so.duration_s = kSimSeconds;
+  so.clock = clock;
   kuka_sim::Simulator sim(so);
 
   FirmwareOptions fw;
@@ -136,39 +139,47 @@ TEST(ClosedLoopTiming, OwnStallIsALateAnswerOfOursRecordedWithItsState) {
   EXPECT_EQ(s.allocations_after_init, s.error ? 1U : 0U);
 }
 
+// A robot that sends late: robot time paced by the wall clock (lockstep no faster than real
+// time), and from 1.5 s in (commanding) bursts of kBurst monitoring messages lost, so that the
+// firmware hears nothing for kBurst + 1 periods of wall time. (Lockstep alone no longer shows
+// it: the simulator does not wait for answers to messages the wire lost.)
+constexpr std::uint32_t kBurst = 3;
+constexpr double kFaultsFrom = 1.5;  // [s] simulated: commanding
+
 TEST(ClosedLoopTiming, LateRobotIsTheRobotsNotAStallOfOurs) {
-  kuka_sim::FaultOptions delays;
-  delays.delay_periods = 3;
-  delays.delay_rate = 0.004;
-  const TimingRun run = runTimed(delays, {}, "robot_late");
+  kuka_sim::FaultOptions bursts;
+  bursts.burst_length = kBurst;
+  bursts.burst_rate = 0.005;
+  bursts.datagram_faults_from_s = kFaultsFrom;
+  const TimingRun run = runTimed(bursts, {}, "robot_late", kuka_sim::ClockKind::kPaced);
   print("robot late", run);
   const FirmwareSummary& s = run.firmware;
   const firmware::link::AnswerTimingCounters& c = s.robot_timing;
-  const std::uint64_t delayed = run.sim.link.faults.delayed;
-  ASSERT_GE(delayed, 2U);
-  // Each held-back message keeps the firmware waiting the simulator's lockstep timeout (two in
-  // a row: one wait); loaded-machine stalls of the simulator's thread may add a few.
+  const std::uint64_t lost_bursts = run.sim.link.faults.bursts;
+  ASSERT_GE(lost_bursts, 2U);
+  // Each burst keeps the firmware waiting kBurst + 1 periods; loaded-machine stalls of the
+  // simulator's thread may add a few.
+  const double burst_wait_ns = 0.8 * (kBurst + 1) * config::control::kPeriod * 1e9;
   EXPECT_GE(c.robot_late, 1U);
-  EXPECT_GE(static_cast<double>(c.max_robot_wait_ns),
-            0.8 * static_cast<double>(kLockstepTimeoutNs));
+  EXPECT_GE(static_cast<double>(c.max_robot_wait_ns), burst_wait_ns);
   const auto robot_wait = run.log.column("robot_wait_us");
   const auto answer = run.log.column("answer_us");
   const auto session = run.log.column("session");
   std::uint64_t long_waits = 0;
   for (std::size_t row = 0; row < run.log.rows.size(); ++row) {
     // While commanding, as the summary counts (before it the first messages queue while the
-    // firmware starts); NaN (the first message) or shorter: not a held-back message.
+    // firmware starts); NaN (the first message) or shorter: not after a burst.
     if (run.log.text(row, session).rfind("COMMANDING", 0) != 0 ||
-        !(run.log.number(row, robot_wait) >= 0.8e-3 * static_cast<double>(kLockstepTimeoutNs))) {
+        !(run.log.number(row, robot_wait) >= 1e-3 * burst_wait_ns)) {
       continue;
     }
     ++long_waits;
     // Answered at once: the robot's lateness is not ours.
     EXPECT_LT(run.log.number(row, answer), 1e-3 * static_cast<double>(kStallNs)) << row;
   }
-  // Most held-back messages are seen (two in a row are one wait); a stall of the simulator's
-  // thread on this shared machine is the robot's too, so there is no upper bound.
-  EXPECT_GE(2 * long_waits, delayed);
+  // Every burst is seen (a stall of the simulator's thread on this shared machine is the
+  // robot's too, so there is no upper bound).
+  EXPECT_GE(long_waits, lost_bursts);
   EXPECT_EQ(s.late_answer_events.size(), c.late_answers);
 }
 
