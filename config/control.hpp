@@ -61,6 +61,30 @@ inline constexpr double kForceIntegralClamp = 2.0;
 inline constexpr double kForceCorrectionMax = 5.0;
 
 // ---------------------------------------------------------------------------------------------
+// Path correction in the surface plane, du_path = J_p^T f, f = Kp_p e + Ki_p int e with
+// e = (I - n n^T)(p_path - p): the tip pulled toward the task's path, the normal left to the
+// force loop. In tracking every plan starts at the measured state, so q_plan(now) = q and the
+// robot's impedance about it holds no position error: only the plan's torque brings the tip
+// back, from a model without static friction. Measured real-time paced on MuJoCo's contact
+// (demo --sim "--contact mujoco"): without it the tip stuck for up to 1 s and lagged 4.8 mm
+// (path RMSE 0.56-1.16 mm over three runs).
+// ---------------------------------------------------------------------------------------------
+
+/// [N/m] Kp_p: a tangential stiffness about the path (a Cartesian impedance of a polishing or
+/// ultrasound task sets 0.5-2 kN/m): 1 mm of error pulls with 0.5 N against the friction's
+/// mu F_n = 1.35 N at the 3 N task ...
+inline constexpr double kPathGain = 500.0;
+/// [N/(m s)] Ki_p: ... and the integral removes a lag held against it (1 mm for 0.5 s adds
+/// 1 N). Measured (lockstep: 40 random starts, the quick grid on both laws; paced MuJoCo
+/// contact): 1000 and 5000 pressed 3.33 N from one start and left 0.115 N of force RMSE on the
+/// static line; 500 and 2000 meet every target.
+inline constexpr double kPathIntegralGain = 2000.0;
+/// [N] ... clamped to this (anti-windup while stuck: about mu F_n at the task force).
+inline constexpr double kPathIntegralClamp = 1.5;
+/// [N] |f| is clamped to this: a tip thrown off its path (a slip, a bump) is not yanked back.
+inline constexpr double kPathCorrectionMax = 3.0;
+
+// ---------------------------------------------------------------------------------------------
 // Joint feedback fb, on top of the plan's feed-forward.
 // ---------------------------------------------------------------------------------------------
 
@@ -205,6 +229,10 @@ static_assert(kForceControlRate > 0 && kForceControlRate <= 1.0 / kPeriod &&
 static_assert(kForceGain >= 0 && kForceIntegralGain >= 0 && kForceIntegralClamp >= 0 &&
                   kForceCorrectionMax >= 0,
               "control: force-control gains and clamps non-negative");
+static_assert(kPathGain >= 0 && kPathIntegralGain >= 0 && kPathIntegralClamp >= 0 &&
+                  kPathCorrectionMax >= kPathIntegralClamp,
+              "control: path-correction gains and clamps non-negative, the integral within the "
+              "correction");
 static_assert(kPlanGainScale >= 0 && allNonNegative(kJointStiffness) &&
                   allNonNegative(kJointDamping),
               "control: feedback gains non-negative");

@@ -259,6 +259,7 @@ void ControlCore::reference(State state) noexcept {
   li.K.setZero();
   li.has_gains = false;
   li.force_control = false;
+  li.path_control = false;
   li.force_integrate = true;
   li.use_feedback = false;
   li.F_d = 0.0;
@@ -359,6 +360,7 @@ void ControlCore::fillRecord(const CycleInput& in, const control::ControlCommand
   r.surface_offset = surface_.offset();
   toArray(now_.tip, r.tip);
   toArray(tip_ref_, r.tip_ref);
+  r.path_correction = cmd.path_force.norm();
   r.plan_id = plan_.tracked().id;
   r.plan_age_ns = tracking_ ? r.task_time_ns - plan_.tracked().start_ns : 0;
   r.cmd_band = cmd.command.band;

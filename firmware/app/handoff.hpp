@@ -64,6 +64,7 @@ struct LogRecord {
   double surface_offset = 0.0;      ///< [m] estimated surface displacement along n
   std::array<double, 3> tip{};      ///< [m] contact point (world) from the measured q
   std::array<double, 3> tip_ref{};  ///< [m] reference contact point (path or move)
+  double path_correction = 0.0;     ///< [N] |f| of the law's path correction (0: off)
   std::uint64_t plan_id = 0;
   std::int64_t plan_age_ns = 0;  ///< [ns] t - plan start (task time)
   std::int64_t compute_ns = 0;   ///< [ns] receive -> send of this cycle (wall)

@@ -39,7 +39,7 @@ const char* csvHeader() noexcept {
          "z,"
          "tip_x,tip_y,tip_z,"
          "tip_ref_x,tip_ref_y,tip_ref_z,surface_offset,plan_id,plan_age,compute_us,queued_us,"
-         "cmd_band,cmd_rate,cmd_position,torque_joints,answer_us,robot_wait_us\n";
+         "cmd_band,cmd_rate,cmd_position,torque_joints,answer_us,robot_wait_us,path_correction\n";
 }
 
 long writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
@@ -69,13 +69,14 @@ long writeCsvRow(const LogRecord& r, std::FILE* out) noexcept {
   const auto us_or_nan = [](std::int64_t ns) {
     return ns >= 0 ? static_cast<double>(ns) * kUsPerNs : std::numeric_limits<double>::quiet_NaN();
   };
-  bytes += std::fprintf(
-      out, ",%llu,%.6f,%.3f,%.3f,%u,%u,%u,%u,%.3f,%.3f\n",
-      static_cast<unsigned long long>(r.plan_id),
-      static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
-      static_cast<double>(r.compute_ns) * kUsPerNs, queued_us, static_cast<unsigned>(r.cmd_band),
-      static_cast<unsigned>(r.cmd_rate), static_cast<unsigned>(r.cmd_position),
-      static_cast<unsigned>(r.torque_joints), us_or_nan(r.answer_ns), us_or_nan(r.robot_wait_ns));
+  bytes +=
+      std::fprintf(out, ",%llu,%.6f,%.3f,%.3f,%u,%u,%u,%u,%.3f,%.3f,%.6g\n",
+                   static_cast<unsigned long long>(r.plan_id),
+                   static_cast<double>(r.plan_age_ns) * kSecondsPerNs,
+                   static_cast<double>(r.compute_ns) * kUsPerNs, queued_us,
+                   static_cast<unsigned>(r.cmd_band), static_cast<unsigned>(r.cmd_rate),
+                   static_cast<unsigned>(r.cmd_position), static_cast<unsigned>(r.torque_joints),
+                   us_or_nan(r.answer_ns), us_or_nan(r.robot_wait_ns), r.path_correction);
   return std::ferror(out) == 0 ? bytes : -1;
 }
 

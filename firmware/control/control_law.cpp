@@ -53,6 +53,13 @@ void ControlLaw::reset() noexcept {
   has_prev_ = false;
   tau_prev_.setZero();
   resetForceControl();
+  resetPathControl();
+}
+
+void ControlLaw::resetPathControl() noexcept {
+  path_integral_.setZero();
+  cmd_.du_path.setZero();
+  cmd_.path_force.setZero();
 }
 
 void ControlLaw::resetForceControl() noexcept {
@@ -71,6 +78,7 @@ bool ControlLaw::finiteInput(const ControlInput& in) const noexcept {
       return false;
     }
   }
+  if (in.path_control && (!in.p_path.allFinite() || !in.n.allFinite())) return false;
   if (in.force_control && (!in.F.allFinite() || !in.n.allFinite() || !std::isfinite(in.F_d))) {
     return false;
   }
@@ -115,6 +123,27 @@ void ControlLaw::forceControl(const ControlInput& in) noexcept {
   cmd_.fc_updated = true;
   cmd_.force_error = e;
   cmd_.force_correction = f;
+}
+
+namespace {
+
+/// v scaled down to norm at most `max`.
+Vec3 clampNorm(const Vec3& v, double max) noexcept {
+  const double norm = v.norm();
+  return norm > max ? Vec3(v * (max / norm)) : v;
+}
+
+}  // namespace
+
+void ControlLaw::pathControl(const ControlInput& in, double dt) noexcept {
+  planner::model::forwardKinematics(model_, data_, in.q);
+  Jp_path_ = planner::model::contactJacobian(model_, data_).topRows<3>();
+  const Vec3 d = in.p_path - data_.contact_pos;
+  const Vec3 e = d - in.n * in.n.dot(d);
+  // Forward Euler, as the force loop's integral.
+  cmd_.path_force = clampNorm(gains_.path_kp * e + path_integral_, gains_.path_correction_max);
+  path_integral_ = clampNorm(path_integral_ + gains_.path_ki * dt * e, gains_.path_integral_clamp);
+  cmd_.du_path.noalias() = Jp_path_.transpose() * cmd_.path_force;
 }
 
 bool ControlLaw::clampTorque(const VecQ& g, const VecQ& imp) noexcept {
@@ -180,7 +209,12 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
     cmd_.force_correction = 0.0;
   }
   cmd_.du_fc = du_fc_;
-  cmd_.tau_cmd = in.u_ff - g + cmd_.fb + du_fc_;
+  if (in.path_control) {
+    pathControl(in, dt_cmd);
+  } else {
+    resetPathControl();
+  }
+  cmd_.tau_cmd = in.u_ff - g + cmd_.fb + du_fc_ + cmd_.du_path;
   bool torque_limited = clampTorque(g, imp);
 
   // Rate limit against the previous command (0 for the first: the robot was not commanding).

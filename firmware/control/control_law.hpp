@@ -3,7 +3,7 @@
 // holds it): from the plan sampled at t and the estimated state, the FRI torque-mode command
 //   q_cmd   = q_ref, limited (control::CommandLimiter: speed, acceleration, joint limits and a
 //             band about the measured q: it cannot jump)
-//   tau_cmd = u_ff - G(q) + fb + du_FC,
+//   tau_cmd = u_ff - G(q) + fb + du_FC + du_path,
 // then limited. u_ff is the plan's total joint torque (gravity included, the planner's u); the
 // robot adds G(q) itself in torque mode, and its own joint impedance about q_cmd (MODEL.md).
 // - fb: with the plan's iLQR gains scale K (x_ref - x), x = [q, qd, F]; without them the joint
@@ -14,6 +14,10 @@
 //   `fc_decimation` cycles and held in between. Sign: F is the force of the surface on the
 //   tool (+F_n n); in a static contact J_p^T F = -(tau - G), so a torque change du = -J_p^T n d
 //   is balanced by dF = d n: a positive error presses harder.
+// - du_path: the tip pulled toward the task's path in the surface plane, du_path = J_p^T f,
+//   f = Kp_p e + Ki_p int e, e = (I - n n^T)(p_path - p) at the measured tip p; the integral
+//   and f clamped in norm. Every cycle (the stick it breaks lasts tens of cycles). The plans
+//   start at the measured state, so without it nothing holds a position error (config).
 // - Limits: u = tau_cmd + G(q) + K_j (q_cmd - q) (the robot's impedance torque at the limited
 //   q_cmd counts too) clamped to +-fraction tau_max per joint, then
 //   |tau_cmd - tau_cmd_prev| <= rate dt (dt the time since the previous update, at most the
@@ -47,8 +51,12 @@ struct ControlGains {
   double force_ki = config::control::kForceIntegralGain;         ///< [1/s] Ki_f
   double integral_clamp = config::control::kForceIntegralClamp;  ///< [N] on |Ki_f int e|
   double correction_max = config::control::kForceCorrectionMax;  ///< [N] on |Kp_f e + Ki_f int e|
-  bool use_plan_gains = config::control::kUsePlanGains;          ///< else always the joint PD
-  double plan_gain_scale = config::control::kPlanGainScale;      ///< [-]
+  double path_kp = config::control::kPathGain;                   ///< [N/m] Kp_p
+  double path_ki = config::control::kPathIntegralGain;           ///< [N/(m s)] Ki_p
+  double path_integral_clamp = config::control::kPathIntegralClamp;  ///< [N] on |Ki_p int e|
+  double path_correction_max = config::control::kPathCorrectionMax;  ///< [N] on |f|
+  bool use_plan_gains = config::control::kUsePlanGains;              ///< else always the joint PD
+  double plan_gain_scale = config::control::kPlanGainScale;          ///< [-]
   VecQ joint_kp = Eigen::Map<const VecQ>(config::control::kJointStiffness.data());  ///< [N m/rad]
   VecQ joint_kd = Eigen::Map<const VecQ>(config::control::kJointDamping.data());    ///< [N m s/rad]
   double torque_limit_fraction = config::control::kTorqueLimitFraction;  ///< [-] of tau_max
@@ -86,6 +94,8 @@ struct ControlInput {
   bool force_control = false;   ///< add du_FC (else it is 0 and reset)
   bool force_integrate = true;  ///< with force_control: the integral runs (else it is held)
   bool use_feedback = config::control::kUseFeedback;  ///< add fb
+  bool path_control = false;   ///< add du_path toward p_path (else it is 0 and reset)
+  Vec3 p_path = Vec3::Zero();  ///< [m] the task's path point now (world)
 };
 
 /// Copies a plan sample's reference (x, u, K) into `in`.
@@ -111,6 +121,8 @@ struct ControlCommand {
   VecU tau_cmd = VecU::Zero();     ///< [N m] commanded torque, gravity excluded (FRI torque)
   VecU fb = VecU::Zero();          ///< [N m] the feedback term of this cycle
   VecU du_fc = VecU::Zero();       ///< [N m] the force-control term of this cycle
+  VecU du_path = VecU::Zero();     ///< [N m] the path-correction term of this cycle
+  Vec3 path_force = Vec3::Zero();  ///< [N] its f (clamped), 0 when off
   double force_error = 0.0;        ///< [N] e = F_d - n.F of the last force-control update
   double force_correction = 0.0;   ///< [N] Kp_f e + Ki_f int e of the last update (clamped)
   bool torque_limited = false;     ///< the torque clamp changed a joint
@@ -140,6 +152,8 @@ class ControlLaw {
   [[nodiscard]] const ControlGains& gains() const noexcept { return gains_; }
   /// [N] the integral term Ki_f int e.
   [[nodiscard]] double forceIntegral() const noexcept { return integral_; }
+  /// [N] the path integral Ki_p int e.
+  [[nodiscard]] const Vec3& pathIntegral() const noexcept { return path_integral_; }
   [[nodiscard]] const CommandLimiter& commandLimiter() const noexcept { return limiter_; }
   /// Cycles the torque clamp / the rate limit changed each joint.
   [[nodiscard]] const std::array<std::uint64_t, kNq>& torqueClamps() const noexcept {
@@ -154,6 +168,8 @@ class ControlLaw {
   void feedback(const ControlInput& in) noexcept;
   void forceControl(const ControlInput& in) noexcept;
   void resetForceControl() noexcept;
+  void pathControl(const ControlInput& in, double dt) noexcept;
+  void resetPathControl() noexcept;
   /// Clamps tau_cmd so that tau_cmd + g + imp within +-torque_limit_; true if a joint changed
   /// (flagged in cmd_.torque_joints).
   [[nodiscard]] bool clampTorque(const VecQ& g, const VecQ& imp) noexcept;
@@ -182,6 +198,8 @@ class ControlLaw {
   double integral_ = 0.0;       // [N]
   VecU du_fc_ = VecU::Zero();
   Jac3 Jp_ = Jac3::Zero();
+  Vec3 path_integral_ = Vec3::Zero();  // [N]
+  Jac3 Jp_path_ = Jac3::Zero();
 };
 
 }  // namespace firmware::control

@@ -5,12 +5,13 @@
 
 namespace firmware::phase {
 
-Track::Track(const planner::reference::Path& path, bool force_control) noexcept
-    : path_(path), force_control_(force_control) {}
+Track::Track(const planner::reference::Path& path, bool force_control, bool path_control) noexcept
+    : path_(path), force_control_(force_control), path_control_(path_control) {}
 
 void Track::reference(const Cycle& c, double task_s, double desired_force,
                       const control::PlanTracker& plan, control::SurfaceFollower& surface,
                       JointReference& ref, control::ControlInput& li, Vec3& tip_ref) noexcept {
+  li.path_control = false;
   if (!plan.usable()) {
     standStill(c, ref, li, tip_ref);
     return;
@@ -24,6 +25,8 @@ void Track::reference(const Cycle& c, double task_s, double desired_force,
   li.force_control = force_control_;
   li.use_feedback = config::control::kUseFeedback;
   tip_ref = path_.sample(task_s).p;
+  li.path_control = path_control_;
+  li.p_path = tip_ref;
 }
 
 }  // namespace firmware::phase

@@ -156,6 +156,24 @@ softmpc_config_rejects(NoTareSamples config/control.hpp "kTareSamples = 500;"
 softmpc_config_rejects(ForceControlFasterThanControl config/control.hpp
                        "kForceControlRate = 100.0;" "kForceControlRate = 2000.0;"
                        "control: the force-control rate is at most the control rate")
+softmpc_config_rejects(NegativePathGain config/control.hpp "kPathGain = 500.0;"
+                       "kPathGain = -500.0;" "control: path-correction gains and clamps")
+softmpc_config_rejects(PathIntegralOutsideItsCorrection config/control.hpp
+                       "kPathCorrectionMax = 3.0;" "kPathCorrectionMax = 1.0;"
+                       "the integral within the correction")
+softmpc_config_rejects(InnovationGateNarrowerThanACycle config/control.hpp
+                       "kSurfaceInnovationGate = 0.002;" "kSurfaceInnovationGate = 0.00001;"
+                       "the innovation gate wider than a cycle's motion")
+softmpc_config_rejects(InnovationGateHeldNoTime config/control.hpp "kSurfaceGateHold = 0.05;"
+                       "kSurfaceGateHold = 0.0;" "its hold at least a cycle")
+softmpc_config_rejects(CommandFasterThanTheSpeedFault config/control.hpp
+                       "kCommandSpeedFraction = 0.5;" "kCommandSpeedFraction = 0.8;"
+                       "q_cmd's speed below the supervisor's joint-speed fault")
+softmpc_config_rejects(JointStepWithinTheSpeedLimit config/control.hpp
+                       "kJointStepSpeedFactor = 2.0;" "kJointStepSpeedFactor = 0.5;"
+                       "the joint-step bound above the speed limit")
+softmpc_config_rejects(NoJointStepRefusal config/control.hpp "kJointStepMaxRejects = 5;"
+                       "kJointStepMaxRejects = 0;" "at least one refusal")
 softmpc_config_rejects(NegativeForceGain config/control.hpp "kForceGain = 0.5;"
                        "kForceGain = -0.5;" "control: force-control gains and clamps")
 softmpc_config_rejects(NegativePlanGainScale config/control.hpp "kPlanGainScale = 1.0;"

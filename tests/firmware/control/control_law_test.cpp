@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <kdl/chaindynparam.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <limits>
 #include <random>
@@ -76,6 +77,13 @@ class KdlOracle {
     EXPECT_EQ(solver.JntToJac(reference::toJntArray(q), jac), 0);
     jac.changeRefPoint(reference::toKdl(-config::robot::kTool.tip_radius * configNormal()));
     return reference::toEigen(jac).topRows<3>();
+  }
+  /// The contact point: the tip centre (the chain's end) one tip radius along -n.
+  Vec3 contactPoint(const VecQ& q) {
+    KDL::ChainFkSolverPos_recursive solver(chain_);
+    KDL::Frame frame;
+    EXPECT_EQ(solver.JntToCart(reference::toJntArray(q), frame), 0);
+    return reference::toEigen(frame.p) - config::robot::kTool.tip_radius * configNormal();
   }
 
  private:
@@ -494,6 +502,92 @@ TEST_F(ControlLawTest, ForceCorrectionIsClamped) {
   EXPECT_LT((cmd.du_fc - expected).cwiseAbs().maxCoeff(), 1e-10);
 }
 
+// --- the path correction ---------------------------------------------------------------------
+
+/// Path-correction gains alone (no force control, no feedback): Kp_p, Ki_p, clamps.
+ControlGains pathGains(double kp, double ki, double integral_clamp, double correction_max) {
+  ControlGains g = unlimitedGains();
+  g.path_kp = kp;
+  g.path_ki = ki;
+  g.path_integral_clamp = integral_clamp;
+  g.path_correction_max = correction_max;
+  g.period = 0.01;
+  return g;
+}
+
+TEST_F(ControlLawTest, PathCorrectionIsATangentialStiffnessAtTheContactPoint) {
+  // The first update is Kp_p times the in-plane error (the integral starts at 0), as a force at
+  // the contact point: J_p^T f with KDL's Jacobian; the error along n is the force loop's.
+  const Vec3 n = Vec3(0.1, 0.2, 1.0).normalized();
+  for (int trial = 0; trial < 5; ++trial) {
+    ControlLaw law(model, pathGains(1000.0, 5000.0, 1.5, 3.0));  // q_cmd starts at this q
+    const VecQ q = sampler.position();
+    ControlInput in = restingInput(q, kdl);
+    in.n = n;
+    const Vec3 in_plane = Vec3(0.8e-3, -0.5e-3, 0.0) - n * n.dot(Vec3(0.8e-3, -0.5e-3, 0.0));
+    in.p_path = kdl.contactPoint(q) + in_plane + 4e-3 * n;
+    in.path_control = true;
+    const ControlCommand& cmd = law.update(in);
+    ASSERT_EQ(cmd.status, ControlStatus::kOk);
+    EXPECT_LT((cmd.path_force - 1000.0 * in_plane).norm(), 1e-9) << trial;
+    const VecU expected = kdl.contactJacobian(q).transpose() * (1000.0 * in_plane);
+    EXPECT_LT((cmd.du_path - expected).cwiseAbs().maxCoeff(), 1e-9) << trial;
+    EXPECT_LT((cmd.tau_cmd - (in.u_ff - kdl.gravity(q)) - expected).cwiseAbs().maxCoeff(), 1e-9)
+        << "the correction adds to the feed-forward";
+  }
+}
+
+TEST_F(ControlLawTest, PathIntegralGrowsIsClampedAndIsResetWhenOff) {
+  // Ki_p dt e = 5000 x 0.01 x 1 mm = 0.05 N a cycle, clamped at 0.12 N; Kp_p e = 1 N.
+  ControlLaw law(model, pathGains(1000.0, 5000.0, 0.12, 3.0));
+  const VecQ q = nominalPosture();
+  ControlInput in = restingInput(q, kdl);
+  const Vec3 e(1e-3, 0.0, 0.0);
+  in.p_path = kdl.contactPoint(q) + e;
+  in.path_control = true;
+  const double expected_f[] = {1.0, 1.05, 1.10, 1.12, 1.12};
+  for (int k = 0; k < 5; ++k) {
+    in.t_ns = 10 * k * kMs;
+    const ControlCommand& cmd = law.update(in);
+    EXPECT_NEAR(cmd.path_force.x(), expected_f[k], 1e-9) << k;
+    EXPECT_NEAR(cmd.path_force.y(), 0.0, 1e-9) << k;
+  }
+  EXPECT_NEAR(law.pathIntegral().norm(), 0.12, 1e-12);
+  in.path_control = false;
+  in.t_ns += 10 * kMs;
+  const ControlCommand& off = law.update(in);
+  EXPECT_TRUE(off.du_path.isZero());
+  EXPECT_TRUE(law.pathIntegral().isZero());
+  in.path_control = true;
+  in.t_ns += 10 * kMs;
+  EXPECT_NEAR(law.update(in).path_force.x(), 1.0, 1e-9) << "on again: the proportional term";
+}
+
+TEST_F(ControlLawTest, PathCorrectionIsClampedInNorm) {
+  // A tip 10 mm off its path (thrown off, a slip) asks 10 N and gets the 3 N clamp, along e.
+  ControlLaw law(model, pathGains(1000.0, 0.0, 0.0, 3.0));
+  const VecQ q = nominalPosture();
+  ControlInput in = restingInput(q, kdl);
+  const Vec3 e = Vec3(6e-3, -8e-3, 0.0);
+  in.p_path = kdl.contactPoint(q) + e;
+  in.path_control = true;
+  const ControlCommand& cmd = law.update(in);
+  EXPECT_LT((cmd.path_force - 3.0 * e.normalized()).norm(), 1e-9);
+}
+
+TEST_F(ControlLawTest, NonFinitePathPointGivesTheHold) {
+  ControlLaw law(model, pathGains(1000.0, 5000.0, 1.5, 3.0));
+  ControlInput in = restingInput(nominalPosture(), kdl);
+  in.path_control = true;
+  in.p_path = Vec3(0.5, kNaN, 0.1);
+  const ControlCommand& cmd = law.update(in);
+  EXPECT_EQ(cmd.status, ControlStatus::kNonFinite);
+  EXPECT_TRUE(cmd.tau_cmd.isZero());
+  EXPECT_TRUE(cmd.du_path.isZero());
+  in.path_control = false;  // unused when off
+  EXPECT_EQ(law.update(in).status, ControlStatus::kOk);
+}
+
 // --- limits and hold --------------------------------------------------------------------------
 
 TEST_F(ControlLawTest, TotalTorqueIsClampedToTheConfiguredFractionOfTheLimit) {
@@ -686,6 +780,8 @@ TEST_F(ControlLawTest, UpdateDoesNotAllocate) {
     for (int k = 0; k < 50; ++k) {
       in.t_ns = k * kMs;
       in.force_control = k < 40;
+      in.path_control = k % 3 != 0;
+      in.p_path = Vec3(0.55, 0.01 * k, 0.16);
       (void)law.update(in);
       pressing += pressing_torque(in.q, 3.0, n);
     }

@@ -283,6 +283,7 @@ TEST_F(PhaseTest, TrackFollowsTheSampledPlanAndThePathAndHoldsWithoutOne) {
     EXPECT_EQ(ref.q, nominalPosture());
     EXPECT_EQ(li.q_ref, nominalPosture());
     EXPECT_EQ(tip_ref, c.tip);
+    EXPECT_FALSE(li.path_control) << "no plan, no path to pull toward";
     // A plan.
     ASSERT_EQ(plans.offer(plan.get()), control::PlanOffer::kPending);
     (void)plans.handOver(0, true);
@@ -295,6 +296,8 @@ TEST_F(PhaseTest, TrackFollowsTheSampledPlanAndThePathAndHoldsWithoutOne) {
     EXPECT_EQ(li.F_d, 3.0);
     EXPECT_EQ(li.force_control, fc);
     EXPECT_EQ(tip_ref, path.sample(0.005).p);
+    EXPECT_EQ(li.path_control, pc);
+    EXPECT_EQ(li.p_path, tip_ref) << "the path correction pulls toward the task's path";
     plan->id = 2;  // the next iteration offers it anew
   }
 }
