@@ -123,6 +123,14 @@ inline constexpr double kSurfaceMinForce = 0.5;
 /// (0.5 N is 1.3 mm of indentation here) and the estimate is only predicted: clamping it to the
 /// tip there pulled it 1.3 mm into the pad and held a light press at the threshold.
 inline constexpr double kSurfaceLostForce = 0.1;
+/// [m] the innovation gate: a measurement further than this from the prediction is refused
+/// (counted; the pad moves 0.06 mm a cycle at 5 mm and 2 Hz; the tip lifted by the arm with an
+/// F/T spike reads as a surface at its own height). Half the Hertz indentation at 3 N (4.3 mm).
+inline constexpr double kSurfaceInnovationGate = 0.002;
+/// [s] ... unless the measurements stay that far for this long: the surface did move (raised,
+/// stiffer), and the estimate restarts from them (counted). 50 control cycles: an inertial
+/// spike lasts a few.
+inline constexpr double kSurfaceGateHold = 0.05;
 /// [m/s] out of contact the estimate coasts at its velocity (the pad went on moving), clamped
 /// to this and never above the tip (a surface out of contact is below it): 2.5 x the paper's
 /// pulsation (3 mm at 1 Hz peaks at 19 mm/s).
@@ -243,6 +251,9 @@ static_assert(kSurfaceBandwidth > 0 && kSurfaceBandwidth < 0.05 / kPeriod && kSu
                   allNonNegative(kRobotJointDamping),
               "control: surface observer bandwidth well below the control rate (its Euler "
               "discretisation), force threshold, coast speed, feed-forward scales");
+static_assert(kSurfaceInnovationGate > kSurfaceMaxSpeed * kPeriod && kSurfaceGateHold >= kPeriod,
+              "control: the innovation gate wider than a cycle's motion at the speed clamp, its "
+              "hold at least a cycle");
 static_assert(motion::kPressStartForce >= kSurfaceMinForce,
               "control: the press starts at a force the surface observer measures");
 static_assert(kTorqueLimitFraction > 0 && kTorqueLimitFraction <= 1 && kTorqueRateLimit > 0,

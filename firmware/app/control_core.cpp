@@ -60,6 +60,8 @@ double ControlCore::desiredForce(std::int64_t t_ns) const noexcept {
 CoreCounters ControlCore::counters() const noexcept {
   CoreCounters c = counters_;
   c.surface_rejected = surface_.observer().nonFiniteInputs();
+  c.surface_gated = surface_.observer().gatedMeasurements();
+  c.surface_restarts = surface_.observer().gateRestarts();
   c.retract_reanchors = retract_.reanchors();
   c.plans = plan_.counters();
   c.command = law_.commandLimiter().counters();

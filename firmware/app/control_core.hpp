@@ -70,16 +70,19 @@ struct CycleOutput {
 /// What the cycle's pieces reported that was not a plain success: each counted here (the
 /// summary reports them), none discarded.
 struct CoreCounters {
-  std::uint64_t no_position = 0;        ///< messages without a measured position: q held
-  std::uint64_t joints_rejected = 0;    ///< non-finite measured positions: q held
-  std::uint64_t joint_resets = 0;       ///< velocity filter restarted (a gap, time not rising)
-  std::uint64_t force_rejected = 0;     ///< non-finite F/T samples: the estimate held
-  std::uint64_t force_resets = 0;       ///< force filter restarted (a gap, time not rising)
-  std::uint64_t surface_rejected = 0;   ///< non-finite inputs of the surface observer
-  std::uint64_t motion_refused = 0;     ///< cycles a move refused its input (non-finite)
-  std::uint64_t law_holds = 0;          ///< cycles the law returned its safe hold
-  std::uint64_t retract_reanchors = 0;  ///< retracts restarted from the measured pose
-  control::PlanTrackerCounters plans;   ///< what became of the plans offered
+  std::uint64_t no_position = 0;         ///< messages without a measured position: q held
+  std::uint64_t joints_rejected = 0;     ///< non-finite measured positions: q held
+  std::uint64_t joints_implausible = 0;  ///< positions a step no joint can make: q held
+  std::uint64_t joint_resets = 0;        ///< velocity filter restarted (a gap, time not rising)
+  std::uint64_t force_rejected = 0;      ///< non-finite F/T samples: the estimate held
+  std::uint64_t force_resets = 0;        ///< force filter restarted (a gap, time not rising)
+  std::uint64_t surface_rejected = 0;    ///< non-finite inputs of the surface observer
+  std::uint64_t surface_gated = 0;       ///< its measurements refused by the innovation gate
+  std::uint64_t surface_restarts = 0;    ///< its restarts after a held run of those
+  std::uint64_t motion_refused = 0;      ///< cycles a move refused its input (non-finite)
+  std::uint64_t law_holds = 0;           ///< cycles the law returned its safe hold
+  std::uint64_t retract_reanchors = 0;   ///< retracts restarted from the measured pose
+  control::PlanTrackerCounters plans;    ///< what became of the plans offered
   /// Cycles each limit of the command acted, per joint: q_cmd's band, speed, acceleration and
   /// joint limits (control::CommandLimiter), the torque clamp and the torque rate limit.
   control::CommandCounters command;

@@ -123,10 +123,13 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   const CoreCounters& c = s.core;
   j["core"] = {{"no_position", c.no_position},
                {"joints_rejected", c.joints_rejected},
+               {"joints_implausible", c.joints_implausible},
                {"joint_resets", c.joint_resets},
                {"force_rejected", c.force_rejected},
                {"force_resets", c.force_resets},
                {"surface_rejected", c.surface_rejected},
+               {"surface_gated", c.surface_gated},
+               {"surface_restarts", c.surface_restarts},
                {"motion_refused", c.motion_refused},
                {"law_holds", c.law_holds},
                {"retract_reanchors", c.retract_reanchors},

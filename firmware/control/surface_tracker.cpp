@@ -13,12 +13,14 @@ SurfaceTracker::SurfaceTracker(const SurfaceTrackerParams& params) noexcept
     : params_(params),
       w_(2.0 * std::numbers::pi * params.bandwidth_hz),
       max_gap_ns_(secondsToNs(params.max_gap_s)),
-      max_coast_ns_(secondsToNs(params.max_coast_s)) {}
+      max_coast_ns_(secondsToNs(params.max_coast_s)),
+      gate_hold_ns_(secondsToNs(params.gate_hold_s)) {}
 
 void SurfaceTracker::reset() noexcept {
   valid_ = false;
   in_contact_ = false;
   off_pad_ = false;
+  gated_since_ns_ = -1;
   s_ = v_ = a_ = 0.0;
 }
 
@@ -26,6 +28,7 @@ void SurfaceTracker::start(std::int64_t t_ns, double z) noexcept {
   valid_ = true;
   t_ns_ = t_ns;
   contact_ns_ = t_ns;
+  gated_since_ns_ = -1;
   s_ = z;
   v_ = a_ = 0.0;
 }
@@ -59,13 +62,26 @@ SurfaceStatus SurfaceTracker::update(std::int64_t t_ns, double tip_height, doubl
   s_ += dt * (v_ + 0.5 * dt * a_);
   v_ += dt * a_;
   if (measured) {
-    contact_ns_ = t_ns;
     const double r = z - s_;
+    // Written so that a NaN innovation is gated too.
+    if (!(std::abs(r) <= params_.innovation_gate)) {
+      ++gated_;
+      if (gated_since_ns_ < 0) gated_since_ns_ = t_ns;
+      if (t_ns - gated_since_ns_ < gate_hold_ns_) return SurfaceStatus::kGated;
+      ++gate_restarts_;
+      start(t_ns, z);
+      return SurfaceStatus::kStarted;
+    }
+    gated_since_ns_ = -1;
+    contact_ns_ = t_ns;
     s_ += dt * 3.0 * w_ * r;
     v_ += dt * 3.0 * w_ * w_ * r;
     a_ += dt * w_ * w_ * w_ * r;
     return SurfaceStatus::kTracking;
   }
+  // A fresh sample out of contact ends a run of gated ones: only consecutive disagreeing
+  // measurements mean the surface moved.
+  if (force_fresh) gated_since_ns_ = -1;
   if (!in_contact_) {
     a_ = 0.0;
     v_ = t_ns - contact_ns_ > max_coast_ns_ ? 0.0

@@ -20,6 +20,14 @@
 // also kept at most at the tip's height, since a surface the tool does not touch is below it. A
 // tool that lost contact because the pad fell away is thus led after it instead of waiting where
 // the contact was.
+//
+// Innovation gate: a measurement further than innovation_gate from the prediction is not one
+// (the pad cannot move that far in a sample; an F/T spike of the arm's own acceleration with the
+// tool lifted reads as a contact at the tip's height): it is counted and the estimate coasts.
+// Measured on a loaded machine without it: such spikes led the estimate up at its speed clamp
+// and the reference after it, 30 mm off the pad. Only if every fresh sample disagrees for longer
+// than gate_hold_s (the surface did move: a pad raised, a stiffness step) does the estimate
+// restart from them, counted too.
 
 #include <cstdint>
 
@@ -35,6 +43,8 @@ struct SurfaceTrackerParams {
   double max_speed = config::control::kSurfaceMaxSpeed;      ///< [m/s] of the coasting estimate
   double max_coast_s = config::control::kSurfaceMaxCoast;    ///< [s] coasting, then it stops
   double max_gap_s = config::control::kMaxGap;               ///< [s] a longer gap restarts
+  double innovation_gate = config::control::kSurfaceInnovationGate;  ///< [m] |z - s| accepted
+  double gate_hold_s = config::control::kSurfaceGateHold;  ///< [s] gated this long: restart
   double E_star = 0.0;  ///< [Pa] effective modulus of the contact model (> 0)
   double R = 0.0;       ///< [m] tip radius of the contact model (> 0)
 };
@@ -45,6 +55,7 @@ enum class SurfaceStatus : std::uint8_t {
   kCoasting,   ///< out of contact (or no new force sample): predicted only
   kStarted,    ///< first measurement (or the first after a gap): the estimate set to it
   kNonFinite,  ///< a non-finite input: ignored, the estimate kept
+  kGated,      ///< a measurement too far from the prediction: ignored (counted), predicted only
 };
 
 [[nodiscard]] constexpr const char* toString(SurfaceStatus status) noexcept {
@@ -59,6 +70,8 @@ enum class SurfaceStatus : std::uint8_t {
       return "started";
     case SurfaceStatus::kNonFinite:
       return "non-finite";
+    case SurfaceStatus::kGated:
+      return "gated";
   }
   return "unknown";
 }
@@ -82,6 +95,9 @@ class SurfaceTracker {
   [[nodiscard]] double acceleration() const noexcept { return a_; }  ///< [m/s^2]
   /// Inputs ignored for being NaN or Inf (counted, never silently).
   [[nodiscard]] std::uint64_t nonFiniteInputs() const noexcept { return non_finite_; }
+  /// Measurements the innovation gate refused, and the restarts after gate_hold_s of them.
+  [[nodiscard]] std::uint64_t gatedMeasurements() const noexcept { return gated_; }
+  [[nodiscard]] std::uint64_t gateRestarts() const noexcept { return gate_restarts_; }
   [[nodiscard]] const SurfaceTrackerParams& params() const noexcept { return params_; }
 
  private:
@@ -91,7 +107,9 @@ class SurfaceTracker {
   double w_;  // [rad/s]
   std::int64_t max_gap_ns_;
   std::int64_t max_coast_ns_;
-  std::int64_t contact_ns_ = 0;  // [ns] the last in-contact sample
+  std::int64_t gate_hold_ns_;
+  std::int64_t gated_since_ns_ = -1;  // [ns] the first of the current run of gated samples
+  std::int64_t contact_ns_ = 0;       // [ns] the last in-contact sample
   bool valid_ = false;
   bool in_contact_ = false;  // measured (F_n >= min_force)
   bool off_pad_ = false;     // F_n < lost_force
@@ -100,6 +118,8 @@ class SurfaceTracker {
   double v_ = 0.0;
   double a_ = 0.0;
   std::uint64_t non_finite_ = 0;
+  std::uint64_t gated_ = 0;
+  std::uint64_t gate_restarts_ = 0;
 };
 
 }  // namespace firmware::control

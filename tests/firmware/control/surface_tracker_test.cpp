@@ -4,7 +4,9 @@
 // sine is followed in position, velocity and acceleration as the observer's error transfer
 // p^3 / (p + w)^3 predicts; the estimate does not move with the tip; the sensor noise is cut;
 // out of contact it coasts after a falling surface, never above the tip, and stops after its
-// coast time; non-finite input is rejected and counted; a gap restarts it; no heap.
+// coast time; non-finite input is rejected and counted; a gap restarts it; a measurement far
+// from the prediction (an F/T spike with the tool lifted) is gated, and one that persists
+// restarts it; no heap.
 
 #include "firmware/control/surface_tracker.hpp"
 
@@ -48,6 +50,8 @@ SurfaceTrackerParams params() {
   p.max_speed = kMaxSpeed;
   p.max_coast_s = kMaxCoast;
   p.max_gap_s = 0.01;
+  p.innovation_gate = 0.002;
+  p.gate_hold_s = 0.05;
   p.E_star = kEStar;
   p.R = kR;
   return p;
@@ -221,6 +225,54 @@ TEST(SurfaceTracker, NoEstimateBeforeContactRejectsNonFiniteAndRestartsAfterAGap
   EXPECT_EQ(tracker.velocity(), 0.0);
   tracker.reset();
   EXPECT_FALSE(tracker.valid());
+}
+
+TEST(SurfaceTracker, SpikesWithTheToolLiftingOffAreGatedNotFollowed) {
+  // What a loaded machine showed: the tool lifting off the pad (here 40 mm/s), and spikes of the
+  // F/T from the arm's acceleration (1.5 N, 3 samples every 20 ms) read as contacts at the tip.
+  SurfaceTracker tracker(params());
+  int k = 0;
+  for (; k < 500; ++k) (void)tracker.update(at(k), -kPressDepth, hertzForce(kPressDepth), true);
+  double tip = -kPressDepth;
+  double highest = tracker.offset();
+  for (int i = 0; i < 400; ++i, ++k) {
+    tip += 0.04 * kDt;
+    const bool spike = tip > 0.003 && i % 20 < 3;
+    const double force = tip < 0.0 ? hertzForce(-tip) : (spike ? 1.5 : 0.0);
+    const SurfaceStatus s = tracker.update(at(k), tip, force, true);
+    if (spike) {
+      EXPECT_EQ(s, SurfaceStatus::kGated) << i;
+    }
+    highest = std::max(highest, tracker.offset());
+  }
+  EXPECT_LT(highest, 1e-4) << "the estimate stays at the pad, not led up by the tip";
+  EXPECT_EQ(tracker.gatedMeasurements(), 30U) << "every spike: 10 bursts of 3";
+  EXPECT_EQ(tracker.gateRestarts(), 0U);
+}
+
+TEST(SurfaceTracker, AMeasurementThatStaysOffTheGateRestartsTheEstimate) {
+  // The pad raised 4 mm under the tool at once (a step, beyond the gate): refused for the
+  // gate's hold, then the estimate restarts from the measurements.
+  SurfaceTracker tracker(params());
+  int k = 0;
+  for (; k < 500; ++k) (void)tracker.update(at(k), -kPressDepth, hertzForce(kPressDepth), true);
+  const double raised = 0.004;
+  int gated = 0;
+  for (; gated < 1000; ++gated, ++k) {
+    const SurfaceStatus s =
+        tracker.update(at(k), raised - kPressDepth, hertzForce(kPressDepth), true);
+    if (s != SurfaceStatus::kGated) {
+      EXPECT_EQ(s, SurfaceStatus::kStarted);
+      break;
+    }
+  }
+  EXPECT_EQ(gated, 50) << "gate_hold_s at 1 kHz";
+  EXPECT_NEAR(tracker.offset(), raised, 1e-12);
+  EXPECT_EQ(tracker.gateRestarts(), 1U);
+  EXPECT_EQ(tracker.gatedMeasurements(), 51U);
+  // A measurement in the gate ends a run of gated ones: the next run counts its hold anew.
+  EXPECT_EQ(tracker.update(at(k + 1), raised - kPressDepth, hertzForce(kPressDepth), true),
+            SurfaceStatus::kTracking);
 }
 
 TEST(SurfaceTracker, UpdateDoesNotAllocate) {
