@@ -35,6 +35,12 @@ inline constexpr int kTareSamples = 500;
 /// [s] a sample more than this after the previous one restarts the estimators' filters (the
 /// backward difference over a gap is not a velocity): 10 periods, as config::link::kFtStaleTimeout.
 inline constexpr double kMaxGap = 0.01;
+/// [-] a measured joint step larger than this times the joint's speed limit (KUKA's qd_max)
+/// over the time since the previous sample is not a measurement (a corrupted message that
+/// still decodes: a flipped bit of a position): refused and counted, the previous one kept ...
+inline constexpr double kJointStepSpeedFactor = 2.0;
+/// [-] ... unless this many follow in a row: then the arm is there (taken as a reset, counted).
+inline constexpr int kJointStepMaxRejects = 5;
 
 // ---------------------------------------------------------------------------------------------
 // Admittance force control du_FC = -J_p^T n (Kp_f e + Ki_f int e), e = F_d - n.F (paper eq. 12
@@ -230,6 +236,8 @@ static_assert(kPeriod > 0 && kPeriod == 1e-3 * link::kFriSendPeriodMs * link::kF
 static_assert(kVelocityCutoff > 0 && kVelocityCutoff < 0.5 / kPeriod && kForceCutoff > 0 &&
                   kForceCutoff < 0.5 / kPeriod,
               "control: filter cutoffs positive and below the control rate's Nyquist frequency");
+static_assert(kJointStepSpeedFactor > 1 && kJointStepMaxRejects >= 1,
+              "control: the joint-step bound above the speed limit, at least one refusal");
 static_assert(kTareSamples >= 1 && kMaxGap > kPeriod, "control: tare count, gap beyond a period");
 static_assert(kForceControlRate > 0 && kForceControlRate <= 1.0 / kPeriod &&
                   kForceControlDecimation >= 1,

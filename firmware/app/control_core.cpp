@@ -97,6 +97,7 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
         Eigen::Map<const model::VecQ>(m.monitor_data->measured_joint_position->data());
     const control::JointEstimateStatus s = joints_.update(in.t_ns, q);
     counters_.joints_rejected += s == control::JointEstimateStatus::kNonFinite ? 1U : 0U;
+    counters_.joints_implausible += s == control::JointEstimateStatus::kImplausible ? 1U : 0U;
     counters_.joint_resets += s == control::JointEstimateStatus::kReset ? 1U : 0U;
   } else {
     ++counters_.no_position;

@@ -28,16 +28,44 @@ double lowPassAlpha(double cutoff_hz, double dt) noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+
+VecQ configSpeedLimits() noexcept {
+  VecQ v;
+  for (int i = 0; i < v.size(); ++i)
+    v[i] = config::robot::kLinks[static_cast<std::size_t>(i)].qd_max;
+  return v;
+}
+
+}  // namespace
+
 JointEstimator::JointEstimator() noexcept
-    : JointEstimator(config::control::kVelocityCutoff, config::control::kMaxGap) {}
+    : JointEstimator(config::control::kVelocityCutoff, config::control::kMaxGap,
+                     configSpeedLimits(), config::control::kJointStepSpeedFactor,
+                     config::control::kJointStepMaxRejects) {}
 
 JointEstimator::JointEstimator(double cutoff_hz, double max_gap_s) noexcept
     : cutoff_hz_(cutoff_hz), max_gap_ns_(secondsToNs(max_gap_s)) {}
 
+JointEstimator::JointEstimator(double cutoff_hz, double max_gap_s, const VecQ& qd_max,
+                               double max_step_factor, int max_rejects) noexcept
+    : cutoff_hz_(cutoff_hz),
+      max_gap_ns_(secondsToNs(max_gap_s)),
+      max_step_speed_(max_step_factor * qd_max),
+      max_rejects_(max_rejects < 1 ? 1 : max_rejects) {}
+
 JointEstimateStatus JointEstimator::update(std::int64_t t_ns, const VecQ& q) noexcept {
   if (!q.allFinite()) return JointEstimateStatus::kNonFinite;
   const std::int64_t dt_ns = t_ns - t_ns_;
-  if (!valid_ || !continues(dt_ns, max_gap_ns_)) {
+  const bool continued = valid_ && continues(dt_ns, max_gap_ns_);
+  // Written so that NaN would fail it (q is finite here).
+  const bool plausible =
+      ((q - q_).cwiseAbs().array() <= max_step_speed_.array() * seconds(dt_ns)).all();
+  if (continued && !plausible && ++rejects_ <= max_rejects_) {
+    return JointEstimateStatus::kImplausible;
+  }
+  if (!continued || rejects_ > max_rejects_) {
+    rejects_ = 0;
     valid_ = true;
     t_ns_ = t_ns;
     q_ = q;
@@ -48,6 +76,7 @@ JointEstimateStatus JointEstimator::update(std::int64_t t_ns, const VecQ& q) noe
   const double alpha = lowPassAlpha(cutoff_hz_, dt);
   // Backward difference, then the low-pass: qd += alpha ((q - q_prev) / dt - qd).
   qd_ += alpha * ((q - q_) / dt - qd_);
+  rejects_ = 0;
   q_ = q;
   t_ns_ = t_ns;
   return JointEstimateStatus::kOk;

@@ -29,6 +29,10 @@ enum class JointEstimateStatus : std::uint8_t {
   kOk,
   kReset,      ///< first sample, time not increasing or a gap: q taken, velocity set to 0
   kNonFinite,  ///< q held NaN or Inf: rejected, the previous estimate kept
+  /// A step beyond max_step_factor x qd_max x dt on some joint: rejected, the previous kept (its
+  /// time too, so the next step is judged over the whole interval); max_rejects in a row: the
+  /// arm is there, taken as a reset.
+  kImplausible,
 };
 
 [[nodiscard]] constexpr const char* toString(JointEstimateStatus status) noexcept {
@@ -39,16 +43,22 @@ enum class JointEstimateStatus : std::uint8_t {
       return "reset";
     case JointEstimateStatus::kNonFinite:
       return "non-finite";
+    case JointEstimateStatus::kImplausible:
+      return "implausible";
   }
   return "unknown";
 }
 
 class JointEstimator {
  public:
-  /// From config::control (kVelocityCutoff, kMaxGap).
+  /// From config::control (kVelocityCutoff, kMaxGap, kJointStep*) and config::robot's qd_max.
   JointEstimator() noexcept;
-  /// cutoff_hz [Hz] of the velocity low-pass; max_gap_s [s] beyond which a sample resets.
+  /// cutoff_hz [Hz] of the velocity low-pass; max_gap_s [s] beyond which a sample resets; no
+  /// step check.
   JointEstimator(double cutoff_hz, double max_gap_s) noexcept;
+  /// ... and the step check: qd_max [rad/s] per joint, max_step_factor [-], max_rejects [-].
+  JointEstimator(double cutoff_hz, double max_gap_s, const VecQ& qd_max, double max_step_factor,
+                 int max_rejects) noexcept;
 
   /// Takes the measured q [rad] of a packet at t_ns [ns].
   [[nodiscard]] JointEstimateStatus update(std::int64_t t_ns, const VecQ& q) noexcept;
@@ -63,6 +73,9 @@ class JointEstimator {
  private:
   double cutoff_hz_;
   std::int64_t max_gap_ns_;
+  VecQ max_step_speed_ = VecQ::Constant(std::numeric_limits<double>::infinity());  // [rad/s]
+  int max_rejects_ = 1;
+  int rejects_ = 0;  // implausible samples in a row
   bool valid_ = false;
   std::int64_t t_ns_ = 0;
   VecQ q_ = VecQ::Zero();

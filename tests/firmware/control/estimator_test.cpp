@@ -98,6 +98,41 @@ TEST(JointEstimator, VelocityStepFollowsTheExactFirstOrderResponseAtEachSample) 
   }
 }
 
+TEST(JointEstimator, AStepNoJointCanMakeIsRefusedUnlessItPersists) {
+  // Speed limits 2 rad/s, factor 2: at most 4 mrad in 1 ms, 8 mrad in 2 ms.
+  const VecQ qd_max = VecQ::Constant(2.0);
+  JointEstimator est(kVelocityCutoff, kMaxGap, qd_max, 2.0, 3);
+  const VecQ q0 = testQ();
+  ASSERT_EQ(est.update(0, q0), JointEstimateStatus::kReset);
+  VecQ q = q0;
+  q[3] += 0.0039;  // at the limit: the arm at twice its speed limit, still a measurement
+  EXPECT_EQ(est.update(kMs, q), JointEstimateStatus::kOk);
+  // A flipped bit: joint 5 one radian off, for one message.
+  VecQ flipped = q;
+  flipped[4] += 1.0;
+  EXPECT_EQ(est.update(2 * kMs, flipped), JointEstimateStatus::kImplausible);
+  EXPECT_EQ(est.q(), q) << "the previous measurement kept";
+  EXPECT_EQ(est.timeNs(), kMs) << "and its time: the next step is judged over both periods";
+  // The next is plausible over the 2 ms since the kept one (7 mrad < 8 mrad).
+  VecQ next = q;
+  next[3] += 0.007;
+  EXPECT_EQ(est.update(3 * kMs, next), JointEstimateStatus::kOk);
+  EXPECT_EQ(est.q(), next);
+  // A jump that persists: refused 3 times, then the arm is there (a reset, velocity 0).
+  VecQ moved = next;
+  moved[0] -= 0.5;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(est.update((4 + k) * kMs, moved), JointEstimateStatus::kImplausible) << k;
+  }
+  EXPECT_EQ(est.update(7 * kMs, moved), JointEstimateStatus::kReset);
+  EXPECT_EQ(est.q(), moved);
+  EXPECT_TRUE(est.qd().isZero());
+  // Without the check (the 2-argument constructor) any finite step is taken.
+  JointEstimator unchecked(kVelocityCutoff, kMaxGap);
+  ASSERT_EQ(unchecked.update(0, q0), JointEstimateStatus::kReset);
+  EXPECT_EQ(unchecked.update(kMs, flipped), JointEstimateStatus::kOk);
+}
+
 TEST(JointEstimator, GapOrTimeNotIncreasingResets) {
   JointEstimator est(kVelocityCutoff, kMaxGap);
   const VecQ q0 = testQ();
