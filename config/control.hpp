@@ -273,6 +273,8 @@ static_assert(kCommandSpeedFraction > 0 && kCommandSpeedFraction <= 1 && kComman
                   kCommandReportTolerance >= 0,
               "control: command speed a fraction in (0, 1] of qd_max, acceleration positive");
 static_assert(kMaxPlanLead > 0, "control: the plan lead bound positive");
+static_assert(kCommandSpeedFraction < supervisor::kJointSpeedFraction,
+              "control: q_cmd's speed below the supervisor's joint-speed fault");
 static_assert(kCommandJointMargin < supervisor::kJointLimitMargin,
               "control: the command's joint margin inside the supervisor's (its joint-limit "
               "fault fires before the command reaches its own margin)");

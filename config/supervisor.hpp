@@ -66,6 +66,26 @@ inline constexpr double kMaxTipHeight = 0.35;
 inline constexpr double kMinTipHeight = -0.025;
 /// [rad] a measured joint closer than this to a limit of config::robot::kLinks is a fault.
 inline constexpr double kJointLimitMargin = deg(5.0);
+/// [-] a measured joint speed above this fraction of its limit (config::robot::kLinks qd_max,
+/// KUKA's) is a fault: the commands move at most config::control::kCommandSpeedFraction of it,
+/// so something else drives the arm (a collision, a torque runaway). Hold.
+inline constexpr double kJointSpeedFraction = 0.75;
+/// [m/s] the contact point faster than this is a fault (ISO 10218-1's reduced speed, 250 mm/s;
+/// the firmware's own moves go at 20 mm/s). Hold.
+inline constexpr double kMaxTipSpeed = 0.25;
+/// [m/s] in contact (settle, track, force hold) the tip moves along the normal with the pad:
+/// faster than this is a fault (5x the paper's pulsation's 19 mm/s peak, 1.6x that of a pad
+/// pulsing 5 mm at 2 Hz). Hold.
+inline constexpr double kMaxContactNormalSpeed = 0.1;
+/// [s] the fault retract holds if |F| is still over kForceLimit this long after it started: it
+/// lifts at kRetractSpeed, so the indentation at the limit (9.5 mm) is gone in 0.48 s, twice
+/// that here; a force fault starts it over the limit, and the filtered force lags the true one
+/// (after a 20x stiffness step it reads 33 N for a true 15 N falling). Still over: it is not
+/// getting away.
+inline constexpr double kRetractForceTime = 1.0;
+/// [-] the fault retract holds if a joint gets closer to its limit than this fraction of
+/// kJointLimitMargin (it may start inside the margin: a joint-limit fault starts it).
+inline constexpr double kRetractMarginFraction = 0.5;
 /// [m] in-plane error of the contact point from the plan's above this is a fault (20x the
 /// ~1 mm errors of the tracked paths) ...
 inline constexpr double kMaxTrackingError = 0.02;
@@ -151,6 +171,14 @@ static_assert(kMaxPlaneOffset > task::kLineLength && kMaxPlaneOffset > task::kCi
 static_assert(kJointLimitMargin > 0 && 2 * kJointLimitMargin < smallestJointRange(),
               "supervisor: joint-limit margin positive and leaving each joint room to move");
 static_assert(kMaxTrackingError > 0, "supervisor: tracking error bound positive");
+static_assert(cube(kRetractForceTime * motion::kRetractSpeed) > 8.0 * hertzDepthCubed(kForceLimit),
+              "supervisor: the retract's force time lifts it twice the indentation at the limit");
+static_assert(kJointSpeedFraction > 0 && kJointSpeedFraction <= 1 && kRetractMarginFraction > 0 &&
+                  kRetractMarginFraction <= 1,
+              "supervisor: joint-speed and retract-margin fractions in (0, 1]");
+static_assert(kMaxTipSpeed > motion::kApproachSpeed && kMaxTipSpeed > motion::kRetractSpeed &&
+                  kMaxContactNormalSpeed > motion::kDescentSpeed && kMaxContactNormalSpeed > 0,
+              "supervisor: the speed bounds above the firmware's own moves");
 static_assert(kPlanAgeFraction > 0 && kPlanAgeFraction <= 1,
               "supervisor: plan age fraction in (0, 1]");
 static_assert(kMaxPlanAge > 1.0 / mpc::kMinRate && kPlannerHeartbeatTimeout > 1.0 / mpc::kMinRate &&

@@ -41,7 +41,7 @@ ControlCore::ControlCore(const model::CoupledModel& model, const TaskSpec& task)
       approach_(model.robot, task_.path.sample(0.0).p, n_),
       descend_(model.robot, n_),
       settle_(model.robot, model.contact.E_star, model.contact.R, n_),
-      track_(task_.path, hasForceControl(task.mode)),
+      track_(task_.path, hasForceControl(task.mode), !isOffline(task.mode)),
       retract_(model.robot, n_),
       pressing_(model.robot),
       law_(model.robot, control::ControlGains::fromConfig()),
@@ -182,6 +182,12 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   const model::VecQ& q = joints_.q();
   s.joint_margin =
       std::min((q - model_.robot.q_min).minCoeff(), (model_.robot.q_max - q).minCoeff());
+  const model::VecQ& qd = joints_.qd();
+  s.joint_speed_ratio = qd.cwiseAbs().cwiseQuotient(model_.robot.qd_max).maxCoeff();
+  // data_ holds the kinematics at q (estimate()).
+  const model::Vec3 v = model::contactJacobian(model_.robot, data_).topRows<3>() * qd;
+  s.tip_speed = v.norm();
+  s.tip_normal_speed = v.dot(n_);
   const model::Vec3 e = now_.tip - model::toEigen(config::contact::kPoint);
   s.tip_height = e.dot(n_);
   s.tip_plane_offset = (e - s.tip_height * n_).norm();

@@ -1,7 +1,8 @@
 #pragma once
 // The control loop's state estimate, pure (times passed in, no heap, no exceptions):
 // - JointEstimator: joint velocity from the measured positions, a backward difference through a
-//   first-order low-pass.
+//   first-order low-pass; a step no joint can make in the elapsed time (factor x its speed
+//   limit) is refused as a corrupted measurement, unless it persists.
 // - ForceEstimator: the world contact force on the tool from the F/T sensor: the tool's weight
 //   and the sensor's offset removed (the offset from a tare in free air), low-passed.
 //

@@ -75,6 +75,39 @@ struct Decision {
   return {};
 }
 
+/// Speeds: Hold, in every motion state (`in_contact`: Settle, Track, ForceHold, where the tip
+/// moves along n only as fast as the pad). Comparisons NaN fails.
+[[nodiscard]] Decision speedFault(const SupervisorInput& in, const SupervisorLimits& lim,
+                                  bool in_contact) noexcept {
+  if (!(in.joint_speed_ratio <= lim.joint_speed_fraction)) {
+    return {State::kHold, Cause::kJointSpeed, in.joint_speed_ratio};
+  }
+  if (!(in.tip_speed <= lim.max_tip_speed)) return {State::kHold, Cause::kTipSpeed, in.tip_speed};
+  if (in_contact && !(std::abs(in.tip_normal_speed) <= lim.max_contact_normal_speed)) {
+    return {State::kHold, Cause::kTipSpeed, in.tip_normal_speed};
+  }
+  return {};
+}
+
+/// The fault retract's own checks: it cannot complete, Hold. Its start may lie inside the
+/// motion checks' margins (it answers them): only a joint getting to half its margin, the tip
+/// leaving the workspace's heights (up past the top, or down into the pad) and a force still
+/// over the limit after retract_force_ns count.
+[[nodiscard]] Decision retractFault(const SupervisorInput& in, const SupervisorLimits& lim,
+                                    std::int64_t in_state_ns) noexcept {
+  constexpr State kTo = State::kHold;
+  if (in_state_ns > lim.retract_force_ns && !(std::abs(in.normal_force) <= lim.force_limit)) {
+    return {kTo, Cause::kForceLimit, in.normal_force};
+  }
+  if (!(in.joint_margin >= lim.retract_margin_fraction * lim.joint_margin)) {
+    return {kTo, Cause::kJointLimit, in.joint_margin};
+  }
+  if (!(in.tip_height <= lim.max_tip_height && in.tip_height >= lim.min_tip_height)) {
+    return {kTo, Cause::kWorkspaceLimit, in.tip_height};
+  }
+  return {};
+}
+
 /// check_age false: the plan's age does not matter (the task has ended). Every plan fault
 /// falls back to the force hold.
 [[nodiscard]] Decision planFault(const SupervisorInput& in, const SupervisorLimits& lim,
@@ -197,7 +230,14 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
   }
 
   Decision d = linkFault(in, lim);
-  // A fault retract is already the answer to every other fault: it is not restarted.
+  if (!d.made()) {
+    const bool in_contact =
+        state_ == State::kSettle || state_ == State::kTrack || state_ == State::kForceHold;
+    d = speedFault(in, lim, in_contact);
+  }
+  // A fault retract is already the answer to every other fault: it is not restarted, it holds
+  // if it cannot complete.
+  if (!d.made() && state_ == State::kFaultRetract) d = retractFault(in, lim, in_state_ns);
   if (!d.made() && state_ != State::kFaultRetract) {
     d = sensingFault(in, lim, in_state_s);
     if (!d.made()) d = motionFault(in, lim);

@@ -20,6 +20,10 @@
 //   check                          | Appr | Desc | Sett | Track | Retr | FaultRetr
 //   FRI quality low, FRI session   |  H   |  H   |  H   |   H   |  H   |    H
 //   not as configured, session lost|      |      |      |       |      |
+//   joint speed, tip speed         |  H   |  H   |  H   |   H   |  H   |    H
+//   tip speed along n (in contact) |  -   |  -   |  H   |   H   |  -   |    -
+//   |F| over the limit for 1 s,    |  -   |  -   |  -   |   -   |  -   |    H
+//   joint margin halved, height out|      |      |      |       |      |
 //   |F| over the force limit       |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   F/T fault, frozen or stale     |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
@@ -43,14 +47,19 @@
 // max_start_gap of the measured joints (else start_mismatch: libfranka's start_pose_invalid), and
 // faults plan_missing if it has not come start_plan_timeout after the force settled.
 //
-// Without the link no motion can be commanded, a retract neither: hence Hold. F/T staleness is
-// checked from Approach on: the force limit is what catches a collision on the way down, and it
-// needs a live sensor. A fault retract is already the answer to every other fault, so none
-// restarts it; only the link, its arrival or its timeout end it (a retract that does not arrive
-// in time holds where it is: a second try would not arrive either). A stop request ends
-// WaitSession in Done (nothing moved), Approach in Hold (not in contact: nothing to retract
-// from; not a fault), and Descend, Settle and Track in Retract; retracts and the terminal
-// states ignore it.
+// A joint or the tip faster than the robot's commands can make it (a collision, a runaway of
+// the loop: a tool lifted off the pad by its own surface estimate rose at 120 mm/s once) is
+// stopped where it is: Hold, never a commanded motion after it. The fault retract is supervised
+// too: a force still over the limit 1 s after it started, a joint at half its margin, or the tip
+// leaving the workspace's heights on the way up means it cannot complete, and it holds (ForceHold's
+// and the tracking's force checks stay as they are). Without the link no motion can be commanded, a
+// retract neither: hence Hold. F/T staleness is checked from Approach on: the force limit is what
+// catches a collision on the way down, and it needs a live sensor. A fault retract is already the
+// answer to every other fault, so none restarts it; only the link, its arrival or its timeout end
+// it (a retract that does not arrive in time holds where it is: a second try would not arrive
+// either). A stop request ends WaitSession in Done (nothing moved), Approach in Hold (not in
+// contact: nothing to retract from; not a fault), and Descend, Settle and Track in Retract;
+// retracts and the terminal states ignore it.
 //
 // Every comparison is written so that NaN fails it: a non-finite force, margin, distance or
 // error is the corresponding fault, never "ok".
@@ -118,6 +127,8 @@ enum class Cause : std::uint8_t {
   kFtFault,          ///< the F/T record's status word has a fault bit (sensor error)
   kFtFrozen,         ///< fresh F/T records whose counts or ft_sequence stopped changing
   kFriConfig,        ///< the FRI session no longer as configured (control mode, period)
+  kJointSpeed,       ///< a measured joint speed over the fraction of its limit (or not finite)
+  kTipSpeed,         ///< the tip faster than the bound (or along n in contact; not finite)
 };
 
 /// Stable snake_case names, for logs.
@@ -211,6 +222,10 @@ enum class Cause : std::uint8_t {
       return "ft_frozen";
     case Cause::kFriConfig:
       return "fri_config";
+    case Cause::kJointSpeed:
+      return "joint_speed";
+    case Cause::kTipSpeed:
+      return "tip_speed";
   }
   return "unknown";
 }
@@ -249,6 +264,8 @@ enum class Cause : std::uint8_t {
     case Cause::kFtFault:
     case Cause::kFtFrozen:
     case Cause::kFriConfig:
+    case Cause::kJointSpeed:
+    case Cause::kTipSpeed:
       return true;
   }
   return true;  // an out-of-range value is not a reason to carry on
@@ -285,11 +302,14 @@ struct SupervisorInput {
   bool plan_fixed = false;           ///< the offline modes' whole-task plan (no age bound)
   /// [ns] since the planner thread's last heartbeat (0: no thread, planner inline).
   std::int64_t planner_heartbeat_age_ns = 0;
-  bool task_complete = false;     ///< the task's path and force profile are done
-  double joint_margin = 0.0;      ///< [rad] min over joints of the distance to the nearer limit
-  double tip_plane_offset = 0.0;  ///< [m] distance from kPoint in the surface plane
-  double tip_height = 0.0;        ///< [m] height above the surface plane along n (< 0: pressed in)
-  double tracking_error = 0.0;    ///< [m] in-plane distance of the tip from the plan's at t
+  bool task_complete = false;      ///< the task's path and force profile are done
+  double joint_margin = 0.0;       ///< [rad] min over joints of the distance to the nearer limit
+  double joint_speed_ratio = 0.0;  ///< [-] max over joints of |qd| / qd_max (filtered qd)
+  double tip_speed = 0.0;          ///< [m/s] |v| of the contact point (J_p qd)
+  double tip_normal_speed = 0.0;   ///< [m/s] its component along n (> 0: away from the pad)
+  double tip_plane_offset = 0.0;   ///< [m] distance from kPoint in the surface plane
+  double tip_height = 0.0;         ///< [m] height above the surface plane along n (< 0: pressed in)
+  double tracking_error = 0.0;     ///< [m] in-plane distance of the tip from the plan's at t
   /// Settle: the task's first plan is there (solved from the settled arm, or the fixed plan).
   bool start_plan_ready = false;
   double start_gap = 0.0;  ///< [rad] max over joints |its first knot's q - the measured q|
@@ -312,23 +332,28 @@ struct Transition {
 
 /// The thresholds, as values so that tests can vary them; fromConfig() is config::supervisor.
 struct SupervisorLimits {
-  double force_limit = 0.0;              ///< [N] on |F|
-  double contact_force = 0.0;            ///< [N] descent ends at F >= this
-  double settle_tolerance = 0.0;         ///< [N] on |F - F_desired|
-  std::int64_t settle_hold_ns = 0;       ///< [ns] in tolerance continuously for this long
-  double contact_lost_force = 0.0;       ///< [N] while tracking, F below this ...
-  std::int64_t contact_lost_ns = 0;      ///< [ns] ... for longer than this: contact lost
-  std::int64_t approach_timeout_ns = 0;  ///< [ns]
-  std::int64_t descend_timeout_ns = 0;   ///< [ns]
-  std::int64_t settle_timeout_ns = 0;    ///< [ns]
-  std::int64_t retract_timeout_ns = 0;   ///< [ns]
-  double max_descent_depth = 0.0;        ///< [m] below the approach point
-  double max_plane_offset = 0.0;         ///< [m]
-  double max_tip_height = 0.0;           ///< [m]
-  double min_tip_height = 0.0;           ///< [m] (negative: into the surface)
-  double joint_margin = 0.0;             ///< [rad]
-  double max_tracking_error = 0.0;       ///< [m]
-  std::int64_t tracking_grace_ns = 0;    ///< [ns] after entering Track, before the error counts
+  double force_limit = 0.0;               ///< [N] on |F|
+  double contact_force = 0.0;             ///< [N] descent ends at F >= this
+  double settle_tolerance = 0.0;          ///< [N] on |F - F_desired|
+  std::int64_t settle_hold_ns = 0;        ///< [ns] in tolerance continuously for this long
+  double contact_lost_force = 0.0;        ///< [N] while tracking, F below this ...
+  std::int64_t contact_lost_ns = 0;       ///< [ns] ... for longer than this: contact lost
+  std::int64_t approach_timeout_ns = 0;   ///< [ns]
+  std::int64_t descend_timeout_ns = 0;    ///< [ns]
+  std::int64_t settle_timeout_ns = 0;     ///< [ns]
+  std::int64_t retract_timeout_ns = 0;    ///< [ns]
+  double max_descent_depth = 0.0;         ///< [m] below the approach point
+  double max_plane_offset = 0.0;          ///< [m]
+  double max_tip_height = 0.0;            ///< [m]
+  double min_tip_height = 0.0;            ///< [m] (negative: into the surface)
+  double joint_margin = 0.0;              ///< [rad]
+  double joint_speed_fraction = 0.0;      ///< [-] of qd_max
+  double max_tip_speed = 0.0;             ///< [m/s]
+  double max_contact_normal_speed = 0.0;  ///< [m/s] along n, in Settle, Track, ForceHold
+  double retract_margin_fraction = 0.0;   ///< [-] of joint_margin, in the fault retract
+  std::int64_t retract_force_ns = 0;      ///< [ns] into the fault retract, |F| over the limit
+  double max_tracking_error = 0.0;        ///< [m]
+  std::int64_t tracking_grace_ns = 0;     ///< [ns] after entering Track, before the error counts
   link::ConnectionQuality min_quality = link::ConnectionQuality::kGood;
   double plan_age_fraction = 0.0;          ///< [-] stale when age > fraction x horizon
   double max_start_gap = 0.0;              ///< [rad] the first plan's start off the measured joints
@@ -355,6 +380,11 @@ struct SupervisorLimits {
         .max_tip_height = cfg::kMaxTipHeight,
         .min_tip_height = cfg::kMinTipHeight,
         .joint_margin = cfg::kJointLimitMargin,
+        .joint_speed_fraction = cfg::kJointSpeedFraction,
+        .max_tip_speed = cfg::kMaxTipSpeed,
+        .max_contact_normal_speed = cfg::kMaxContactNormalSpeed,
+        .retract_margin_fraction = cfg::kRetractMarginFraction,
+        .retract_force_ns = secondsToNs(cfg::kRetractForceTime),
         .max_tracking_error = cfg::kMaxTrackingError,
         .tracking_grace_ns = secondsToNs(cfg::kTrackingGraceTime),
         .min_quality = static_cast<link::ConnectionQuality>(cfg::kMinFriQuality),
@@ -374,7 +404,10 @@ struct SupervisorLimits {
            settle_hold_ns < settle_timeout_ns && contact_lost_ns >= 0 && approach_timeout_ns > 0 &&
            descend_timeout_ns > 0 && retract_timeout_ns > 0 && max_descent_depth > 0 &&
            max_plane_offset > 0 && max_tip_height > min_tip_height && joint_margin > 0 &&
-           max_tracking_error > 0 && tracking_grace_ns >= 0 &&
+           joint_speed_fraction > 0 && joint_speed_fraction <= 1 && max_tip_speed > 0 &&
+           max_contact_normal_speed > 0 && retract_margin_fraction > 0 &&
+           retract_margin_fraction <= 1 && retract_force_ns > 0 && max_tracking_error > 0 &&
+           tracking_grace_ns >= 0 &&
            static_cast<int>(min_quality) <= link::kEnumMax<link::ConnectionQuality> &&
            plan_age_fraction > 0 && max_start_gap > 0 && start_plan_timeout_ns > 0 &&
            max_plan_age_ns > 0 && heartbeat_timeout_ns > 0 && force_hold_ns > 0;

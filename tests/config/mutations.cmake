@@ -211,6 +211,20 @@ softmpc_config_rejects(PressStartBelowTheObserver config/motion.hpp "kPressStart
                        "kPressStartForce = 0.3;" "control: the press starts at a force")
 
 # supervisor.hpp
+softmpc_config_rejects(RetractForceTimeTooShortToLift config/supervisor.hpp
+                       "kRetractForceTime = 1.0;" "kRetractForceTime = 0.5;"
+                       "the retract's force time lifts it")
+softmpc_config_rejects(JointSpeedFractionAboveOne config/supervisor.hpp
+                       "kJointSpeedFraction = 0.75;" "kJointSpeedFraction = 1.5;"
+                       "supervisor: joint-speed and retract-margin fractions")
+softmpc_config_rejects(RetractMarginFractionZero config/supervisor.hpp
+                       "kRetractMarginFraction = 0.5;" "kRetractMarginFraction = 0.0;"
+                       "supervisor: joint-speed and retract-margin fractions")
+softmpc_config_rejects(TipSpeedBelowTheApproach config/supervisor.hpp "kMaxTipSpeed = 0.25;"
+                       "kMaxTipSpeed = 0.01;" "supervisor: the speed bounds above")
+softmpc_config_rejects(ContactNormalSpeedBelowTheDescent config/supervisor.hpp
+                       "kMaxContactNormalSpeed = 0.1;" "kMaxContactNormalSpeed = 0.005;"
+                       "supervisor: the speed bounds above")
 softmpc_config_rejects(ForceLimitAtTheTaskForce config/supervisor.hpp "kForceLimit = 10.0;"
                        "kForceLimit = 4.0;" "supervisor: the force limit lies above")
 softmpc_config_rejects(ContactLostAboveContact config/supervisor.hpp

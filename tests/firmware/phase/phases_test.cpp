@@ -273,7 +273,8 @@ TEST_F(PhaseTest, TrackFollowsTheSampledPlanAndThePathAndHoldsWithoutOne) {
   params.R = coupled.contact.R;
   control::SurfaceFollower surface(coupled.robot, params, VecQ::Zero());
   for (const bool fc : {true, false}) {
-    phase::Track track(path, fc);
+    const bool pc = fc;  // the replanning mode has both; offline_fc one, offline neither
+    phase::Track track(path, fc, pc);
     phase::JointReference ref;
     ref.q = nominalPosture();
     const phase::Cycle c = cycleAt(5, nominalPosture());

@@ -1,5 +1,7 @@
 #include "firmware/supervisor/supervisor.hpp"
 
+#include "config/control.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cctype>
@@ -340,6 +342,8 @@ struct FaultPath {
   Cause cause;
   double value;  ///< expected in the transition (NaN: NaN)
   State to;
+  /// Persisting, the fault also stops the fault retract it started (its own checks).
+  bool stops_the_retract = false;
 };
 
 struct FaultKind {
@@ -348,7 +352,7 @@ struct FaultKind {
   Cause cause;
   double value;
   std::vector<State> states;
-  bool link;  ///< answered by a hold everywhere
+  bool link;  ///< answered by a hold (the link, the speeds, the fault retract's own checks)
 };
 
 std::vector<FaultPath> faultPaths() {
@@ -428,6 +432,46 @@ std::vector<FaultPath> faultPaths() {
        0.1,
        {State::kTrack},
        false},
+      // Speeds: the arm stopped where it is, in every motion state.
+      {"JointTooFast", [](SupervisorInput& in) { in.joint_speed_ratio = 0.8; }, Cause::kJointSpeed,
+       0.8, all, true},
+      {"JointSpeedNaN", [](SupervisorInput& in) { in.joint_speed_ratio = kNaN; },
+       Cause::kJointSpeed, kNaN, all, true},
+      {"TipTooFast", [](SupervisorInput& in) { in.tip_speed = 0.3; }, Cause::kTipSpeed, 0.3, all,
+       true},
+      {"TipSpeedNaN", [](SupervisorInput& in) { in.tip_speed = kNaN; }, Cause::kTipSpeed, kNaN, all,
+       true},
+      {"TipRisingOffThePad",
+       [](SupervisorInput& in) { in.tip_normal_speed = 0.12; },
+       Cause::kTipSpeed,
+       0.12,
+       {State::kSettle, State::kTrack, State::kForceHold},
+       true},
+      {"TipSinkingIntoThePad",
+       [](SupervisorInput& in) { in.tip_normal_speed = -0.12; },
+       Cause::kTipSpeed,
+       -0.12,
+       {State::kSettle, State::kTrack, State::kForceHold},
+       true},
+      // The fault retract supervised: it cannot complete, it holds.
+      {"JointAtHalfItsMarginInTheRetract",
+       [](SupervisorInput& in) { in.joint_margin = 0.04; },
+       Cause::kJointLimit,
+       0.04,
+       {State::kFaultRetract},
+       true},
+      {"TipAboveTheWorkspaceInTheRetract",
+       [](SupervisorInput& in) { in.tip_height = 0.36; },
+       Cause::kWorkspaceLimit,
+       0.36,
+       {State::kFaultRetract},
+       true},
+      {"TipIntoThePadInTheRetract",
+       [](SupervisorInput& in) { in.tip_height = -0.03; },
+       Cause::kWorkspaceLimit,
+       -0.03,
+       {State::kFaultRetract},
+       true},
       {"DescentTooDeep",
        [](SupervisorInput& in) { in.descent_depth = 0.041; },
        Cause::kNoContact,
@@ -447,7 +491,12 @@ std::vector<FaultPath> faultPaths() {
       const bool plan = k.cause == Cause::kPlanMissing || k.cause == Cause::kPlanNonFinite ||
                         k.cause == Cause::kPlanStale || k.cause == Cause::kPlannerStalled;
       const State to = k.link ? State::kHold : plan ? State::kForceHold : State::kFaultRetract;
-      paths.push_back({std::string(k.name) + "From" + camel(s), s, k.inject, k.cause, k.value, to});
+      // The fault retract's own immediate checks: a joint at half its margin, the tip out of the
+      // workspace's heights (its force check waits kRetractForceTime: a test of its own).
+      static const std::set<std::string_view> kStopTheRetract{
+          "JointBeyondLimit", "JointMarginNaN", "TipTooHigh", "TipTooDeep", "TipHeightNaN"};
+      paths.push_back({std::string(k.name) + "From" + camel(s), s, k.inject, k.cause, k.value, to,
+                       kStopTheRetract.contains(k.name)});
     }
   }
   return paths;
@@ -492,7 +541,12 @@ TEST_P(FaultPathTest, EndsInHoldWithTheCauseAndValue) {
     arrived.retract_reached = true;
     EXPECT_EQ(run.step(arrived), State::kHold);
   }
-  if (p.to == State::kFaultRetract) {
+  if (p.to == State::kFaultRetract && p.stops_the_retract) {
+    // The retract cannot complete: it holds, on the same cause.
+    EXPECT_EQ(run.step(in), State::kHold);
+    EXPECT_EQ(run.sup.lastCause(), p.cause);
+    EXPECT_EQ(run.sup.faultCause(), isFault(earlier_fault) ? earlier_fault : p.cause);
+  } else if (p.to == State::kFaultRetract) {
     // The fault persisting does not restart the retract; arriving ends it in Hold.
     EXPECT_EQ(run.step(in), State::kFaultRetract);
     SupervisorInput arrived = sitting(State::kFaultRetract);
@@ -531,6 +585,7 @@ std::vector<QuietCase> quietCases() {
   };
   const std::vector<State> not_tracking{State::kApproach,  State::kDescend, State::kSettle,
                                         State::kForceHold, State::kRetract, State::kFaultRetract};
+  const std::vector<State> all_motion(kMotionStates.begin(), kMotionStates.end());
   const std::vector<Kind> kinds{
       {"PlanMissing", [](SupervisorInput& in) { in.plan_valid = false; }, not_tracking},
       {"PlanNonFinite", [](SupervisorInput& in) { in.plan_finite = false; }, not_tracking},
@@ -543,18 +598,26 @@ std::vector<QuietCase> quietCases() {
       {"NoForce",  // contact lost applies to tracking only (settle has its timeout)
        [](SupervisorInput& in) { in.normal_force = in.settle_force = 0.0; },
        {State::kApproach, State::kSettle, State::kRetract, State::kFaultRetract}},
-      // A fault retract is not restarted by further faults.
-      {"ForceOverLimit",
-       [](SupervisorInput& in) { in.normal_force = in.settle_force = 50.0; },
-       {State::kFaultRetract}},
-      {"ForceNaN",
-       [](SupervisorInput& in) { in.normal_force = in.settle_force = kNaN; },
-       {State::kFaultRetract}},
+      // A fault retract is not restarted by further faults, and it may start inside the motion
+      // checks' margins (it answers them): only half the joint margin and the heights hold it.
       {"FtStale", [](SupervisorInput& in) { in.ft_fresh = false; }, {State::kFaultRetract}},
       {"JointNearLimit",
-       [](SupervisorInput& in) { in.joint_margin = 0.0; },
+       [](SupervisorInput& in) { in.joint_margin = 0.05; },
        {State::kFaultRetract}},
-      {"TipTooHigh", [](SupervisorInput& in) { in.tip_height = 0.5; }, {State::kFaultRetract}},
+      {"TipFarInPlane",
+       [](SupervisorInput& in) { in.tip_plane_offset = 0.16; },
+       {State::kFaultRetract}},
+      // The pad's own motion in contact; the moves' speeds.
+      {"TipRisingWithThePad",
+       [](SupervisorInput& in) { in.tip_normal_speed = 0.063; },  // 5 mm at 2 Hz
+       all_motion},
+      {"TipMovingAtTheMovesSpeed", [](SupervisorInput& in) { in.tip_speed = 0.05; }, all_motion},
+      {"JointsAtTheCommandSpeedLimit",
+       [](SupervisorInput& in) { in.joint_speed_ratio = config::control::kCommandSpeedFraction; },
+       all_motion},
+      {"TipFastAlongTheNormalOutOfContact",
+       [](SupervisorInput& in) { in.tip_normal_speed = 0.2; },
+       {State::kApproach, State::kDescend, State::kRetract, State::kFaultRetract}},
       {"StopRequest",
        [](SupervisorInput& in) { in.stop_requested = true; },
        {State::kRetract, State::kFaultRetract}},
@@ -757,6 +820,25 @@ TEST(Supervisor, AForceFaultWhileRetractingTurnsItIntoAFaultRetract) {
   in.retract_reached = true;
   EXPECT_EQ(run.step(in), State::kHold);  // not Done: the run faulted
   EXPECT_EQ(run.sup.faultCause(), Cause::kForceLimit);
+}
+
+TEST(Supervisor, AFaultRetractStillOverTheForceLimitAfterItsTimeHolds) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kFaultRetract));  // entered on 50 N
+  const std::int64_t entered = run.last();
+  SupervisorInput in = sitting(State::kFaultRetract);
+  in.normal_force = in.settle_force = 15.0;  // the filtered force lags the true one
+  const std::int64_t hold = config::time::secondsToNs(config::supervisor::kRetractForceTime);
+  EXPECT_EQ(run.stepAt(entered + hold, in), State::kFaultRetract);
+  EXPECT_EQ(run.stepAt(entered + hold + 1, in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kForceLimit);
+  // Under the limit by then, it goes on.
+  Rig calm;
+  ASSERT_TRUE(calm.driveTo(State::kFaultRetract));
+  in.normal_force = in.settle_force = 9.0;
+  EXPECT_EQ(calm.stepAt(calm.last() + 2 * hold, in), State::kFaultRetract);
+  in.normal_force = in.settle_force = kNaN;
+  EXPECT_EQ(calm.step(in), State::kHold) << "a non-finite force is over it";
 }
 
 TEST(Supervisor, LongestRunFitsTheLogUndrained) {
@@ -1264,7 +1346,7 @@ TEST(Supervisor, NamesAreDistinctSnakeCase) {
     EXPECT_TRUE(names.insert(name).second) << name;
   }
   names.clear();
-  for (int i = 0; i <= static_cast<int>(Cause::kPlannerStalled); ++i) {
+  for (int i = 0; i <= static_cast<int>(Cause::kTipSpeed); ++i) {
     const std::string_view name = toString(static_cast<Cause>(i));
     EXPECT_TRUE(snakeCase(name)) << name;
     EXPECT_NE(name, "unknown");
@@ -1281,7 +1363,7 @@ TEST(Supervisor, OnlyFaultCausesAreFaults) {
                   Cause::kStopRequested, Cause::kForceHoldTimeout}) {
     EXPECT_FALSE(isFault(c)) << toString(c);
   }
-  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kFriConfig);
+  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kTipSpeed);
        ++i) {
     EXPECT_TRUE(isFault(static_cast<Cause>(i))) << toString(static_cast<Cause>(i));
   }
