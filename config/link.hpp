@@ -105,6 +105,11 @@ inline constexpr int kRdtMaxDrainPerPoll = 64;
 /// much before a message is rejected as a time jump: the controller's clock runs with its
 /// messages, so more than the receive timeout ahead is a new time base, not a late message.
 inline constexpr double kFriMaxTimeJump = 0.05;
+/// [-] FRI's externalTorque as s J_p^T F for the force F of the surface on the tool at the
+/// contact point: the joint torque the robot holds against it (kuka_sim sends the same). On the
+/// cell, check it once: press the tool by hand, the summary's ft_disagreement stays small (the
+/// other sign doubles it).
+inline constexpr double kExternalTorqueSign = -1.0;
 
 // ---------------------------------------------------------------------------------------------
 // Timing as the robot sees it (firmware/link/answer_timing): every answer timed from its
@@ -158,6 +163,8 @@ inline constexpr int kRdtMaxMissingPerWindow = 50;
 inline constexpr double kFtTareMaxResidual = 0.15;
 inline constexpr double kFtTareMaxOffset = 30.0;
 
+static_assert(kExternalTorqueSign == 1.0 || kExternalTorqueSign == -1.0,
+              "link: the external torque's sign is +1 or -1");
 static_assert(dottedQuad(kRobotAddress) && dottedQuad(kFriBindAddress) &&
                   dottedQuad(kSensorAddress) && dottedQuad(kRdtBindAddress),
               "link: addresses must be dotted quads a.b.c.d with parts 0..255");

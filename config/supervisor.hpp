@@ -34,6 +34,14 @@ inline constexpr double kSettleFilterTime = 0.5;
 /// [N] while tracking, F below this ... (below kContactForce: hysteresis against noise at the
 /// threshold; 5 sigma of the sensor noise)
 inline constexpr double kContactLostForce = 0.1;
+/// [N] the F/T's filtered force and the robot's own (its externalTorque, firmware/control/
+/// force_cross_check) further apart than this ...
+inline constexpr double kFtDisagreementForce = 1.5;
+/// [s] ... for longer than this: the sensor failed silently (a bias jump, a drift), FR
+/// (ft_disagrees). kuka_sim's externalTorque is ideal; a real iiwa's is good to about 1-2 N at
+/// the tool (its model of the arm and the load data): read the summary's ft_disagreement_max_n
+/// on the cell and set the bound above it.
+inline constexpr double kFtDisagreementTime = 0.2;
 /// [s] ... for longer than this is a lost contact (a pulse of the pad or a bump in the path
 /// unloads the tip briefly without the task being lost).
 inline constexpr double kContactLostTime = 0.1;
@@ -171,6 +179,8 @@ static_assert(kMaxPlaneOffset > task::kLineLength && kMaxPlaneOffset > task::kCi
 static_assert(kJointLimitMargin > 0 && 2 * kJointLimitMargin < smallestJointRange(),
               "supervisor: joint-limit margin positive and leaving each joint room to move");
 static_assert(kMaxTrackingError > 0, "supervisor: tracking error bound positive");
+static_assert(kFtDisagreementForce > 0 && kFtDisagreementTime > 0,
+              "supervisor: the F/T cross-check's bound and time positive");
 static_assert(cube(kRetractForceTime * motion::kRetractSpeed) > 8.0 * hertzDepthCubed(kForceLimit),
               "supervisor: the retract's force time lifts it twice the indentation at the limit");
 static_assert(kJointSpeedFraction > 0 && kJointSpeedFraction <= 1 && kRetractMarginFraction > 0 &&

@@ -61,6 +61,7 @@ CoreCounters ControlCore::counters() const noexcept {
   CoreCounters c = counters_;
   c.surface_rejected = surface_.observer().nonFiniteInputs();
   c.surface_gated = surface_.observer().gatedMeasurements();
+  c.external_refused = cross_.refused();
   c.surface_restarts = surface_.observer().gateRestarts();
   c.retract_reanchors = retract_.reanchors();
   c.plans = plan_.counters();
@@ -114,6 +115,16 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
     counters_.force_rejected += s == control::ForceEstimateStatus::kNonFinite ? 1U : 0U;
     counters_.force_resets += s == control::ForceEstimateStatus::kReset ? 1U : 0U;
   }
+  // The robot's own contact force, to check the F/T against (its refusals counted by it).
+  cross_fresh_ = false;
+  if (m.monitor_data && m.monitor_data->external_torque) {
+    const model::VecQ tau_ext =
+        Eigen::Map<const model::VecQ>(m.monitor_data->external_torque->data());
+    const model::Jac3 Jp = model::contactJacobian(model_.robot, data_).topRows<3>();
+    cross_fresh_ = cross_.update(in.t_ns, Jp, tau_ext);
+  } else {
+    ++counters_.no_external_torque;
+  }
   // Non-finite inputs are counted by the observer itself (counters()).
   surface_.estimate(in.t_ns, data_, n_, model::toEigen(config::contact::kPoint), force_.rawForce(),
                     in.ft != nullptr && force_.tared());
@@ -163,6 +174,14 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   s.ft_fresh = in.ft_fresh && force_.tared();
   s.ft_fault = in.ft_health == link::RdtHealth::kSensorFault;
   s.ft_frozen = in.ft_health == link::RdtHealth::kFrozen;
+  s.ft_cross_checked = cross_fresh_ && cross_.valid() && force_.tared();
+  s.ft_disagreement = s.ft_cross_checked ? (force_.force() - cross_.force()).norm() : 0.0;
+  if (s.ft_cross_checked && supervisor_.commanding()) {
+    // A non-finite one is the supervisor's fault to name, not a maximum.
+    if (s.ft_disagreement > counters_.ft_disagreement_max) {
+      counters_.ft_disagreement_max = s.ft_disagreement;
+    }
+  }
   s.normal_force = force_.normalForce();
   s.settle_force = settle_.settleForce(state == State::kSettle, now_, s.normal_force);
   s.force_desired = desiredForce(in.t_ns);

@@ -22,6 +22,7 @@
 #include "firmware/app/task_spec.hpp"
 #include "firmware/control/control_law.hpp"
 #include "firmware/control/estimator.hpp"
+#include "firmware/control/force_cross_check.hpp"
 #include "firmware/control/plan_tracker.hpp"
 #include "firmware/control/pressing_torque.hpp"
 #include "firmware/control/surface_follower.hpp"
@@ -79,10 +80,14 @@ struct CoreCounters {
   std::uint64_t surface_rejected = 0;    ///< non-finite inputs of the surface observer
   std::uint64_t surface_gated = 0;       ///< its measurements refused by the innovation gate
   std::uint64_t surface_restarts = 0;    ///< its restarts after a held run of those
-  std::uint64_t motion_refused = 0;      ///< cycles a move refused its input (non-finite)
-  std::uint64_t law_holds = 0;           ///< cycles the law returned its safe hold
-  std::uint64_t retract_reanchors = 0;   ///< retracts restarted from the measured pose
-  control::PlanTrackerCounters plans;    ///< what became of the plans offered
+  std::uint64_t no_external_torque = 0;  ///< messages without it: the F/T not cross-checked
+  std::uint64_t external_refused = 0;    ///< non-finite external torques (or a singular J_p)
+  /// [N] the largest |F_ft - F_robot| of a commanding cycle (set the bound above it on the cell)
+  double ft_disagreement_max = 0.0;
+  std::uint64_t motion_refused = 0;     ///< cycles a move refused its input (non-finite)
+  std::uint64_t law_holds = 0;          ///< cycles the law returned its safe hold
+  std::uint64_t retract_reanchors = 0;  ///< retracts restarted from the measured pose
+  control::PlanTrackerCounters plans;   ///< what became of the plans offered
   /// Cycles each limit of the command acted, per joint: q_cmd's band, speed, acceleration and
   /// joint limits (control::CommandLimiter), the torque clamp and the torque rate limit.
   control::CommandCounters command;
@@ -145,6 +150,8 @@ class ControlCore {
   control::JointEstimator joints_;
   planner::model::RobotData data_;  // forward kinematics of the measured q
   control::ForceEstimator force_;
+  control::ForceCrossCheck cross_;  // the robot's own contact force, from its external torque
+  bool cross_fresh_ = false;        // cross_ took this cycle's external torque
   bool tare_started_ = false;
   control::SurfaceFollower surface_;
   // Plan, supervisor, phases, law.

@@ -47,8 +47,9 @@ struct Decision {
 }
 
 /// Force and its sensor. |F|: a large pull is a collision too (the pad cannot pull).
+/// disagreed_ns: how long the F/T and the robot have disagreed [ns] (< 0: they agree).
 [[nodiscard]] Decision sensingFault(const SupervisorInput& in, const SupervisorLimits& lim,
-                                    double in_state_s) noexcept {
+                                    double in_state_s, std::int64_t disagreed_ns) noexcept {
   if (!(std::abs(in.normal_force) <= lim.force_limit)) {
     return {State::kFaultRetract, Cause::kForceLimit, in.normal_force};
   }
@@ -57,6 +58,9 @@ struct Decision {
                         : in.ft_frozen ? Cause::kFtFrozen
                                        : Cause::kFtStale;
     return {State::kFaultRetract, cause, in_state_s};
+  }
+  if (disagreed_ns > lim.ft_disagreement_ns) {
+    return {State::kFaultRetract, Cause::kFtDisagrees, in.ft_disagreement};
   }
   return {};
 }
@@ -229,6 +233,12 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
     }
   }
 
+  // Written so that a NaN disagreement counts as one.
+  const bool disagree = in.ft_cross_checked && !(in.ft_disagreement <= lim.max_ft_disagreement);
+  if (disagree && !disagreeing_) disagree_ns_ = in.t_ns;
+  disagreeing_ = disagree;
+  const std::int64_t disagreed_ns = disagreeing_ ? in.t_ns - disagree_ns_ : -1;
+
   Decision d = linkFault(in, lim);
   if (!d.made()) {
     const bool in_contact =
@@ -239,7 +249,7 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
   // if it cannot complete.
   if (!d.made() && state_ == State::kFaultRetract) d = retractFault(in, lim, in_state_ns);
   if (!d.made() && state_ != State::kFaultRetract) {
-    d = sensingFault(in, lim, in_state_s);
+    d = sensingFault(in, lim, in_state_s, disagreed_ns);
     if (!d.made()) d = motionFault(in, lim);
   }
 

@@ -26,6 +26,7 @@
 //   joint margin halved, height out|      |      |      |       |      |
 //   |F| over the force limit       |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   F/T fault, frozen or stale     |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   F/T and robot disagree (0.2 s) |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   workspace                      |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   planner stalled, plan missing, |  -   |  -   |  -   |  FH   |  -   |    -
@@ -129,6 +130,7 @@ enum class Cause : std::uint8_t {
   kFriConfig,        ///< the FRI session no longer as configured (control mode, period)
   kJointSpeed,       ///< a measured joint speed over the fraction of its limit (or not finite)
   kTipSpeed,         ///< the tip faster than the bound (or along n in contact; not finite)
+  kFtDisagrees,      ///< the F/T's force and the robot's external-torque force apart too long
 };
 
 /// Stable snake_case names, for logs.
@@ -226,6 +228,8 @@ enum class Cause : std::uint8_t {
       return "joint_speed";
     case Cause::kTipSpeed:
       return "tip_speed";
+    case Cause::kFtDisagrees:
+      return "ft_disagrees";
   }
   return "unknown";
 }
@@ -266,6 +270,7 @@ enum class Cause : std::uint8_t {
     case Cause::kFriConfig:
     case Cause::kJointSpeed:
     case Cause::kTipSpeed:
+    case Cause::kFtDisagrees:
       return true;
   }
   return true;  // an out-of-range value is not a reason to carry on
@@ -286,6 +291,10 @@ struct SupervisorInput {
   /// sensor is frozen (kFtFrozen); neither: no fresh data (kFtStale).
   bool ft_fault = false;
   bool ft_frozen = false;
+  /// The robot's external-torque force is there to check the F/T against (control::
+  /// ForceCrossCheck), and |F_ft - F_robot| [N] (both filtered, world).
+  bool ft_cross_checked = false;
+  double ft_disagreement = 0.0;
   double normal_force = 0.0;  ///< [N] filtered, of the surface on the tool, > 0 pressing
   /// [N] the normal force as the settle check sees it: low-passed over
   /// config::supervisor::kSettleFilterTime, so that a pulsing surface's swing does not keep the
@@ -352,6 +361,8 @@ struct SupervisorLimits {
   double max_contact_normal_speed = 0.0;  ///< [m/s] along n, in Settle, Track, ForceHold
   double retract_margin_fraction = 0.0;   ///< [-] of joint_margin, in the fault retract
   std::int64_t retract_force_ns = 0;      ///< [ns] into the fault retract, |F| over the limit
+  double max_ft_disagreement = 0.0;       ///< [N] |F_ft - F_robot| ...
+  std::int64_t ft_disagreement_ns = 0;    ///< [ns] ... for longer than this: ft_disagrees
   double max_tracking_error = 0.0;        ///< [m]
   std::int64_t tracking_grace_ns = 0;     ///< [ns] after entering Track, before the error counts
   link::ConnectionQuality min_quality = link::ConnectionQuality::kGood;
@@ -385,6 +396,8 @@ struct SupervisorLimits {
         .max_contact_normal_speed = cfg::kMaxContactNormalSpeed,
         .retract_margin_fraction = cfg::kRetractMarginFraction,
         .retract_force_ns = secondsToNs(cfg::kRetractForceTime),
+        .max_ft_disagreement = cfg::kFtDisagreementForce,
+        .ft_disagreement_ns = secondsToNs(cfg::kFtDisagreementTime),
         .max_tracking_error = cfg::kMaxTrackingError,
         .tracking_grace_ns = secondsToNs(cfg::kTrackingGraceTime),
         .min_quality = static_cast<link::ConnectionQuality>(cfg::kMinFriQuality),
@@ -406,8 +419,8 @@ struct SupervisorLimits {
            max_plane_offset > 0 && max_tip_height > min_tip_height && joint_margin > 0 &&
            joint_speed_fraction > 0 && joint_speed_fraction <= 1 && max_tip_speed > 0 &&
            max_contact_normal_speed > 0 && retract_margin_fraction > 0 &&
-           retract_margin_fraction <= 1 && retract_force_ns > 0 && max_tracking_error > 0 &&
-           tracking_grace_ns >= 0 &&
+           retract_margin_fraction <= 1 && retract_force_ns > 0 && max_ft_disagreement > 0 &&
+           ft_disagreement_ns > 0 && max_tracking_error > 0 && tracking_grace_ns >= 0 &&
            static_cast<int>(min_quality) <= link::kEnumMax<link::ConnectionQuality> &&
            plan_age_fraction > 0 && max_start_gap > 0 && start_plan_timeout_ns > 0 &&
            max_plan_age_ns > 0 && heartbeat_timeout_ns > 0 && force_hold_ns > 0;
@@ -510,6 +523,9 @@ class Supervisor {
   std::int64_t settled_ns_ = 0;
   bool force_low_ = false;  ///< Track: F below the contact-lost force since force_low_ns_
   std::int64_t force_low_ns_ = 0;
+  /// The F/T and the robot apart since disagree_ns_ (across states: a drift does not restart).
+  bool disagreeing_ = false;
+  std::int64_t disagree_ns_ = 0;
   TransitionLog<kTransitionLogCapacity> log_;
 };
 

@@ -214,6 +214,12 @@ softmpc_config_rejects(PressStartBelowTheObserver config/motion.hpp "kPressStart
 softmpc_config_rejects(RetractForceTimeTooShortToLift config/supervisor.hpp
                        "kRetractForceTime = 1.0;" "kRetractForceTime = 0.5;"
                        "the retract's force time lifts it")
+softmpc_config_rejects(FtDisagreementNoTime config/supervisor.hpp
+                       "kFtDisagreementTime = 0.2;" "kFtDisagreementTime = 0.0;"
+                       "the F/T cross-check's bound and time positive")
+softmpc_config_rejects(ExternalTorqueSignNotASign config/link.hpp
+                       "kExternalTorqueSign = -1.0;" "kExternalTorqueSign = -0.5;"
+                       "the external torque's sign is +1 or -1")
 softmpc_config_rejects(JointSpeedFractionAboveOne config/supervisor.hpp
                        "kJointSpeedFraction = 0.75;" "kJointSpeedFraction = 1.5;"
                        "supervisor: joint-speed and retract-margin fractions")

@@ -1076,11 +1076,12 @@ TEST(ClosedLoopFaults, ThePadRemovedUnderTheToolFaultsRetractsAndHolds) {
 }
 
 // The F/T bias steps at T by -1 N on every force axis of the sensor (a drift the tare does not
-// know of): the firmware cannot tell it from a change of the contact, so its force loop presses
-// the measured force back to the task's and the true force rises by the bias's normal part. No
-// check of the firmware sees it (issue 16's cross-check of the robot's external torque against
-// J^T F would); what must hold is the force limit on the true force, and the run completes.
-TEST(ClosedLoopFaults, AnFtBiasJumpIsAbsorbedAsAForceOffsetUnderTheLimit) {
+// know of): the F/T alone cannot tell it from a change of the contact; the robot's external
+// torque can (control::ForceCrossCheck): ft_disagrees, the retract and the hold.
+TEST(ClosedLoopFaults, AnFtBiasJumpDisagreesWithTheRobotAndRetracts) {
+  // -1 N on each axis of the sensor: the force loop alone would press the biased reading back to
+  // 3 N (0.84 N of true force RMSE, unseen); the robot's external torque still reads the true
+  // force, and the disagreement (1.7 N) lasts past its time.
   ASSERT_TRUE(std::isfinite(trackingStart()));
   Scenario scenario;
   scenario.name = "ft_bias_jump";
@@ -1090,16 +1091,11 @@ TEST(ClosedLoopFaults, AnFtBiasJumpIsAbsorbedAsAForceOffsetUnderTheLimit) {
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
-  EXPECT_TRUE(run.firmware.completed) << describe(run);
-  const double track_end = trackingStart() + kTrackSeconds;
-  const test_support::TruthScore before =
-      test_support::scoreTruth(run.log, run.truth, {0.0, 0.0, 1.0}, at - 0.2, at);
-  const test_support::TruthScore after =
-      test_support::scoreTruth(run.log, run.truth, {0.0, 0.0, 1.0}, track_end - 0.5, track_end);
-  std::printf("  true force RMSE %.3f N before, %.3f N over the last 0.5 s; max %.3f N\n",
-              before.rmse_force, after.rmse_force, after.max_force);
-  EXPECT_GT(after.rmse_force, before.rmse_force) << "the offset did not reach the true force";
-  EXPECT_EQ(after.out_of_contact, 0U);
+  // The filtered reading takes a few of its 8 ms time constants to cross the bound.
+  expectFaultRetractAndHold(run, sv::Cause::kFtDisagrees,
+                            at + config::supervisor::kFtDisagreementTime,
+                            at + config::supervisor::kFtDisagreementTime + 0.05);
+  std::printf("  ft_disagreement_max %.3f N\n", run.firmware.core.ft_disagreement_max);
 }
 
 /// The arm's default start (the posture above the pad), from a simulator of the same options.

@@ -841,6 +841,49 @@ TEST(Supervisor, AFaultRetractStillOverTheForceLimitAfterItsTimeHolds) {
   EXPECT_EQ(calm.step(in), State::kHold) << "a non-finite force is over it";
 }
 
+TEST(Supervisor, AnFtDisagreeingWithTheRobotRetractsAfterItsTime) {
+  const std::int64_t time = config::time::secondsToNs(config::supervisor::kFtDisagreementTime);
+  for (const State s : {State::kApproach, State::kSettle, State::kTrack}) {
+    SCOPED_TRACE(toString(s));
+    Rig run;
+    ASSERT_TRUE(run.driveTo(s));
+    SupervisorInput in = sitting(s);
+    in.ft_cross_checked = true;
+    in.ft_disagreement = 1.6;  // a -1 N bias on each axis is 1.7 N
+    const std::int64_t from = run.t;
+    EXPECT_EQ(run.stepAt(from, in), s);
+    EXPECT_EQ(run.stepAt(from + time, in), s);
+    EXPECT_EQ(run.stepAt(from + time + 1, in), State::kFaultRetract);
+    EXPECT_EQ(run.sup.lastCause(), Cause::kFtDisagrees);
+  }
+}
+
+TEST(Supervisor, ABriefOrUncheckedDisagreementDoesNotFault) {
+  const std::int64_t time = config::time::secondsToNs(config::supervisor::kFtDisagreementTime);
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  SupervisorInput in = sitting(State::kTrack);
+  in.ft_cross_checked = true;
+  const std::int64_t from = run.t;
+  in.ft_disagreement = 3.0;
+  EXPECT_EQ(run.stepAt(from, in), State::kTrack);
+  in.ft_disagreement = 1.0;  // back within the bound: the timer starts again
+  EXPECT_EQ(run.stepAt(from + time / 2, in), State::kTrack);
+  in.ft_disagreement = 3.0;
+  EXPECT_EQ(run.stepAt(from + time, in), State::kTrack);
+  EXPECT_EQ(run.stepAt(from + 2 * time, in), State::kTrack);
+  // Not checked (no external torque this cycle): the value does not count, the timer stops.
+  in.ft_cross_checked = false;
+  in.ft_disagreement = kNaN;
+  for (int i = 0; i < 500; ++i) ASSERT_EQ(run.step(in), State::kTrack);
+  // Checked and NaN: a disagreement.
+  in.ft_cross_checked = true;
+  const std::int64_t again = run.t;
+  EXPECT_EQ(run.stepAt(again, in), State::kTrack);
+  EXPECT_EQ(run.stepAt(again + time + 1, in), State::kFaultRetract);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kFtDisagrees);
+}
+
 TEST(Supervisor, LongestRunFitsTheLogUndrained) {
   Rig run;
   ASSERT_TRUE(run.driveTo(State::kRetract));
@@ -1346,7 +1389,7 @@ TEST(Supervisor, NamesAreDistinctSnakeCase) {
     EXPECT_TRUE(names.insert(name).second) << name;
   }
   names.clear();
-  for (int i = 0; i <= static_cast<int>(Cause::kTipSpeed); ++i) {
+  for (int i = 0; i <= static_cast<int>(Cause::kFtDisagrees); ++i) {
     const std::string_view name = toString(static_cast<Cause>(i));
     EXPECT_TRUE(snakeCase(name)) << name;
     EXPECT_NE(name, "unknown");
@@ -1363,7 +1406,7 @@ TEST(Supervisor, OnlyFaultCausesAreFaults) {
                   Cause::kStopRequested, Cause::kForceHoldTimeout}) {
     EXPECT_FALSE(isFault(c)) << toString(c);
   }
-  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kTipSpeed);
+  for (int i = static_cast<int>(Cause::kSessionLost); i <= static_cast<int>(Cause::kFtDisagrees);
        ++i) {
     EXPECT_TRUE(isFault(static_cast<Cause>(i))) << toString(static_cast<Cause>(i));
   }

@@ -1,0 +1,47 @@
+#include "firmware/control/force_cross_check.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <limits>
+
+#include "firmware/control/estimator.hpp"
+#include "firmware/control/plan.hpp"
+
+namespace firmware::control {
+
+ForceCrossCheck::ForceCrossCheck() noexcept
+    : ForceCrossCheck(config::control::kForceCutoff, config::control::kMaxGap,
+                      config::link::kExternalTorqueSign) {}
+
+ForceCrossCheck::ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign) noexcept
+    : cutoff_hz_(cutoff_hz), max_gap_ns_(secondsToNs(max_gap_s)), sign_(sign) {}
+
+bool ForceCrossCheck::update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_ext) noexcept {
+  if (!Jp.allFinite() || !tau_ext.allFinite()) {
+    ++refused_;
+    return false;
+  }
+  const Eigen::LDLT<planner::model::Mat3> ldlt(Jp * Jp.transpose());
+  // Singular to working precision (LDLT would return a zero there, not fail).
+  const Vec3 pivots = ldlt.vectorD();
+  const bool regular =
+      pivots.minCoeff() > std::numeric_limits<double>::epsilon() * pivots.maxCoeff();
+  const Vec3 f = sign_ * ldlt.solve(Jp * tau_ext);
+  if (ldlt.info() != Eigen::Success || !regular || !f.allFinite()) {
+    ++refused_;
+    return false;
+  }
+  const std::int64_t dt_ns = t_ns - t_ns_;
+  if (!valid_ || dt_ns <= 0 || dt_ns > max_gap_ns_) {
+    valid_ = true;
+    force_ = f;
+  } else {
+    force_ +=
+        lowPassAlpha(cutoff_hz_, static_cast<double>(dt_ns) / static_cast<double>(kNsPerSecond)) *
+        (f - force_);
+  }
+  t_ns_ = t_ns;
+  return true;
+}
+
+}  // namespace firmware::control

@@ -1,0 +1,50 @@
+#pragma once
+// The F/T checked against the robot, pure (times passed in, no heap, no exceptions): the
+// contact force the robot's own joint-torque sensors see, from FRI's externalTorque tau_ext,
+//   F_robot = s (J_p J_p^T)^-1 J_p tau_ext,  tau_ext = s J_p^T F  (s: config::link::
+//   kExternalTorqueSign, the convention of the force F of the surface on the tool),
+// the least-squares force at the contact point, low-passed as the F/T's force is. A sensor
+// that fails silently (a bias that jumps, a cable that drifts) disagrees with it; the
+// supervisor faults on a disagreement that lasts (config::supervisor::kFtDisagreement*).
+
+#include <cstdint>
+
+#include "config/control.hpp"
+#include "config/link.hpp"
+#include "planner/model/types.hpp"
+
+namespace firmware::control {
+
+using planner::model::Jac3;
+using planner::model::Vec3;
+using planner::model::VecQ;
+
+class ForceCrossCheck {
+ public:
+  /// From config (kForceCutoff, kMaxGap, kExternalTorqueSign).
+  ForceCrossCheck() noexcept;
+  /// cutoff_hz [Hz] of the low-pass; max_gap_s [s] beyond which a sample restarts it; sign
+  /// [-] of tau_ext = sign J_p^T F.
+  ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign) noexcept;
+
+  /// One sample at t_ns [ns]: J_p the contact point's translational Jacobian at the measured q,
+  /// tau_ext [N m] the robot's external torque. False (counted, the estimate kept) if
+  /// non-finite or J_p J_p^T is singular.
+  bool update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_ext) noexcept;
+  void reset() noexcept { valid_ = false; }
+
+  [[nodiscard]] bool valid() const noexcept { return valid_; }
+  [[nodiscard]] const Vec3& force() const noexcept { return force_; }  ///< [N] filtered, world
+  [[nodiscard]] std::uint64_t refused() const noexcept { return refused_; }
+
+ private:
+  double cutoff_hz_;
+  std::int64_t max_gap_ns_;
+  double sign_;
+  bool valid_ = false;
+  std::int64_t t_ns_ = 0;
+  Vec3 force_ = Vec3::Zero();
+  std::uint64_t refused_ = 0;
+};
+
+}  // namespace firmware::control
