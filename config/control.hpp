@@ -76,15 +76,20 @@ inline constexpr double kForceCorrectionMax = 5.0;
 // (path RMSE 0.56-1.16 mm over three runs).
 // ---------------------------------------------------------------------------------------------
 
+/// Off by default (both gains 0: the law is the paper's, bit for bit). Measured on: 500 N/m and
+/// 2000 N/(m s) (below) took the paced MuJoCo path to 0.16-0.19 mm and passed every release
+/// test, but the asan build's numerics (-O1, no FMA) gave the lockstep pulsing circle a
+/// stick-slip at the pad's top and a 3.365 N peak, over the 1.1 F_d bound (3.21 N in release).
+/// Until the plan's own gains give the feedback between plans (issue 17), turn it on per cell.
 /// [N/m] Kp_p: a tangential stiffness about the path (a Cartesian impedance of a polishing or
-/// ultrasound task sets 0.5-2 kN/m): 1 mm of error pulls with 0.5 N against the friction's
-/// mu F_n = 1.35 N at the 3 N task ...
-inline constexpr double kPathGain = 500.0;
+/// ultrasound task sets 0.5-2 kN/m): 1 mm of error pulls with 0.5 N at 500 N/m, against the
+/// friction's mu F_n = 1.35 N at the 3 N task ...
+inline constexpr double kPathGain = 0.0;
 /// [N/(m s)] Ki_p: ... and the integral removes a lag held against it (1 mm for 0.5 s adds
-/// 1 N). Measured (lockstep: 40 random starts, the quick grid on both laws; paced MuJoCo
-/// contact): 1000 and 5000 pressed 3.33 N from one start and left 0.115 N of force RMSE on the
-/// static line; 500 and 2000 meet every target.
-inline constexpr double kPathIntegralGain = 2000.0;
+/// 1 N at 2000). Measured (lockstep: 40 random starts, the quick grid on both laws; paced
+/// MuJoCo contact): 1000 and 5000 pressed 3.33 N from one start and left 0.115 N of force RMSE
+/// on the static line; 500 and 2000 met every release target.
+inline constexpr double kPathIntegralGain = 0.0;
 /// [N] ... clamped to this (anti-windup while stuck: about mu F_n at the task force).
 inline constexpr double kPathIntegralClamp = 1.5;
 /// [N] |f| is clamped to this: a tip thrown off its path (a slip, a bump) is not yanked back.
