@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include "firmware/control/estimator.hpp"
@@ -9,15 +10,29 @@
 
 namespace firmware::control {
 
+namespace {
+
+VecQ configTorqueLimits() noexcept {
+  VecQ v;
+  for (int i = 0; i < v.size(); ++i) {
+    v[i] = config::robot::kLinks[static_cast<std::size_t>(i)].tau_max;
+  }
+  return v;
+}
+
+}  // namespace
+
 ForceCrossCheck::ForceCrossCheck() noexcept
     : ForceCrossCheck(config::control::kForceCutoff, config::control::kMaxGap,
-                      config::link::kExternalTorqueSign) {}
+                      config::link::kExternalTorqueSign, configTorqueLimits()) {}
 
-ForceCrossCheck::ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign) noexcept
-    : cutoff_hz_(cutoff_hz), max_gap_ns_(secondsToNs(max_gap_s)), sign_(sign) {}
+ForceCrossCheck::ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign,
+                                 const VecQ& tau_max) noexcept
+    : cutoff_hz_(cutoff_hz), max_gap_ns_(secondsToNs(max_gap_s)), sign_(sign), tau_max_(tau_max) {}
 
 bool ForceCrossCheck::update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_ext) noexcept {
-  if (!Jp.allFinite() || !tau_ext.allFinite()) {
+  // Written so that NaN fails it.
+  if (!Jp.allFinite() || !(tau_ext.cwiseAbs().array() <= tau_max_.array()).all()) {
     ++refused_;
     return false;
   }

@@ -21,15 +21,17 @@ using planner::model::VecQ;
 
 class ForceCrossCheck {
  public:
-  /// From config (kForceCutoff, kMaxGap, kExternalTorqueSign).
+  /// From config (kForceCutoff, kMaxGap, kExternalTorqueSign, the joints' tau_max).
   ForceCrossCheck() noexcept;
   /// cutoff_hz [Hz] of the low-pass; max_gap_s [s] beyond which a sample restarts it; sign
-  /// [-] of tau_ext = sign J_p^T F.
-  ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign) noexcept;
+  /// [-] of tau_ext = sign J_p^T F; tau_max [N m] per joint: a larger |tau_ext| is no
+  /// measurement (a corrupted message that still decodes: one flipped exponent bit would hold
+  /// the filter off for seconds).
+  ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign, const VecQ& tau_max) noexcept;
 
   /// One sample at t_ns [ns]: J_p the contact point's translational Jacobian at the measured q,
   /// tau_ext [N m] the robot's external torque. False (counted, the estimate kept) if
-  /// non-finite or J_p J_p^T is singular.
+  /// non-finite, beyond tau_max, or J_p J_p^T is singular.
   bool update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_ext) noexcept;
   void reset() noexcept { valid_ = false; }
 
@@ -41,6 +43,7 @@ class ForceCrossCheck {
   double cutoff_hz_;
   std::int64_t max_gap_ns_;
   double sign_;
+  VecQ tau_max_;
   bool valid_ = false;
   std::int64_t t_ns_ = 0;
   Vec3 force_ = Vec3::Zero();

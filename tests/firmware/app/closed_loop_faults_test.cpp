@@ -929,11 +929,20 @@ TEST(ClosedLoopFaults, CorruptedMessagesAreCountedAndEndSafely) {
   expectDrillInvariants(run);
   const kuka_sim::FaultCounters& injected = run.sim.link.faults;
   const firmware::link::FriStatistics& seen = run.firmware.fri;
-  std::printf("  %s; corrupted %llu: malformed %llu, rejected %llu, decoded %llu\n",
-              describe(run).c_str(), static_cast<unsigned long long>(injected.corrupted),
-              static_cast<unsigned long long>(seen.malformed),
-              static_cast<unsigned long long>(seen.rejected),
-              static_cast<unsigned long long>(injected.corrupted - seen.malformed - seen.rejected));
+  const firmware::app::CoreCounters& core = run.firmware.core;
+  std::printf(
+      "  %s; corrupted %llu: malformed %llu, rejected %llu, decoded %llu (of which refused: "
+      "joints %llu, external torques %llu)\n",
+      describe(run).c_str(), static_cast<unsigned long long>(injected.corrupted),
+      static_cast<unsigned long long>(seen.malformed),
+      static_cast<unsigned long long>(seen.rejected),
+      static_cast<unsigned long long>(injected.corrupted - seen.malformed - seen.rejected),
+      static_cast<unsigned long long>(core.joints_implausible),
+      static_cast<unsigned long long>(core.external_refused));
+  // A refusal of the step check or of the cross-check is a corrupted message that decoded
+  // (the simulated arm never moves a joint that fast, nor pushes past a joint's torque).
+  EXPECT_LE(seen.malformed + seen.rejected + core.joints_implausible + core.external_refused,
+            injected.corrupted);
   EXPECT_GT(injected.corrupted, 5U);
   EXPECT_GT(seen.malformed, 0U);
   EXPECT_LE(seen.malformed + seen.rejected, injected.corrupted);

@@ -24,8 +24,9 @@ using planner::model::Vec3;
 using planner::model::VecQ;
 
 constexpr std::int64_t kMs = 1'000'000;
-constexpr double kCutoff = 20.0;  // [Hz] scenario values, apart from config
-constexpr double kMaxGap = 0.01;  // [s]
+constexpr double kCutoff = 20.0;             // [Hz] scenario values, apart from config
+constexpr double kMaxGap = 0.01;             // [s]
+const VecQ kTauMax = VecQ::Constant(100.0);  // [N m]
 
 Jac3 randomJacobian(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-0.8, 0.8);
@@ -40,7 +41,7 @@ TEST(ForceCrossCheck, RecoversTheContactForceFromTheExternalTorque) {
   std::mt19937_64 rng(20261221u);
   for (const double sign : {-1.0, 1.0}) {
     for (int trial = 0; trial < 20; ++trial) {
-      ForceCrossCheck check(kCutoff, kMaxGap, sign);
+      ForceCrossCheck check(kCutoff, kMaxGap, sign, kTauMax);
       const Jac3 J = randomJacobian(rng);
       const Vec3 F(0.3 * trial - 2.0, 1.5, 3.0);
       // A torque the contact point does not feel: J tau_null = 0.
@@ -57,7 +58,7 @@ TEST(ForceCrossCheck, RecoversTheContactForceFromTheExternalTorque) {
 
 TEST(ForceCrossCheck, LowPassesAsTheForceEstimateDoes) {
   std::mt19937_64 rng(7u);
-  ForceCrossCheck check(kCutoff, kMaxGap, -1.0);
+  ForceCrossCheck check(kCutoff, kMaxGap, -1.0, kTauMax);
   const Jac3 J = randomJacobian(rng);
   ASSERT_TRUE(check.update(0, J, VecQ::Zero()));
   const Vec3 F(0.0, 0.0, 2.0);
@@ -74,7 +75,7 @@ TEST(ForceCrossCheck, LowPassesAsTheForceEstimateDoes) {
 }
 
 TEST(ForceCrossCheck, RefusesNonFiniteInputAndASingularJacobian) {
-  ForceCrossCheck check(kCutoff, kMaxGap, -1.0);
+  ForceCrossCheck check(kCutoff, kMaxGap, -1.0, kTauMax);
   std::mt19937_64 rng(3u);
   const Jac3 J = randomJacobian(rng);
   VecQ tau = VecQ::Zero();
@@ -82,13 +83,21 @@ TEST(ForceCrossCheck, RefusesNonFiniteInputAndASingularJacobian) {
   EXPECT_FALSE(check.update(0, J, tau));
   EXPECT_FALSE(check.valid());
   EXPECT_FALSE(check.update(kMs, Jac3::Zero(), VecQ::Ones())) << "a singular J J^T";
-  EXPECT_EQ(check.refused(), 2U);
+  VecQ flipped = VecQ::Ones();
+  flipped[1] = 1e300;  // a flipped exponent bit
+  EXPECT_FALSE(check.update(kMs, J, flipped));
+  flipped[1] = -100.5;  // beyond the joint's torque
+  EXPECT_FALSE(check.update(kMs, J, flipped));
+  EXPECT_EQ(check.refused(), 4U);
+  flipped[1] = -100.0;  // at it
+  EXPECT_TRUE(check.update(kMs, J, flipped));
+  check.reset();
   EXPECT_TRUE(check.update(2 * kMs, J, VecQ::Ones()));
   EXPECT_TRUE(check.force().allFinite());
 }
 
 TEST(ForceCrossCheck, UpdateDoesNotAllocate) {
-  ForceCrossCheck check(kCutoff, kMaxGap, -1.0);
+  ForceCrossCheck check(kCutoff, kMaxGap, -1.0, kTauMax);
   std::mt19937_64 rng(5u);
   const Jac3 J = randomJacobian(rng);
   const auto allocations = test_support::allocationsDuring([&] {
