@@ -104,6 +104,7 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
     ++counters_.no_position;
   }
   model::forwardKinematics(model_.robot, data_, joints_.q());
+  Jp_ = model::contactJacobian(model_.robot, data_).topRows<3>();  // the cross-check, the tip speed
   if (in.ft != nullptr) {
     // The tare runs on the first samples, with the arm held by the robot before commanding.
     if (!tare_started_) {
@@ -120,8 +121,7 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
   if (m.monitor_data && m.monitor_data->external_torque) {
     const model::VecQ tau_ext =
         Eigen::Map<const model::VecQ>(m.monitor_data->external_torque->data());
-    const model::Jac3 Jp = model::contactJacobian(model_.robot, data_).topRows<3>();
-    cross_fresh_ = cross_.update(in.t_ns, Jp, tau_ext);
+    cross_fresh_ = cross_.update(in.t_ns, Jp_, tau_ext);
   } else {
     ++counters_.no_external_torque;
   }
@@ -203,8 +203,7 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
       std::min((q - model_.robot.q_min).minCoeff(), (model_.robot.q_max - q).minCoeff());
   const model::VecQ& qd = joints_.qd();
   s.joint_speed_ratio = qd.cwiseAbs().cwiseQuotient(model_.robot.qd_max).maxCoeff();
-  // data_ holds the kinematics at q (estimate()).
-  const model::Vec3 v = model::contactJacobian(model_.robot, data_).topRows<3>() * qd;
+  const model::Vec3 v = Jp_ * qd;
   s.tip_speed = v.norm();
   s.tip_normal_speed = v.dot(n_);
   const model::Vec3 e = now_.tip - model::toEigen(config::contact::kPoint);

@@ -148,7 +148,8 @@ class ControlCore {
 
   // Estimate.
   control::JointEstimator joints_;
-  planner::model::RobotData data_;  // forward kinematics of the measured q
+  planner::model::RobotData data_;                          // forward kinematics of the measured q
+  planner::model::Jac3 Jp_ = planner::model::Jac3::Zero();  // contact Jacobian at the measured q
   control::ForceEstimator force_;
   control::ForceCrossCheck cross_;  // the robot's own contact force, from its external torque
   bool cross_fresh_ = false;        // cross_ took this cycle's external torque

@@ -209,7 +209,8 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
     cmd_.force_correction = 0.0;
   }
   cmd_.du_fc = du_fc_;
-  if (in.path_control) {
+  // Zero gains (the default) give du_path = 0: no kinematics for it.
+  if (in.path_control && (gains_.path_kp != 0.0 || gains_.path_ki != 0.0)) {
     pathControl(in, dt_cmd);
   } else {
     resetPathControl();
