@@ -2,6 +2,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <span>
@@ -75,6 +76,8 @@ const char* toString(FriRejection rejection) noexcept {
       return "robot time not increasing";
     case FriRejection::kTimeJump:
       return "robot time jump";
+    case FriRejection::kSequenceJump:
+      return "sequence counter ahead of robot time";
   }
   return "unknown";
 }
@@ -158,6 +161,7 @@ FriRejection FriClientProtocol::check(const FriMonitoring& m) const noexcept {
   const std::int64_t expected =
       static_cast<std::int64_t>(periods) * send_period_ms_ * kNanosecondsPerMillisecond;
   if (dt > expected + max_time_jump_ns_) return FriRejection::kTimeJump;
+  if (dt < expected - max_time_jump_ns_) return FriRejection::kSequenceJump;
   return FriRejection::kNone;
 }
 
@@ -179,10 +183,9 @@ FriSessionCheck FriClientProtocol::checkSession(const FriMonitoring& m) const no
   return FriSessionCheck::kOk;
 }
 
-FriRxStatus FriClientProtocol::reject(FriRejection rejection, std::uint32_t sequence) noexcept {
-  // Its counter is seen (a later message is not counted lost for it), nothing else is used.
-  seen_ = true;
-  seen_sequence_ = sequence;
+FriRxStatus FriClientProtocol::reject(FriRejection rejection) noexcept {
+  // Nothing of it is used, its counter neither; it is not counted lost when the next arrives.
+  ++rejected_since_accepted_;
   ++stats_.rejected;
   ++stats_.rejected_by_reason[static_cast<std::size_t>(rejection)];
   last_rejection_ = rejection;
@@ -192,9 +195,9 @@ FriRxStatus FriClientProtocol::reject(FriRejection rejection, std::uint32_t sequ
 FriRxStatus FriClientProtocol::onMonitoring(const FriMonitoring& monitoring,
                                             std::int64_t now_ns) noexcept {
   const std::uint32_t sequence = monitoring.header.sequence_counter;
-  if (seen_) {
+  if (started_) {
     // Signed distance modulo 2^32: the counter wraps.
-    const auto delta = static_cast<std::int32_t>(sequence - seen_sequence_);
+    const auto delta = static_cast<std::int32_t>(sequence - latest_.header.sequence_counter);
     if (delta == 0) {
       ++stats_.duplicates;
       return FriRxStatus::kDuplicate;
@@ -205,20 +208,20 @@ FriRxStatus FriClientProtocol::onMonitoring(const FriMonitoring& monitoring,
     }
   }
   if (const FriRejection rejection = check(monitoring); rejection != FriRejection::kNone) {
-    return reject(rejection, sequence);
+    return reject(rejection);
   }
-  if (seen_) {
-    const auto unseen = static_cast<std::uint32_t>(sequence - seen_sequence_) - 1;
+  if (started_) {
+    const auto skipped = static_cast<std::uint32_t>(sequence - latest_.header.sequence_counter) - 1;
+    const std::uint32_t unseen = skipped - std::min(skipped, rejected_since_accepted_);
     if (unseen > 0) {
       ++stats_.gaps;
       stats_.lost += unseen;
     }
   }
+  rejected_since_accepted_ = 0;
   // Periods since the last accepted message (rejected ones passed as periods too).
   const std::uint32_t periods =
       started_ ? static_cast<std::uint32_t>(sequence - latest_.header.sequence_counter) : 1U;
-  seen_ = true;
-  seen_sequence_ = sequence;
   started_ = true;
   ++stats_.received;
   latest_ = monitoring;

@@ -44,9 +44,12 @@ enum class FriRejection : std::uint8_t {
   kNoTimestamp,         ///< monitorData.timestamp (its sec) absent: no robot time
   kTimeNotIncreasing,   ///< robot time equal to or before the last accepted message's
   kTimeJump,            ///< robot time ahead of sequence x sendPeriod by > kFriMaxTimeJump
+  /// sequenceCounter ahead of the robot time by more than kFriMaxTimeJump: a corrupted counter
+  /// (taken, every genuine message after it would be "out of order")
+  kSequenceJump,
 };
 inline constexpr std::size_t kFriRejectionCount =
-    static_cast<std::size_t>(FriRejection::kTimeJump) + 1;
+    static_cast<std::size_t>(FriRejection::kSequenceJump) + 1;
 
 [[nodiscard]] const char* toString(FriRejection rejection) noexcept;
 
@@ -210,7 +213,7 @@ class FriClientProtocol {
  private:
   [[nodiscard]] FriRejection check(const FriMonitoring& monitoring) const noexcept;
   [[nodiscard]] FriSessionCheck checkSession(const FriMonitoring& monitoring) const noexcept;
-  FriRxStatus reject(FriRejection rejection, std::uint32_t sequence) noexcept;
+  FriRxStatus reject(FriRejection rejection) noexcept;
 
   std::int64_t receive_timeout_ns_;
   FriExpectedSession expected_;
@@ -219,8 +222,10 @@ class FriClientProtocol {
   std::int64_t latest_ns_ = 0;
   std::int64_t robot_ns_ = 0;
   bool started_ = false;
-  bool seen_ = false;                // a message with a valid sequence counter arrived
-  std::uint32_t seen_sequence_ = 0;  // its counter (accepted or rejected)
+  // Rejected messages since the last accepted one: not counted lost as well. Their counters
+  // are not trusted (a corrupted one far ahead would make the genuine stream "out of order"):
+  // duplicates and order are judged against the last accepted message only.
+  std::uint32_t rejected_since_accepted_ = 0;
   FriRejection last_rejection_ = FriRejection::kNone;
   FriSessionCheck session_check_ = FriSessionCheck::kOk;
   std::uint32_t send_period_ms_ = 1;

@@ -336,6 +336,49 @@ TEST(FriClientProtocol, RejectsARobotTimeJumpButNotLostMessages) {
   EXPECT_EQ(protocol.onMonitoring(edge, 6 * kMs), FriRxStatus::kMonitoring);
 }
 
+// A bit flipped in the sequence counter of a message that still decodes: taken, its counter
+// far ahead made every genuine message after it "out of order" (the robot fell silent).
+TEST(FriClientProtocol, RejectsACounterFarAheadOfTheRobotTimeAndKeepsTheStream) {
+  FriClientProtocol protocol;
+  ASSERT_EQ(protocol.onMonitoring(monitoring(1), 0), FriRxStatus::kMonitoring);
+  FriMonitoring corrupted = monitoring(2);
+  corrupted.header.sequence_counter = 2U | (1U << 20U);  // robot time still that of message 2
+  EXPECT_EQ(protocol.onMonitoring(corrupted, kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(protocol.lastRejection(), FriRejection::kSequenceJump);
+  for (std::uint32_t k = 3; k < 10; ++k) {
+    EXPECT_EQ(protocol.onMonitoring(monitoring(k), k * kMs), FriRxStatus::kMonitoring) << k;
+  }
+  const FriStatistics& s = protocol.statistics();
+  EXPECT_EQ(s.out_of_order, 0U);
+  EXPECT_EQ(s.rejected_by_reason[static_cast<std::size_t>(FriRejection::kSequenceJump)], 1U);
+  EXPECT_EQ(s.lost, 0U);  // message 2 arrived, rejected: counted once
+  // 50 ms of robot time behind the counter is the tolerance, as ahead of it: a counter 50
+  // periods on with the clock one period on (49 ms behind) is taken, 52 on (51 ms) is not.
+  FriMonitoring edge = monitoring(9 + 50);
+  setRobotTime(edge, 10, 10'000'000);
+  EXPECT_EQ(protocol.onMonitoring(edge, 10 * kMs), FriRxStatus::kMonitoring);
+  FriMonitoring beyond = monitoring(59 + 52);
+  setRobotTime(beyond, 10, 11'000'000);
+  EXPECT_EQ(protocol.onMonitoring(beyond, 11 * kMs), FriRxStatus::kRejected);
+}
+
+// A rejected message's counter is not trusted either: a corrupted one far ahead without a
+// timestamp (nothing to check it against) must not make the stream after it "out of order".
+TEST(FriClientProtocol, ARejectedMessagesCounterDoesNotMoveTheStream) {
+  FriClientProtocol protocol;
+  ASSERT_EQ(protocol.onMonitoring(monitoring(1), 0), FriRxStatus::kMonitoring);
+  FriMonitoring corrupted = monitoring(2);
+  corrupted.header.sequence_counter = 2U | (1U << 30U);
+  corrupted.monitor_data->timestamp.reset();
+  EXPECT_EQ(protocol.onMonitoring(corrupted, kMs), FriRxStatus::kRejected);
+  EXPECT_EQ(protocol.onMonitoring(monitoring(3), 2 * kMs), FriRxStatus::kMonitoring);
+  // The message of counter 2 never came as such: one rejected and none lost.
+  EXPECT_EQ(protocol.statistics().lost, 0U);
+  EXPECT_EQ(protocol.statistics().out_of_order, 0U);
+  EXPECT_EQ(protocol.onMonitoring(monitoring(6), 3 * kMs), FriRxStatus::kMonitoring);
+  EXPECT_EQ(protocol.statistics().lost, 2U);
+}
+
 TEST(FriClientProtocol, RejectsMessagesMissingARequiredFieldByKind) {
   FriClientProtocol protocol;
   ASSERT_EQ(protocol.onMonitoring(monitoring(1), 0), FriRxStatus::kMonitoring);
