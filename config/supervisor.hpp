@@ -20,6 +20,15 @@ namespace config::supervisor {
 /// [N] |F| above this is a fault in every motion state: 2.5x the largest desired force of the
 /// task profiles (3 N + 1 N sine), well below what bruises a soft pad or bends the probe.
 inline constexpr double kForceLimit = 10.0;
+/// [N] the force's part in the surface plane above this is a fault in every motion state: 2.5x
+/// the pad's sliding friction at the largest desired force (mu 0.45 x 4 N = 1.8 N), as the force
+/// limit is 2.5x that force (kuka_sim's pulsing circle peaks at 2.6 N: its bristle's stick-slip
+/// and k_d v); more is a tool caught, dragged or struck side-on, which F_n alone misses.
+inline constexpr double kTangentialForceLimit = 5.0;
+/// [N m] the torque of the measured load about the contact point above this is a fault in every
+/// motion state: a sphere tip's contact makes none, the tool's own inertia at the firmware's
+/// accelerations a few hundredths; 0.3 N m is 3 N on the shaft at the flange, 10 cm up.
+inline constexpr double kToolTorqueLimit = 0.3;
 /// [N] F at or above this ends the descent (contact): 15 sigma of the sensor noise (0.02 N),
 /// a tenth of the desired force.
 inline constexpr double kContactForce = 0.3;
@@ -152,6 +161,11 @@ constexpr double smallestJointRange() {
 
 static_assert(kForceLimit > task::kNormalForce + task::kForceSineAmplitude,
               "supervisor: the force limit lies above every desired force of the task");
+static_assert(kTangentialForceLimit >=
+                      2.5 * contact::kFriction * (task::kNormalForce + task::kForceSineAmplitude) &&
+                  kTangentialForceLimit <= kForceLimit,
+              "supervisor: the tangential limit above the pad's friction, at most the force limit");
+static_assert(kToolTorqueLimit > 0, "supervisor: the tool-torque limit positive");
 static_assert(kContactLostForce > 0 && kContactLostForce < kContactForce &&
                   kContactForce < task::kNormalForce,
               "supervisor: 0 < contact-lost force < contact force < desired force");

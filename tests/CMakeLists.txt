@@ -159,6 +159,7 @@ softmpc_test(control_tests
   firmware/control/command_limiter_test.cpp
   firmware/control/surface_tracker_test.cpp
   firmware/control/force_cross_check_test.cpp
+  firmware/control/torque_estimator_test.cpp
   firmware/control/surface_follower_test.cpp
   firmware/control/plan_tracker_test.cpp
   firmware/control/tracking_stats_test.cpp

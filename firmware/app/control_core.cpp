@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "config/control.hpp"
+#include "config/robot.hpp"
 #include "config/time.hpp"
 #include "planner/model/kinematics.hpp"
 
@@ -109,11 +110,20 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
     // The tare runs on the first samples, with the arm held by the robot before commanding.
     if (!tare_started_) {
       force_.startTare();
+      torque_.startTare();
       tare_started_ = true;
     }
     const model::Vec3 f(in.ft->wrench.force[0], in.ft->wrench.force[1], in.ft->wrench.force[2]);
-    const control::ForceEstimateStatus s = force_.update(in.t_ns, f, model::toolRotation(data_));
-    counters_.force_rejected += s == control::ForceEstimateStatus::kNonFinite ? 1U : 0U;
+    const model::Mat3& R_s = model::toolRotation(data_);
+    const control::ForceEstimateStatus s = force_.update(in.t_ns, f, R_s);
+    const model::Vec3 tau(in.ft->wrench.torque[0], in.ft->wrench.torque[1],
+                          in.ft->wrench.torque[2]);
+    // A non-finite torque alone is counted with the force's refusals: the same reading.
+    const control::ForceEstimateStatus st = torque_.update(in.t_ns, tau, R_s);
+    counters_.force_rejected += s == control::ForceEstimateStatus::kNonFinite ||
+                                        st == control::ForceEstimateStatus::kNonFinite
+                                    ? 1U
+                                    : 0U;
     counters_.force_resets += s == control::ForceEstimateStatus::kReset ? 1U : 0U;
   }
   // The robot's own contact force, to check the F/T against (its refusals counted by it).
@@ -183,6 +193,19 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
     }
   }
   s.normal_force = force_.normalForce();
+  const model::Vec3& F = force_.force();
+  s.force_norm = F.norm();
+  s.tangential_force = (F - s.normal_force * n_).norm();
+  // About the contact point, from the sensor's origin at the flange.
+  const model::Vec3 sensor = data_.p[kNq - 1] + model::toolRotation(data_) *
+                                                    model::toEigen(config::robot::kTool.flange_pos);
+  s.tool_torque = torque_.tared()
+                      ? control::torqueAbout(torque_.torque(), F, sensor, data_.contact_pos).norm()
+                      : 0.0;
+  if (supervisor_.commanding()) {
+    counters_.tangential_force_max = std::max(counters_.tangential_force_max, s.tangential_force);
+    counters_.tool_torque_max = std::max(counters_.tool_torque_max, s.tool_torque);
+  }
   s.settle_force = settle_.settleForce(state == State::kSettle, now_, s.normal_force);
   s.force_desired = desiredForce(in.t_ns);
   s.approach_reached = state == State::kApproach && approach_.reached();

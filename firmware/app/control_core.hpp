@@ -26,6 +26,7 @@
 #include "firmware/control/plan_tracker.hpp"
 #include "firmware/control/pressing_torque.hpp"
 #include "firmware/control/surface_follower.hpp"
+#include "firmware/control/torque_estimator.hpp"
 #include "firmware/control/tracking_stats.hpp"
 #include "firmware/link/fri_messages.hpp"
 #include "firmware/link/fri_session.hpp"
@@ -84,6 +85,10 @@ struct CoreCounters {
   std::uint64_t external_refused = 0;    ///< non-finite external torques (or a singular J_p)
   /// [N] the largest |F_ft - F_robot| of a commanding cycle (set the bound above it on the cell)
   double ft_disagreement_max = 0.0;
+  /// [N], [N m] the largest tangential force and torque about the contact point of a
+  /// commanding cycle (their limits' margins on the cell)
+  double tangential_force_max = 0.0;
+  double tool_torque_max = 0.0;
   std::uint64_t motion_refused = 0;     ///< cycles a move refused its input (non-finite)
   std::uint64_t law_holds = 0;          ///< cycles the law returned its safe hold
   std::uint64_t retract_reanchors = 0;  ///< retracts restarted from the measured pose
@@ -151,8 +156,9 @@ class ControlCore {
   planner::model::RobotData data_;                          // forward kinematics of the measured q
   planner::model::Jac3 Jp_ = planner::model::Jac3::Zero();  // contact Jacobian at the measured q
   control::ForceEstimator force_;
-  control::ForceCrossCheck cross_;  // the robot's own contact force, from its external torque
-  bool cross_fresh_ = false;        // cross_ took this cycle's external torque
+  control::TorqueEstimator torque_;  // the F/T's torque, tared with the force
+  control::ForceCrossCheck cross_;   // the robot's own contact force, from its external torque
+  bool cross_fresh_ = false;         // cross_ took this cycle's external torque
   bool tare_started_ = false;
   control::SurfaceFollower surface_;
   // Plan, supervisor, phases, law.

@@ -133,6 +133,8 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                {"no_external_torque", c.no_external_torque},
                {"external_refused", c.external_refused},
                {"ft_disagreement_max_n", rounded(c.ft_disagreement_max, 4)},
+               {"tangential_force_max_n", rounded(c.tangential_force_max, 4)},
+               {"tool_torque_max_nm", rounded(c.tool_torque_max, 4)},
                {"motion_refused", c.motion_refused},
                {"law_holds", c.law_holds},
                {"retract_reanchors", c.retract_reanchors},

@@ -46,13 +46,26 @@ struct Decision {
   return {};
 }
 
-/// Force and its sensor. |F|: a large pull is a collision too (the pad cannot pull).
+/// |F_n| and |F| within the force limit (NaN fails).
+[[nodiscard]] bool forceWithinLimit(const SupervisorInput& in,
+                                    const SupervisorLimits& lim) noexcept {
+  return std::abs(in.normal_force) <= lim.force_limit && in.force_norm <= lim.force_limit;
+}
+
+/// Force and its sensor. |F|: a large pull or side push is a collision too (the pad cannot
+/// pull); the tangential part and the torque about the contact point: the tool caught or struck.
 /// disagreed_ns: how long the F/T and the robot have disagreed [ns] (< 0: they agree).
 [[nodiscard]] Decision sensingFault(const SupervisorInput& in, const SupervisorLimits& lim,
                                     double in_state_s, std::int64_t disagreed_ns) noexcept {
-  if (!(std::abs(in.normal_force) <= lim.force_limit)) {
-    return {State::kFaultRetract, Cause::kForceLimit, in.normal_force};
+  constexpr State kTo = State::kFaultRetract;
+  if (!forceWithinLimit(in, lim)) {
+    const bool normal = !(std::abs(in.normal_force) <= lim.force_limit);
+    return {kTo, Cause::kForceLimit, normal ? in.normal_force : in.force_norm};
   }
+  if (!(in.tangential_force <= lim.max_tangential_force)) {
+    return {kTo, Cause::kTangentialForce, in.tangential_force};
+  }
+  if (!(in.tool_torque <= lim.max_tool_torque)) return {kTo, Cause::kToolTorque, in.tool_torque};
   if (!in.ft_fresh) {
     const Cause cause = in.ft_fault    ? Cause::kFtFault
                         : in.ft_frozen ? Cause::kFtFrozen
@@ -100,7 +113,7 @@ struct Decision {
 [[nodiscard]] Decision retractFault(const SupervisorInput& in, const SupervisorLimits& lim,
                                     std::int64_t in_state_ns) noexcept {
   constexpr State kTo = State::kHold;
-  if (in_state_ns > lim.retract_force_ns && !(std::abs(in.normal_force) <= lim.force_limit)) {
+  if (in_state_ns > lim.retract_force_ns && !forceWithinLimit(in, lim)) {
     return {kTo, Cause::kForceLimit, in.normal_force};
   }
   if (!(in.joint_margin >= lim.retract_margin_fraction * lim.joint_margin)) {

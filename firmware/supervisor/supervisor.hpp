@@ -25,6 +25,7 @@
 //   |F| over the limit for 1 s,    |  -   |  -   |  -   |   -   |  -   |    H
 //   joint margin halved, height out|      |      |      |       |      |
 //   |F| over the force limit       |  FR  |  FR  |  FR  |  FR   |  FR  |    -
+//   tangential force, tool torque  |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   F/T fault, frozen or stale     |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   F/T and robot disagree (0.2 s) |  FR  |  FR  |  FR  |  FR   |  FR  |    -
 //   joint-limit margin             |  FR  |  FR  |  FR  |  FR   |  FR  |    -
@@ -131,6 +132,8 @@ enum class Cause : std::uint8_t {
   kJointSpeed,       ///< a measured joint speed over the fraction of its limit (or not finite)
   kTipSpeed,         ///< the tip faster than the bound (or along n in contact; not finite)
   kFtDisagrees,      ///< the F/T's force and the robot's external-torque force apart too long
+  kTangentialForce,  ///< the force's part in the surface plane over its limit (or not finite)
+  kToolTorque,       ///< the torque about the contact point over its limit (or not finite)
 };
 
 /// Stable snake_case names, for logs.
@@ -230,6 +233,10 @@ enum class Cause : std::uint8_t {
       return "tip_speed";
     case Cause::kFtDisagrees:
       return "ft_disagrees";
+    case Cause::kTangentialForce:
+      return "tangential_force";
+    case Cause::kToolTorque:
+      return "tool_torque";
   }
   return "unknown";
 }
@@ -271,6 +278,8 @@ enum class Cause : std::uint8_t {
     case Cause::kJointSpeed:
     case Cause::kTipSpeed:
     case Cause::kFtDisagrees:
+    case Cause::kTangentialForce:
+    case Cause::kToolTorque:
       return true;
   }
   return true;  // an out-of-range value is not a reason to carry on
@@ -296,6 +305,12 @@ struct SupervisorInput {
   bool ft_cross_checked = false;
   double ft_disagreement = 0.0;
   double normal_force = 0.0;  ///< [N] filtered, of the surface on the tool, > 0 pressing
+  /// The whole measured load, filtered: |F| [N] (a pull or a side push over the limit is a
+  /// collision as much as a press), its part in the surface plane [N], and the torque about the
+  /// contact point [N m] (a sphere tip's contact makes none: a load on the tool elsewhere).
+  double force_norm = 0.0;
+  double tangential_force = 0.0;
+  double tool_torque = 0.0;
   /// [N] the normal force as the settle check sees it: low-passed over
   /// config::supervisor::kSettleFilterTime, so that a pulsing surface's swing does not keep the
   /// settle from ending (every limit still checks normal_force).
@@ -341,7 +356,9 @@ struct Transition {
 
 /// The thresholds, as values so that tests can vary them; fromConfig() is config::supervisor.
 struct SupervisorLimits {
-  double force_limit = 0.0;               ///< [N] on |F|
+  double force_limit = 0.0;               ///< [N] on |F| (and |F_n|)
+  double max_tangential_force = 0.0;      ///< [N] on |F - F_n n|
+  double max_tool_torque = 0.0;           ///< [N m] about the contact point
   double contact_force = 0.0;             ///< [N] descent ends at F >= this
   double settle_tolerance = 0.0;          ///< [N] on |F - F_desired|
   std::int64_t settle_hold_ns = 0;        ///< [ns] in tolerance continuously for this long
@@ -377,6 +394,8 @@ struct SupervisorLimits {
     namespace cfg = config::supervisor;
     return {
         .force_limit = cfg::kForceLimit,
+        .max_tangential_force = cfg::kTangentialForceLimit,
+        .max_tool_torque = cfg::kToolTorqueLimit,
         .contact_force = cfg::kContactForce,
         .settle_tolerance = cfg::kSettleTolerance,
         .settle_hold_ns = secondsToNs(cfg::kSettleHoldTime),
@@ -413,14 +432,15 @@ struct SupervisorLimits {
   /// The same orderings config::supervisor static_asserts, for limits built at run time.
   [[nodiscard]] constexpr bool valid() const noexcept {
     return force_limit > contact_force && contact_force > contact_lost_force &&
-           contact_lost_force > 0 && settle_tolerance > 0 && settle_hold_ns >= 0 &&
-           settle_hold_ns < settle_timeout_ns && contact_lost_ns >= 0 && approach_timeout_ns > 0 &&
-           descend_timeout_ns > 0 && retract_timeout_ns > 0 && max_descent_depth > 0 &&
-           max_plane_offset > 0 && max_tip_height > min_tip_height && joint_margin > 0 &&
-           joint_speed_fraction > 0 && joint_speed_fraction <= 1 && max_tip_speed > 0 &&
-           max_contact_normal_speed > 0 && retract_margin_fraction > 0 &&
-           retract_margin_fraction <= 1 && retract_force_ns > 0 && max_ft_disagreement > 0 &&
-           ft_disagreement_ns > 0 && max_tracking_error > 0 && tracking_grace_ns >= 0 &&
+           max_tangential_force > 0 && max_tool_torque > 0 && contact_lost_force > 0 &&
+           settle_tolerance > 0 && settle_hold_ns >= 0 && settle_hold_ns < settle_timeout_ns &&
+           contact_lost_ns >= 0 && approach_timeout_ns > 0 && descend_timeout_ns > 0 &&
+           retract_timeout_ns > 0 && max_descent_depth > 0 && max_plane_offset > 0 &&
+           max_tip_height > min_tip_height && joint_margin > 0 && joint_speed_fraction > 0 &&
+           joint_speed_fraction <= 1 && max_tip_speed > 0 && max_contact_normal_speed > 0 &&
+           retract_margin_fraction > 0 && retract_margin_fraction <= 1 && retract_force_ns > 0 &&
+           max_ft_disagreement > 0 && ft_disagreement_ns > 0 && max_tracking_error > 0 &&
+           tracking_grace_ns >= 0 &&
            static_cast<int>(min_quality) <= link::kEnumMax<link::ConnectionQuality> &&
            plan_age_fraction > 0 && max_start_gap > 0 && start_plan_timeout_ns > 0 &&
            max_plan_age_ns > 0 && heartbeat_timeout_ns > 0 && force_hold_ns > 0;

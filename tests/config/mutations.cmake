@@ -231,6 +231,11 @@ softmpc_config_rejects(TipSpeedBelowTheApproach config/supervisor.hpp "kMaxTipSp
 softmpc_config_rejects(ContactNormalSpeedBelowTheDescent config/supervisor.hpp
                        "kMaxContactNormalSpeed = 0.1;" "kMaxContactNormalSpeed = 0.005;"
                        "supervisor: the speed bounds above")
+softmpc_config_rejects(TangentialLimitBelowTheFriction config/supervisor.hpp
+                       "kTangentialForceLimit = 5.0;" "kTangentialForceLimit = 4.0;"
+                       "supervisor: the tangential limit above the pad's friction")
+softmpc_config_rejects(ToolTorqueLimitZero config/supervisor.hpp "kToolTorqueLimit = 0.3;"
+                       "kToolTorqueLimit = 0.0;" "supervisor: the tool-torque limit positive")
 softmpc_config_rejects(ForceLimitAtTheTaskForce config/supervisor.hpp "kForceLimit = 10.0;"
                        "kForceLimit = 4.0;" "supervisor: the force limit lies above")
 softmpc_config_rejects(ContactLostAboveContact config/supervisor.hpp

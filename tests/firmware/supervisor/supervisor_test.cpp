@@ -376,6 +376,19 @@ std::vector<FaultPath> faultPaths() {
        Cause::kForceLimit, kNaN, not_fault_retract, false},
       {"ForceInf", [](SupervisorInput& in) { in.normal_force = in.settle_force = kInf; },
        Cause::kForceLimit, kInf, not_fault_retract, false},
+      // The whole force vector: a side push over the limit with F_n well inside it.
+      {"ForceVectorOverTheLimit", [](SupervisorInput& in) { in.force_norm = 10.5; },
+       Cause::kForceLimit, 10.5, not_fault_retract, false},
+      {"ForceNormNaN", [](SupervisorInput& in) { in.force_norm = kNaN; }, Cause::kForceLimit, kNaN,
+       not_fault_retract, false},
+      {"TangentialForce", [](SupervisorInput& in) { in.tangential_force = 5.5; },
+       Cause::kTangentialForce, 5.5, not_fault_retract, false},
+      {"TangentialForceNaN", [](SupervisorInput& in) { in.tangential_force = kNaN; },
+       Cause::kTangentialForce, kNaN, not_fault_retract, false},
+      {"ToolTorque", [](SupervisorInput& in) { in.tool_torque = 0.35; }, Cause::kToolTorque, 0.35,
+       not_fault_retract, false},
+      {"ToolTorqueNaN", [](SupervisorInput& in) { in.tool_torque = kNaN; }, Cause::kToolTorque,
+       kNaN, not_fault_retract, false},
       {"FtStale", [](SupervisorInput& in) { in.ft_fresh = false; }, Cause::kFtStale, kOneCycleS,
        not_fault_retract, false},
       {"FtStatusFault",
@@ -784,6 +797,29 @@ TEST(Supervisor, ChecksInPriorityOrder) {
       default:
         break;
     }
+  }
+}
+
+TEST(Supervisor, TheForceVectorsLimitsHoldAtTheirValues) {
+  const SupervisorLimits lim = SupervisorLimits::fromConfig();
+  SupervisorInput in = sitting(State::kTrack);
+  in.force_norm = lim.force_limit;
+  in.tangential_force = lim.max_tangential_force;
+  in.tool_torque = lim.max_tool_torque;
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kTrack));
+  EXPECT_EQ(run.step(in), State::kTrack);  // at the limits: within them
+  // The force limit before the tangential force before the torque.
+  in.force_norm = std::nextafter(lim.force_limit, 1e9);
+  in.tangential_force = std::nextafter(lim.max_tangential_force, 1e9);
+  in.tool_torque = std::nextafter(lim.max_tool_torque, 1e9);
+  for (const Cause expected : {Cause::kForceLimit, Cause::kTangentialForce, Cause::kToolTorque}) {
+    Rig r;
+    ASSERT_TRUE(r.driveTo(State::kTrack));
+    EXPECT_EQ(r.step(in), State::kFaultRetract);
+    EXPECT_EQ(r.sup.lastCause(), expected) << toString(r.sup.lastCause());
+    if (expected == Cause::kForceLimit) in.force_norm = lim.force_limit;
+    if (expected == Cause::kTangentialForce) in.tangential_force = lim.max_tangential_force;
   }
 }
 
