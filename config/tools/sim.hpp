@@ -84,6 +84,13 @@ inline constexpr double kMaxFtBias = 50.0;
 inline constexpr int kFtDelayPeriods = 0;
 inline constexpr int kMaxFtDelayPeriods = 100;
 
+/// kuka_sim --tool-push-at T: a push on the tool from T (a hand or an instrument striking it
+/// side-on), along world +y (in the pad's plane): [N] its force, [m] the height of its point
+/// on the tool's axis above the tip centre (0.1: at the flange; 0: the tip), [s] how long.
+inline constexpr double kToolPushForce = 4.0;
+inline constexpr double kToolPushHeight = 0.1;
+inline constexpr double kToolPushDuration = 0.2;
+
 /// [m] the simulator starts the arm at rest with the tip centre this far above the task's
 /// contact point along the pad normal (plus the tip radius): clear of the pad, inside the
 /// firmware's approach.
@@ -136,5 +143,9 @@ static_assert(kJointFrictionSpeed > 0 && kJointFriction >= 0 &&
 static_assert(kFtNoiseTorqueLever > 0 && kFtBias >= -kMaxFtBias && kFtBias <= kMaxFtBias &&
                   kFtDelayPeriods >= 0 && kFtDelayPeriods <= kMaxFtDelayPeriods,
               "sim: F/T mismatch");
+
+static_assert(kToolPushForce >= 0 && kToolPushHeight >= 0 &&
+                  kToolPushHeight <= robot::kTool.tip_center.z && kToolPushDuration > 0,
+              "sim: the tool push's force non-negative, its point on the tool, its time positive");
 
 }  // namespace config::sim

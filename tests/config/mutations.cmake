@@ -316,6 +316,8 @@ softmpc_config_rejects(SmallJitterStack config/tools/jitter.hpp "kStackBytes = 2
                        "kStackBytes = 4096;" "jitter: stack of at least 64 KiB")
 
 # tools/sim.hpp
+softmpc_config_rejects(ToolPushAboveTheFlange config/tools/sim.hpp "kToolPushHeight = 0.1;"
+                       "kToolPushHeight = 0.2;" "sim: the tool push's force non-negative")
 softmpc_config_rejects(CoarsePlantStep config/tools/sim.hpp "kTimeStep = 0.001;"
                        "kTimeStep = 0.02;" "sim: step in (0, 10 ms]")
 softmpc_config_rejects(InvertedRandomStartClearance config/tools/sim.hpp

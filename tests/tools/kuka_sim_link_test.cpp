@@ -973,6 +973,27 @@ TEST(Faults, ParsesTheTimeFaultsOfTheLinkAndTheSensor) {
   EXPECT_NE(parseFaultOptions(healthy, bad).find("healthy"), std::string::npos);
 }
 
+TEST(Faults, ParsesTheToolPushAndTimesIt) {
+  const std::vector<std::string_view> tokens{
+      "--tool-push-at",     "2",    "--tool-push-force", "-3",
+      "--tool-push-height", "0.05", "--tool-push-for",   "0.5"};
+  FaultOptions o;
+  ASSERT_EQ(parseFaultOptions(tokens, o), "");
+  EXPECT_DOUBLE_EQ(*o.tool_push_at_s, 2.0);
+  EXPECT_DOUBLE_EQ(o.tool_push_force, -3.0);
+  EXPECT_DOUBLE_EQ(o.tool_push_height, 0.05);
+  EXPECT_FALSE(toolPushed(o, 1.999));
+  EXPECT_TRUE(toolPushed(o, 2.0));
+  EXPECT_TRUE(toolPushed(o, 2.499));
+  EXPECT_FALSE(toolPushed(o, 2.5));
+  EXPECT_FALSE(toolPushed(FaultOptions{}, 2.0));
+  FaultOptions bad;
+  const std::vector<std::string_view> beyond{"--tool-push-height", "0.2"};
+  EXPECT_NE(parseFaultOptions(beyond, bad).find("tip centre"), std::string::npos);
+  const std::vector<std::string_view> below{"--tool-push-height", "-0.01"};
+  EXPECT_NE(parseFaultOptions(below, bad).find(">= 0"), std::string::npos);
+}
+
 TEST(Faults, ParsesCommandLineOptionsAndRejectsBadOnes) {
   const std::vector<std::string_view> tokens{"--drop-rate",
                                              "0.05",

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "config/robot.hpp"
 #include "tools/kuka_sim/cli_parse.hpp"
 #include "tools/kuka_sim/fri_robot_side.hpp"
 
@@ -262,6 +263,14 @@ std::string parseOne(std::string_view name, std::string_view value, FaultOptions
   }
   if (name == "--ft-freeze-at") return parseOptionalTime(name, value, o.ft_freeze_at_s);
   if (name == "--pad-remove-at") return parseOptionalTime(name, value, o.pad_removed_at_s);
+  if (name == "--tool-push-at") return parseOptionalTime(name, value, o.tool_push_at_s);
+  if (name == "--tool-push-force") return parseNumber(name, value, o.tool_push_force);
+  if (name == "--tool-push-height") {
+    std::string error = parseNumber(name, value, o.tool_push_height);
+    if (error.empty() && o.tool_push_height < 0.0) error = "--tool-push-height: must be >= 0";
+    return error;
+  }
+  if (name == "--tool-push-for") return parseTime(name, value, o.tool_push_for_s);
   if (name == "--fault-seed") return parseNumber(name, value, o.seed);
   return "unknown option '" + std::string(name) + "'";  // not in addFaultOptions' list
 }
@@ -277,6 +286,7 @@ std::string faultOptionsHelp() {
          "  --ft-stall-for D  --stop-at T  --stiffness-jump-at T  --stiffness-factor F\n"
          "  --quality-drop-at T  --quality-drop-to poor|fair|good  --end-commanding-at T\n"
          "  --ft-status-at T  --ft-status WORD  --ft-freeze-at T  --pad-remove-at T\n"
+         "  --tool-push-at T  --tool-push-force N  --tool-push-height M  --tool-push-for D\n"
          "  --fault-seed S\n";
 }
 
@@ -306,6 +316,10 @@ void addFaultOptions(firmware::setup::CommandLine& cl, FaultOptions& out) {
                            "--ft-status",
                            "--ft-freeze-at",
                            "--pad-remove-at",
+                           "--tool-push-at",
+                           "--tool-push-force",
+                           "--tool-push-height",
+                           "--tool-push-for",
                            "--fault-seed"}) {
     cl.option(name, [name, &out](std::string_view value) { return parseOne(name, value, out); });
   }
@@ -314,6 +328,9 @@ void addFaultOptions(firmware::setup::CommandLine& cl, FaultOptions& out) {
 std::string checkFaultOptions(const FaultOptions& o) {
   if (o.burst_at_s && o.burst_length == 0) return "--burst-at needs --burst K";
   if (o.burst_rate > 0.0 && o.burst_length == 0) return "--burst-rate needs --burst K";
+  if (!(o.tool_push_height <= config::robot::kTool.tip_center.z)) {
+    return "--tool-push-height: at most the tip centre's distance from the flange";
+  }
   return {};
 }
 

@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "config/tools/sim.hpp"
 #include "config/tools/sim_link.hpp"
 #include "firmware/link/fri_messages.hpp"
 #include "firmware/setup/command_line.hpp"
@@ -66,6 +67,12 @@ struct FaultOptions {
   /// (the box still streams, rdt_sequence still counts).
   std::optional<double> ft_freeze_at_s;
   std::optional<double> pad_removed_at_s;  ///< [s] the pad is gone from under the tool at T
+  /// [s] from T the tool is pushed (config::sim::kToolPush*: along world +y, at a height above
+  /// the tip centre [m], for a time [s]).
+  std::optional<double> tool_push_at_s;
+  double tool_push_force = config::sim::kToolPushForce;     ///< [N]
+  double tool_push_height = config::sim::kToolPushHeight;   ///< [m]
+  double tool_push_for_s = config::sim::kToolPushDuration;  ///< [s]
   std::uint64_t seed = config::sim_link::kFaultSeed;
 };
 
@@ -143,6 +150,12 @@ class DatagramFaults {
 /// The plant's view of the time-based pad removal.
 [[nodiscard]] inline bool padRemoved(const FaultOptions& options, double sim_s) noexcept {
   return options.pad_removed_at_s && sim_s >= *options.pad_removed_at_s;
+}
+
+/// The plant's view of the tool push: on at sim_s.
+[[nodiscard]] inline bool toolPushed(const FaultOptions& options, double sim_s) noexcept {
+  return options.tool_push_at_s && sim_s >= *options.tool_push_at_s &&
+         sim_s < *options.tool_push_at_s + options.tool_push_for_s;
 }
 
 /// Parses fault options from command-line tokens ("--drop-rate 0.1" or "--drop-rate=0.1").

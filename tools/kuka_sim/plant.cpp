@@ -294,6 +294,28 @@ void Plant::removePad() noexcept {
   m_->geom_conaffinity[pad_geom_] = 0;
 }
 
+void Plant::setToolPush(const std::array<double, 3>& force, double height) noexcept {
+  push_force_ = force;
+  push_height_ = height;
+}
+
+void Plant::applyToolPush() noexcept {
+  double* w = block(d_->xfrc_applied, 6, tool_body_);
+  // MuJoCo's law leaves the tool's applied wrench to MuJoCo: nothing else writes it.
+  if (options_.contact == ContactLaw::kMujoco) std::fill(w, w + 6, 0.0);
+  const double* centre = block(d_->site_xpos, 3, tip_site_);
+  const double* r = block(d_->site_xmat, 9, tip_site_);
+  double lever[3];
+  for (int k = 0; k < 3; ++k) {
+    push_point_[k] = centre[k] - push_height_ * r[3 * k + 2];  // up the tool's z axis
+    lever[k] = push_point_[k] - d_->xipos[3 * tool_body_ + k];
+    w[k] += push_force_[k];
+  }
+  double moment[3];
+  cross(lever, push_force_.data(), moment);
+  for (int k = 0; k < 3; ++k) w[3 + k] += moment[k];
+}
+
 void Plant::reset(const JointVector& q0) {
   mj_resetData(m_, d_);
   for (int i = 0; i < kNq; ++i) d_->qpos[arm_qpos_[i]] = q0[i];
@@ -536,6 +558,14 @@ void Plant::observe() noexcept {
                            jac_[nv + col] * out_.truth.contact_force[1] +
                            jac_[2 * nv + col] * out_.truth.contact_force[2];
   }
+  if (push_force_ != std::array<double, 3>{}) {
+    mj_jac(m_, d_, jac_.data(), block(jac_.data(), 3, nv), push_point_.data(), tool_body_);
+    for (int i = 0; i < kNq; ++i) {
+      const int col = arm_dof_[i];
+      out_.tau_external[i] += jac_[col] * push_force_[0] + jac_[nv + col] * push_force_[1] +
+                              jac_[2 * nv + col] * push_force_[2];
+    }
+  }
   out_.truth.pad_position = d_->qpos[pad_qpos_];
   out_.truth.pad_velocity = d_->qvel[pad_dof_];
 }
@@ -546,6 +576,7 @@ const PlantOutput& Plant::step(const PlantCommand& command) noexcept {
   actuate(command);
   if (options_.joint_friction != 0.0 || options_.joint_viscous != 0.0) applyMismatch();
   applyContact();
+  applyToolPush();
   mj_step2(m_, d_);  // actuation, acceleration, sensors at t; integrate to t + dt
   observe();
   return out_;

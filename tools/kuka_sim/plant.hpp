@@ -187,6 +187,10 @@ class Plant {
   /// law; the truth still records the geometry against the face where it was.
   void removePad() noexcept;
   [[nodiscard]] bool padRemoved() const noexcept { return pad_removed_; }
+  /// From now on a force `force` [N] (world) pushes the tool at the point `height` [m] above the
+  /// tip centre on its axis (a fault drill; zero force: no push). The robot's external torque
+  /// sees it, as a real arm's would; the truth's contact force does not.
+  void setToolPush(const std::array<double, 3>& force, double height) noexcept;
 
   /// Set-up helper (allocates, not for the loop): joint positions that put the tip centre at
   /// `tip_center` with the tool axis along -normal (damped least squares from `seed`).
@@ -196,6 +200,7 @@ class Plant {
  private:
   void computeGravity() noexcept;  // g_ <- G(q) of all dofs (arm and pad slide), nominal model
   void applyContact() noexcept;    // contact law -> xfrc_applied, truth contact fields
+  void applyToolPush() noexcept;   // the tool push -> xfrc_applied (after applyContact)
   void applyMismatch() noexcept;   // joint friction and extra damping -> qfrc_applied
   void setUpMismatch();            // scales the links of m_ (nominal_ keeps the original)
   void setUpMujocoContact();       // enables the tip/pad pair and calibrates it
@@ -210,6 +215,9 @@ class Plant {
   mjData_* scratch_ = nullptr;  // gravity and IK evaluations
   SurfaceParams surface_;
   bool pad_removed_ = false;
+  std::array<double, 3> push_force_{};  // [N] world
+  double push_height_ = 0.0;            // [m] above the tip centre
+  std::array<double, 3> push_point_{};  // [m] world, where it acted this step
   SimOptions options_;
   PlantOutput out_;
 

@@ -176,6 +176,12 @@ bool Simulator::step() noexcept {
       plant_->removePad();
       counters_.pad_removed = true;
     }
+    if (options_.link.faults.tool_push_at_s) {
+      const FaultOptions& f = options_.link.faults;
+      const bool on = toolPushed(f, simTime());
+      plant_->setToolPush({0.0, on ? f.tool_push_force : 0.0, 0.0}, f.tool_push_height);
+      counters_.tool_pushed = counters_.tool_pushed || on;
+    }
     if (plant_->step(command_).torque_limited) ++counters_.torque_limited_periods;
     ++counters_.periods;
     if (counters_.periods % static_cast<std::uint64_t>(options_.truth_every) == 0) logTruth();
@@ -274,6 +280,7 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
   j["final_quality"] = toString(fri.quality);
   j["stiffness_jumped"] = s.stiffness_jumped;
   j["pad_removed"] = s.pad_removed;
+  j["tool_pushed"] = s.tool_pushed;
   j["socket_error"] = s.socket_error;
   j["truth_rows"] = s.truth_rows;
   j["start_q"] = firmware::setup::Json::array();

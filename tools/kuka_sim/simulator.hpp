@@ -70,6 +70,7 @@ struct SimulatorSummary {
   std::uint64_t truth_rows = 0;
   bool stiffness_jumped = false;
   bool pad_removed = false;
+  bool tool_pushed = false;  ///< the tool push acted (--tool-push-at)
   bool socket_error = false;
   /// The pad at the end of the run (after a stiffness jump, the jumped one): the truth that
   /// an identification from this run's logs is scored against.

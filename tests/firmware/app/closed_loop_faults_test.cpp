@@ -1107,6 +1107,46 @@ TEST(ClosedLoopFaults, AnFtBiasJumpDisagreesWithTheRobotAndRetracts) {
   std::printf("  ft_disagreement_max %.3f N\n", run.firmware.core.ft_disagreement_max);
 }
 
+// The tool struck side-on while tracking: config::sim's push (4 N along +y for 0.2 s) at the
+// flange, 11.5 cm above the contact point. Its 0.46 N m about the contact point is what tells it
+// from a contact (tool_torque, crossed at 65 % of the filtered rise, before the tangential force
+// of 4 N plus the pad's friction could reach its 5 N); the retract and the hold.
+TEST(ClosedLoopFaults, AToolStruckSideOnAtTheFlangeFaultsToolTorqueAndRetracts) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "tool_struck";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.faults.tool_push_at_s = at;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  EXPECT_TRUE(run.sim.tool_pushed);
+  expectFaultRetractAndHold(run, sv::Cause::kToolTorque, at, at + 0.05);
+  std::printf("  tangential max %.3f N, tool torque max %.3f N m\n",
+              run.firmware.core.tangential_force_max, run.firmware.core.tool_torque_max);
+}
+
+// The tip dragged side-on (8 N along +y at the tip centre for 0.2 s): no torque about the
+// contact point worth the name (0.12 N m), a tangential force no friction of the pad makes:
+// tangential_force, the retract and the hold. (6 N took 80 ms to show 5 N: the arm yields to
+// the push and the pad's friction holds it back.)
+TEST(ClosedLoopFaults, AToolDraggedSideOnAtTheTipFaultsTangentialForceAndRetracts) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario;
+  scenario.name = "tool_dragged";
+  const double at = trackingStart() + kFaultAfter;
+  scenario.faults.tool_push_at_s = at;
+  scenario.faults.tool_push_force = 8.0;
+  scenario.faults.tool_push_height = 0.0;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  expectFaultRetractAndHold(run, sv::Cause::kTangentialForce, at, at + 0.05);
+  EXPECT_LT(run.firmware.core.tool_torque_max, config::supervisor::kToolTorqueLimit);
+  std::printf("  tangential max %.3f N, tool torque max %.3f N m\n",
+              run.firmware.core.tangential_force_max, run.firmware.core.tool_torque_max);
+}
+
 /// The arm's default start (the posture above the pad), from a simulator of the same options.
 kuka_sim::JointVector defaultStart() {
   kuka_sim::SimulatorOptions so;
