@@ -28,20 +28,9 @@ double lowPassAlpha(double cutoff_hz, double dt) noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
-namespace {
-
-VecQ configSpeedLimits() noexcept {
-  VecQ v;
-  for (int i = 0; i < v.size(); ++i)
-    v[i] = config::robot::kLinks[static_cast<std::size_t>(i)].qd_max;
-  return v;
-}
-
-}  // namespace
-
-JointEstimator::JointEstimator() noexcept
-    : JointEstimator(config::control::kVelocityCutoff, config::control::kMaxGap,
-                     configSpeedLimits(), config::control::kJointStepSpeedFactor,
+JointEstimator::JointEstimator(const VecQ& qd_max) noexcept
+    : JointEstimator(config::control::kVelocityCutoff, config::control::kMaxGap, qd_max,
+                     config::control::kJointStepSpeedFactor,
                      config::control::kJointStepMaxRejects) {}
 
 JointEstimator::JointEstimator(double cutoff_hz, double max_gap_s) noexcept

@@ -52,8 +52,9 @@ enum class JointEstimateStatus : std::uint8_t {
 
 class JointEstimator {
  public:
-  /// From config::control (kVelocityCutoff, kMaxGap, kJointStep*) and config::robot's qd_max.
-  JointEstimator() noexcept;
+  /// From config::control (kVelocityCutoff, kMaxGap, kJointStep*) with the joints' speed limits
+  /// qd_max [rad/s] (the model's: RobotModel::qd_max).
+  explicit JointEstimator(const VecQ& qd_max) noexcept;
   /// cutoff_hz [Hz] of the velocity low-pass; max_gap_s [s] beyond which a sample resets; no
   /// step check.
   JointEstimator(double cutoff_hz, double max_gap_s) noexcept;

@@ -10,21 +10,9 @@
 
 namespace firmware::control {
 
-namespace {
-
-VecQ configTorqueLimits() noexcept {
-  VecQ v;
-  for (int i = 0; i < v.size(); ++i) {
-    v[i] = config::robot::kLinks[static_cast<std::size_t>(i)].tau_max;
-  }
-  return v;
-}
-
-}  // namespace
-
-ForceCrossCheck::ForceCrossCheck() noexcept
+ForceCrossCheck::ForceCrossCheck(const VecQ& tau_max) noexcept
     : ForceCrossCheck(config::control::kForceCutoff, config::control::kMaxGap,
-                      config::link::kExternalTorqueSign, configTorqueLimits()) {}
+                      config::link::kExternalTorqueSign, tau_max) {}
 
 ForceCrossCheck::ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign,
                                  const VecQ& tau_max) noexcept

@@ -21,8 +21,9 @@ using planner::model::VecQ;
 
 class ForceCrossCheck {
  public:
-  /// From config (kForceCutoff, kMaxGap, kExternalTorqueSign, the joints' tau_max).
-  ForceCrossCheck() noexcept;
+  /// From config (kForceCutoff, kMaxGap, kExternalTorqueSign) with the joints' torque limits
+  /// tau_max [N m] (the model's: RobotModel::tau_max).
+  explicit ForceCrossCheck(const VecQ& tau_max) noexcept;
   /// cutoff_hz [Hz] of the low-pass; max_gap_s [s] beyond which a sample restarts it; sign
   /// [-] of tau_ext = sign J_p^T F; tau_max [N m] per joint: a larger |tau_ext| is no
   /// measurement (a corrupted message that still decodes: one flipped exponent bit would hold

@@ -11,6 +11,7 @@
 #include <limits>
 #include <numbers>
 
+#include "config/robot.hpp"
 #include "tests/support/no_alloc.hpp"
 
 namespace {
@@ -183,8 +184,17 @@ TEST(JointEstimator, NonFiniteSampleIsRejectedAndTheEstimateKept) {
   EXPECT_LT((est.qd() - expected).cwiseAbs().maxCoeff(), 1e-11);
 }
 
+/// config::robot's joint speed limits [rad/s].
+VecQ configSpeedLimits() {
+  VecQ v;
+  for (int i = 0; i < v.size(); ++i) {
+    v[i] = config::robot::kLinks[static_cast<std::size_t>(i)].qd_max;
+  }
+  return v;
+}
+
 TEST(JointEstimator, DefaultsComeFromTheConfig) {
-  JointEstimator from_config;
+  JointEstimator from_config(configSpeedLimits());
   JointEstimator explicit_params(config::control::kVelocityCutoff, config::control::kMaxGap);
   const VecQ q0 = testQ();
   const VecQ v = testSlope();
@@ -411,7 +421,7 @@ TEST(ForceEstimator, DefaultsComeFromTheConfig) {
 }
 
 TEST(Estimators, UpdatesDoNotAllocate) {
-  JointEstimator joints;
+  JointEstimator joints(configSpeedLimits());
   ForceEstimator force;
   force.startTare();
   const Mat3 R = rotation(0.5, Vec3(1, 1, 0));
