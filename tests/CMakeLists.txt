@@ -183,6 +183,18 @@ target_link_libraries(closed_loop_faults_tests PRIVATE firmware_app kuka_sim_cel
                                                        GTest::gtest_main)
 softmpc_target(closed_loop_faults_tests)
 gtest_discover_tests(closed_loop_faults_tests DISCOVERY_TIMEOUT 60)
+# Under ThreadSanitizer (the tsan preset runs label "threads" only): the firmware on its control,
+# planner and logger threads in a short closed loop, and the planner worker and the logger on
+# their own. The release build runs the same tests under their discovered names.
+if(SOFTMPC_SANITIZE STREQUAL "thread")
+  add_test(NAME Threads.ClosedLoopOnTheFirmwaresThreads
+           COMMAND closed_loop_faults_tests
+                   --gtest_filter=ClosedLoopFaults.TheFirmwareOnItsThreadsTracksOrEndsSafelyOnItsPlan)
+  add_test(NAME Threads.PlannerWorkerAndLogger
+           COMMAND firmware_options_tests --gtest_filter=PlannerWorker*:Logger*)
+  set_tests_properties(Threads.ClosedLoopOnTheFirmwaresThreads Threads.PlannerWorkerAndLogger
+                       PROPERTIES LABELS threads TIMEOUT 600)
+endif()
 
 # Timing as the robot sees it, in the closed loop: the firmware's own stall against a late robot.
 add_executable(closed_loop_timing_tests firmware/app/closed_loop_timing_test.cpp)

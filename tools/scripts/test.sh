@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs, builds and runs the whole test suite (release), then the sanitizer builds given as
-# arguments (asan: every test; tsan: the threaded rt tests, label "threads"), then the format and
+# arguments (asan: every test; tsan: the threaded tests, label "threads"), then the format and
 # layering checks.
 set -euo pipefail
 cd "$(dirname "$0")/../.."

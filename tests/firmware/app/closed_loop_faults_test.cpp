@@ -812,6 +812,33 @@ Scenario linkDrill(const char* name) {
   return scenario;
 }
 
+// The firmware on its own threads (control, planner, logger) with the simulator on another,
+// paced: the short closed loop the tsan preset runs (label threads, tests/CMakeLists.txt), where
+// a data race between them fails the test (TSAN_OPTIONS=halt_on_error=1). In a release build it
+// tracks to the end. Under ThreadSanitizer the planner runs ~80x slower (a cold first plan 4 s
+// against its 0.5 s budget), so no plan can come in time: the run must still end safely, on a
+// fault of the plan, the force under the limit, with every thread having run.
+TEST(ClosedLoopFaults, TheFirmwareOnItsThreadsTracksOrEndsSafelyOnItsPlan) {
+  Scenario scenario;
+  scenario.name = "threads";
+  scenario.planner_thread = true;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_GT(s.planner.solves, 0U) << "the planner thread never solved";
+#if defined(__SANITIZE_THREAD__)
+  EXPECT_FALSE(s.completed);
+  EXPECT_TRUE(s.fault == sv::Cause::kPlanMissing || s.fault == sv::Cause::kPlanStale ||
+              s.fault == sv::Cause::kPlannerStalled)
+      << describe(run);
+  EXPECT_EQ(s.final_state, sv::SupervisorState::kHold) << describe(run);
+#else
+  EXPECT_TRUE(s.completed) << describe(run);
+  EXPECT_FALSE(sv::isFault(s.fault)) << describe(run);
+#endif
+}
+
 // 10 % of the monitoring messages lost: the robot grades each period without an on-time answer
 // late, so the link's quality falls to FAIR (90 % on time, config::sim_link) and the firmware,
 // which commands only at GOOD (config::supervisor::kMinFriQuality), holds with fri_quality once
