@@ -76,19 +76,24 @@ inline constexpr double kForceCorrectionMax = 5.0;
 // (path RMSE 0.56-1.16 mm over three runs).
 // ---------------------------------------------------------------------------------------------
 
-/// Off by default (both gains 0: the law is the paper's, bit for bit). Measured on: 500 N/m and
-/// 2000 N/(m s) (below) took the paced MuJoCo path to 0.16-0.19 mm and passed every release
-/// test, but the asan build's numerics (-O1, no FMA) gave the lockstep pulsing circle a
-/// stick-slip at the pad's top and a 3.365 N peak, over the 1.1 F_d bound (3.21 N in release).
-/// Until the plan's own gains give the feedback between plans (issue 17), turn it on per cell.
 /// [N/m] Kp_p: a tangential stiffness about the path (a Cartesian impedance of a polishing or
-/// ultrasound task sets 0.5-2 kN/m): 1 mm of error pulls with 0.5 N at 500 N/m, against the
-/// friction's mu F_n = 1.35 N at the 3 N task ...
-inline constexpr double kPathGain = 0.0;
-/// [N/(m s)] Ki_p: ... and the integral removes a lag held against it (1 mm for 0.5 s adds
-/// 1 N at 2000). Measured (lockstep: 40 random starts, the quick grid on both laws; paced
-/// MuJoCo contact): 1000 and 5000 pressed 3.33 N from one start and left 0.115 N of force RMSE
-/// on the static line; 500 and 2000 met every release target.
+/// ultrasound task sets 0.5-2 kN/m): 1 mm of lag pulls with 2 N, past the friction's
+/// mu F_n = 1.35 N at the 3 N task with what the plan still gives (0.35-1 N while stuck).
+/// Measured real-time paced, pulsing circle: MuJoCo's contact 0.18-0.25 mm (three runs; 0.56-1.16
+/// off), its mismatch set 0.52 mm (1.39 off), Hertz 0.20 mm (0.31 off), the force RMSE no worse.
+/// A proportional pull only: with an integral (500 N/m + 2000 N/(m s)) the paced path was as
+/// good, but the integral wound up while stuck and the asan build's numerics slipped at the pad's
+/// top to 3.365 N, over the 1.1 F_d bound; P alone peaks at 3.21 N there (lockstep).
+inline constexpr double kPathGain = 2000.0;
+/// [N s/m] Kd_p: a damper on the in-plane velocity against the path's, about critical for the
+/// pull (2 sqrt(Kp_p m), m about 3 kg at the tip): a stuck tip that breaks away does not spring
+/// past the path. Measured lockstep: one random start on MuJoCo's contact (seed 14) slipped to
+/// 3.32 N with the pull alone, 3.24 N (its landing peak) with 150; the circles' paths 0.13-0.27 mm
+/// against 0.18-0.36 mm. Paced: MuJoCo's contact 0.28, 0.43, 0.30 mm, its mismatch set 0.40 mm,
+/// Hertz 0.18 mm; force RMSE 0.040-0.048 N, 0.089 N with the mismatch.
+inline constexpr double kPathDamping = 150.0;
+/// [N/(m s)] Ki_p: an integral removes a lag held against friction, but winds up while the tip
+/// sticks and slips it with the whole clamp at once (above): off.
 inline constexpr double kPathIntegralGain = 0.0;
 /// [N] ... clamped to this (anti-windup while stuck: about mu F_n at the task force).
 inline constexpr double kPathIntegralClamp = 1.5;
@@ -250,8 +255,8 @@ static_assert(kForceControlRate > 0 && kForceControlRate <= 1.0 / kPeriod &&
 static_assert(kForceGain >= 0 && kForceIntegralGain >= 0 && kForceIntegralClamp >= 0 &&
                   kForceCorrectionMax >= 0,
               "control: force-control gains and clamps non-negative");
-static_assert(kPathGain >= 0 && kPathIntegralGain >= 0 && kPathIntegralClamp >= 0 &&
-                  kPathCorrectionMax >= kPathIntegralClamp,
+static_assert(kPathGain >= 0 && kPathDamping >= 0 && kPathIntegralGain >= 0 &&
+                  kPathIntegralClamp >= 0 && kPathCorrectionMax >= kPathIntegralClamp,
               "control: path-correction gains and clamps non-negative, the integral within the "
               "correction");
 static_assert(kPlanGainScale >= 0 && allNonNegative(kJointStiffness) &&

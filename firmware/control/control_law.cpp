@@ -78,7 +78,9 @@ bool ControlLaw::finiteInput(const ControlInput& in) const noexcept {
       return false;
     }
   }
-  if (in.path_control && (!in.p_path.allFinite() || !in.n.allFinite())) return false;
+  if (in.path_control && (!in.p_path.allFinite() || !in.v_path.allFinite() || !in.n.allFinite())) {
+    return false;
+  }
   if (in.force_control && (!in.F.allFinite() || !in.n.allFinite() || !std::isfinite(in.F_d))) {
     return false;
   }
@@ -140,8 +142,11 @@ void ControlLaw::pathControl(const ControlInput& in, double dt) noexcept {
   Jp_path_ = planner::model::contactJacobian(model_, data_).topRows<3>();
   const Vec3 d = in.p_path - data_.contact_pos;
   const Vec3 e = d - in.n * in.n.dot(d);
+  const Vec3 dv = in.v_path - Jp_path_ * in.qd;
+  const Vec3 e_dot = dv - in.n * in.n.dot(dv);
   // Forward Euler, as the force loop's integral.
-  cmd_.path_force = clampNorm(gains_.path_kp * e + path_integral_, gains_.path_correction_max);
+  cmd_.path_force = clampNorm(gains_.path_kp * e + gains_.path_kd * e_dot + path_integral_,
+                              gains_.path_correction_max);
   path_integral_ = clampNorm(path_integral_ + gains_.path_ki * dt * e, gains_.path_integral_clamp);
   cmd_.du_path.noalias() = Jp_path_.transpose() * cmd_.path_force;
 }
@@ -210,7 +215,8 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
   }
   cmd_.du_fc = du_fc_;
   // Zero gains (the default) give du_path = 0: no kinematics for it.
-  if (in.path_control && (gains_.path_kp != 0.0 || gains_.path_ki != 0.0)) {
+  if (in.path_control &&
+      (gains_.path_kp != 0.0 || gains_.path_kd != 0.0 || gains_.path_ki != 0.0)) {
     pathControl(in, dt_cmd);
   } else {
     resetPathControl();

@@ -15,9 +15,10 @@
 //   tool (+F_n n); in a static contact J_p^T F = -(tau - G), so a torque change du = -J_p^T n d
 //   is balanced by dF = d n: a positive error presses harder.
 // - du_path: the tip pulled toward the task's path in the surface plane, du_path = J_p^T f,
-//   f = Kp_p e + Ki_p int e, e = (I - n n^T)(p_path - p) at the measured tip p; the integral
-//   and f clamped in norm. Every cycle (the stick it breaks lasts tens of cycles). The plans
-//   start at the measured state, so without it nothing holds a position error (config).
+//   f = Kp_p e + Kd_p de/dt + Ki_p int e, e = (I - n n^T)(p_path - p) at the measured tip p,
+//   de/dt = (I - n n^T)(v_path - J_p qd); the integral and f clamped in norm. Every cycle (the
+//   stick it breaks lasts tens of cycles). The plans start at the measured state, so without it
+//   nothing holds a position error (config).
 // - Limits: u = tau_cmd + G(q) + K_j (q_cmd - q) (the robot's impedance torque at the limited
 //   q_cmd counts too) clamped to +-fraction tau_max per joint, then
 //   |tau_cmd - tau_cmd_prev| <= rate dt (dt the time since the previous update, at most the
@@ -52,6 +53,7 @@ struct ControlGains {
   double integral_clamp = config::control::kForceIntegralClamp;  ///< [N] on |Ki_f int e|
   double correction_max = config::control::kForceCorrectionMax;  ///< [N] on |Kp_f e + Ki_f int e|
   double path_kp = config::control::kPathGain;                   ///< [N/m] Kp_p
+  double path_kd = config::control::kPathDamping;                ///< [N s/m] Kd_p
   double path_ki = config::control::kPathIntegralGain;           ///< [N/(m s)] Ki_p
   double path_integral_clamp = config::control::kPathIntegralClamp;  ///< [N] on |Ki_p int e|
   double path_correction_max = config::control::kPathCorrectionMax;  ///< [N] on |f|
@@ -96,6 +98,7 @@ struct ControlInput {
   bool use_feedback = config::control::kUseFeedback;  ///< add fb
   bool path_control = false;   ///< add du_path toward p_path (else it is 0 and reset)
   Vec3 p_path = Vec3::Zero();  ///< [m] the task's path point now (world)
+  Vec3 v_path = Vec3::Zero();  ///< [m/s] its velocity
 };
 
 /// Copies a plan sample's reference (x, u, K) into `in`.

@@ -24,9 +24,11 @@ void Track::reference(const Cycle& c, double task_s, double desired_force,
   li.F_d = desired_force;
   li.force_control = force_control_;
   li.use_feedback = config::control::kUseFeedback;
-  tip_ref = path_.sample(task_s).p;
+  const planner::reference::PathSample at = path_.sample(task_s);
+  tip_ref = at.p;
   li.path_control = path_control_;
-  li.p_path = tip_ref;
+  li.p_path = at.p;
+  li.v_path = at.v;
 }
 
 }  // namespace firmware::phase

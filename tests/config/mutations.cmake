@@ -156,8 +156,10 @@ softmpc_config_rejects(NoTareSamples config/control.hpp "kTareSamples = 500;"
 softmpc_config_rejects(ForceControlFasterThanControl config/control.hpp
                        "kForceControlRate = 100.0;" "kForceControlRate = 2000.0;"
                        "control: the force-control rate is at most the control rate")
-softmpc_config_rejects(NegativePathGain config/control.hpp "kPathGain = 0.0;"
+softmpc_config_rejects(NegativePathGain config/control.hpp "kPathGain = 2000.0;"
                        "kPathGain = -500.0;" "control: path-correction gains and clamps")
+softmpc_config_rejects(NegativePathDamping config/control.hpp "kPathDamping = 150.0;"
+                       "kPathDamping = -1.0;" "control: path-correction gains and clamps")
 softmpc_config_rejects(PathIntegralOutsideItsCorrection config/control.hpp
                        "kPathCorrectionMax = 3.0;" "kPathCorrectionMax = 1.0;"
                        "the integral within the correction")

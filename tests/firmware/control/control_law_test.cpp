@@ -508,6 +508,7 @@ TEST_F(ControlLawTest, ForceCorrectionIsClamped) {
 ControlGains pathGains(double kp, double ki, double integral_clamp, double correction_max) {
   ControlGains g = unlimitedGains();
   g.path_kp = kp;
+  g.path_kd = 0.0;
   g.path_ki = ki;
   g.path_integral_clamp = integral_clamp;
   g.path_correction_max = correction_max;
@@ -535,6 +536,44 @@ TEST_F(ControlLawTest, PathCorrectionIsATangentialStiffnessAtTheContactPoint) {
     EXPECT_LT((cmd.tau_cmd - (in.u_ff - kdl.gravity(q)) - expected).cwiseAbs().maxCoeff(), 1e-9)
         << "the correction adds to the feed-forward";
   }
+}
+
+TEST_F(ControlLawTest, PathDampingActsOnTheInPlaneVelocityAgainstThePaths) {
+  // Kd_p alone: f = Kd_p (I - n n^T)(v_path - J_p qd) with KDL's Jacobian, at the contact point;
+  // the tip on the path (no stiffness term), its velocity along n left to the force loop.
+  const Vec3 n = Vec3(-0.1, 0.3, 1.0).normalized();
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  for (int trial = 0; trial < 5; ++trial) {
+    ControlGains g = pathGains(0.0, 0.0, 1.5, 3.0);
+    g.path_kd = 150.0;
+    ControlLaw law(model, g);
+    const VecQ q = sampler.position();
+    ControlInput in = restingInput(q, kdl);
+    for (int i = 0; i < in.qd.size(); ++i) in.qd[i] = u(rng);
+    in.n = n;
+    in.p_path = kdl.contactPoint(q);
+    in.v_path = Vec3(0.012, -0.009, 0.004);
+    in.path_control = true;
+    const ControlCommand& cmd = law.update(in);
+    ASSERT_EQ(cmd.status, ControlStatus::kOk);
+    const Vec3 dv = in.v_path - kdl.contactJacobian(q) * in.qd;
+    Vec3 f = 150.0 * (dv - n * n.dot(dv));
+    if (f.norm() > 3.0) f *= 3.0 / f.norm();  // the correction's clamp
+    EXPECT_LT((cmd.path_force - f).norm(), 1e-9) << trial;
+    EXPECT_LT(std::abs(cmd.path_force.dot(n)), 1e-12);
+    const VecU expected = kdl.contactJacobian(q).transpose() * f;
+    EXPECT_LT((cmd.du_path - expected).cwiseAbs().maxCoeff(), 1e-9) << trial;
+  }
+}
+
+TEST_F(ControlLawTest, ANonFinitePathVelocityHolds) {
+  ControlLaw law(model, pathGains(1000.0, 0.0, 1.5, 3.0));
+  ControlInput in = restingInput(sampler.position(), kdl);
+  in.n = Vec3::UnitZ();
+  in.p_path = kdl.contactPoint(in.q);
+  in.v_path = Vec3(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
+  in.path_control = true;
+  EXPECT_EQ(law.update(in).status, ControlStatus::kNonFinite);
 }
 
 TEST_F(ControlLawTest, PathIntegralGrowsIsClampedAndIsResetWhenOff) {
