@@ -196,6 +196,15 @@ inline constexpr double kCommandAccelLimit = 10.0;
 /// counted as too_early): an MPC plan starts config::mpc::kExpectedSolveTime (5 ms) ahead; one
 /// that waits as pending would let the running plan age out unseen.
 inline constexpr double kMaxPlanLead = 0.1;
+/// [s] ... and one that arrives later than this after its own start (knot 0 at the snapshot's
+/// time + config::mpc::kExpectedSolveTime) is refused too (too_late), the running plan kept: a
+/// feedback that late is unstable. Measured (paced, planner thread, every plan held back after
+/// its solve, closed_loop_faults_test): plans arrive 3-5 ms after their start; held back 5 ms the
+/// loop tracked (3.1 N peak); 7 ms (7-10 ms late, under this bound: not caught) and 10-15 ms ran
+/// the force from 3 to 10 N within 0.4 s on a static pad. Plans late for longer than
+/// config::supervisor::kMaxPlanAge end in the force hold (plan_stale). Not lower: a loaded
+/// machine's ordinary plans would be refused.
+inline constexpr double kMaxPlanLateness = 0.010;
 /// [rad] the speed and acceleration limits count as acting (counted, logged) where they hold
 /// q_cmd more than this off its target: 0.1 mrad, 0.1 mm at the tip on joint 1. Below, they
 /// only smooth the micro-steps of plan switches and knots.
@@ -283,6 +292,7 @@ static_assert(kCommandSpeedFraction > 0 && kCommandSpeedFraction <= 1 && kComman
                   kCommandReportTolerance >= 0,
               "control: command speed a fraction in (0, 1] of qd_max, acceleration positive");
 static_assert(kMaxPlanLead > 0, "control: the plan lead bound positive");
+static_assert(kMaxPlanLateness > 0, "control: the plan lateness bound positive");
 static_assert(kCommandSpeedFraction < supervisor::kJointSpeedFraction,
               "control: q_cmd's speed below the supervisor's joint-speed fault");
 static_assert(kCommandJointMargin < supervisor::kJointLimitMargin,

@@ -1,10 +1,10 @@
 #pragma once
 // The test seam of the plan-corruption fault drill: a PlanFault handed to the firmware
 // (FirmwareOptions::plan_fault) sees every MPC plan after its solve and before it is published,
-// and may spoil it as a broken solver would, or stall the planner thread or run every solve
-// past its budget. Production passes none (nullptr): no command-line
-// option reaches it, so a customer cannot turn it on at the robot. The closed-loop fault tests
-// implement it (tests/firmware/app/closed_loop_faults_test.cpp).
+// and may spoil it as a broken solver would, or stall the planner thread, run every solve
+// past its budget or hold every finished plan back (a loaded machine). Production passes none
+// (nullptr): no command-line option reaches it, so a customer cannot turn it on at the robot. The
+// closed-loop fault tests implement it (tests/firmware/app/closed_loop_faults_test.cpp).
 
 #include <cstdint>
 
@@ -30,6 +30,10 @@ class PlanFault {
   /// The solve from the snapshot at task_time_ns runs past its budget (it is stopped at once,
   /// as a solve that never finishes in time): a slow planner.
   [[nodiscard]] virtual bool overBudget(std::int64_t /*task_time_ns*/) noexcept { return false; }
+  /// [ns] the planner thread waits this long after the solve from the snapshot at task_time_ns
+  /// finished in its budget, before it publishes the plan: a late but finishing planner (a
+  /// loaded machine preempting it), every plan older when it arrives.
+  [[nodiscard]] virtual std::int64_t lateByNs(std::int64_t /*task_time_ns*/) noexcept { return 0; }
 };
 
 }  // namespace firmware::app

@@ -107,7 +107,14 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
                       [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
   solve_times_->record(wallNow() - t0);
   count(last_.status);
-  if (last_.status == MpcStatus::kPublished) publish(plans, snapshot.seq, snapshot.task_time_ns);
+  if (last_.status == MpcStatus::kPublished) {
+    if (fault_ != nullptr) {
+      if (const std::int64_t late = fault_->lateByNs(snapshot.task_time_ns); late > 0) {
+        sleepUntil(wallNow() + late);  // the drill's preempted thread
+      }
+    }
+    publish(plans, snapshot.seq, snapshot.task_time_ns);
+  }
   return last_.status;
 }
 

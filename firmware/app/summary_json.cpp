@@ -146,6 +146,7 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                  {"refused_fixed", c.plans.refused_fixed},
                  {"old_state", c.plans.old_state},
                  {"too_early", c.plans.too_early},
+                 {"too_late", c.plans.too_late},
                  {"handovers", c.plans.handovers}}}};
   // Per joint: the cycles each limit of the command acted.
   j["limits"] = {{"q_cmd_band", c.command.band},    {"q_cmd_speed", c.command.speed},

@@ -5,7 +5,8 @@
 
 namespace firmware::control {
 
-PlanTracker::PlanTracker(std::int64_t max_lead_ns) : max_lead_ns_(max_lead_ns) {
+PlanTracker::PlanTracker(std::int64_t max_lead_ns, std::int64_t max_late_ns)
+    : max_lead_ns_(max_lead_ns), max_late_ns_(max_late_ns) {
   setTracked(*active_, true);
 }
 
@@ -47,6 +48,10 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tra
   if (tracking && plan->start_ns - task_ns > max_lead_ns_) {
     ++counters_.too_early;
     return PlanOffer::kTooEarly;
+  }
+  if (tracking && task_ns - plan->start_ns > max_late_ns_) {
+    ++counters_.too_late;
+    return PlanOffer::kTooLate;
   }
   *pending_ = *plan;
   newest_id_ = plan->id;

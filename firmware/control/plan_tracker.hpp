@@ -32,6 +32,7 @@ enum class PlanOffer : std::uint8_t {
   kFixedTracked,  ///< refused: a fixed (offline) plan is tracked
   kOldState,      ///< refused: solved from a state older than requireStateFrom's
   kTooEarly,      ///< refused: while tracking, it starts beyond config::control::kMaxPlanLead
+  kTooLate,       ///< refused: while tracking, it started kMaxPlanLateness before now or more
 };
 
 [[nodiscard]] constexpr const char* toString(PlanOffer offer) noexcept {
@@ -50,6 +51,8 @@ enum class PlanOffer : std::uint8_t {
       return "old state";
     case PlanOffer::kTooEarly:
       return "too early";
+    case PlanOffer::kTooLate:
+      return "too late";
   }
   return "unknown";
 }
@@ -62,9 +65,10 @@ struct PlanTrackerCounters {
   std::uint64_t refused_fixed = 0;  ///< offered while a fixed (offline) plan is tracked
   std::uint64_t old_state = 0;      ///< solved from a state older than the one required
   std::uint64_t too_early = 0;      ///< starting too far ahead of now while tracking
+  std::uint64_t too_late = 0;       ///< started too long before now while tracking
   std::uint64_t handovers = 0;      ///< pending plans that became active
   [[nodiscard]] std::uint64_t rejected() const noexcept {
-    return empty + not_newer + refused_fixed + old_state + too_early;
+    return empty + not_newer + refused_fixed + old_state + too_early + too_late;
   }
 };
 
@@ -82,16 +86,19 @@ struct TrackedPlanInfo {
 
 class PlanTracker {
  public:
-  /// Allocates the active and pending MPC plans. max_lead_ns [ns]: config::control::kMaxPlanLead.
+  /// Allocates the active and pending MPC plans. max_lead_ns, max_late_ns [ns]:
+  /// config::control::kMaxPlanLead, kMaxPlanLateness.
   explicit PlanTracker(
-      std::int64_t max_lead_ns = config::time::secondsToNs(config::control::kMaxPlanLead));
+      std::int64_t max_lead_ns = config::time::secondsToNs(config::control::kMaxPlanLead),
+      std::int64_t max_late_ns = config::time::secondsToNs(config::control::kMaxPlanLateness));
 
   /// Tracks `plan` (the whole task, optimised once; it must outlive the tracker) from now on;
   /// offered plans are then refused.
   void trackFixed(const OfflinePlan* plan) noexcept;
 
   /// The planner's newest plan, or nullptr, at task time task_ns while `tracking` (a plan that
-  /// would wait beyond max_lead_ns as the pending one is refused; before tracking every plan
+  /// would wait beyond max_lead_ns, or that started more than max_late_ns before task_ns, is
+  /// refused; before tracking every plan
   /// is the first). Copies it into the pending plan if accepted.
   PlanOffer offer(const MpcPlan* plan, std::int64_t task_ns = 0, bool tracking = false) noexcept;
   /// From now on only plans solved from state `seq` or newer: the active and pending plans
@@ -125,6 +132,7 @@ class PlanTracker {
   std::uint64_t newest_id_ = 0;      // of every plan accepted (ids only grow)
   std::uint64_t min_state_seq_ = 0;  // requireStateFrom's
   std::int64_t max_lead_ns_;
+  std::int64_t max_late_ns_;
   TrackedPlanInfo info_;
   PlanSample sample_;
   PlanSampleStatus status_ = PlanSampleStatus::kNoPlan;

@@ -156,6 +156,8 @@ softmpc_config_rejects(NoTareSamples config/control.hpp "kTareSamples = 500;"
 softmpc_config_rejects(ForceControlFasterThanControl config/control.hpp
                        "kForceControlRate = 100.0;" "kForceControlRate = 2000.0;"
                        "control: the force-control rate is at most the control rate")
+softmpc_config_rejects(NoPlanLateness config/control.hpp "kMaxPlanLateness = 0.010;"
+                       "kMaxPlanLateness = 0.0;" "control: the plan lateness bound positive")
 softmpc_config_rejects(NegativePathGain config/control.hpp "kPathGain = 2000.0;"
                        "kPathGain = -500.0;" "control: path-correction gains and clamps")
 softmpc_config_rejects(NegativePathDamping config/control.hpp "kPathDamping = 150.0;"

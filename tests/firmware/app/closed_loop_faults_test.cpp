@@ -76,7 +76,11 @@ constexpr double kHalfPeriod = 0.5 * config::sim::kTimeStep;
 /// time `from_s` on: every plan carries NaN in its knots (a broken solver), starts 0.3 s in
 /// the past or 0.5 s in the future (a clock gone wrong), every solve runs past its budget (a
 /// slow planner), or the planner thread hangs (no solve, no heartbeat).
-enum class PlanDrill { kNone, kNonFinite, kPast, kFuture, kSlow, kStall };
+enum class PlanDrill { kNone, kNonFinite, kPast, kFuture, kSlow, kStall, kLate };
+
+/// [ns] how late the kLate drill holds every finished plan back: three quarters of the solve
+/// budget (1 / config::mpc::kMinRate), on top of the solve.
+constexpr std::int64_t kLateByNs = 15'000'000;
 
 class PlanDrillFault final : public firmware::app::PlanFault {
  public:
@@ -97,6 +101,7 @@ class PlanDrillFault final : public firmware::app::PlanFault {
       case PlanDrill::kNone:
       case PlanDrill::kSlow:
       case PlanDrill::kStall:
+      case PlanDrill::kLate:
         break;
     }
   }
@@ -105,6 +110,9 @@ class PlanDrillFault final : public firmware::app::PlanFault {
   }
   bool overBudget(std::int64_t task_time_ns) noexcept override {
     return drill_ == PlanDrill::kSlow && task_time_ns >= from_ns_;
+  }
+  std::int64_t lateByNs(std::int64_t task_time_ns) noexcept override {
+    return drill_ == PlanDrill::kLate && task_time_ns >= from_ns_ ? kLateByNs : 0;
   }
 
  private:
@@ -677,7 +685,9 @@ TEST(ClosedLoopFaults, NonFinitePlansWhileTrackingHoldTheForceThenRetract) {
                             first + 2.0 / config::mpc::kMinRate, true);
 }
 
-// Plans that start 0.3 s in the past: taken (ids grow), then older than kMaxPlanAge at once.
+// Plans that start 0.3 s in the past: refused as too late (config::control::kMaxPlanLateness),
+// so the running plan ages past kMaxPlanAge (before the lateness bound they were taken and were
+// older than it at once).
 TEST(ClosedLoopFaults, PlansFromThePastAreStaleAndHoldTheForceThenRetract) {
   const double track = trackingStart();
   ASSERT_TRUE(std::isfinite(track));
@@ -686,8 +696,10 @@ TEST(ClosedLoopFaults, PlansFromThePastAreStaleAndHoldTheForceThenRetract) {
   scenario.plan_drill = PlanDrill::kPast;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
+  EXPECT_GT(run.firmware.core.plans.too_late, 0U);
   const double first = track + kFaultAfter;
-  expectFaultRetractAndHold(run, sv::Cause::kPlanStale, first, first + 2.0 / config::mpc::kMinRate,
+  expectFaultRetractAndHold(run, sv::Cause::kPlanStale, first,
+                            first + config::supervisor::kMaxPlanAge + 2.0 / config::mpc::kMinRate,
                             true);
 }
 
@@ -810,6 +822,37 @@ Scenario linkDrill(const char* name) {
   scenario.name = name;
   scenario.faults.datagram_faults_from_s = trackingStart() + kFaultAfter;
   return scenario;
+}
+
+// The real threads, a loaded machine made repeatable: from kFaultAfter every plan is published
+// 15 ms after its solve finished (the thread preempted), so each arrives over 10 ms after its own
+// start. Used, such plans ran the force from 3 to 10 N within 0.4 s on the static pad (a
+// feedback that late is unstable): each is refused as too late (config::control::
+// kMaxPlanLateness), the running plan goes stale and the force hold takes over, then the retract
+// and the hold; the true force never above 1.1 F_d. (Measured, not asserted: held back 5 ms the
+// loop tracks at 3.1 N; 7 ms, plans 7-10 ms late, still run the force to the 10 N limit.)
+TEST(ClosedLoopFaults, ALatePlannerThreadsPlansAreRefusedAndTheForceHeld) {
+  Scenario scenario;
+  scenario.name = "late_planner";
+  scenario.planner_thread = true;
+  scenario.plan_drill = PlanDrill::kLate;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_GT(s.core.plans.too_late, 0U);
+  const double track = firstTimeIn(run.log, "track");
+  ASSERT_TRUE(std::isfinite(track)) << describe(run);
+  expectFaultRetractAndHold(run, sv::Cause::kPlanStale, track + kFaultAfter,
+                            track + kFaultAfter + config::supervisor::kMaxPlanAge + 0.1, true);
+  const std::size_t f = run.truth.column("normal_force"), t = run.truth.column("t");
+  double peak = 0.0;
+  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+    if (run.truth.number(i, t) >= track) peak = std::max(peak, run.truth.number(i, f));
+  }
+  EXPECT_LT(peak, 1.1 * config::task::kNormalForce);
+  std::printf("  peak %.3f N from tracking on, plans too late %llu\n", peak,
+              static_cast<unsigned long long>(s.core.plans.too_late));
 }
 
 // The firmware on its own threads (control, planner, logger) with the simulator on another,

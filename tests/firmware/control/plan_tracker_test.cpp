@@ -94,9 +94,31 @@ TEST(PlanTracker, WhileTrackingAPlanStartingTooFarAheadIsRefused) {
   // Before tracking there is no "now" to be ahead of: the first plan is taken.
   PlanTracker before(100 * kMs);
   EXPECT_EQ(before.offer(far.get(), 0, false), PlanOffer::kPending);
-  // One in the past is taken (its knots are past: the supervisor's age check sees it).
+}
+
+// A plan that arrives long after its own start closes the loop on an old state: refused while
+// tracking (the running plan kept, its age the supervisor's), taken before tracking.
+TEST(PlanTracker, WhileTrackingAPlanThatStartedTooLongAgoIsRefused) {
+  PlanTracker t(100 * kMs, 5 * kMs);
+  const auto edge = markedPlan<MpcPlan>(1, 995 * kMs, 1.0);
+  EXPECT_EQ(t.offer(edge.get(), 1000 * kMs, true), PlanOffer::kPending) << "5 ms late";
+  const auto late = markedPlan<MpcPlan>(2, 994 * kMs, 2.0);
+  EXPECT_EQ(t.offer(late.get(), 1000 * kMs, true), PlanOffer::kTooLate);
+  EXPECT_EQ(t.counters().too_late, 1U);
+  EXPECT_EQ(t.counters().rejected(), 1U);
+  PlanTracker before(100 * kMs, 5 * kMs);
+  EXPECT_EQ(before.offer(late.get(), 1000 * kMs, false), PlanOffer::kPending);
+  // The default bound is the configured one.
+  PlanTracker configured;
   const auto past = markedPlan<MpcPlan>(3, 0, 3.0);
-  EXPECT_EQ(t.offer(past.get(), 1000 * kMs, true), PlanOffer::kPending);
+  EXPECT_EQ(configured.offer(past.get(),
+                             config::time::secondsToNs(config::control::kMaxPlanLateness), true),
+            PlanOffer::kPending);
+  const auto older = markedPlan<MpcPlan>(4, 0, 4.0);
+  EXPECT_EQ(
+      configured.offer(older.get(),
+                       config::time::secondsToNs(config::control::kMaxPlanLateness) + 1, true),
+      PlanOffer::kTooLate);
 }
 
 TEST(PlanTracker, BeforeTrackingTheFirstPlanTakesOverAtOnce) {
