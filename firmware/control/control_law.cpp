@@ -117,10 +117,8 @@ void ControlLaw::forceControl(const ControlInput& in) noexcept {
     integral_ = std::clamp(integral_ + gains_.force_ki * e * fc_period_, -gains_.integral_clamp,
                            gains_.integral_clamp);
   }
-  planner::model::forwardKinematics(model_, data_, in.q);
-  Jp_ = planner::model::contactJacobian(model_, data_).topRows<3>();
   // The surface pushes on the tool with +F_n n; pressing harder is torque along -J_p^T n.
-  du_fc_.noalias() = Jp_.transpose() * in.n;
+  du_fc_.noalias() = contactJacobian(in.q).transpose() * in.n;
   du_fc_ *= -f;
   cmd_.fc_updated = true;
   cmd_.force_error = e;
@@ -137,18 +135,27 @@ Vec3 clampNorm(const Vec3& v, double max) noexcept {
 
 }  // namespace
 
+const Jac3& ControlLaw::contactJacobian(const VecQ& q) noexcept {
+  if (!jacobian_fresh_) {
+    planner::model::forwardKinematics(model_, data_, q);
+    Jp_ = planner::model::contactJacobian(model_, data_).topRows<3>();
+    contact_pos_ = data_.contact_pos;
+    jacobian_fresh_ = true;
+  }
+  return Jp_;
+}
+
 void ControlLaw::pathControl(const ControlInput& in, double dt) noexcept {
-  planner::model::forwardKinematics(model_, data_, in.q);
-  Jp_path_ = planner::model::contactJacobian(model_, data_).topRows<3>();
-  const Vec3 d = in.p_path - data_.contact_pos;
+  const Jac3& Jp = contactJacobian(in.q);
+  const Vec3 d = in.p_path - contact_pos_;
   const Vec3 e = d - in.n * in.n.dot(d);
-  const Vec3 dv = in.v_path - Jp_path_ * in.qd;
+  const Vec3 dv = in.v_path - Jp * in.qd;
   const Vec3 e_dot = dv - in.n * in.n.dot(dv);
   // Forward Euler, as the force loop's integral.
   cmd_.path_force = clampNorm(gains_.path_kp * e + gains_.path_kd * e_dot + path_integral_,
                               gains_.path_correction_max);
   path_integral_ = clampNorm(path_integral_ + gains_.path_ki * dt * e, gains_.path_integral_clamp);
-  cmd_.du_path.noalias() = Jp_path_.transpose() * cmd_.path_force;
+  cmd_.du_path.noalias() = Jp.transpose() * cmd_.path_force;
 }
 
 bool ControlLaw::clampTorque(const VecQ& g, const VecQ& imp) noexcept {
@@ -194,6 +201,7 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
   cmd_.rate_limited = false;
   cmd_.torque_joints = 0;
   cmd_.fc_updated = false;
+  jacobian_fresh_ = false;  // one kinematics pass per update, for the force and the path
   if (!finiteInput(in)) return hold(in);
   hold_q_ = in.q;
   // The position command first: the robot's impedance torque about it counts in the clamp.

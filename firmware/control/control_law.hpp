@@ -172,6 +172,8 @@ class ControlLaw {
   void forceControl(const ControlInput& in) noexcept;
   void resetForceControl() noexcept;
   void pathControl(const ControlInput& in, double dt) noexcept;
+  /// J_p at q (and the contact point): computed once per update(), on first use.
+  const Jac3& contactJacobian(const VecQ& q) noexcept;
   void resetPathControl() noexcept;
   /// Clamps tau_cmd so that tau_cmd + g + imp within +-torque_limit_; true if a joint changed
   /// (flagged in cmd_.torque_joints).
@@ -200,9 +202,10 @@ class ControlLaw {
   bool fc_active_ = false;      // du_fc_ holds a value of the current force-control run
   double integral_ = 0.0;       // [N]
   VecU du_fc_ = VecU::Zero();
-  Jac3 Jp_ = Jac3::Zero();
+  Jac3 Jp_ = Jac3::Zero();           // contact Jacobian at this update's q (jacobian_fresh_)
+  Vec3 contact_pos_ = Vec3::Zero();  // [m] contact point at this update's q
+  bool jacobian_fresh_ = false;
   Vec3 path_integral_ = Vec3::Zero();  // [N]
-  Jac3 Jp_path_ = Jac3::Zero();
 };
 
 }  // namespace firmware::control
