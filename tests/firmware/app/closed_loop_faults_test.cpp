@@ -765,12 +765,18 @@ TEST(ClosedLoopFaults, AStalledPlannerThreadIsNamedAndHoldsTheForce) {
 /// damaged or held message owes no wait (asan: 2 of 76 duplicates, release: 1).
 constexpr std::uint64_t kUnseenAtTheEnd = 3;
 
-void expectDrillInvariants(const LoopRun& run) {
-  const std::size_t f = run.truth.column("normal_force");
+/// [N] the largest true normal force of the run from from_s [s] of simulated time on.
+double peakTrueForce(const LoopRun& run, double from_s = -1e9) {
+  const std::size_t f = run.truth.column("normal_force"), t = run.truth.column("t");
   double peak = 0.0;
   for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
-    peak = std::max(peak, run.truth.number(i, f));
+    if (run.truth.number(i, t) >= from_s) peak = std::max(peak, run.truth.number(i, f));
   }
+  return peak;
+}
+
+void expectDrillInvariants(const LoopRun& run) {
+  const double peak = peakTrueForce(run);
   EXPECT_LT(peak, cfg::kForceLimit) << "true force";
   const std::size_t state = run.log.column("state");
   std::array<std::size_t, 7> q{}, q_cmd{};
@@ -845,11 +851,7 @@ TEST(ClosedLoopFaults, ALatePlannerThreadsPlansAreRefusedAndTheForceHeld) {
   ASSERT_TRUE(std::isfinite(track)) << describe(run);
   expectFaultRetractAndHold(run, sv::Cause::kPlanStale, track + kFaultAfter,
                             track + kFaultAfter + config::supervisor::kMaxPlanAge + 0.1, true);
-  const std::size_t f = run.truth.column("normal_force"), t = run.truth.column("t");
-  double peak = 0.0;
-  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
-    if (run.truth.number(i, t) >= track) peak = std::max(peak, run.truth.number(i, f));
-  }
+  const double peak = peakTrueForce(run, track);
   EXPECT_LT(peak, 1.1 * config::task::kNormalForce);
   std::printf("  peak %.3f N from tracking on, plans too late %llu\n", peak,
               static_cast<unsigned long long>(s.core.plans.too_late));
