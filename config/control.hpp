@@ -193,18 +193,24 @@ inline constexpr double kCommandSpeedFraction = 0.5;
 /// their joint speed steps at each knot (linear between 20 ms knots) and plan switch.
 inline constexpr double kCommandAccelLimit = 10.0;
 /// [s] a plan that starts farther than this ahead of now is refused (control::PlanTracker,
-/// counted as too_early): an MPC plan starts config::mpc::kExpectedSolveTime (5 ms) ahead; one
-/// that waits as pending would let the running plan age out unseen.
+/// counted as too_early): an MPC plan starts at most config::mpc::kMaxPlanDelay (25 ms) ahead
+/// of its measurement; one that waits as pending would let the running plan age out unseen.
 inline constexpr double kMaxPlanLead = 0.1;
-/// [s] ... and one that arrives later than this after its own start (knot 0 at the snapshot's
-/// time + config::mpc::kExpectedSolveTime) is refused too (too_late), the running plan kept: a
-/// feedback that late is unstable. Measured (paced, planner thread, every plan held back after
-/// its solve, closed_loop_faults_test): plans arrive 3-5 ms after their start; held back 5 ms the
-/// loop tracked (3.1 N peak); 7 ms (7-10 ms late, under this bound: not caught) and 10-15 ms ran
-/// the force from 3 to 10 N within 0.4 s on a static pad. Plans late for longer than
-/// config::supervisor::kMaxPlanAge end in the force hold (plan_stale). Not lower: a loaded
-/// machine's ordinary plans would be refused.
+/// [s] ... and one that arrives later than this after its own start is refused too (too_late),
+/// the running plan kept: it closes the loop later than it was planned for. Plans start where
+/// the arm will be when they arrive (config::mpc::kArrivalWindow): on time they come 0-2 ms
+/// after their start; a planner late beyond config::mpc::kMaxPlanDelay delivers them late by
+/// more. Planned for a fixed 5 ms, plans 7-10 ms late ran the force from 3 to 10 N on a static
+/// pad (measured, closed_loop_faults_test). Plans late for longer than
+/// config::supervisor::kMaxPlanAge end in the force hold (plan_stale).
 inline constexpr double kMaxPlanLateness = 0.010;
+/// [s] ... and one solved from a measurement older than this when it arrives (feedback_too_old):
+/// the MPC closes its loop through the plans, and a loop that late is unstable. Measured
+/// (paced, planner thread, every plan held back after its solve, each planned for its measured
+/// arrival, closed_loop_faults_test): plans arrive 5-6 ms after their measurement here; held
+/// back 7 ms (arriving up to 17 ms after) the loop tracked at 3.11 N peak; held back 15 ms
+/// (21 ms) the force oscillated at 5 Hz and grew from +-0.1 to +-0.4 N within 1 s.
+inline constexpr double kMaxPlanFeedbackAge = 0.019;
 /// [rad] the speed and acceleration limits count as acting (counted, logged) where they hold
 /// q_cmd more than this off its target: 0.1 mrad, 0.1 mm at the tip on joint 1. Below, they
 /// only smooth the micro-steps of plan switches and knots.
@@ -293,6 +299,9 @@ static_assert(kCommandSpeedFraction > 0 && kCommandSpeedFraction <= 1 && kComman
               "control: command speed a fraction in (0, 1] of qd_max, acceleration positive");
 static_assert(kMaxPlanLead > 0, "control: the plan lead bound positive");
 static_assert(kMaxPlanLateness > 0, "control: the plan lateness bound positive");
+static_assert(kMaxPlanFeedbackAge > 0, "control: the plan feedback age bound positive");
+static_assert(mpc::kMaxPlanDelay <= kMaxPlanFeedbackAge,
+              "control: no plan planned for a later arrival than the control thread takes");
 static_assert(kCommandSpeedFraction < supervisor::kJointSpeedFraction,
               "control: q_cmd's speed below the supervisor's joint-speed fault");
 static_assert(kCommandJointMargin < supervisor::kJointLimitMargin,

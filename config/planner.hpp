@@ -42,9 +42,29 @@ static_assert(kKnots >= horizon::kKnots && kAdmmIterations > 0,
 // ---------------------------------------------------------------------------------------------
 namespace config::mpc {
 
-/// [s] a plan starts this long after the measurement it was solved from (the expected solve
-/// time; the control thread drops the knots already past). A warm MPC solve takes ~2.3 ms here.
+/// [s] a plan starts this long after the measurement it was solved from until the control
+/// thread has reported when plans arrive (planner::mpc::ArrivalDelay); the control thread drops
+/// the knots already past. A warm MPC solve takes ~2.3 ms here.
 inline constexpr double kExpectedSolveTime = 0.005;
+/// [-] then each plan starts where the arm will be when it arrives: the longest of the last
+/// kArrivalWindow measured arrivals (measurement to the control cycle that took the plan, in
+/// robot time) plus kArrivalMargin. Planned for a 5 ms delay, plans that came 7-15 ms after it
+/// ran the force from 3 to 10 N on a static pad (a feedback that late is unstable; measured,
+/// closed_loop_faults_test); planned for their measured delay they tracked at 3.1 N. The window
+/// is ~0.1 s of plans: one late plan raises the delay for that long.
+inline constexpr int kArrivalWindow = 16;
+/// [s] ... plus one control cycle: when in its period the control thread takes a plan varies.
+inline constexpr double kArrivalMargin = 0.001;
+/// [s] the delay planned over is at least one control cycle (the inline lockstep planner's
+/// plans arrive in the next one) ...
+inline constexpr double kMinPlanDelay = 0.001;
+/// [s] ... and at most this: a planner slower than that to deliver is not a feedback to steer
+/// by; its plans arrive late and are refused (config::control::kMaxPlanLateness), and the plan
+/// runs stale into the force hold (config::supervisor::kMaxPlanAge). At most
+/// config::control::kMaxPlanFeedbackAge: a plan planned for a later arrival is refused anyway.
+/// Below config::supervisor::kPlannerHeartbeatTimeout, so that a planner too late to steer by is
+/// told apart from a stalled one.
+inline constexpr double kMaxPlanDelay = 0.019;
 /// [Hz] the planner replans at least this often; a solve longer than 1 / kMinRate is stopped,
 /// discarded and counted (the last good plan goes on). Paper: 5 Hz; ours: 50 Hz or more.
 inline constexpr double kMinRate = 50.0;
@@ -70,6 +90,12 @@ inline constexpr double kStartPlanBudget = 0.5;
 
 static_assert(kExpectedSolveTime >= 0 && kExpectedSolveTime < horizon::kDt * horizon::kKnots,
               "mpc: the solve delay fits in the horizon");
+static_assert(kArrivalWindow >= 1 && kArrivalMargin >= 0, "mpc: the arrival window");
+static_assert(kMinPlanDelay > 0 && kMinPlanDelay <= kExpectedSolveTime &&
+                  kExpectedSolveTime <= kMaxPlanDelay,
+              "mpc: the plan delay bounds hold the expected one");
+static_assert(kMaxPlanDelay < horizon::kDt * horizon::kKnots,
+              "mpc: the longest plan delay fits in the horizon");
 static_assert(kMinRate > 0 && (kMaxRate == 0 || kMaxRate >= kMinRate), "mpc: rates");
 static_assert(kAdmmIterations >= 1 && kDdpIterations >= 1, "mpc: solve caps");
 static_assert(kStartPlanBudget > 1.0 / kMinRate,

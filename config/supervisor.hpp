@@ -208,6 +208,8 @@ static_assert(kPlanAgeFraction > 0 && kPlanAgeFraction <= 1,
 static_assert(kMaxPlanAge > 1.0 / mpc::kMinRate && kPlannerHeartbeatTimeout > 1.0 / mpc::kMinRate &&
                   kPlannerHeartbeatTimeout < kMaxPlanAge && kForceHoldTime > 0,
               "supervisor: plan age and heartbeat bounds beyond a solve period, a force hold");
+static_assert(mpc::kMaxPlanDelay < kPlannerHeartbeatTimeout,
+              "supervisor: a planner too late to steer by is not yet a stalled one");
 static_assert(kMaxStartGap > 0 && kStartPlanTimeout > 0 && kStartPlanTimeout < kSettleTimeout,
               "supervisor: first-plan gap and timeout positive, the timeout within the settle's");
 

@@ -37,6 +37,10 @@ struct StateSnapshot {
   /// planner plans on the static plane and the core adds the surface's motion back.
   VecX x;
   double surface_offset = 0.0;  ///< [m] estimated surface displacement along n (config plane)
+  /// The newest plan the control thread was offered (id, 0: none) and the task time it came at:
+  /// the planner plans for where the arm will be when its plans arrive.
+  std::uint64_t plan_arrived_id = 0;
+  std::int64_t plan_arrived_task_ns = 0;
 };
 
 /// One control cycle, for the log (CSV columns in this order; see logger.cpp).

@@ -11,6 +11,8 @@ namespace firmware::app {
 namespace {
 constexpr double kUsPerNs = 1e-3;
 constexpr double kMsPerS = 1e3;
+constexpr double kMsPerNs = 1e-6;
+constexpr double nsToMs(std::int64_t ns) { return static_cast<double>(ns) * kMsPerNs; }
 }  // namespace
 
 bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
@@ -84,7 +86,11 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                   {"failed", s.planner.failed},
                   {"non_finite", s.planner.non_finite},
                   {"rejected", s.plans_rejected},
-                  {"start_solves", s.planner.start_solves}};
+                  {"start_solves", s.planner.start_solves},
+                  {"arrivals_measured", s.planner.arrivals.measured},
+                  {"arrivals_invalid", s.planner.arrivals.invalid},
+                  {"arrival_longest_ms", rounded(nsToMs(s.planner.arrivals.longest_ns), 3)},
+                  {"plan_delay_max_ms", rounded(nsToMs(s.planner.arrivals.delay_max_ns), 3)}};
   setup::Json rejected;
   for (std::size_t k = 1; k < link::kFriRejectionCount; ++k) {
     rejected[link::toString(static_cast<link::FriRejection>(k))] = s.fri.rejected_by_reason[k];
@@ -147,6 +153,7 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                  {"old_state", c.plans.old_state},
                  {"too_early", c.plans.too_early},
                  {"too_late", c.plans.too_late},
+                 {"feedback_too_old", c.plans.feedback_too_old},
                  {"handovers", c.plans.handovers}}}};
   // Per joint: the cycles each limit of the command acted.
   j["limits"] = {{"q_cmd_band", c.command.band},    {"q_cmd_speed", c.command.speed},

@@ -5,8 +5,11 @@
 
 namespace firmware::control {
 
-PlanTracker::PlanTracker(std::int64_t max_lead_ns, std::int64_t max_late_ns)
-    : max_lead_ns_(max_lead_ns), max_late_ns_(max_late_ns) {
+PlanTracker::PlanTracker(std::int64_t max_lead_ns, std::int64_t max_late_ns,
+                         std::int64_t max_feedback_age_ns)
+    : max_lead_ns_(max_lead_ns),
+      max_late_ns_(max_late_ns),
+      max_feedback_age_ns_(max_feedback_age_ns) {
   setTracked(*active_, true);
 }
 
@@ -37,6 +40,7 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tra
     ++counters_.empty;
     return PlanOffer::kEmpty;
   }
+  if (plan->id > arrival_.id) arrival_ = PlanArrival{plan->id, task_ns};
   if (plan->id <= newest_id_) {
     ++counters_.not_newer;
     return PlanOffer::kNotNewer;
@@ -52,6 +56,11 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tra
   if (tracking && task_ns - plan->start_ns > max_late_ns_) {
     ++counters_.too_late;
     return PlanOffer::kTooLate;
+  }
+  // A plan solved from a measured state (state_seq) closes the loop through it.
+  if (tracking && plan->state_seq != 0 && task_ns - plan->measured_ns > max_feedback_age_ns_) {
+    ++counters_.feedback_too_old;
+    return PlanOffer::kFeedbackTooOld;
   }
   *pending_ = *plan;
   newest_id_ = plan->id;

@@ -25,14 +25,15 @@ using planner::mpc::OfflinePlan;
 
 /// What became of a plan offered to the tracker.
 enum class PlanOffer : std::uint8_t {
-  kNone,          ///< nothing was offered
-  kPending,       ///< taken as the pending plan
-  kEmpty,         ///< refused: id 0 or no knots
-  kNotNewer,      ///< refused: its id is not above the active's and the pending's
-  kFixedTracked,  ///< refused: a fixed (offline) plan is tracked
-  kOldState,      ///< refused: solved from a state older than requireStateFrom's
-  kTooEarly,      ///< refused: while tracking, it starts beyond config::control::kMaxPlanLead
-  kTooLate,       ///< refused: while tracking, it started kMaxPlanLateness before now or more
+  kNone,            ///< nothing was offered
+  kPending,         ///< taken as the pending plan
+  kEmpty,           ///< refused: id 0 or no knots
+  kNotNewer,        ///< refused: its id is not above the active's and the pending's
+  kFixedTracked,    ///< refused: a fixed (offline) plan is tracked
+  kOldState,        ///< refused: solved from a state older than requireStateFrom's
+  kTooEarly,        ///< refused: while tracking, it starts beyond config::control::kMaxPlanLead
+  kTooLate,         ///< refused: while tracking, it started kMaxPlanLateness before now or more
+  kFeedbackTooOld,  ///< refused: while tracking, solved from a state over kMaxPlanFeedbackAge old
 };
 
 [[nodiscard]] constexpr const char* toString(PlanOffer offer) noexcept {
@@ -53,6 +54,8 @@ enum class PlanOffer : std::uint8_t {
       return "too early";
     case PlanOffer::kTooLate:
       return "too late";
+    case PlanOffer::kFeedbackTooOld:
+      return "feedback too old";
   }
   return "unknown";
 }
@@ -62,13 +65,14 @@ struct PlanTrackerCounters {
   std::uint64_t accepted = 0;
   std::uint64_t empty = 0;
   std::uint64_t not_newer = 0;
-  std::uint64_t refused_fixed = 0;  ///< offered while a fixed (offline) plan is tracked
-  std::uint64_t old_state = 0;      ///< solved from a state older than the one required
-  std::uint64_t too_early = 0;      ///< starting too far ahead of now while tracking
-  std::uint64_t too_late = 0;       ///< started too long before now while tracking
-  std::uint64_t handovers = 0;      ///< pending plans that became active
+  std::uint64_t refused_fixed = 0;     ///< offered while a fixed (offline) plan is tracked
+  std::uint64_t old_state = 0;         ///< solved from a state older than the one required
+  std::uint64_t too_early = 0;         ///< starting too far ahead of now while tracking
+  std::uint64_t too_late = 0;          ///< started too long before now while tracking
+  std::uint64_t feedback_too_old = 0;  ///< solved from a state too long before now, tracking
+  std::uint64_t handovers = 0;         ///< pending plans that became active
   [[nodiscard]] std::uint64_t rejected() const noexcept {
-    return empty + not_newer + refused_fixed + old_state + too_early + too_late;
+    return empty + not_newer + refused_fixed + old_state + too_early + too_late + feedback_too_old;
   }
 };
 
@@ -84,21 +88,31 @@ struct TrackedPlanInfo {
   bool follow_surface = true;
 };
 
+/// The newest plan offered, taken or refused, and when (task time): the planner plans the next
+/// ones for where the arm will be when they arrive (planner::mpc::ArrivalDelay).
+struct PlanArrival {
+  std::uint64_t id = 0;  ///< 0: none yet
+  std::int64_t task_ns = 0;
+};
+
 class PlanTracker {
  public:
-  /// Allocates the active and pending MPC plans. max_lead_ns, max_late_ns [ns]:
-  /// config::control::kMaxPlanLead, kMaxPlanLateness.
+  /// Allocates the active and pending MPC plans. max_lead_ns, max_late_ns, max_feedback_age_ns
+  /// [ns]: config::control::kMaxPlanLead, kMaxPlanLateness, kMaxPlanFeedbackAge.
   explicit PlanTracker(
       std::int64_t max_lead_ns = config::time::secondsToNs(config::control::kMaxPlanLead),
-      std::int64_t max_late_ns = config::time::secondsToNs(config::control::kMaxPlanLateness));
+      std::int64_t max_late_ns = config::time::secondsToNs(config::control::kMaxPlanLateness),
+      std::int64_t max_feedback_age_ns =
+          config::time::secondsToNs(config::control::kMaxPlanFeedbackAge));
 
   /// Tracks `plan` (the whole task, optimised once; it must outlive the tracker) from now on;
   /// offered plans are then refused.
   void trackFixed(const OfflinePlan* plan) noexcept;
 
   /// The planner's newest plan, or nullptr, at task time task_ns while `tracking` (a plan that
-  /// would wait beyond max_lead_ns, or that started more than max_late_ns before task_ns, is
-  /// refused; before tracking every plan
+  /// would wait beyond max_lead_ns, that started more than max_late_ns before task_ns, or that
+  /// was solved from a measured state more than max_feedback_age_ns before it, is refused;
+  /// before tracking every plan
   /// is the first). Copies it into the pending plan if accepted.
   PlanOffer offer(const MpcPlan* plan, std::int64_t task_ns = 0, bool tracking = false) noexcept;
   /// From now on only plans solved from state `seq` or newer: the active and pending plans
@@ -121,6 +135,7 @@ class PlanTracker {
   [[nodiscard]] const planner::model::VecX* firstState() const noexcept;
   [[nodiscard]] bool tracksFixed() const noexcept { return fixed_ != nullptr; }
   [[nodiscard]] const PlanTrackerCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] const PlanArrival& lastArrival() const noexcept { return arrival_; }
 
  private:
   template <int Knots>
@@ -133,10 +148,12 @@ class PlanTracker {
   std::uint64_t min_state_seq_ = 0;  // requireStateFrom's
   std::int64_t max_lead_ns_;
   std::int64_t max_late_ns_;
+  std::int64_t max_feedback_age_ns_;
   TrackedPlanInfo info_;
   PlanSample sample_;
   PlanSampleStatus status_ = PlanSampleStatus::kNoPlan;
   PlanTrackerCounters counters_;
+  PlanArrival arrival_;
 };
 
 }  // namespace firmware::control

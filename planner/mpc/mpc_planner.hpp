@@ -132,7 +132,7 @@ class MpcPlanner {
     outcome.admm_status = admm_->solve(variant_, start.x, outcome.info, std::forward<Stop>(stop));
     admm_->solver().settings() = firmwareMpcSettings();
     last_start_ns_ = 0;
-    outcome.status = finish(outcome.admm_status, 0, out);
+    outcome.status = finish(outcome.admm_status, 0, 0, out);
     started_ = outcome.status == MpcStatus::kPublished;
     return outcome;
   }
@@ -170,7 +170,7 @@ class MpcPlanner {
     outcome.admm_status = admm_->solve(variant_, x0, outcome.info, std::forward<Stop>(stop));
     // Whatever the solve committed is the next warm start, on the grid of t_start.
     if (outcome.admm_status != solver::AdmmStatus::kNonFinite) last_start_ns_ = t_start;
-    outcome.status = finish(outcome.admm_status, t_start, out);
+    outcome.status = finish(outcome.admm_status, t_start, t_ns, out);
     if (outcome.status == MpcStatus::kPublished) out.surface_offset = surface_offset;
     return outcome;
   }
@@ -197,7 +197,8 @@ class MpcPlanner {
     return admm_->setReference(ref_, nominal_) == reference::ReferenceStatus::kOk;
   }
 
-  MpcStatus finish(solver::AdmmStatus s, std::int64_t t_start, PlanN& out) noexcept {
+  MpcStatus finish(solver::AdmmStatus s, std::int64_t t_start, std::int64_t t_measured,
+                   PlanN& out) noexcept {
     if (s == solver::AdmmStatus::kStopped) return MpcStatus::kDeadline;
     if (s == solver::AdmmStatus::kNonFinite) return MpcStatus::kNonFinite;
     if (!usable(s)) return MpcStatus::kSolveFailed;
@@ -218,6 +219,7 @@ class MpcPlanner {
     out.has_gains = true;
     out.surface_offset = 0.0;
     out.state_seq = 0;
+    out.measured_ns = t_measured;
     out.x = traj.x;
     out.u = traj.u;
     for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k) out.K[k] = -gains[k];

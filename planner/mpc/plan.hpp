@@ -56,6 +56,9 @@ struct Plan {
   /// The measured state it was solved from (the firmware's StateSnapshot::seq; 0: none, e.g. a
   /// set-up or offline plan): the first plan of a task must start from the settled arm.
   std::uint64_t state_seq = 0;
+  /// [ns] time of that measurement (control thread's clock): start_ns less the delay planned
+  /// over; how old the plan's feedback is when it arrives.
+  std::int64_t measured_ns = 0;
   std::array<VecX, Knots + 1> x{};      // (knots + 1) x Nx
   std::array<VecU, Knots> u{};          // knots x Nu
   std::array<FeedbackGain, Knots> K{};  // knots x (Nu x Nx)

@@ -60,6 +60,21 @@ softmpc_config_rejects(OfflinePlanShorterThanAHorizon config/planner.hpp "kKnots
 softmpc_config_rejects(SolveDelayBeyondTheHorizon config/planner.hpp
                        "kExpectedSolveTime = 0.005;" "kExpectedSolveTime = 2.0;"
                        "mpc: the solve delay fits in the horizon")
+softmpc_config_rejects(NoArrivalWindow config/planner.hpp "kArrivalWindow = 16;"
+                       "kArrivalWindow = 0;" "mpc: the arrival window")
+softmpc_config_rejects(PlanDelayFloorAboveTheExpected config/planner.hpp
+                       "kMinPlanDelay = 0.001;" "kMinPlanDelay = 0.01;"
+                       "mpc: the plan delay bounds hold the expected one")
+softmpc_config_rejects(PlanDelayBeyondTheHorizon config/planner.hpp "kMaxPlanDelay = 0.019;"
+                       "kMaxPlanDelay = 2.0;" "mpc: the longest plan delay fits in the horizon")
+softmpc_config_rejects(PlanDelayBeyondTheFeedbackAge config/planner.hpp "kMaxPlanDelay = 0.019;"
+                       "kMaxPlanDelay = 0.03;"
+                       "control: no plan planned for a later arrival than the control thread")
+softmpc_config_rejects(NoPlanFeedbackAge config/control.hpp "kMaxPlanFeedbackAge = 0.019;"
+                       "kMaxPlanFeedbackAge = 0.0;" "control: the plan feedback age bound positive")
+softmpc_config_rejects(PlanDelayBeyondTheHeartbeat config/planner.hpp "kMaxPlanDelay = 0.019;"
+                       "kMaxPlanDelay = 0.06;"
+                       "supervisor: a planner too late to steer by is not yet a stalled one")
 softmpc_config_rejects(MpcMaxRateBelowMinRate config/planner.hpp "kMaxRate = 200.0;"
                        "kMaxRate = 10.0;" "mpc: rates")
 softmpc_config_rejects(NoMpcDdpIterations config/planner.hpp "kDdpIterations = 3;"

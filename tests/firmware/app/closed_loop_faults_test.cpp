@@ -78,14 +78,11 @@ constexpr double kHalfPeriod = 0.5 * config::sim::kTimeStep;
 /// slow planner), or the planner thread hangs (no solve, no heartbeat).
 enum class PlanDrill { kNone, kNonFinite, kPast, kFuture, kSlow, kStall, kLate };
 
-/// [ns] how late the kLate drill holds every finished plan back: three quarters of the solve
-/// budget (1 / config::mpc::kMinRate), on top of the solve.
-constexpr std::int64_t kLateByNs = 15'000'000;
-
 class PlanDrillFault final : public firmware::app::PlanFault {
  public:
-  PlanDrillFault(PlanDrill drill, double from_s)
-      : drill_(drill), from_ns_(planner::mpc::secondsToNs(from_s)) {}
+  /// late_by_ns: how long kLate holds every finished plan back.
+  PlanDrillFault(PlanDrill drill, double from_s, std::int64_t late_by_ns)
+      : drill_(drill), from_ns_(planner::mpc::secondsToNs(from_s)), late_by_ns_(late_by_ns) {}
   void apply(std::int64_t task_time_ns, planner::mpc::MpcPlan& plan) noexcept override {
     if (task_time_ns < from_ns_) return;
     switch (drill_) {
@@ -112,18 +109,20 @@ class PlanDrillFault final : public firmware::app::PlanFault {
     return drill_ == PlanDrill::kSlow && task_time_ns >= from_ns_;
   }
   std::int64_t lateByNs(std::int64_t task_time_ns) noexcept override {
-    return drill_ == PlanDrill::kLate && task_time_ns >= from_ns_ ? kLateByNs : 0;
+    return drill_ == PlanDrill::kLate && task_time_ns >= from_ns_ ? late_by_ns_ : 0;
   }
 
  private:
   PlanDrill drill_;
   std::int64_t from_ns_;
+  std::int64_t late_by_ns_;
 };
 
 struct Scenario {
   std::string name;
   kuka_sim::FaultOptions faults;
   PlanDrill plan_drill = PlanDrill::kNone;  ///< from kFaultAfter into tracking
+  std::int64_t plan_late_by_ns = 0;         ///< [ns] kLate's hold-back
   /// The planner on its own thread (the real threads: its heartbeat, its wall-time budget), not
   /// inline at its rate in robot time.
   bool planner_thread = false;
@@ -182,7 +181,7 @@ LoopRun runScenario(const Scenario& scenario) {
   fw.realtime_threads = false;  // a shared CI machine
   fw.task.duration_s = kTrackSeconds;
   fw.session_timeout_s = scenario.session_timeout_s;
-  PlanDrillFault drill(scenario.plan_drill, kFaultAfter);
+  PlanDrillFault drill(scenario.plan_drill, kFaultAfter, scenario.plan_late_by_ns);
   if (scenario.plan_drill != PlanDrill::kNone) fw.plan_fault = &drill;
   fw.log_path = prefix + "_firmware.csv";
   Firmware firmware(fw);
@@ -831,30 +830,57 @@ Scenario linkDrill(const char* name) {
 }
 
 // The real threads, a loaded machine made repeatable: from kFaultAfter every plan is published
-// 15 ms after its solve finished (the thread preempted), so each arrives over 10 ms after its own
-// start. Used, such plans ran the force from 3 to 10 N within 0.4 s on the static pad (a
-// feedback that late is unstable): each is refused as too late (config::control::
-// kMaxPlanLateness), the running plan goes stale and the force hold takes over, then the retract
-// and the hold; the true force never above 1.1 F_d. (Measured, not asserted: held back 5 ms the
-// loop tracks at 3.1 N; 7 ms, plans 7-10 ms late, still run the force to the 10 N limit.)
-TEST(ClosedLoopFaults, ALatePlannerThreadsPlansAreRefusedAndTheForceHeld) {
+// late_ms after its solve finished (the thread preempted). Planned over a fixed 5 ms delay,
+// plans held back 7 ms ran the force from 3 to 10 N within 0.4 s on the static pad, or lost the
+// contact. Each plan now starts where the arm will be when it arrives, as the control thread
+// measured it (planner::mpc::ArrivalDelay): held back 7 ms, the loop tracks to the end.
+TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
   Scenario scenario;
-  scenario.name = "late_planner";
+  scenario.name = "late_planner_7ms";
   scenario.planner_thread = true;
   scenario.plan_drill = PlanDrill::kLate;
+  scenario.plan_late_by_ns = 7'000'000;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
   const FirmwareSummary& s = run.firmware;
-  EXPECT_GT(s.core.plans.too_late, 0U);
+  EXPECT_TRUE(s.completed) << describe(run);
+  EXPECT_FALSE(sv::isFault(s.fault)) << describe(run);
+  EXPECT_GE(s.planner.arrivals.longest_ns, scenario.plan_late_by_ns) << "the delay was measured";
+  EXPECT_GT(s.planner.arrivals.delay_max_ns, scenario.plan_late_by_ns) << "and planned for";
+  const double track = firstTimeIn(run.log, "track");
+  ASSERT_TRUE(std::isfinite(track)) << describe(run);
+  const double peak = peakTrueForce(run, track);
+  EXPECT_LT(peak, 1.1 * config::task::kNormalForce);
+  std::printf("  peak %.3f N from tracking on, longest arrival %.1f ms, delay up to %.1f ms\n",
+              peak, static_cast<double>(s.planner.arrivals.longest_ns) / 1e6,
+              static_cast<double>(s.planner.arrivals.delay_max_ns) / 1e6);
+}
+
+// Held back 15 ms, plans arrive ~21 ms after their measurement: planned for it, the force still
+// oscillated at 5 Hz, growing from +-0.1 to +-0.4 N within 1 s (a feedback that late is
+// unstable). Each is refused as solved from too old a state (config::control::
+// kMaxPlanFeedbackAge), the running plan goes stale and the force hold takes over, then the
+// retract and the hold; the true force never above 1.1 F_d.
+TEST(ClosedLoopFaults, APlannerTooLateToSteerByIsRefusedAndTheForceHeld) {
+  Scenario scenario;
+  scenario.name = "late_planner_15ms";
+  scenario.planner_thread = true;
+  scenario.plan_drill = PlanDrill::kLate;
+  scenario.plan_late_by_ns = 15'000'000;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_GT(s.core.plans.feedback_too_old, 0U);
   const double track = firstTimeIn(run.log, "track");
   ASSERT_TRUE(std::isfinite(track)) << describe(run);
   expectFaultRetractAndHold(run, sv::Cause::kPlanStale, track + kFaultAfter,
                             track + kFaultAfter + config::supervisor::kMaxPlanAge + 0.1, true);
   const double peak = peakTrueForce(run, track);
   EXPECT_LT(peak, 1.1 * config::task::kNormalForce);
-  std::printf("  peak %.3f N from tracking on, plans too late %llu\n", peak,
-              static_cast<unsigned long long>(s.core.plans.too_late));
+  std::printf("  peak %.3f N from tracking on, plans with too old a feedback %llu\n", peak,
+              static_cast<unsigned long long>(s.core.plans.feedback_too_old));
 }
 
 // The firmware on its own threads (control, planner, logger) with the simulator on another,

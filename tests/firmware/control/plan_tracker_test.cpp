@@ -121,6 +121,58 @@ TEST(PlanTracker, WhileTrackingAPlanThatStartedTooLongAgoIsRefused) {
       PlanOffer::kTooLate);
 }
 
+// A plan closes the loop through the state it was solved from: one solved from a state older
+// than the bound when it arrives is refused while tracking, whatever its start (planned for a
+// late arrival, it starts on time); a plan from no measured state (state_seq 0) is not checked.
+TEST(PlanTracker, WhileTrackingAPlanSolvedFromTooOldAStateIsRefused) {
+  PlanTracker t(100 * kMs, 10 * kMs, 19 * kMs);
+  const auto edge = markedPlan<MpcPlan>(1, 1000 * kMs, 1.0);
+  edge->state_seq = 7;
+  edge->measured_ns = 981 * kMs;
+  EXPECT_EQ(t.offer(edge.get(), 1000 * kMs, true), PlanOffer::kPending) << "19 ms old";
+  const auto old = markedPlan<MpcPlan>(2, 1000 * kMs, 2.0);
+  old->state_seq = 8;
+  old->measured_ns = 980 * kMs;
+  EXPECT_EQ(t.offer(old.get(), 1000 * kMs, true), PlanOffer::kFeedbackTooOld) << "20 ms old";
+  EXPECT_EQ(t.counters().feedback_too_old, 1U);
+  EXPECT_EQ(t.counters().rejected(), 1U);
+  PlanTracker before(100 * kMs, 10 * kMs, 19 * kMs);
+  EXPECT_EQ(before.offer(old.get(), 1000 * kMs, false), PlanOffer::kPending) << "not tracking";
+  const auto unmeasured = markedPlan<MpcPlan>(3, 1000 * kMs, 3.0);
+  EXPECT_EQ(t.offer(unmeasured.get(), 1000 * kMs, true), PlanOffer::kPending);
+  // The default bound is the configured one.
+  PlanTracker configured;
+  const std::int64_t bound = config::time::secondsToNs(config::control::kMaxPlanFeedbackAge);
+  const auto past = markedPlan<MpcPlan>(4, bound, 4.0);  // measured at 0, starting now
+  past->state_seq = 9;
+  EXPECT_EQ(configured.offer(past.get(), bound, true), PlanOffer::kPending);
+  const auto older = markedPlan<MpcPlan>(5, bound + 1, 5.0);
+  older->state_seq = 10;
+  EXPECT_EQ(configured.offer(older.get(), bound + 1, true), PlanOffer::kFeedbackTooOld);
+}
+
+// The planner learns when its plans arrive from the tracker: the first offer of each newer plan,
+// whether taken or refused as too late (else a planner whose plans are all refused never learns
+// to plan further ahead); the same plan offered again, or an older one, does not move it.
+TEST(PlanTracker, ReportsWhenEachNewerPlanFirstArrivedTakenOrRefused) {
+  PlanTracker t(100 * kMs, 5 * kMs);
+  EXPECT_EQ(t.lastArrival().id, 0U);
+  const auto first = markedPlan<MpcPlan>(1, 1000 * kMs, 1.0);
+  EXPECT_EQ(t.offer(first.get(), 998 * kMs, true), PlanOffer::kPending);
+  EXPECT_EQ(t.lastArrival().id, 1U);
+  EXPECT_EQ(t.lastArrival().task_ns, 998 * kMs);
+  EXPECT_EQ(t.offer(first.get(), 999 * kMs, true), PlanOffer::kNotNewer);
+  EXPECT_EQ(t.lastArrival().task_ns, 998 * kMs) << "an offer again is not an arrival";
+  const auto late = markedPlan<MpcPlan>(3, 1000 * kMs, 3.0);
+  EXPECT_EQ(t.offer(late.get(), 1020 * kMs, true), PlanOffer::kTooLate);
+  EXPECT_EQ(t.lastArrival().id, 3U);
+  EXPECT_EQ(t.lastArrival().task_ns, 1020 * kMs);
+  const auto older = markedPlan<MpcPlan>(2, 1000 * kMs, 2.0);
+  (void)t.offer(older.get(), 1021 * kMs, true);
+  EXPECT_EQ(t.lastArrival().id, 3U);
+  EXPECT_EQ(t.lastArrival().task_ns, 1020 * kMs);
+}
+
 TEST(PlanTracker, BeforeTrackingTheFirstPlanTakesOverAtOnce) {
   PlanTracker t;
   const auto p = markedPlan<MpcPlan>(1, 500 * kMs, 1.0, 0.002);

@@ -128,6 +128,7 @@ TEST(MpcPlanner, ReplanStartsAfterTheDelayFromThePredictedState) {
   ASSERT_EQ(o.status, MpcStatus::kPublished) << static_cast<int>(o.admm_status);
   EXPECT_EQ(r.next->id, 2U);
   EXPECT_EQ(r.next->start_ns, t + kDelay);
+  EXPECT_EQ(r.next->measured_ns, t) << "the age of its feedback is known";
   EXPECT_EQ(o.shifted_knots, 2);  // 45 ms on a 20 ms grid
   const model::VecX predicted = x_meas + at_start.x - at_t.x;
   EXPECT_LT((r.next->x[0] - predicted).norm(), 1e-12);
