@@ -51,7 +51,8 @@ inline constexpr double kExpectedSolveTime = 0.005;
 /// robot time) plus kArrivalMargin. Planned for a 5 ms delay, plans that came 7-15 ms after it
 /// ran the force from 3 to 10 N on a static pad (a feedback that late is unstable; measured,
 /// closed_loop_faults_test); planned for their measured delay they tracked at 3.1 N. The window
-/// is ~0.1 s of plans: one late plan raises the delay for that long.
+/// is ~0.1 s of plans: one late plan raises the delay for that long, and the plans then wait for
+/// their start (control::PlanTracker hands a waiting one over when a newer one arrives).
 inline constexpr int kArrivalWindow = 16;
 /// [s] ... plus one control cycle: when in its period the control thread takes a plan varies.
 inline constexpr double kArrivalMargin = 0.001;

@@ -382,8 +382,7 @@ void ControlCore::fillSnapshot(State state) noexcept {
                        joints_.qd(), snap.x);
   model::force(snap.x) = force_.force();
   snap.surface_offset = surface_.offset();
-  snap.plan_arrived_id = plan_.lastArrival().id;
-  snap.plan_arrived_task_ns = plan_.lastArrival().task_ns;
+  snap.plan_delay_ns = plan_.planDelayNs();
 }
 
 void ControlCore::fillRecord(const CycleInput& in, const control::ControlCommand& cmd) noexcept {

@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "config/planner.hpp"
+#include "config/time.hpp"
 #include "planner/model/types.hpp"
 #include "planner/mpc/plan.hpp"
 
@@ -37,10 +39,9 @@ struct StateSnapshot {
   /// planner plans on the static plane and the core adds the surface's motion back.
   VecX x;
   double surface_offset = 0.0;  ///< [m] estimated surface displacement along n (config plane)
-  /// The newest plan the control thread was offered (id, 0: none) and the task time it came at:
-  /// the planner plans for where the arm will be when its plans arrive.
-  std::uint64_t plan_arrived_id = 0;
-  std::int64_t plan_arrived_task_ns = 0;
+  /// [ns] the delay to plan over: where the arm will be when the plan arrives, from the
+  /// arrivals the control thread measured (control::PlanTracker::planDelayNs).
+  std::int64_t plan_delay_ns = config::time::secondsToNs(config::mpc::kExpectedSolveTime);
 };
 
 /// One control cycle, for the log (CSV columns in this order; see logger.cpp).

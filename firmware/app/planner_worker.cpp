@@ -101,10 +101,14 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
   const std::int64_t t0 = wallNow();
   ++counters_.solves;
   const bool over = fault_ != nullptr && fault_->overBudget(snapshot.task_time_ns);
-  noteArrival(snapshot);
-  counters_.plan_delay_ns = arrival_.delayNs();
+  // The snapshot's delay, within the configured bounds (a corrupt one must not move the plan).
+  const std::int64_t delay =
+      std::clamp(snapshot.plan_delay_ns, config::time::secondsToNs(config::mpc::kMinPlanDelay),
+                 config::time::secondsToNs(config::mpc::kMaxPlanDelay));
+  if (delay != snapshot.plan_delay_ns) ++counters_.delay_clamped;
+  counters_.plan_delay_max_ns = std::max(counters_.plan_delay_max_ns, delay);
   last_ =
-      planner_.replan(snapshot.task_time_ns, snapshot.x, counters_.plan_delay_ns, *current_, *next_,
+      planner_.replan(snapshot.task_time_ns, snapshot.x, delay, *current_, *next_,
                       [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
   solve_times_->record(wallNow() - t0);
   count(last_.status);
@@ -115,22 +119,8 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
       }
     }
     publish(plans, snapshot.seq, snapshot.task_time_ns);
-    sent_[next_sent_] = Sent{current_->id, snapshot.task_time_ns};
-    next_sent_ = (next_sent_ + 1) % sent_.size();
   }
   return last_.status;
-}
-
-void PlannerWorker::noteArrival(const StateSnapshot& snapshot) noexcept {
-  if (snapshot.plan_arrived_id == 0) return;
-  for (Sent& sent : sent_) {
-    if (sent.id == snapshot.plan_arrived_id) {
-      arrival_.record(sent.task_time_ns, snapshot.plan_arrived_task_ns);
-      counters_.arrivals = arrival_.counters();
-      sent.id = 0;  // each arrival once
-      return;
-    }
-  }
 }
 
 void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,

@@ -1,7 +1,7 @@
 #pragma once
 // The planner thread's work (ARCHITECTURE.md, paper Fig. 5): take the newest state snapshot,
 // solve the MPC from it (planner::mpc::MpcPlanner: prediction over the delay until the plan
-// arrives, planner::mpc::ArrivalDelay, measured by the control thread; shifted warm start),
+// arrives, which the control thread measures and passes in the snapshot; shifted warm start),
 // publish the plan. A solve that fails, returns non-finite values or runs
 // past its budget (1 / config::mpc::kMinRate) publishes nothing and is counted; the control
 // thread keeps the last good plan.
@@ -16,7 +16,6 @@
 // solveOnce() is one solve, also called inline by the control thread in the deterministic
 // lockstep mode of the tests, where the planner runs at its configured rate in robot time.
 
-#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -25,7 +24,6 @@
 #include "config/time.hpp"
 #include "firmware/app/handoff.hpp"
 #include "firmware/app/plan_fault.hpp"
-#include "planner/mpc/arrival_delay.hpp"
 #include "planner/mpc/mpc_planner.hpp"
 #include "rt/latency_histogram.hpp"
 #include "rt/latest_value.hpp"
@@ -41,14 +39,13 @@ inline constexpr std::size_t kSolveHistogramBins = 50'000;
 struct PlannerCounters {
   std::uint64_t solves = 0;
   std::uint64_t published = 0;
-  std::uint64_t deadline = 0;      ///< stopped by the budget: discarded
-  std::uint64_t failed = 0;        ///< ADMM failure: discarded
-  std::uint64_t non_finite = 0;    ///< non-finite measurement, reference or solution: discarded
-  std::uint64_t start_solves = 0;  ///< first plans solved from a settled state (each counted
-                                   ///< above by its outcome as well)
-  /// When the control thread took the plans, and the delay the next one is planned over.
-  planner::mpc::ArrivalCounters arrivals;
-  std::int64_t plan_delay_ns = 0;  ///< [ns] the delay of the last replan
+  std::uint64_t deadline = 0;          ///< stopped by the budget: discarded
+  std::uint64_t failed = 0;            ///< ADMM failure: discarded
+  std::uint64_t non_finite = 0;        ///< non-finite measurement, reference or solution: discarded
+  std::uint64_t start_solves = 0;      ///< first plans solved from a settled state (each counted
+                                       ///< above by its outcome as well)
+  std::int64_t plan_delay_max_ns = 0;  ///< [ns] the longest delay a replan was planned over
+  std::uint64_t delay_clamped = 0;     ///< snapshots whose delay was outside config::mpc's bounds
   std::int64_t first_publish_wall_ns = 0;
   std::int64_t last_publish_wall_ns = 0;
   /// [Hz] plans published per second of wall time while tracking.
@@ -117,14 +114,6 @@ class PlannerWorker {
   void publish(rt::LatestValue<MpcPlan>& plans, std::uint64_t state_seq,
                std::int64_t task_time_ns = 0) noexcept;
   void count(MpcStatus status) noexcept;
-  /// Takes the control thread's report of when a published plan arrived (the snapshot's).
-  void noteArrival(const StateSnapshot& snapshot) noexcept;
-
-  /// A replan published and not yet reported arrived: its id, its measurement's task time.
-  struct Sent {
-    std::uint64_t id = 0;  // 0: free
-    std::int64_t task_time_ns = 0;
-  };
 
   Planner planner_;
   std::unique_ptr<MpcPlan> current_ = std::make_unique<MpcPlan>();  // the last published
@@ -135,9 +124,6 @@ class PlannerWorker {
   PlannerCounters counters_;
   PlanFault* fault_ = nullptr;        // the test seam; nullptr in production
   std::uint64_t served_request_ = 0;  // the newest start request with a published plan
-  planner::mpc::ArrivalDelay arrival_;
-  std::array<Sent, planner::mpc::ArrivalDelay::kWindow> sent_{};
-  std::size_t next_sent_ = 0;
   std::atomic<std::int64_t> heartbeat_ns_{0};
 };
 

@@ -87,10 +87,8 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                   {"non_finite", s.planner.non_finite},
                   {"rejected", s.plans_rejected},
                   {"start_solves", s.planner.start_solves},
-                  {"arrivals_measured", s.planner.arrivals.measured},
-                  {"arrivals_invalid", s.planner.arrivals.invalid},
-                  {"arrival_longest_ms", rounded(nsToMs(s.planner.arrivals.longest_ns), 3)},
-                  {"plan_delay_max_ms", rounded(nsToMs(s.planner.arrivals.delay_max_ns), 3)}};
+                  {"plan_delay_max_ms", rounded(nsToMs(s.planner.plan_delay_max_ns), 3)},
+                  {"delay_clamped", s.planner.delay_clamped}};
   setup::Json rejected;
   for (std::size_t k = 1; k < link::kFriRejectionCount; ++k) {
     rejected[link::toString(static_cast<link::FriRejection>(k))] = s.fri.rejected_by_reason[k];
@@ -154,7 +152,12 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
                  {"too_early", c.plans.too_early},
                  {"too_late", c.plans.too_late},
                  {"feedback_too_old", c.plans.feedback_too_old},
-                 {"handovers", c.plans.handovers}}}};
+                 {"handovers", c.plans.handovers},
+                 {"early_handovers", c.plans.early_handovers},
+                 {"arrivals_measured", c.plans.arrivals.measured},
+                 {"arrivals_invalid", c.plans.arrivals.invalid},
+                 {"arrival_longest_ms", rounded(nsToMs(c.plans.arrivals.longest_ns), 3)},
+                 {"plan_delay_max_ms", rounded(nsToMs(c.plans.arrivals.delay_max_ns), 3)}}}};
   // Per joint: the cycles each limit of the command acted.
   j["limits"] = {{"q_cmd_band", c.command.band},    {"q_cmd_speed", c.command.speed},
                  {"q_cmd_accel", c.command.accel},  {"q_cmd_position", c.command.position},

@@ -40,7 +40,14 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tra
     ++counters_.empty;
     return PlanOffer::kEmpty;
   }
-  if (plan->id > arrival_.id) arrival_ = PlanArrival{plan->id, task_ns};
+  // Its arrival, taken or refused (a planner whose plans are all late must learn of it).
+  if (plan->id > newest_arrival_id_) {
+    newest_arrival_id_ = plan->id;
+    if (tracking && plan->state_seq != 0) {
+      arrival_.record(plan->measured_ns, task_ns);
+      counters_.arrivals = arrival_.counters();
+    }
+  }
   if (plan->id <= newest_id_) {
     ++counters_.not_newer;
     return PlanOffer::kNotNewer;
@@ -61,6 +68,14 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tra
   if (tracking && plan->state_seq != 0 && task_ns - plan->measured_ns > max_feedback_age_ns_) {
     ++counters_.feedback_too_old;
     return PlanOffer::kFeedbackTooOld;
+  }
+  if (tracking && pending_->id > active_->id) {
+    // The waiting plan is newer than the running one: it runs from now, a little before its
+    // start (held at its first knot until then), rather than be replaced unused.
+    std::swap(active_, pending_);
+    setTracked(*active_, true);
+    ++counters_.handovers;
+    ++counters_.early_handovers;
   }
   *pending_ = *plan;
   newest_id_ = plan->id;

@@ -18,6 +18,7 @@
 #include "config/control.hpp"
 #include "config/time.hpp"
 #include "firmware/control/plan.hpp"
+#include "planner/mpc/arrival_delay.hpp"
 
 namespace firmware::control {
 
@@ -70,7 +71,12 @@ struct PlanTrackerCounters {
   std::uint64_t too_early = 0;         ///< starting too far ahead of now while tracking
   std::uint64_t too_late = 0;          ///< started too long before now while tracking
   std::uint64_t feedback_too_old = 0;  ///< solved from a state too long before now, tracking
-  std::uint64_t handovers = 0;         ///< pending plans that became active
+  /// Handed over before its start because a newer plan arrived behind it (else a plan planned
+  /// for a longer delay than the planner's period is replaced before its start, over and over).
+  std::uint64_t early_handovers = 0;
+  /// When the plans solved from a measured state arrived: the delay the planner plans over.
+  planner::mpc::ArrivalCounters arrivals;
+  std::uint64_t handovers = 0;  ///< pending plans that became active
   [[nodiscard]] std::uint64_t rejected() const noexcept {
     return empty + not_newer + refused_fixed + old_state + too_early + too_late + feedback_too_old;
   }
@@ -86,13 +92,6 @@ struct TrackedPlanInfo {
   /// The reference follows the measured surface's motion from the one it was planned on (MPC);
   /// the offline modes are the paper's open loop: the plan as optimised.
   bool follow_surface = true;
-};
-
-/// The newest plan offered, taken or refused, and when (task time): the planner plans the next
-/// ones for where the arm will be when they arrive (planner::mpc::ArrivalDelay).
-struct PlanArrival {
-  std::uint64_t id = 0;  ///< 0: none yet
-  std::int64_t task_ns = 0;
 };
 
 class PlanTracker {
@@ -135,7 +134,9 @@ class PlanTracker {
   [[nodiscard]] const planner::model::VecX* firstState() const noexcept;
   [[nodiscard]] bool tracksFixed() const noexcept { return fixed_ != nullptr; }
   [[nodiscard]] const PlanTrackerCounters& counters() const noexcept { return counters_; }
-  [[nodiscard]] const PlanArrival& lastArrival() const noexcept { return arrival_; }
+  /// [ns] the delay the next plan should be planned over (the arrivals measured here; the
+  /// planner reads it from the state snapshot).
+  [[nodiscard]] std::int64_t planDelayNs() const noexcept { return arrival_.delayNs(); }
 
  private:
   template <int Knots>
@@ -144,8 +145,9 @@ class PlanTracker {
   std::unique_ptr<MpcPlan> active_ = std::make_unique<MpcPlan>();
   std::unique_ptr<MpcPlan> pending_ = std::make_unique<MpcPlan>();
   const OfflinePlan* fixed_ = nullptr;
-  std::uint64_t newest_id_ = 0;      // of every plan accepted (ids only grow)
-  std::uint64_t min_state_seq_ = 0;  // requireStateFrom's
+  std::uint64_t newest_id_ = 0;          // of every plan accepted (ids only grow)
+  std::uint64_t newest_arrival_id_ = 0;  // of every plan offered
+  std::uint64_t min_state_seq_ = 0;      // requireStateFrom's
   std::int64_t max_lead_ns_;
   std::int64_t max_late_ns_;
   std::int64_t max_feedback_age_ns_;
@@ -153,7 +155,7 @@ class PlanTracker {
   PlanSample sample_;
   PlanSampleStatus status_ = PlanSampleStatus::kNoPlan;
   PlanTrackerCounters counters_;
-  PlanArrival arrival_;
+  planner::mpc::ArrivalDelay arrival_;
 };
 
 }  // namespace firmware::control

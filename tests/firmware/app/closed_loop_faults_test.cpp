@@ -76,7 +76,7 @@ constexpr double kHalfPeriod = 0.5 * config::sim::kTimeStep;
 /// time `from_s` on: every plan carries NaN in its knots (a broken solver), starts 0.3 s in
 /// the past or 0.5 s in the future (a clock gone wrong), every solve runs past its budget (a
 /// slow planner), or the planner thread hangs (no solve, no heartbeat).
-enum class PlanDrill { kNone, kNonFinite, kPast, kFuture, kSlow, kStall, kLate };
+enum class PlanDrill { kNone, kNonFinite, kPast, kFuture, kSlow, kStall, kLate, kLateOnce };
 
 class PlanDrillFault final : public firmware::app::PlanFault {
  public:
@@ -99,6 +99,7 @@ class PlanDrillFault final : public firmware::app::PlanFault {
       case PlanDrill::kSlow:
       case PlanDrill::kStall:
       case PlanDrill::kLate:
+      case PlanDrill::kLateOnce:
         break;
     }
   }
@@ -109,13 +110,20 @@ class PlanDrillFault final : public firmware::app::PlanFault {
     return drill_ == PlanDrill::kSlow && task_time_ns >= from_ns_;
   }
   std::int64_t lateByNs(std::int64_t task_time_ns) noexcept override {
-    return drill_ == PlanDrill::kLate && task_time_ns >= from_ns_ ? late_by_ns_ : 0;
+    if (task_time_ns < from_ns_) return 0;
+    if (drill_ == PlanDrill::kLate) return late_by_ns_;
+    if (drill_ == PlanDrill::kLateOnce && !late_once_done_) {
+      late_once_done_ = true;
+      return late_by_ns_;
+    }
+    return 0;
   }
 
  private:
   PlanDrill drill_;
   std::int64_t from_ns_;
   std::int64_t late_by_ns_;
+  bool late_once_done_ = false;
 };
 
 struct Scenario {
@@ -774,6 +782,16 @@ double peakTrueForce(const LoopRun& run, double from_s = -1e9) {
   return peak;
 }
 
+/// [s] the oldest the tracked plan got while tracking (the log's plan_age).
+double oldestTrackedPlan(const LoopRun& run) {
+  const std::size_t age = run.log.column("plan_age"), state = run.log.column("state");
+  double oldest = 0.0;
+  for (std::size_t i = 0; i < run.log.rows.size(); ++i) {
+    if (run.log.text(i, state) == "track") oldest = std::max(oldest, run.log.number(i, age));
+  }
+  return oldest;
+}
+
 void expectDrillInvariants(const LoopRun& run) {
   const double peak = peakTrueForce(run);
   EXPECT_LT(peak, cfg::kForceLimit) << "true force";
@@ -846,15 +864,49 @@ TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
   const FirmwareSummary& s = run.firmware;
   EXPECT_TRUE(s.completed) << describe(run);
   EXPECT_FALSE(sv::isFault(s.fault)) << describe(run);
-  EXPECT_GE(s.planner.arrivals.longest_ns, scenario.plan_late_by_ns) << "the delay was measured";
-  EXPECT_GT(s.planner.arrivals.delay_max_ns, scenario.plan_late_by_ns) << "and planned for";
+  EXPECT_GE(s.core.plans.arrivals.longest_ns, scenario.plan_late_by_ns) << "the delay was measured";
+  EXPECT_GT(s.core.plans.arrivals.delay_max_ns, scenario.plan_late_by_ns) << "and planned for";
   const double track = firstTimeIn(run.log, "track");
   ASSERT_TRUE(std::isfinite(track)) << describe(run);
   const double peak = peakTrueForce(run, track);
   EXPECT_LT(peak, 1.1 * config::task::kNormalForce);
   std::printf("  peak %.3f N from tracking on, longest arrival %.1f ms, delay up to %.1f ms\n",
-              peak, static_cast<double>(s.planner.arrivals.longest_ns) / 1e6,
-              static_cast<double>(s.planner.arrivals.delay_max_ns) / 1e6);
+              peak, static_cast<double>(s.core.plans.arrivals.longest_ns) / 1e6,
+              static_cast<double>(s.core.plans.arrivals.delay_max_ns) / 1e6);
+}
+
+// One plan held back 8 ms, then none (a single preemption, as the soak met it): the delay
+// planned over rises to the longest arrival of the window, 14 ms, for the next 16 plans, which
+// then arrive 8 ms before their start while the planner publishes every 5-6 ms. Each was
+// replaced as the waiting plan by the next before its start came, none was handed over, and the
+// running plan aged: 82 ms here, past the 0.1 s bound in 3 of the soak's first 4 runs
+// (plan_stale). A waiting
+// plan is now handed over when a newer one arrives: the loop tracks to the end.
+TEST(ClosedLoopFaults, OneLatePlanOfThePlannerThreadDoesNotStarveTheHandOver) {
+  Scenario scenario;
+  scenario.name = "late_once";
+  scenario.planner_thread = true;
+  scenario.plan_drill = PlanDrill::kLateOnce;
+  scenario.plan_late_by_ns = 8'000'000;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_TRUE(s.completed) << describe(run);
+  EXPECT_FALSE(sv::isFault(s.fault)) << describe(run);
+  EXPECT_GE(s.core.plans.arrivals.longest_ns, scenario.plan_late_by_ns) << "the late one measured";
+  // Unfixed, the running plan aged to 82 ms here (and past the 0.1 s bound in the soak).
+  const double oldest = oldestTrackedPlan(run);
+  constexpr double kFewPlannerPeriods = 0.03;  // [s] ~5 plans at the 5-6 ms here
+  EXPECT_LT(oldest, kFewPlannerPeriods) << "the plans kept coming into use";
+  EXPECT_GT(s.core.plans.early_handovers, 0U) << "the waiting plans handed over";
+  std::printf(
+      "  longest arrival %.1f ms, delay up to %.1f ms, oldest plan %.0f ms, handovers "
+      "%llu of %llu taken\n",
+      static_cast<double>(s.core.plans.arrivals.longest_ns) / 1e6,
+      static_cast<double>(s.core.plans.arrivals.delay_max_ns) / 1e6, oldest * 1e3,
+      static_cast<unsigned long long>(s.core.plans.handovers),
+      static_cast<unsigned long long>(s.core.plans.accepted));
 }
 
 // Held back 15 ms, plans arrive ~21 ms after their measurement: planned for it, the force still
@@ -862,7 +914,7 @@ TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
 // unstable). Each is refused as solved from too old a state (config::control::
 // kMaxPlanFeedbackAge), the running plan goes stale and the force hold takes over, then the
 // retract and the hold; the true force never above 1.1 F_d.
-TEST(ClosedLoopFaults, APlannerTooLateToSteerByIsRefusedAndTheForceHeld) {
+TEST(ClosedLoopFaults, APlannerThreadTooLateToSteerByIsRefusedAndTheForceHeld) {
   Scenario scenario;
   scenario.name = "late_planner_15ms";
   scenario.planner_thread = true;

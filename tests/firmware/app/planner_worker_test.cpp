@@ -1,7 +1,7 @@
 // The planner worker's first plan of a task: solved from the snapshot of the settled arm in a
 // null-space configuration other than the configured posture (elbow and wrist turned), it starts
 // exactly at that state, is marked with its state, presses towards the task's force, serves
-// each request once, and allocates nothing.
+// each request once, and allocates nothing. Replans are planned over the snapshot's delay.
 
 #include "firmware/app/planner_worker.hpp"
 
@@ -116,6 +116,39 @@ TEST_F(PlannerWorkerStart, SolvingTheFirstPlanAllocatesNothing) {
       test_support::allocationsDuring([&] { status = worker.solveStart(snap, deadline, plans); });
   EXPECT_EQ(status, MpcStatus::kPublished);
   EXPECT_EQ(n, 0U);
+}
+
+// Replans start where the arm will be when they arrive: over the delay the control thread
+// measured and passed in the snapshot, within the configured bounds (a corrupt one clamped and
+// counted); each plan carries its measurement's time.
+TEST_F(PlannerWorkerStart, ReplansArePlannedOverTheSnapshotsDelay) {
+  StateSnapshot snap = settledElsewhere();
+  ASSERT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
+            MpcStatus::kPublished);
+  ASSERT_TRUE(plans.fetch());
+  snap.start_plan = false;
+  snap.tracking = true;
+  snap.seq += 100;
+  snap.task_time_ns = 100'000'000;
+  EXPECT_EQ(snap.plan_delay_ns, config::time::secondsToNs(config::mpc::kExpectedSolveTime))
+      << "a snapshot's default";
+  snap.plan_delay_ns = 13'000'000;
+  ASSERT_EQ(worker.solveOnce(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
+            MpcStatus::kPublished);
+  ASSERT_TRUE(plans.fetch());
+  EXPECT_EQ(plans.front().measured_ns, snap.task_time_ns);
+  EXPECT_EQ(plans.front().start_ns, snap.task_time_ns + 13'000'000);
+  EXPECT_EQ(worker.counters().delay_clamped, 0U);
+  snap.task_time_ns += 20'000'000;
+  snap.plan_delay_ns = 1'000'000'000;  // a second: beyond the bound
+  ASSERT_EQ(worker.solveOnce(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
+            MpcStatus::kPublished);
+  ASSERT_TRUE(plans.fetch());
+  EXPECT_EQ(plans.front().start_ns,
+            snap.task_time_ns + config::time::secondsToNs(config::mpc::kMaxPlanDelay));
+  EXPECT_EQ(worker.counters().delay_clamped, 1U);
+  EXPECT_EQ(worker.counters().plan_delay_max_ns,
+            config::time::secondsToNs(config::mpc::kMaxPlanDelay));
 }
 
 }  // namespace

@@ -151,26 +151,69 @@ TEST(PlanTracker, WhileTrackingAPlanSolvedFromTooOldAStateIsRefused) {
   EXPECT_EQ(configured.offer(older.get(), bound + 1, true), PlanOffer::kFeedbackTooOld);
 }
 
-// The planner learns when its plans arrive from the tracker: the first offer of each newer plan,
-// whether taken or refused as too late (else a planner whose plans are all refused never learns
-// to plan further ahead); the same plan offered again, or an older one, does not move it.
-TEST(PlanTracker, ReportsWhenEachNewerPlanFirstArrivedTakenOrRefused) {
-  PlanTracker t(100 * kMs, 5 * kMs);
-  EXPECT_EQ(t.lastArrival().id, 0U);
-  const auto first = markedPlan<MpcPlan>(1, 1000 * kMs, 1.0);
+// The tracker measures when each newer plan solved from a measured state arrives, taken or
+// refused (a planner whose plans are all late must learn of it): the delay the next is planned
+// over (planner::mpc::ArrivalDelay's rule). The same plan again, an older one, one before
+// tracking or from no measured state are not arrivals.
+TEST(PlanTracker, MeasuresWhenEachNewerPlanArrivedTakenOrRefused) {
+  PlanTracker t(100 * kMs, 5 * kMs, 19 * kMs);
+  const std::int64_t margin = config::time::secondsToNs(config::mpc::kArrivalMargin);
+  EXPECT_EQ(t.planDelayNs(), config::time::secondsToNs(config::mpc::kExpectedSolveTime));
+  const auto unmeasured = markedPlan<MpcPlan>(1, 1000 * kMs, 1.0);
+  EXPECT_EQ(t.offer(unmeasured.get(), 998 * kMs, true), PlanOffer::kPending);
+  EXPECT_EQ(t.counters().arrivals.measured, 0U);
+  const auto first = markedPlan<MpcPlan>(2, 1000 * kMs, 2.0);
+  first->state_seq = 5;
+  first->measured_ns = 994 * kMs;
   EXPECT_EQ(t.offer(first.get(), 998 * kMs, true), PlanOffer::kPending);
-  EXPECT_EQ(t.lastArrival().id, 1U);
-  EXPECT_EQ(t.lastArrival().task_ns, 998 * kMs);
-  EXPECT_EQ(t.offer(first.get(), 999 * kMs, true), PlanOffer::kNotNewer);
-  EXPECT_EQ(t.lastArrival().task_ns, 998 * kMs) << "an offer again is not an arrival";
-  const auto late = markedPlan<MpcPlan>(3, 1000 * kMs, 3.0);
-  EXPECT_EQ(t.offer(late.get(), 1020 * kMs, true), PlanOffer::kTooLate);
-  EXPECT_EQ(t.lastArrival().id, 3U);
-  EXPECT_EQ(t.lastArrival().task_ns, 1020 * kMs);
-  const auto older = markedPlan<MpcPlan>(2, 1000 * kMs, 2.0);
-  (void)t.offer(older.get(), 1021 * kMs, true);
-  EXPECT_EQ(t.lastArrival().id, 3U);
-  EXPECT_EQ(t.lastArrival().task_ns, 1020 * kMs);
+  EXPECT_EQ(t.planDelayNs(), 4 * kMs + margin);
+  EXPECT_EQ(t.offer(first.get(), 1003 * kMs, true), PlanOffer::kNotNewer);
+  EXPECT_EQ(t.counters().arrivals.measured, 1U) << "an offer again is not an arrival";
+  const auto late = markedPlan<MpcPlan>(4, 1000 * kMs, 4.0);
+  late->state_seq = 6;
+  late->measured_ns = 995 * kMs;
+  EXPECT_EQ(t.offer(late.get(), 1012 * kMs, true), PlanOffer::kTooLate);
+  EXPECT_EQ(t.planDelayNs(), 17 * kMs + margin) << "refused, still measured";
+  const auto older = markedPlan<MpcPlan>(3, 1020 * kMs, 3.0);
+  older->state_seq = 7;
+  older->measured_ns = 1000 * kMs;
+  (void)t.offer(older.get(), 1030 * kMs, true);
+  EXPECT_EQ(t.counters().arrivals.measured, 2U) << "an older plan is no arrival";
+  PlanTracker before;
+  (void)before.offer(first.get(), 998 * kMs, false);
+  EXPECT_EQ(before.counters().arrivals.measured, 0U) << "not tracking: the first plan";
+}
+
+// Plans planned for a longer delay than the planner's period arrive before their start and
+// wait; each was replaced by the next before its start came, so none was handed over and the
+// running plan went stale (the soak, 3 of its first 4 runs). The waiting plan now runs when a
+// newer one arrives behind it, counted as an early hand-over.
+TEST(PlanTracker, AWaitingPlanIsHandedOverWhenANewerOneArrives) {
+  PlanTracker t;
+  std::uint64_t id = 0;
+  std::int64_t worst_age = 0;
+  for (std::int64_t now = 100 * kMs; now < 300 * kMs; now += kMs) {
+    if (now % (5 * kMs) == 0) {  // a plan every 5 ms, starting 8 ms after it arrives
+      ++id;
+      const auto p = markedPlan<MpcPlan>(id, now + 8 * kMs, static_cast<double>(id));
+      ASSERT_EQ(t.offer(p.get(), now, true), PlanOffer::kPending);
+    }
+    (void)t.handOver(now, true);
+    if (now >= 120 * kMs) {
+      ASSERT_GT(t.tracked().id, 0U);
+      worst_age = std::max(worst_age, now - t.tracked().start_ns);
+    }
+  }
+  EXPECT_GE(t.tracked().id, id - 1) << "the plans keep coming into use";
+  EXPECT_LE(worst_age, 5 * kMs);
+  EXPECT_GT(t.counters().early_handovers, 30U);
+  // Not before tracking: there every plan is the first and takes over at once.
+  PlanTracker before;
+  const auto a = markedPlan<MpcPlan>(1, 500 * kMs, 1.0);
+  const auto b = markedPlan<MpcPlan>(2, 500 * kMs, 2.0);
+  (void)before.offer(a.get());
+  (void)before.offer(b.get());
+  EXPECT_EQ(before.counters().early_handovers, 0U);
 }
 
 TEST(PlanTracker, BeforeTrackingTheFirstPlanTakesOverAtOnce) {
