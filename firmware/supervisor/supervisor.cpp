@@ -233,7 +233,8 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
       settled_ = true;
       settled_ns_ = in.t_ns;
     }
-  } else if (state_ == State::kTrack || state_ == State::kForceHold) {
+  }
+  if (state_ == State::kSettle || state_ == State::kTrack || state_ == State::kForceHold) {
     const bool low = in.normal_force < lim.contact_lost_force;
     if (low && !force_low_) force_low_ns_ = in.t_ns;
     // Back in contact only at the contact threshold (hysteresis): the noise of an unloaded
@@ -296,7 +297,9 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
         d = timeout(in_state_ns, lim.settle_timeout_ns, State::kFaultRetract,
                     Cause::kSettleTimeout);
         if (d.made()) break;
-        if (in.stop_requested) {
+        if (force_low_ && in.t_ns - force_low_ns_ > lim.contact_lost_ns) {
+          d = {State::kFaultRetract, Cause::kContactLost, in.normal_force};
+        } else if (in.stop_requested) {
           d = {State::kRetract, Cause::kStopRequested, in_state_s};
         } else if (settled_ && !in.start_plan_ready) {
           if (in.t_ns - settled_ns_ > lim.start_plan_timeout_ns) {

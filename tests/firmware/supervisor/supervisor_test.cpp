@@ -608,9 +608,9 @@ std::vector<QuietCase> quietCases() {
       {"DescentDepth",
        [](SupervisorInput& in) { in.descent_depth = 1.0; },
        {State::kApproach, State::kSettle, State::kTrack, State::kRetract, State::kFaultRetract}},
-      {"NoForce",  // contact lost applies to tracking only (settle has its timeout)
+      {"NoForce",  // contact lost applies once in contact: settle, tracking, the force hold
        [](SupervisorInput& in) { in.normal_force = in.settle_force = 0.0; },
-       {State::kApproach, State::kSettle, State::kRetract, State::kFaultRetract}},
+       {State::kApproach, State::kRetract, State::kFaultRetract}},
       // A fault retract is not restarted by further faults, and it may start inside the motion
       // checks' margins (it answers them): only half the joint margin and the heights hold it.
       {"FtStale", [](SupervisorInput& in) { in.ft_fresh = false; }, {State::kFaultRetract}},
@@ -1167,6 +1167,21 @@ TEST(Supervisor, ContactLostAfterItsGraceTime) {
   while (run.t <= t_low + 100 * kMs) ASSERT_EQ(run.step(in), State::kTrack);
   EXPECT_EQ(run.step(in), State::kFaultRetract);
   expectTransition(run.drain().back(), t_low + 101 * kMs, State::kTrack, State::kFaultRetract,
+                   Cause::kContactLost, 0.05);
+}
+
+// The pad taken away while the press settles: the tool fell 21 mm until the workspace floor
+// caught it (a fresh-clone trial, kuka_sim --pad-remove-at in the settle). The settle watches
+// the contact as the tracking does.
+TEST(Supervisor, ContactLostInTheSettleAfterItsGraceTime) {
+  Rig run;
+  ASSERT_TRUE(run.driveTo(State::kSettle));
+  SupervisorInput in = sitting(State::kSettle);
+  in.normal_force = in.settle_force = 0.05;
+  const std::int64_t t_low = run.t;
+  while (run.t <= t_low + 100 * kMs) ASSERT_EQ(run.step(in), State::kSettle);
+  EXPECT_EQ(run.step(in), State::kFaultRetract);
+  expectTransition(run.drain().back(), t_low + 101 * kMs, State::kSettle, State::kFaultRetract,
                    Cause::kContactLost, 0.05);
 }
 
