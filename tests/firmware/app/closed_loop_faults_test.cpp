@@ -861,10 +861,11 @@ Scenario linkDrill(const char* name) {
 // contact. Each plan now starts where the arm will be when it arrives, as the control thread
 // measured it (planner::mpc::ArrivalDelay): held back 7 ms, the loop tracks to the end (plans
 // arrive up to 15-17 ms after their measurement). On a machine loaded by other tests (ctest
-// -j2) they came up to 25 ms after, over config::control::kMaxPlanFeedbackAge: then they are
-// refused and the run must end in the force hold on plan_stale. The unfixed loop's force_limit
-// or contact_lost fails both. The true peak, 3.11-3.28 N over five runs, is printed, not held
-// to 1.1 F_d: at 17 ms the loop is near the 21 ms where it oscillated (the force limit holds).
+// -j2) they came up to 20-25 ms after, over config::control::kMaxPlanFeedbackAge: those are
+// refused, and if the run did not complete it must have ended in the force hold on plan_stale. The
+// unfixed loop's force_limit or contact_lost fails both. The true peak, 3.11-3.28 N over five runs,
+// is printed, not held to 1.1 F_d: at 17 ms the loop is near the 21 ms where it oscillated (the
+// force limit holds).
 TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
   Scenario scenario;
   scenario.name = "late_planner_7ms";
@@ -875,16 +876,17 @@ TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
   const FirmwareSummary& s = run.firmware;
-  if (s.core.plans.feedback_too_old == 0) {
-    EXPECT_TRUE(s.completed) << describe(run);
+  if (s.completed) {
     EXPECT_FALSE(sv::isFault(s.fault)) << describe(run);
   } else {
-    std::printf("  plans arrived too late to steer by (a loaded machine): %llu refused\n",
-                static_cast<unsigned long long>(s.core.plans.feedback_too_old));
+    // Refused plans only: a few are (the running plan carries on), enough end it on its age.
+    EXPECT_GT(s.core.plans.feedback_too_old, 0U) << describe(run);
     EXPECT_EQ(s.fault, sv::Cause::kPlanStale) << describe(run);
     EXPECT_TRUE(std::isfinite(firstTimeIn(run.log, "force_hold"))) << describe(run);
     EXPECT_EQ(s.final_state, sv::SupervisorState::kHold) << describe(run);
   }
+  std::printf("  plans with too old a feedback %llu\n",
+              static_cast<unsigned long long>(s.core.plans.feedback_too_old));
   EXPECT_GE(s.core.plans.arrivals.longest_ns, scenario.plan_late_by_ns) << "the delay was measured";
   EXPECT_GT(s.core.plans.arrivals.delay_max_ns, scenario.plan_late_by_ns) << "and planned for";
   const double track = firstTimeIn(run.log, "track");
