@@ -72,9 +72,7 @@ PlanOffer PlanTracker::offer(const MpcPlan* plan, std::int64_t task_ns, bool tra
   if (tracking && pending_->id > active_->id) {
     // The waiting plan is newer than the running one: it runs from now, a little before its
     // start (held at its first knot until then), rather than be replaced unused.
-    std::swap(active_, pending_);
-    setTracked(*active_, true);
-    ++counters_.handovers;
+    promotePending();
     ++counters_.early_handovers;
   }
   *pending_ = *plan;
@@ -103,10 +101,14 @@ void PlanTracker::requireStateFrom(std::uint64_t seq) noexcept {
 bool PlanTracker::handOver(std::int64_t task_ns, bool tracking) noexcept {
   if (fixed_ != nullptr || pending_->id <= active_->id) return false;
   if (tracking && pending_->start_ns > task_ns) return false;
+  promotePending();
+  return true;
+}
+
+void PlanTracker::promotePending() noexcept {
   std::swap(active_, pending_);
   setTracked(*active_, true);
   ++counters_.handovers;
-  return true;
 }
 
 PlanSampleStatus PlanTracker::sample(std::int64_t task_ns) noexcept {

@@ -141,6 +141,8 @@ class PlanTracker {
  private:
   template <int Knots>
   void setTracked(const Plan<Knots>& plan, bool follow_surface) noexcept;
+  /// The pending plan becomes the active one (counted as a hand-over).
+  void promotePending() noexcept;
 
   std::unique_ptr<MpcPlan> active_ = std::make_unique<MpcPlan>();
   std::unique_ptr<MpcPlan> pending_ = std::make_unique<MpcPlan>();

@@ -855,6 +855,16 @@ Scenario linkDrill(const char* name) {
   return scenario;
 }
 
+/// The real threads with the planner held back after its solves (kLate, kLateOnce) by late_by_ns.
+Scenario latePlannerDrill(const char* name, PlanDrill drill, std::int64_t late_by_ns) {
+  Scenario scenario;
+  scenario.name = name;
+  scenario.planner_thread = true;
+  scenario.plan_drill = drill;
+  scenario.plan_late_by_ns = late_by_ns;
+  return scenario;
+}
+
 // The real threads, a loaded machine made repeatable: from kFaultAfter every plan is published
 // late_ms after its solve finished (the thread preempted). Planned over a fixed 5 ms delay,
 // plans held back 7 ms ran the force from 3 to 10 N within 0.4 s on the static pad, or lost the
@@ -867,11 +877,7 @@ Scenario linkDrill(const char* name) {
 // is printed, not held to 1.1 F_d: at 17 ms the loop is near the 21 ms where it oscillated (the
 // force limit holds).
 TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
-  Scenario scenario;
-  scenario.name = "late_planner_7ms";
-  scenario.planner_thread = true;
-  scenario.plan_drill = PlanDrill::kLate;
-  scenario.plan_late_by_ns = 7'000'000;
+  const Scenario scenario = latePlannerDrill("late_planner_7ms", PlanDrill::kLate, 7'000'000);
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
@@ -905,11 +911,7 @@ TEST(ClosedLoopFaults, ALatePlannerThreadPlansForItsArrivalAndTracks) {
 // (plan_stale). A waiting
 // plan is now handed over when a newer one arrives: the loop tracks to the end.
 TEST(ClosedLoopFaults, OneLatePlanOfThePlannerThreadDoesNotStarveTheHandOver) {
-  Scenario scenario;
-  scenario.name = "late_once";
-  scenario.planner_thread = true;
-  scenario.plan_drill = PlanDrill::kLateOnce;
-  scenario.plan_late_by_ns = 8'000'000;
+  const Scenario scenario = latePlannerDrill("late_once", PlanDrill::kLateOnce, 8'000'000);
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
@@ -937,11 +939,7 @@ TEST(ClosedLoopFaults, OneLatePlanOfThePlannerThreadDoesNotStarveTheHandOver) {
 // kMaxPlanFeedbackAge), the running plan goes stale and the force hold takes over, then the
 // retract and the hold; the true force never above 1.1 F_d.
 TEST(ClosedLoopFaults, APlannerThreadTooLateToSteerByIsRefusedAndTheForceHeld) {
-  Scenario scenario;
-  scenario.name = "late_planner_15ms";
-  scenario.planner_thread = true;
-  scenario.plan_drill = PlanDrill::kLate;
-  scenario.plan_late_by_ns = 15'000'000;
+  const Scenario scenario = latePlannerDrill("late_planner_15ms", PlanDrill::kLate, 15'000'000);
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
