@@ -52,6 +52,10 @@ inline constexpr std::size_t kLogMaxBytes = std::size_t{2} << 30;
 
 /// [s] the firmware gives up when the robot session does not start in this time.
 inline constexpr double kSessionStartTimeout = 30.0;
+/// [s] robot time the loop goes on after Done or Hold, so that the robot sees the hold command
+/// settle and the logger gets the end of the run; then the firmware returns and the robot
+/// application holds the arm (README, "KUKA network": it must release a press compliantly).
+inline constexpr double kEndLinger = 0.2;
 
 static_assert(kControlPriority >= 1 && kControlPriority <= 99 && kPlannerPriority >= 0 &&
                   kPlannerPriority < kControlPriority,
@@ -64,7 +68,8 @@ static_assert((kLogRingCapacity & (kLogRingCapacity - 1)) == 0 && kLogRingCapaci
 static_assert(kLoggerDrainPeriod > 0 &&
                   kLoggerDrainPeriod * 1000.0 < static_cast<double>(kLogRingCapacity) / 4,
               "firmware: the logger drains well before the ring fills");
-static_assert(kSessionStartTimeout > 0, "firmware: session start timeout");
+static_assert(kSessionStartTimeout > 0 && kEndLinger > 0,
+              "firmware: session start timeout, linger");
 static_assert(kLogMaxBytes >= (std::size_t{1} << 20), "firmware: log cap of at least 1 MiB");
 static_assert(kThreadStackBytes >= (std::size_t{1} << 16), "firmware: thread stack");
 

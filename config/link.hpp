@@ -88,6 +88,12 @@ inline constexpr int kRdtPort = 49152;  ///< RDT port, fixed by ATI
 /// [counts/N], [counts/(N m)] from the box's calibration page (1e6 is the common default).
 inline constexpr double kCountsPerForce = 1e6;
 inline constexpr double kCountsPerTorque = 1e6;
+/// [N] x, y, z and [N m] about x, y, z: the calibration's sensing ranges (ATI Mini45, SI-145-5;
+/// enter your calibration's). RDT has no checksum, so a damaged record decodes: one that reads
+/// beyond a range while its status word reports no fault (a saturated sensor sets one) is
+/// refused and counted (`rdt.implausible`), never taken as the force.
+inline constexpr std::array<double, 3> kFtForceRange{145.0, 145.0, 290.0};
+inline constexpr std::array<double, 3> kFtTorqueRange{5.0, 5.0, 5.0};
 /// [-] RDT sample count of the start request (0 = stream until stopped).
 inline constexpr int kRdtSampleCount = 0;
 /// [s] F/T data older than this is stale (a supervisor fault): 10 samples at the typical
@@ -156,6 +162,17 @@ inline constexpr double kFtFrozenTimeout = 0.05;
 /// losses are only counted (the force filter bridges them).
 inline constexpr int kRdtLossWindow = 1000;
 inline constexpr int kRdtMaxMissingPerWindow = 50;
+/// RDT has no checksum, and a bit flipped on the wire still decodes. [records] a record whose
+/// rdt_sequence jumps more than kRdtMaxSequenceJump ahead of the newest is refused (counted
+/// `sequence_jumps`; taken as the newest it made every true record after it look reordered:
+/// the stream lost at one flipped bit) unless kRdtJumpResyncRecords in a row jump alike (the
+/// box did restart its count: then taken). A status word with a fault bit is believed when
+/// kFtFaultRecords records in a row carry one (a real fault persists; a flipped status bit is
+/// one record); the ones before are refused, counted `unconfirmed_faults`.
+inline constexpr int kRdtMaxSequenceJump = 64;
+inline constexpr double kRdtRecordPeriod = 0.001;  ///< [s] the box's RDT rate (1 kHz, its web page)
+inline constexpr int kRdtJumpResyncRecords = 3;
+inline constexpr int kFtFaultRecords = 3;
 /// The tare (firmware/control/estimator): [N] its readings, once the tare's offset is removed,
 /// must stay within this RMS (the free-air force after the tare; noise is ~0.035 N), and [N] the
 /// offset itself within kFtTareMaxOffset; else the firmware refuses to start (a touching or
@@ -182,6 +199,20 @@ static_assert(kFriRobotPort > 0 && kFriRobotPort <= 65535 && kFriLocalPort > 0 &
                   kFriLocalPort <= 65535 && kRdtPort > 0 && kRdtPort <= 65535,
               "link: ports in 1..65535");
 static_assert(kCountsPerForce > 0 && kCountsPerTorque > 0, "link: counts per unit positive");
+static_assert(kFtForceRange[0] > 0 && kFtForceRange[1] > 0 && kFtForceRange[2] > 0 &&
+                  kFtTorqueRange[0] > 0 && kFtTorqueRange[1] > 0 && kFtTorqueRange[2] > 0 &&
+                  kFtForceRange[0] * kCountsPerForce < 2147483647.0 &&
+                  kFtForceRange[1] * kCountsPerForce < 2147483647.0 &&
+                  kFtForceRange[2] * kCountsPerForce < 2147483647.0 &&
+                  kFtTorqueRange[0] * kCountsPerTorque < 2147483647.0 &&
+                  kFtTorqueRange[1] * kCountsPerTorque < 2147483647.0 &&
+                  kFtTorqueRange[2] * kCountsPerTorque < 2147483647.0,
+              "link: F/T ranges positive and within a record's 32-bit counts");
+// The sensor must read what the supervisor judges: the force limit inside every force range.
+static_assert(supervisor::kForceLimit < kFtForceRange[0] &&
+                  supervisor::kForceLimit < kFtForceRange[1] &&
+                  supervisor::kForceLimit < kFtForceRange[2],
+              "link: the force limit within the F/T's range");
 static_assert(kRdtSampleCount >= 0, "link: RDT sample count >= 0 (0 = infinite)");
 static_assert(kFriReceiveTimeout > 0 && kFtStaleTimeout > 0, "link: timeouts positive");
 static_assert(kRdtMaxDrainPerPoll >= 1, "link: an RDT poll drains at least one datagram");
@@ -193,6 +224,13 @@ static_assert(kRdtStatusWarningMask != 0xFFFFFFFFU,
               "link: RDT status bits that fault remain (not every bit a warning)");
 static_assert(kFtFrozenTimeout > kFtStaleTimeout,
               "link: a frozen sensor is judged over longer than the stale timeout");
+// A jump past the refusal is a loss the window faults on anyway; confirmations within the
+// staleness bound (1 kHz records: a confirmed fault is seen before the data goes stale).
+static_assert(kRdtMaxSequenceJump > kRdtMaxMissingPerWindow && kRdtJumpResyncRecords >= 2 &&
+                  kFtFaultRecords >= 1 && kRdtRecordPeriod > 0 &&
+                  kFtFaultRecords * kRdtRecordPeriod < kFtStaleTimeout &&
+                  kRdtJumpResyncRecords * kRdtRecordPeriod < kFtStaleTimeout,
+              "link: RDT sequence jumps and fault confirmation");
 static_assert(kRdtLossWindow >= 1 && kRdtMaxMissingPerWindow >= 0 &&
                   kRdtMaxMissingPerWindow < kRdtLossWindow,
               "link: RDT loss bound below its window");

@@ -23,6 +23,24 @@ inline constexpr std::array<double, robot::kNq> kJointDamping = link::kFriJointD
 inline constexpr std::array<double, robot::kNq> kPositionStiffness{2e4, 2e4, 1e4, 1e4,
                                                                    5e3, 2e3, 2e3};
 inline constexpr std::array<double, robot::kNq> kPositionDamping{200, 200, 100, 100, 40, 15, 15};
+/// The robot application's answer once the FRI motion has ended, as the README's Sunrise
+/// application does it (kuka_sim --robot-hold compliant): a Cartesian impedance in the tool
+/// frame (z the tool axis, into the pad), soft along z so that a moving surface lifts the tool
+/// instead of being pressed by it, its set point moved from the tip's pose at the end
+/// kCompliantRetractDistance back along the tool axis at kCompliantRetractSpeed, then held. A
+/// position hold there pressed the paper's pulsing pad to 10.6 N; a soft hold without the
+/// retract let the tool, a 0.6 Hz spring on its mass, swing into the next pulse at 2.7 N. The
+/// joints' damping is light (D_j's 20 N m s/rad at half a metre is some 80 N s/m at the tip,
+/// every joint: the pad rising at 19 mm/s pressed 2.4 N through it). [N/m], [N s/m] (x, y, z);
+/// [N m/rad], [N m s/rad] about each axis; [N m s/rad] per joint; [m], [m/s].
+inline constexpr std::array<double, 3> kCompliantHoldStiffness{2000.0, 2000.0, 100.0};
+inline constexpr std::array<double, 3> kCompliantHoldDamping{120.0, 120.0, 40.0};
+inline constexpr double kCompliantHoldRotStiffness = 200.0;
+inline constexpr double kCompliantHoldRotDamping = 5.0;
+inline constexpr std::array<double, robot::kNq> kCompliantHoldJointDamping{2,   2,   1,  1,
+                                                                           0.4, 0.2, 0.2};
+inline constexpr double kCompliantRetractDistance = 0.02;
+inline constexpr double kCompliantRetractSpeed = 0.02;
 
 /// [s/m] Hunt-Crossley alpha: F_n = F_hertz (1 + 3/2 alpha dd/dt); silicone rubbers: 0.1-1.
 inline constexpr double kHuntCrossleyDamping = 0.5;
@@ -122,6 +140,14 @@ static_assert(kStartClearance >= 0 && kTruthEvery >= 1, "sim: start clearance, t
 static_assert(allNonNegative(kJointStiffness) && allNonNegative(kJointDamping) &&
                   allNonNegative(kPositionStiffness) && allNonNegative(kPositionDamping),
               "sim: joint gains non-negative");
+// Soft along the tool axis, stiffer across it: the surface lifts the tool, no slide aside.
+static_assert(allNonNegative(kCompliantHoldStiffness) && allNonNegative(kCompliantHoldDamping) &&
+                  allNonNegative(kCompliantHoldJointDamping) &&
+                  kCompliantHoldStiffness[2] < kCompliantHoldStiffness[0] &&
+                  kCompliantHoldStiffness[2] < kCompliantHoldStiffness[1] &&
+                  kCompliantHoldRotStiffness >= 0 && kCompliantHoldRotDamping >= 0 &&
+                  kCompliantRetractDistance >= 0 && kCompliantRetractSpeed > 0,
+              "sim: the compliant hold non-negative, softest along the tool axis");
 static_assert(kHuntCrossleyDamping >= 0 && kBristleStiffness > 0, "sim: contact law parameters");
 static_assert(kPulseFrequency > 0 && kPulseAmplitude >= 0 && kPadStiffness > 0 && kPadDamping >= 0,
               "sim: pulse and pad servo");

@@ -23,9 +23,6 @@ namespace {
 
 using config::time::secondsToNsTruncated;
 constexpr double kUsPerNs = 1e-3;
-/// [s] robot time the loop goes on after Done or Hold, so that the robot sees the hold command
-/// settle and the logger gets the end of the run.
-constexpr double kLingerTime = 0.2;
 
 /// The planner's and the control core's model of the arm on the robot: in FRI torque mode the
 /// robot's own joint impedance damps every joint motion (-D_j qd, on the measured velocity),
@@ -144,7 +141,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   const std::int64_t session_deadline =
       link::FriClient::now() + secondsToNsTruncated(options_.session_timeout_s);
   const std::int64_t inline_period = config::time::periodNs(config::mpc::kMinRate);
-  const std::int64_t linger = secondsToNsTruncated(kLingerTime);
+  const std::int64_t linger = secondsToNsTruncated(config::firmware::kEndLinger);
   std::int64_t last_inline_solve = 0;
   std::int64_t first_t = -1, last_t = 0, ended_at = -1;
   std::uint64_t messages = 0;

@@ -1,5 +1,7 @@
 #include "firmware/link/rdt_client.hpp"
 
+#include <cmath>
+
 namespace firmware::link {
 
 const char* toString(RdtRxStatus status) noexcept {
@@ -12,6 +14,8 @@ const char* toString(RdtRxStatus status) noexcept {
       return "reordered";
     case RdtRxStatus::kMalformed:
       return "malformed";
+    case RdtRxStatus::kImplausible:
+      return "implausible";
   }
   return "unknown";
 }
@@ -49,7 +53,37 @@ RdtRxStatus RdtClientProtocol::onDatagram(std::span<const std::byte> datagram,
   return onRecord(record, now_ns);
 }
 
+bool RdtClientProtocol::withinRange(const Wrench& w) const noexcept {
+  for (std::size_t i = 0; i < 3; ++i) {
+    // Written so that NaN (impossible from counts, but cheap to refuse) is outside.
+    if (!(std::abs(w.force[i]) <= checks_.force_range[i])) return false;
+    if (!(std::abs(w.torque[i]) <= checks_.torque_range[i])) return false;
+  }
+  return true;
+}
+
 RdtRxStatus RdtClientProtocol::onRecord(const RdtRecord& record, std::int64_t now_ns) noexcept {
+  // Before the sequence: a damaged record's sequence number is no more to be trusted.
+  const Wrench wrench = toWrench(record, scale_);
+  const bool fault_bits = (record.status & ~checks_.warning_mask) != 0;
+  if (!fault_bits && !withinRange(wrench)) {
+    ++stats_.implausible;
+    return RdtRxStatus::kImplausible;
+  }
+  if (sequence_.started) {
+    const auto ahead = static_cast<std::int32_t>(record.rdt_sequence - sequence_.newest);
+    if (ahead > static_cast<std::int32_t>(checks_.max_sequence_jump) &&
+        ++jumps_in_a_row_ < checks_.jump_resync_records) {
+      ++stats_.sequence_jumps;
+      return RdtRxStatus::kImplausible;
+    }
+    if (ahead > 0) jumps_in_a_row_ = 0;
+  }
+  faulty_in_a_row_ = fault_bits ? faulty_in_a_row_ + 1 : 0;
+  if (fault_bits && faulty_in_a_row_ < checks_.fault_records) {
+    ++stats_.unconfirmed_faults;
+    return RdtRxStatus::kImplausible;
+  }
   const std::uint64_t missing_before = sequence_.missing;
   const bool first = !sequence_.started;
   switch (sequence_.update(record.rdt_sequence)) {
@@ -66,7 +100,7 @@ RdtRxStatus RdtClientProtocol::onRecord(const RdtRecord& record, std::int64_t no
   if (first || record.ft_sequence != latest_.record.ft_sequence) ft_sequence_changed_ns_ = now_ns;
   ++stats_.records;
   latest_.record = record;
-  latest_.wrench = toWrench(record, scale_);
+  latest_.wrench = wrench;
   latest_.time_ns = now_ns;
   latest_.healthy = (record.status & ~checks_.warning_mask) == 0;
   status_warning_ = latest_.healthy && record.status != 0;

@@ -43,6 +43,12 @@ struct RdtChecks {
       config::time::secondsToNsTruncated(config::link::kRdtStartRetryPeriod);
   std::int64_t start_timeout_ns =
       config::time::secondsToNsTruncated(config::link::kRdtStartTimeout);
+  std::uint32_t max_sequence_jump =
+      static_cast<std::uint32_t>(config::link::kRdtMaxSequenceJump);  ///< [records]
+  int jump_resync_records = config::link::kRdtJumpResyncRecords;
+  int fault_records = config::link::kFtFaultRecords;  ///< in a row, to believe a fault bit
+  std::array<double, 3> force_range = config::link::kFtForceRange;    ///< [N] per axis
+  std::array<double, 3> torque_range = config::link::kFtTorqueRange;  ///< [N m] per axis
 };
 
 /// What one datagram was.
@@ -51,6 +57,10 @@ enum class RdtRxStatus : std::uint8_t {
   kDuplicate,  ///< rdt_sequence equal to the newest: counted, ignored
   kReordered,  ///< older than the newest: counted, ignored
   kMalformed,  ///< not a 36-byte record: counted, ignored
+  /// damaged on the wire, as RDT has no checksum: beyond the calibrated range with no fault in
+  /// its status, rdt_sequence too far ahead, or a fault bit not yet confirmed by the records
+  /// after it (RdtChecks). Counted by reason, ignored, the sequence not moved on.
+  kImplausible,
 };
 
 [[nodiscard]] const char* toString(RdtRxStatus status) noexcept;
@@ -60,7 +70,7 @@ enum class RdtHealth : std::uint8_t {
   kNoData,       ///< no record yet
   kFresh,        ///< the newest record is healthy and at most kFtStaleTimeout old
   kStale,        ///< the newest record is older than kFtStaleTimeout
-  kSensorFault,  ///< the newest record is fresh but its status has a fault bit set
+  kSensorFault,  ///< the newest record is fresh and its status has a (confirmed) fault bit
   kFrozen,       ///< fresh datagrams, but counts or ft_sequence unchanged for kFtFrozenTimeout
   kLossy,        ///< more than kRdtMaxMissingPerWindow datagrams missing in the loss window
   kNoResponse,   ///< no record kRdtStartTimeout after the first start request
@@ -77,17 +87,20 @@ struct RdtSample {
 };
 
 struct RdtStatistics {
-  std::uint64_t records = 0;          ///< records accepted as the newest
-  std::uint64_t superseded = 0;       ///< (RdtClient) newest in their poll until a newer one came
-  std::uint64_t malformed = 0;        ///< datagrams that did not decode
-  std::uint64_t unhealthy = 0;        ///< accepted records with a fault bit in their status
-  std::uint64_t status_warnings = 0;  ///< accepted records with only warning bits set
-  std::uint64_t frozen = 0;           ///< times the data became frozen
-  std::uint64_t lossy_windows = 0;    ///< loss windows over the missing-datagram bound
-  std::uint64_t start_requests = 0;   ///< start requests sent (retries included)
-  std::uint64_t wrong_source = 0;     ///< (RdtClient) the socket's count
-  std::uint64_t send_errors = 0;      ///< (RdtClient) failed request sends
-  std::uint32_t last_status = 0;      ///< status word of the newest record
+  std::uint64_t records = 0;         ///< records accepted as the newest
+  std::uint64_t superseded = 0;      ///< (RdtClient) newest in their poll until a newer one came
+  std::uint64_t malformed = 0;       ///< datagrams that did not decode
+  std::uint64_t implausible = 0;     ///< records refused as beyond the calibrated range
+  std::uint64_t sequence_jumps = 0;  ///< records refused as rdt_sequence too far ahead
+  std::uint64_t unconfirmed_faults = 0;  ///< records refused with a fault bit not yet confirmed
+  std::uint64_t unhealthy = 0;           ///< accepted records with a fault bit in their status
+  std::uint64_t status_warnings = 0;     ///< accepted records with only warning bits set
+  std::uint64_t frozen = 0;              ///< times the data became frozen
+  std::uint64_t lossy_windows = 0;       ///< loss windows over the missing-datagram bound
+  std::uint64_t start_requests = 0;      ///< start requests sent (retries included)
+  std::uint64_t wrong_source = 0;        ///< (RdtClient) the socket's count
+  std::uint64_t send_errors = 0;         ///< (RdtClient) failed request sends
+  std::uint32_t last_status = 0;         ///< status word of the newest record
 };
 
 class RdtClientProtocol {
@@ -131,6 +144,7 @@ class RdtClientProtocol {
 
  private:
   [[nodiscard]] bool frozenAt(std::int64_t t_ns) const noexcept;
+  [[nodiscard]] bool withinRange(const Wrench& w) const noexcept;  // checks_'s ranges
   void countLoss(std::uint64_t missing) noexcept;
 
   RdtScale scale_;
@@ -140,6 +154,8 @@ class RdtClientProtocol {
   RdtSample latest_;
   RdtStatistics stats_;
   bool status_warning_ = false;
+  int faulty_in_a_row_ = 0;  // records with a fault bit in a row (refused ones included)
+  int jumps_in_a_row_ = 0;   // records refused as sequence jumps in a row
   // Frozen sensor: when the counts and ft_sequence last changed [ns].
   std::int64_t counts_changed_ns_ = 0;
   std::int64_t ft_sequence_changed_ns_ = 0;

@@ -117,6 +117,15 @@ softmpc_config_rejects(RelaxationOfTwo config/solver.hpp "kRelaxation = 1.0;"
 # link.hpp
 softmpc_config_rejects(MalformedRobotAddress config/link.hpp "192.170.10.2" "192.170.10.256"
                        "link: addresses")
+softmpc_config_rejects(FtTorqueRangeBeyondTheCounts config/link.hpp
+                       "kFtTorqueRange{5.0, 5.0, 5.0}" "kFtTorqueRange{5.0, 5.0, 5000.0}"
+                       "link: F/T ranges positive and within a record's 32-bit counts")
+softmpc_config_rejects(ForceLimitBeyondTheFtRange config/link.hpp
+                       "kFtForceRange{145.0, 145.0, 290.0}" "kFtForceRange{145.0, 8.0, 290.0}"
+                       "link: the force limit within the F/T's range")
+softmpc_config_rejects(FtFaultConfirmedAfterTheDataIsStale config/link.hpp
+                       "kFtFaultRecords = 3;" "kFtFaultRecords = 30;"
+                       "link: RDT sequence jumps and fault confirmation")
 softmpc_config_rejects(FriSendPeriodOfThree config/link.hpp "kFriSendPeriodMs = 1;"
                        "kFriSendPeriodMs = 3;" "link: FRI sendPeriod of 1, 2, 5 or 10 ms")
 softmpc_config_rejects(NegativeRobotJointDamping config/link.hpp
@@ -315,6 +324,8 @@ softmpc_config_rejects(TinyLogCap config/firmware.hpp "kLogMaxBytes = std::size_
 softmpc_config_rejects(ZeroSessionStartTimeout config/firmware.hpp
                        "kSessionStartTimeout = 30.0;" "kSessionStartTimeout = 0.0;"
                        "firmware: session start timeout")
+softmpc_config_rejects(NoEndLinger config/firmware.hpp "kEndLinger = 0.2;" "kEndLinger = 0.0;"
+                       "firmware: session start timeout, linger")
 softmpc_config_rejects(SmallThreadStack config/firmware.hpp
                        "kThreadStackBytes = std::size_t{8} << 20;"
                        "kThreadStackBytes = std::size_t{8} << 10;" "firmware: thread stack")
@@ -348,6 +359,10 @@ softmpc_config_rejects(NegativePositionDamping config/tools/sim.hpp
                        "kPositionDamping{200, 200, 100, 100, 40, 15, 15}"
                        "kPositionDamping{200, 200, 100, 100, 40, 15, -15}"
                        "sim: joint gains non-negative")
+softmpc_config_rejects(CompliantHoldStiffestAlongTheToolAxis config/tools/sim.hpp
+                       "kCompliantHoldStiffness{2000.0, 2000.0, 100.0}"
+                       "kCompliantHoldStiffness{2000.0, 2000.0, 3000.0}"
+                       "sim: the compliant hold non-negative, softest along the tool axis")
 softmpc_config_rejects(NoBristleStiffness config/tools/sim.hpp "kBristleStiffness = 1e4;"
                        "kBristleStiffness = 0.0;" "sim: contact law parameters")
 softmpc_config_rejects(NoPadStiffness config/tools/sim.hpp "kPadStiffness = 4e4;"

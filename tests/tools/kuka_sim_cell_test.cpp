@@ -428,6 +428,8 @@ TEST(KukaSimOptions, ParsesEveryKindOfValueAndRejectsBadOnes) {
                                          "1,2,3,4,5,6,7",
                                          "--json",
                                          "/tmp/s.json",
+                                         "--robot-hold",
+                                         "compliant",
                                          "--recommand"};
   ASSERT_EQ(parseCommandLine(ok, c), "");
   EXPECT_EQ(c.simulator.clock, ClockKind::kRealTime);
@@ -441,6 +443,8 @@ TEST(KukaSimOptions, ParsesEveryKindOfValueAndRejectsBadOnes) {
   EXPECT_DOUBLE_EQ(c.simulator.plant.joint_stiffness[6], 7.0);
   EXPECT_EQ(c.json_path, "/tmp/s.json");
   EXPECT_TRUE(c.simulator.link.fri.recommand);
+  EXPECT_EQ(c.simulator.robot_hold, kuka_sim::RobotHold::kCompliant);
+  EXPECT_EQ(CommandLine{}.simulator.robot_hold, kuka_sim::RobotHold::kPosition);
 
   const std::vector<std::vector<std::string_view>> bad{
       {"--clock", "fast"},          {"--duration", "-1"},
@@ -448,7 +452,8 @@ TEST(KukaSimOptions, ParsesEveryKindOfValueAndRejectsBadOnes) {
       {"--poisson", "0.5"},         {"--tilt-deg", "80"},
       {"--joint-stiffness", "1,2"}, {"--stiffness-map", "1,1,1,0"},
       {"--young", "nan"},           {"--duration"},
-      {"--no-such-option", "1"},    {"--send-period-ms", "0"}};
+      {"--no-such-option", "1"},    {"--send-period-ms", "0"},
+      {"--robot-hold", "soft"}};
   for (const auto& tokens : bad) {
     CommandLine d;
     EXPECT_NE(parseCommandLine(tokens, d), "") << tokens[0];

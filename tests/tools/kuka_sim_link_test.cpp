@@ -414,12 +414,13 @@ TEST(RdtSensorSide, AStatusWordAndAFreezeReachTheFirmwareClient) {
             RdtRequestStatus::kStarted);
   fl::RdtClientProtocol client;
   std::int64_t t = 0;
-  const auto stream = [&](int records) {
+  // The client takes every record (a fault bit: once it persists, config::link::kFtFaultRecords).
+  const auto stream = [&](int records, fl::RdtRxStatus first = fl::RdtRxStatus::kNewest) {
     for (int k = 0; k < records; ++k, t += kMs) {
       const std::size_t size = sensor.produce(wrench(1.0, 0.1), t, out);
       ASSERT_GT(size, 0U);
       ASSERT_EQ(client.onDatagram(std::span<const std::byte>(out.data(), size), t),
-                fl::RdtRxStatus::kNewest);
+                k + 1 < config::link::kFtFaultRecords ? first : fl::RdtRxStatus::kNewest);
     }
   };
   stream(100);
@@ -433,7 +434,7 @@ TEST(RdtSensorSide, AStatusWordAndAFreezeReachTheFirmwareClient) {
   EXPECT_EQ(client.latest().record.rdt_sequence, 200U);  // the box still streams
   EXPECT_EQ(client.health(t - kMs), fl::RdtHealth::kFrozen);
   sensor.setStatus(config::sim_link::kFtFaultStatusWord);
-  stream(1);
+  stream(config::link::kFtFaultRecords, fl::RdtRxStatus::kImplausible);
   EXPECT_EQ(client.latest().record.status, config::sim_link::kFtFaultStatusWord);
   EXPECT_EQ(client.health(t - kMs), fl::RdtHealth::kSensorFault);
 }

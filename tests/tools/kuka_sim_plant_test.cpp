@@ -253,6 +253,62 @@ TEST_F(PlantTest, ExternalTorqueBalancesTheArmWhenPressedStill) {
   EXPECT_GT(largest, kMinExternal);
 }
 
+// The robot application's compliant hold (after the FRI motion): the set point backs off
+// kCompliantRetractDistance along the tool axis and holds there, the tool kept upright and in
+// place across; a pad then raised into the held tip meets the configured stiffness along the
+// axis, F = k_z (lift past the set point), in statics (the pad waits at each height).
+TEST_F(PlantTest, TheCompliantHoldBacksOffAlongTheToolAxisAndYieldsToThePad) {
+  namespace sim = config::sim;
+  constexpr double kBackOffTolerance = 1e-3;  // [m]
+  constexpr double kAsideTolerance = 5e-4;    // [m]
+  constexpr double kTiltTolerance = 0.01;     // [-] of the tool axis (a unit vector)
+  constexpr double kStiffnessTolerance = 0.05;
+  constexpr double kRaiseSpeed = 0.01;  // [m/s] of the pad between the static points
+  plant_.reset(touchingPosture(plant_));
+  PlantCommand cmd;
+  cmd.mode = ControlMode::kCompliantHold;
+  cmd.pad_offset = -kPadClearance;
+  const Vec3 tip0 = plant_.output().truth.tip_position;
+  const kuka_sim::Mat3 r0 = plant_.output().truth.tool_rotation;
+  const Vec3 axis0{r0[2], r0[5], r0[8]};  // the tool axis, into the pad
+  const double back_off_time = sim::kCompliantRetractDistance / sim::kCompliantRetractSpeed;
+  for (int k = 0; k < steps(back_off_time + 1.0); ++k) plant_.step(cmd);
+  const kuka_sim::GroundTruth& held = plant_.output().truth;
+  Vec3 moved{};
+  for (int c = 0; c < 3; ++c) moved[c] = held.tip_position[c] - tip0[c];
+  const double along = -(moved[0] * axis0[0] + moved[1] * axis0[1] + moved[2] * axis0[2]);
+  Vec3 aside{};
+  for (int c = 0; c < 3; ++c) aside[c] = moved[c] + along * axis0[c];
+  const kuka_sim::Mat3& r = held.tool_rotation;
+  const Vec3 tilt{r[2] - axis0[0], r[5] - axis0[1], r[8] - axis0[2]};
+  std::printf("backed off %.4f m, aside %.2e m, axis moved %.2e\n", along, norm3(aside),
+              norm3(tilt));
+  EXPECT_NEAR(along, sim::kCompliantRetractDistance, kBackOffTolerance);
+  EXPECT_LT(norm3(aside), kAsideTolerance);
+  EXPECT_LT(norm3(tilt), kTiltTolerance);
+  EXPECT_FALSE(held.in_contact);
+
+  // The pad raised into the held tip, to two heights past the set point: static force there.
+  const double set_point_z = tip0[2] + sim::kCompliantRetractDistance * -axis0[2];
+  double offset = cmd.pad_offset;
+  for (const double push : {0.01, 0.02}) {
+    const double to = sim::kCompliantRetractDistance + push;  // the pad touches the tip at 0
+    while (offset < to) {
+      offset = std::min(to, offset + kRaiseSpeed * kDt);
+      cmd.pad_offset = offset;
+      plant_.step(cmd);
+    }
+    for (int k = 0; k < steps(2.0); ++k) plant_.step(cmd);
+    const kuka_sim::GroundTruth& t = plant_.output().truth;
+    ASSERT_TRUE(t.in_contact);
+    const double lift = t.tip_position[2] - set_point_z;
+    const double k_z = t.normal_force / lift;
+    std::printf("pad %.3f m up: F %.3f N, tip %.4f m past the set point: %.1f N/m\n", offset,
+                t.normal_force, lift, k_z);
+    EXPECT_NEAR(k_z / sim::kCompliantHoldStiffness[2], 1.0, kStiffnessTolerance);
+  }
+}
+
 TEST_F(PlantTest, ClampsTorquesAtTheRobotsLimits) {
   constexpr double kExcess = 2.0;  // [-] overlay as a multiple of the limit
   plant_.reset(nominal());

@@ -4,11 +4,13 @@
 // (tools/scripts/score_run.py: score.json, plot.png, the table).
 //
 //   1. picks a free loopback UDP port for the firmware's FRI socket (bind 127.0.0.1:0, close);
-//   2. starts kuka_sim --clock realtime with that port as its client, reads its ready line for
-//      the robot's and the sensor's ports;
+//   2. starts kuka_sim --clock realtime --robot-hold compliant (the README's Sunrise
+//      application) with that port as its client, reads its ready line for the robot's and the
+//      sensor's ports;
 //   3. starts firmware against them (planner thread, --rt-policy ignore), forwards its lines
 //      and the simulator's progress line per simulated second;
-//   4. when the firmware exits, stops kuka_sim (SIGTERM) and runs the scorer.
+//   4. when the firmware exits (after a fault, 2 s later: the robot's own hold), stops kuka_sim
+//      (SIGTERM) and runs the scorer.
 // Both children run in their own process group: Ctrl-C reaches the demo alone, which passes
 // SIGINT to the firmware (its supervisor retracts and ends the run), then stops the simulator.
 // Exit status: 0 task completed and scored, 1 error (set-up, a child, the scorer), 2 bad command
@@ -58,6 +60,9 @@ constexpr double kPaperPulsationMm = 3.0;  // [mm] the paper's pad pulsation (at
 /// [s] simulated time the simulator runs at most beyond the tracking (approach, descent,
 /// settling, retract, and the firmware's set-up): a watchdog should the demo die.
 constexpr double kSimMargin = 120.0;
+/// [ms] wall: after a fault the simulator runs on this long once the firmware has gone, so that
+/// the truth shows what the robot application's own hold does with the tool (real time only).
+constexpr int kRobotHoldWatchMs = 2'000;
 constexpr int kReadyTimeoutMs = 20'000;  // [ms] wall, for a child's ready line
 constexpr int kPollPeriodMs = 200;       // [ms] wall
 /// SCHED_FIFO priority asked for the simulator (it plays the robot's controller, a dedicated
@@ -469,23 +474,13 @@ std::string firmwareArgs(const DemoOptions& o, const Paths& paths, const RunFile
 std::string startSimulator(const DemoOptions& o, const Paths& paths, const RunFiles& files,
                            double duration_s, const std::string& client, Child& sim,
                            std::string& robot, std::string& sensor) {
-  std::vector<std::string> args{paths.kuka_sim,
-                                "--clock",
-                                o.lockstep ? "lockstep" : "realtime",
-                                "--robot",
-                                "127.0.0.1:0",
-                                "--sensor",
-                                "127.0.0.1:0",
-                                "--client",
-                                client,
-                                "--pulse-amplitude",
-                                format(o.pulsation_mm * kMetresPerMm),
-                                "--duration",
-                                format(duration_s),
-                                "--truth",
-                                files.truth,
-                                "--json",
-                                files.sim_json};
+  std::vector<std::string> args{paths.kuka_sim, "--clock", o.lockstep ? "lockstep" : "realtime",
+                                "--robot", "127.0.0.1:0", "--sensor", "127.0.0.1:0", "--client",
+                                client, "--pulse-amplitude", format(o.pulsation_mm * kMetresPerMm),
+                                "--duration", format(duration_s), "--truth", files.truth, "--json",
+                                files.sim_json,
+                                // The README's Sunrise application (a --sim may say otherwise).
+                                "--robot-hold", "compliant"};
   if (o.lockstep) args.insert(args.end(), {"--lockstep-timeout", format(kLockstepTimeout)});
   if (!paths.model.empty()) args.insert(args.end(), {"--model", paths.model});
   args.insert(args.end(), o.sim_options.begin(), o.sim_options.end());
@@ -510,6 +505,15 @@ std::string startSimulator(const DemoOptions& o, const Paths& paths, const RunFi
 
 /// Step 2: the firmware until it exits, both children's lines forwarded, a Ctrl-C passed on to
 /// the firmware (it retracts and ends the run). Its exit status.
+/// The simulator alone for `ms` of wall time, its lines forwarded.
+void watchSimulator(Child& sim, int ms) {
+  for (int waited = 0; waited < ms && !sim.eof(); waited += kPollPeriodMs) {
+    pollfd p{sim.fd(), POLLIN, 0};
+    if (::poll(&p, 1, kPollPeriodMs) > 0) (void)sim.read();
+    forwardLines(sim);
+  }
+}
+
 int runFirmware(Child& fw, Child& sim) {
   int forwarded_signals = 0;
   while (!fw.eof()) {
@@ -616,6 +620,7 @@ int main(int argc, char** argv) {
     return kExitError;
   }
   const int fw_status = runFirmware(fw, sim);
+  if (fw_status == kExitFault && !o.lockstep) watchSimulator(sim, kRobotHoldWatchMs);
   const int sim_status = stopSimulator(sim);
   if (sim_status != 0) std::fprintf(stderr, "demo: kuka_sim exited with %d\n", sim_status);
   if (fw_status != kExitOk && fw_status != kExitFault) {

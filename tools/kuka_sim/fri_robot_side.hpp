@@ -148,6 +148,8 @@ class FriRobotSide {
   [[nodiscard]] double onTimeFraction() const noexcept;
   /// The plant must hold the arm (not commanding): at holdPosition().
   [[nodiscard]] bool holdRequested() const noexcept { return set_point_.hold; }
+  /// Commanding has ended at least once: a hold now is the application's after the FRI motion.
+  [[nodiscard]] bool commandingEnded() const noexcept { return commanding_ended_; }
   [[nodiscard]] const JointValues& holdPosition() const noexcept { return hold_position_; }
   [[nodiscard]] const RobotSetPoint& setPoint() const noexcept { return set_point_; }
   /// The monitoring message built last (before encoding).

@@ -92,6 +92,13 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
                                                                {"paced", ClockKind::kPaced}}},
         o.clock);
   }
+  if (name == "--robot-hold") {
+    return firmware::setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, RobotHold>, 2>{
+            {{"position", RobotHold::kPosition}, {"compliant", RobotHold::kCompliant}}},
+        o.robot_hold);
+  }
   if (name == "--lockstep-timeout") {
     double t = 0.0;
     std::string error = parseInRange(name, value, kMinLockstepTimeout, kMaxLockstepTimeout, t);
@@ -225,6 +232,7 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
   for (const char* name : {"--model",
                            "--clock",
                            "--lockstep-timeout",
+                           "--robot-hold",
                            "--duration",
                            "--mode",
                            "--robot",
@@ -293,6 +301,9 @@ std::string commandLineHelp() {
          "  --lockstep-timeout S        wall wait for an answer before advancing anyway\n"
          "  --duration S                simulated seconds (0: until SIGINT/SIGTERM)\n"
          "  --mode torque|position      FRI client command mode (default torque)\n"
+         "  --robot-hold position|compliant   the application's hold once the FRI motion has\n"
+         "                              ended: its stiff position servo (default), or the\n"
+         "                              README's Cartesian hold soft along the tool axis\n"
          "  --robot A:P  --client A:P  --sensor A:P   endpoints (port 0: ephemeral)\n"
          "  --send-period-ms MS  --receive-multiplier M  --command-timeout S  --recommand\n"
          "  --rdt-rate HZ  --force-noise N  --torque-noise NM  --noise-seed S\n"

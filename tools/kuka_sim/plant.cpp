@@ -320,6 +320,7 @@ void Plant::reset(const JointVector& q0) {
   mj_resetData(m_, d_);
   for (int i = 0; i < kNq; ++i) d_->qpos[arm_qpos_[i]] = q0[i];
   bristle_ = {};
+  holding_compliant_ = false;
   mj_forward(m_, d_);
   // Hold still (gravity only) so that the acceleration-stage sensors read a resting arm.
   computeGravity();
@@ -354,15 +355,87 @@ void Plant::applyMismatch() noexcept {
   }
 }
 
+// After mj_step1 the site's pose and the Jacobian are those of the state at t.
+void Plant::compliantHoldTorque() noexcept {
+  const double* x = block(d_->site_xpos, 3, tip_site_);
+  const double* r = block(d_->site_xmat, 9, tip_site_);  // row-major, columns: tool axes
+  if (!holding_compliant_) {
+    holding_compliant_ = true;
+    hold_steps_ = 0;
+    std::copy(x, x + 3, hold_tip_.begin());
+    copyMat(r, hold_rotation_);
+  }
+  // The set point backs off along the held tool axis (its rotation's third column).
+  const double back = std::min(config::sim::kCompliantRetractDistance,
+                               config::sim::kCompliantRetractSpeed * kDt * hold_steps_);
+  ++hold_steps_;
+  double target[3];
+  for (int k = 0; k < 3; ++k) target[k] = hold_tip_[k] - back * hold_rotation_[3 * k + 2];
+  const int nv = m_->nv;
+  double* jp = jac_.data();
+  double* jr = block(jac_.data(), 3, nv);
+  mj_jacSite(m_, d_, jp, jr, tip_site_);
+  double v[3] = {0, 0, 0}, w[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < kNq; ++i) {
+      v[k] += jp[k * nv + arm_dof_[i]] * d_->qvel[arm_dof_[i]];
+      w[k] += jr[k * nv + arm_dof_[i]] * d_->qvel[arm_dof_[i]];
+    }
+  }
+  // Translation in the tool frame: f_tool = K (R^T (x_hold - x)) - D (R^T v), f = R f_tool.
+  double f[3] = {0, 0, 0};
+  for (int a = 0; a < 3; ++a) {
+    double e = 0.0, va = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      e += r[3 * k + a] * (target[k] - x[k]);
+      va += r[3 * k + a] * v[k];
+    }
+    const double fa =
+        config::sim::kCompliantHoldStiffness[a] * e - config::sim::kCompliantHoldDamping[a] * va;
+    for (int k = 0; k < 3; ++k) f[k] += r[3 * k + a] * fa;
+  }
+  // Rotation: the small-angle error 1/2 sum_a (r_a x r_hold_a) of the tool axes' columns.
+  double m[3] = {0, 0, 0};
+  for (int a = 0; a < 3; ++a) {
+    const double ra[3] = {r[a], r[3 + a], r[6 + a]};
+    const double ha[3] = {hold_rotation_[a], hold_rotation_[3 + a], hold_rotation_[6 + a]};
+    double c[3];
+    cross(ra, ha, c);
+    for (int k = 0; k < 3; ++k) m[k] += 0.5 * c[k];
+  }
+  for (int k = 0; k < 3; ++k) {
+    m[k] = config::sim::kCompliantHoldRotStiffness * m[k] -
+           config::sim::kCompliantHoldRotDamping * w[k];
+  }
+  for (int i = 0; i < kNq; ++i) {
+    const int col = arm_dof_[i];
+    hold_tau_[i] = 0.0;
+    for (int k = 0; k < 3; ++k) hold_tau_[i] += jp[k * nv + col] * f[k] + jr[k * nv + col] * m[k];
+  }
+}
+
 void Plant::actuate(const PlantCommand& command) noexcept {
   const bool torque_mode = command.mode == ControlMode::kTorque;
+  const bool compliant = command.mode == ControlMode::kCompliantHold;
+  if (compliant) {
+    compliantHoldTorque();
+  } else {
+    holding_compliant_ = false;
+  }
   const JointVector& k = torque_mode ? options_.joint_stiffness : options_.position_stiffness;
-  const JointVector& c = torque_mode ? options_.joint_damping : options_.position_damping;
+  const JointVector& c = compliant     ? config::sim::kCompliantHoldJointDamping
+                         : torque_mode ? options_.joint_damping
+                                       : options_.position_damping;
   out_.torque_limited = false;
   for (int i = 0; i < kNq; ++i) {
     const double q = d_->qpos[arm_qpos_[i]];
     const double qd = d_->qvel[arm_dof_[i]];
-    double tau = g_[arm_dof_[i]] + k[i] * (command.q_cmd[i] - q) - c[i] * qd;
+    double tau = g_[arm_dof_[i]] - c[i] * qd;
+    if (compliant) {
+      tau += hold_tau_[i];
+    } else {
+      tau += k[i] * (command.q_cmd[i] - q);
+    }
     if (torque_mode) tau += command.tau_cmd[i];
     const double limit = config::robot::kLinks[i].tau_max;
     if (std::abs(tau) > limit) out_.torque_limited = true;

@@ -33,6 +33,11 @@ using Mat3 = std::array<double, 9>;  ///< row-major
 enum class ControlMode : std::uint8_t {
   kTorque,    ///< tau = tau_cmd + G(q) + K_j (q_cmd - q) - D_j qd
   kPosition,  ///< tau = G(q) + K_p (q_cmd - q) - D_p qd (stiff; stands in for KUKA's servo)
+  /// tau = G(q) + J^T W - D qd, W a Cartesian impedance wrench about the tip's pose at the
+  /// first step in this mode, moved back along the tool axis (config::sim::kCompliantHold*,
+  /// kCompliantRetract*): the robot application's compliant retract and hold after the FRI
+  /// motion has ended. q_cmd is not used.
+  kCompliantHold,
 };
 
 /// Which law makes the tip/pad contact force.
@@ -207,7 +212,8 @@ class Plant {
   void setMujocoMaterial(double u, double v) noexcept;  // solref, friction at (u, v)
   void readMujocoContact() noexcept;                    // truth contact force from MuJoCo's contact
   void actuate(const PlantCommand& command) noexcept;
-  void observe() noexcept;  // out_ from the data after mj_step2 (or mj_forward)
+  void compliantHoldTorque() noexcept;  // hold_tau_ <- J^T W of the compliant hold
+  void observe() noexcept;              // out_ from the data after mj_step2 (or mj_forward)
 
   mjModel_* m_ = nullptr;
   mjModel_* nominal_ = nullptr;  // the model the emulated controller believes (G(q)), or m_
@@ -234,6 +240,12 @@ class Plant {
   Vec3 bristle_{};           // [m] tangential deflection, kept in the face plane
   std::vector<double> g_;    // nv: gravity torques
   std::vector<double> jac_;  // 3 x nv: contact-point Jacobian
+  // The compliant hold: its pose (tip centre, tool rotation), taken at its first step.
+  bool holding_compliant_ = false;
+  int hold_steps_ = 0;  // steps since it began
+  Vec3 hold_tip_{};
+  Mat3 hold_rotation_{};
+  JointVector hold_tau_{};  // [N m] J^T W of this step
 };
 
 }  // namespace kuka_sim

@@ -55,6 +55,16 @@ const char* toString(ClockKind clock) noexcept {
   return "unknown";
 }
 
+const char* toString(RobotHold hold) noexcept {
+  switch (hold) {
+    case RobotHold::kPosition:
+      return "position";
+    case RobotHold::kCompliant:
+      return "compliant";
+  }
+  return "unknown";
+}
+
 Simulator::Simulator(const SimulatorOptions& options)
     : options_(options),
       lockstep_(secondsToNsTruncated(config::sim::kTimeStep), options.lockstep_timeout_ns),
@@ -98,6 +108,7 @@ Simulator::Simulator(const SimulatorOptions& options)
     writeCsvHeader(truth_);
   }
   counters_.clock = options_.clock;
+  counters_.robot_hold = options_.robot_hold;
 }
 
 Simulator::~Simulator() {
@@ -114,7 +125,11 @@ bool Simulator::finished() const noexcept {
 void Simulator::applySetPoint() noexcept {
   const RobotSetPoint& sp = link_.robot().setPoint();
   command_.q_cmd = sp.joint_position;
-  if (sp.hold || link_.robot().options().command_mode == ClientCommandMode::kPosition) {
+  if (sp.hold && options_.robot_hold == RobotHold::kCompliant && link_.robot().commandingEnded()) {
+    command_.mode = ControlMode::kCompliantHold;
+    command_.tau_cmd = {};
+    ++counters_.compliant_hold_periods;
+  } else if (sp.hold || link_.robot().options().command_mode == ClientCommandMode::kPosition) {
     command_.mode = ControlMode::kPosition;
     command_.tau_cmd = {};
   } else {
@@ -258,6 +273,8 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
   j["periods"] = s.periods;
   j["commanded_periods"] = s.commanded_periods;
   j["held_periods"] = s.held_periods;
+  j["robot_hold"] = toString(s.robot_hold);
+  j["compliant_hold_periods"] = s.compliant_hold_periods;
   j["torque_limited_periods"] = s.torque_limited_periods;
   j["advanced_by_timeout"] = s.advanced_by_timeout;
   j["skipped_periods"] = s.skipped_periods;

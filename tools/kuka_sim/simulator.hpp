@@ -8,7 +8,7 @@
 // t_k + 1 ms. Set point: while commanding, the client's (torque mode: its torque overlay about
 // its position; position mode: its position); otherwise the robot holds where the FRI side says,
 // with its stiff position servo, as a Sunrise application holds the arm before and after the
-// FRI motion.
+// FRI motion (after it, with RobotHold::kCompliant, the application's compliant hold instead).
 //
 // The external torque in the monitoring message follows KUKA's definition (measured minus model
 // torque): in statics that is -J^T F of the true contact force F on the tool.
@@ -40,6 +40,14 @@ enum class ClockKind : std::uint8_t {
 
 [[nodiscard]] const char* toString(ClockKind clock) noexcept;
 
+/// What the robot application does with the arm once the FRI motion has ended.
+enum class RobotHold : std::uint8_t {
+  kPosition,   ///< holds the arm's position with its stiff servo (a plain application)
+  kCompliant,  ///< a Cartesian impedance hold soft along the tool axis (the README's application)
+};
+
+[[nodiscard]] const char* toString(RobotHold hold) noexcept;
+
 struct SimulatorOptions {
   std::string model_path;  ///< MJCF of the cell (tools/kuka_sim/model/iiwa14_kuka_sim.xml)
   SurfaceParams surface;
@@ -47,6 +55,7 @@ struct SimulatorOptions {
   FtMismatchOptions ft;  ///< F/T bias and delay (its noise: link.rdt)
   SimLinkConfig link = defaultSimLinkConfig();
   ClockKind clock = ClockKind::kLockstep;
+  RobotHold robot_hold = RobotHold::kPosition;  ///< after commanding (before it: the position)
   std::int64_t lockstep_timeout_ns = secondsToNsTruncated(config::sim_link::kLockstepWallTimeout);
   double duration_s = 0.0;                                ///< [s] simulated; 0 = until stopped
   std::optional<JointVector> start_q;                     ///< [rad] else the posture above the pad
@@ -62,8 +71,10 @@ struct SimulatorSummary {
   double sim_seconds = 0.0;   ///< [s] simulated
   double wall_seconds = 0.0;  ///< [s] from the first period to the last
   std::uint64_t periods = 0;
-  std::uint64_t commanded_periods = 0;       ///< periods the client's set point drove the arm
-  std::uint64_t held_periods = 0;            ///< periods the robot held the arm
+  std::uint64_t commanded_periods = 0;  ///< periods the client's set point drove the arm
+  std::uint64_t held_periods = 0;       ///< periods the robot held the arm
+  RobotHold robot_hold = RobotHold::kPosition;
+  std::uint64_t compliant_hold_periods = 0;  ///< of held_periods, in the compliant hold
   std::uint64_t torque_limited_periods = 0;  ///< some joint at tau_max
   std::uint64_t advanced_by_timeout = 0;     ///< lockstep periods with no answer in time
   std::uint64_t skipped_periods = 0;         ///< real time: periods lost to a late simulator

@@ -143,6 +143,10 @@ struct Scenario {
   kuka_sim::FtMismatchOptions ft;                                     ///< bias (and its jump)
   std::optional<kuka_sim::JointVector> start_q;                       ///< [rad] else above the pad
   double start_clearance = config::sim::kStartClearance;  ///< [m] of the start above the pad
+  double pulse_amplitude = 0.0;                           ///< [m] of the pad's pulse (0: static)
+  double pulse_frequency = config::sim::kPulseFrequency;  ///< [Hz]
+  /// The robot application's hold once the FRI motion has ended.
+  kuka_sim::RobotHold robot_hold = kuka_sim::RobotHold::kPosition;
 };
 
 struct LoopRun {
@@ -170,6 +174,9 @@ LoopRun runScenario(const Scenario& scenario) {
   so.ft = scenario.ft;
   so.start_q = scenario.start_q;
   so.start_clearance = scenario.start_clearance;
+  so.surface.pulse_amplitude = scenario.pulse_amplitude;
+  so.surface.pulse_frequency = scenario.pulse_frequency;
+  so.robot_hold = scenario.robot_hold;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
   // With the planner on its thread (wall time) robot time must not run ahead of wall time: a
   // lockstep no faster than real time (inline, lockstep runs as fast as the answers come).
@@ -260,6 +267,29 @@ const NominalTimes& nominalTimes() {
 
 double trackingStart() { return nominalTimes().track; }
 
+/// The paper's pulsing pad (3 mm at config::sim::kPulseFrequency, 1 Hz).
+constexpr double kPaperPulse = 0.003;  // [m]
+
+/// [s] the first time from t_s on at which the pulsing pad is at its lowest (sin = -1): a hold
+/// from there meets the whole rise of the pad.
+double nextPulseTrough(double t_s) {
+  const double f = config::sim::kPulseFrequency;
+  return (std::ceil(t_s * f - 0.75) + 0.75) / f;
+}
+
+/// [s] when the fault-free run on the paper's pulsing pad entered the tracking (NaN if not).
+double pulsingTrackingStart() {
+  static const double track = [] {
+    Scenario nominal;
+    nominal.name = "nominal_pulsing";
+    nominal.pulse_amplitude = kPaperPulse;
+    const LoopRun run = runScenario(nominal);
+    EXPECT_TRUE(run.firmware.completed) << "the fault-free pulsing run: " << run.firmware.faults;
+    return firstTimeIn(run.log, "track");
+  }();
+  return track;
+}
+
 std::string describe(const LoopRun& run) {
   const FirmwareSummary& s = run.firmware;
   std::ostringstream out;
@@ -286,7 +316,7 @@ void expectSafeRun(const LoopRun& run, const Scenario& scenario) {
   EXPECT_FALSE(run.hung) << "the firmware did not return by itself";
   // Lockstep ran on answers (a silent robot owes none), not on timeouts: at most the last
   // period's, when the firmware has returned.
-  EXPECT_LE(run.sim.advanced_by_timeout, 2U);
+  EXPECT_LE(run.sim.advanced_by_timeout, 2U + static_cast<unsigned>(scenario.periods_after));
   EXPECT_EQ(run.firmware.log_records_dropped, 0U);
   ASSERT_FALSE(run.log.rows.empty());
   ASSERT_FALSE(run.truth.rows.empty());
@@ -800,6 +830,39 @@ double oldestTrackedPlan(const LoopRun& run) {
   return oldest;
 }
 
+/// [N] the largest true normal force of the run in [from_s, to_s] of simulated time.
+double peakTrueForceBetween(const LoopRun& run, double from_s, double to_s) {
+  const std::size_t f = run.truth.column("normal_force"), t = run.truth.column("t");
+  double peak = 0.0;
+  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
+    const double ti = run.truth.number(i, t);
+    if (ti >= from_s && ti <= to_s) peak = std::max(peak, run.truth.number(i, f));
+  }
+  return peak;
+}
+
+/// Periods of the robot's own hold simulated after the firmware has returned: two pulses.
+constexpr int kHoldAfterPeriods = 2000;
+/// [N] a hold may press this much harder than the fault found the tool (the pad's own motion
+/// through the hold's compliance, and the tool's inertia).
+constexpr double kHoldForceMargin = 0.3;
+/// [N] the press released: the last pulse's peak force on the held tool at most this.
+constexpr double kReleasedForce = 1.0;
+
+/// A hold on the pulsing pad from `at`: never harder than the fault found the tool (plus the
+/// margin), and over the last pulse of the robot's hold at most kReleasedForce.
+void expectPressReleasedOnThePulsingPad(const LoopRun& run, double at) {
+  const ContactAfter c = contactAfter(run.truth, at);
+  EXPECT_LE(c.max_force, c.force_at + kHoldForceMargin) << "a hold pressed harder";
+  const std::size_t t = run.truth.column("t");
+  const double end = run.truth.number(run.truth.rows.size() - 1, t);
+  const double last_pulse =
+      peakTrueForceBetween(run, end - 1.0 / config::sim::kPulseFrequency, end);
+  std::printf("  last pulse of the hold (to %.3f s): peak %.3f N\n", end, last_pulse);
+  EXPECT_LE(last_pulse, kReleasedForce) << "the press was not released";
+  EXPECT_GE(end, at + 1.5 / config::sim::kPulseFrequency) << "too little of the hold simulated";
+}
+
 void expectDrillInvariants(const LoopRun& run) {
   const double peak = peakTrueForce(run);
   EXPECT_LT(peak, cfg::kForceLimit) << "true force";
@@ -1166,6 +1229,96 @@ TEST(ClosedLoopFaults, TheRobotLeavingCommandingHoldsWithSessionLost) {
   expectHoldFromTrack(run, sv::Cause::kSessionLost, at, at + 2 * config::sim::kTimeStep);
 }
 
+// A hold in contact on a moving pad. After the firmware has gone (here: the robot ended the FRI
+// motion while tracking) only the robot application holds the arm; a position hold against the
+// paper's pulsing pad pressed the held tool to 10.56 N every pulse (fresh-clone trial,
+// 2026-12-21). The fault comes at the pad's lowest, so the hold meets its whole rise; the
+// simulator runs 2 s (two pulses) of the robot's hold after the firmware has returned: the true
+// force stays under the limit and the press is released.
+TEST(ClosedLoopFaults, TheRobotLeavingCommandingOnAPulsingPadReleasesThePress) {
+  const double track = pulsingTrackingStart();
+  ASSERT_TRUE(std::isfinite(track));
+  Scenario scenario;
+  scenario.name = "commanding_end_pulsing";
+  scenario.pulse_amplitude = kPaperPulse;
+  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
+  const double at = nextPulseTrough(track + kFaultAfter);
+  scenario.faults.commanding_end_at_s = at;
+  scenario.periods_after = kHoldAfterPeriods;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  expectHoldFromTrack(run, sv::Cause::kSessionLost, at, at + 2 * config::sim::kTimeStep);
+  expectPressReleasedOnThePulsingPad(run, at);
+}
+
+// The quality capped at FAIR while tracking on the pulsing pad: the firmware still commands in
+// its hold (fri_quality) for its linger, then returns, and the robot's command timeout hands the
+// arm to the robot application's hold. Neither presses harder than the fault found the tool.
+TEST(ClosedLoopFaults, AQualityHoldOnAPulsingPadDoesNotPressHarder) {
+  const double track = pulsingTrackingStart();
+  ASSERT_TRUE(std::isfinite(track));
+  Scenario scenario;
+  scenario.name = "quality_fair_pulsing";
+  scenario.pulse_amplitude = kPaperPulse;
+  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
+  const double at = nextPulseTrough(track + kFaultAfter);
+  scenario.faults.quality_drop_at_s = at;
+  scenario.faults.quality_drop_to = firmware::link::ConnectionQuality::kFair;
+  scenario.periods_after = kHoldAfterPeriods;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  expectHoldFromTrack(run, sv::Cause::kFriQuality, at, at + 2 * config::sim::kTimeStep);
+  // The firmware's own hold, while it still commands: from the fault to its last cycle.
+  const std::size_t t = run.log.column("t");
+  const double last = run.log.number(run.log.rows.size() - 1, t);
+  const ContactAfter c = contactAfter(run.truth, at);
+  EXPECT_LE(peakTrueForceBetween(run, at, last), c.force_at + kHoldForceMargin)
+      << "the firmware's hold pressed harder than the fault found the tool";
+  expectPressReleasedOnThePulsingPad(run, at);
+}
+
+// RDT has no checksum: 2 % of the F/T records damaged on the wire (a bit flipped) from T. The
+// trial before the checks read one as 126.8 N m (tool_torque); here, before them, a flipped
+// status bit faulted ft_fault at once. Now refused and counted: records beyond the calibrated
+// range, rdt_sequence jumps (one taken as the newest made the true records after it look
+// reordered), fault bits not confirmed by the next records. A flip that stays inside the range
+// is a force like any other: it may fault on the force's own checks and retract, safely.
+TEST(ClosedLoopFaults, CorruptedFtRecordsAreRefusedOrRetractOnTheForceChecks) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = linkDrill("ft_corrupt");
+  scenario.faults.on_fri_out = false;
+  scenario.faults.on_rdt_out = true;
+  scenario.faults.corrupt_rate = 0.02;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  expectDrillInvariants(run);
+  const FirmwareSummary& s = run.firmware;
+  std::printf(
+      "  corrupted %llu: beyond range %llu, sequence jumps %llu, unconfirmed faults %llu, "
+      "unhealthy %llu, lossy windows %llu; %s\n",
+      static_cast<unsigned long long>(run.sim.link.faults.corrupted),
+      static_cast<unsigned long long>(s.rdt.implausible),
+      static_cast<unsigned long long>(s.rdt.sequence_jumps),
+      static_cast<unsigned long long>(s.rdt.unconfirmed_faults),
+      static_cast<unsigned long long>(s.rdt.unhealthy),
+      static_cast<unsigned long long>(s.rdt.lossy_windows), describe(run).c_str());
+  EXPECT_GT(run.sim.link.faults.corrupted, 5U);
+  EXPECT_GT(s.rdt.implausible, 0U);
+  EXPECT_GT(s.rdt.sequence_jumps + s.rdt.unconfirmed_faults, 0U);
+  EXPECT_LE(s.rdt.implausible + s.rdt.sequence_jumps + s.rdt.unconfirmed_faults,
+            run.sim.link.faults.corrupted);
+  EXPECT_EQ(s.rdt.unhealthy, 0U) << "a damaged status taken as the sensor's";
+  if (!s.completed) {
+    EXPECT_TRUE(s.fault == sv::Cause::kTangentialForce || s.fault == sv::Cause::kForceLimit ||
+                s.fault == sv::Cause::kToolTorque)
+        << describe(run);
+    EXPECT_TRUE(std::isfinite(firstTimeIn(run.log, "fault_retract"))) << describe(run);
+    EXPECT_EQ(s.final_state, sv::SupervisorState::kHold);
+  }
+}
+
 // The F/T status word gets a fault bit at T: ft_fault at the first such record, then the
 // retract and the hold (the retract needs no force reading).
 TEST(ClosedLoopFaults, AnFtStatusErrorRetractsAndHoldsWithFtFault) {
@@ -1179,7 +1332,10 @@ TEST(ClosedLoopFaults, AnFtStatusErrorRetractsAndHoldsWithFtFault) {
   expectDrillInvariants(run);
   EXPECT_GT(run.firmware.rdt.unhealthy, 0U);
   EXPECT_EQ(run.firmware.rdt.last_status, config::sim_link::kFtFaultStatusWord);
-  expectFaultRetractAndHold(run, sv::Cause::kFtFault, at, at + 2 * config::sim::kTimeStep);
+  // Believed once config::link::kFtFaultRecords records in a row carry it.
+  expectFaultRetractAndHold(run, sv::Cause::kFtFault, at,
+                            at + (config::link::kFtFaultRecords + 1) * config::sim::kTimeStep);
+  EXPECT_GE(run.firmware.rdt.unconfirmed_faults, config::link::kFtFaultRecords - 1U);
   std::printf("  ft_fault after %.3f s\n", faultTime(run) - at);
 }
 

@@ -77,15 +77,117 @@ TEST(RdtClientProtocol, CountsGapsDuplicatesReordersAndMalformed) {
   EXPECT_EQ(protocol.latest().time_ns, 2);
 }
 
-TEST(RdtClientProtocol, FlagsANonZeroStatus) {
+// A fault bit is believed once config::link::kFtFaultRecords records in a row carry one (a
+// flipped status bit on the wire is one record): those before are refused and counted.
+TEST(RdtClientProtocol, FlagsANonZeroStatusOnceItPersists) {
+  constexpr int kConfirm = config::link::kFtFaultRecords;
+  static_assert(kConfirm >= 2, "the test wants a confirmation to wait for");
   RdtClientProtocol protocol;
-  protocol.onRecord(record(1, 0x80000000U), 0);
+  ASSERT_EQ(protocol.onRecord(record(1), 0), RdtRxStatus::kNewest);
+  // One damaged status between healthy records: refused, counted, never a fault.
+  EXPECT_EQ(protocol.onRecord(record(2, 0x80000000U), kMs), RdtRxStatus::kImplausible);
+  EXPECT_EQ(protocol.health(kMs), RdtHealth::kFresh);
+  EXPECT_EQ(protocol.onRecord(record(3), 2 * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.statistics().unconfirmed_faults, 1U);
+  EXPECT_EQ(protocol.statistics().unhealthy, 0U);
+  // A fault that persists: the kConfirm-th record in a row is taken, and faults.
+  std::uint32_t seq = 4;
+  for (int i = 1; i < kConfirm; ++i, ++seq) {
+    EXPECT_EQ(protocol.onRecord(record(seq, 0x80000000U), seq * kMs), RdtRxStatus::kImplausible);
+    EXPECT_EQ(protocol.health(seq * kMs), RdtHealth::kFresh);
+  }
+  EXPECT_EQ(protocol.onRecord(record(seq, 0x80000000U), seq * kMs), RdtRxStatus::kNewest);
   EXPECT_FALSE(protocol.latest().healthy);
   EXPECT_EQ(protocol.statistics().unhealthy, 1U);
+  EXPECT_EQ(protocol.statistics().unconfirmed_faults, static_cast<std::uint64_t>(kConfirm));
   EXPECT_EQ(protocol.statistics().last_status, 0x80000000U);
-  EXPECT_EQ(protocol.health(0), RdtHealth::kSensorFault);
-  protocol.onRecord(record(2), 1);
-  EXPECT_EQ(protocol.health(1), RdtHealth::kFresh);
+  EXPECT_EQ(protocol.health(seq * kMs), RdtHealth::kSensorFault);
+  ++seq;
+  protocol.onRecord(record(seq), seq * kMs);
+  EXPECT_EQ(protocol.health(seq * kMs), RdtHealth::kFresh);
+}
+
+// One flipped bit in rdt_sequence made a record look far ahead; taken as the newest, every true
+// record after it read as reordered and the data went stale (trial, 2 % corrupted records).
+// A jump past config::link::kRdtMaxSequenceJump is refused, unless kRdtJumpResyncRecords in a
+// row jump alike (the box restarted its count): then taken, the gap counted.
+TEST(RdtClientProtocol, ASequenceJumpIsRefusedUnlessTheRecordsAfterItAgree) {
+  constexpr auto kJump = static_cast<std::uint32_t>(config::link::kRdtMaxSequenceJump);
+  RdtClientProtocol protocol;
+  ASSERT_EQ(protocol.onRecord(record(10), 0), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.onRecord(record(11 + kJump), kMs), RdtRxStatus::kImplausible);
+  EXPECT_EQ(protocol.onRecord(record(10 + (1U << 20)), kMs), RdtRxStatus::kImplausible);
+  EXPECT_EQ(protocol.statistics().sequence_jumps, 2U);
+  EXPECT_EQ(protocol.onRecord(record(11), 2 * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.onRecord(record(12), 3 * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.sequence().missing, 0U);
+  EXPECT_EQ(protocol.health(3 * kMs), RdtHealth::kFresh);
+  // Just at the bound: a gap, taken.
+  EXPECT_EQ(protocol.onRecord(record(12 + kJump), 4 * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.sequence().missing, kJump - 1);
+  // The count restarted far ahead: the records after the jump agree, and are taken.
+  const std::uint32_t restart = 12 + kJump + 100'000;
+  const int resync = config::link::kRdtJumpResyncRecords;
+  for (int i = 0; i + 1 < resync; ++i) {
+    EXPECT_EQ(protocol.onRecord(record(restart + static_cast<std::uint32_t>(i)), (5 + i) * kMs),
+              RdtRxStatus::kImplausible);
+  }
+  EXPECT_EQ(protocol.onRecord(record(restart + static_cast<std::uint32_t>(resync - 1)), 9 * kMs),
+            RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.statistics().sequence_jumps, 2U + static_cast<std::uint64_t>(resync - 1));
+}
+
+// RDT has no checksum: a damaged record decodes. One that reads beyond the calibration's
+// range (config::link::kFtForceRange, kFtTorqueRange) without the sensor saying so in its status
+// is refused and counted, and neither becomes the newest nor moves the sequence on; a saturated
+// sensor says so (a fault bit), so a record beyond the range with a fault bit is taken and
+// faults as the status says. A corrupted record once read 126.8 N m (fresh-clone trial).
+TEST(RdtClientProtocol, ARecordBeyondTheCalibratedRangeIsRefusedAndCounted) {
+  RdtClientProtocol protocol;
+  ASSERT_EQ(protocol.onDatagram(bytesOf(record(1)), 1 * kMs), RdtRxStatus::kNewest);
+  const double counts_per_nm = config::link::kCountsPerTorque;
+  const double counts_per_n = config::link::kCountsPerForce;
+  for (int axis = 0; axis < 6; ++axis) {
+    SCOPED_TRACE(axis);
+    RdtRecord r = record(static_cast<std::uint32_t>(2 + axis));
+    const double range = axis < 3
+                             ? config::link::kFtForceRange[static_cast<std::size_t>(axis)]
+                             : config::link::kFtTorqueRange[static_cast<std::size_t>(axis - 3)];
+    const double per_unit = axis < 3 ? counts_per_n : counts_per_nm;
+    // Just inside the range: taken.
+    r.counts[static_cast<std::size_t>(axis)] = static_cast<std::int32_t>(-0.99 * range * per_unit);
+    EXPECT_EQ(protocol.onRecord(r, (2 + axis) * kMs), RdtRxStatus::kNewest);
+  }
+  const std::uint32_t newest = protocol.latest().record.rdt_sequence;
+  const std::uint64_t gaps = protocol.sequence().missing;
+  std::uint64_t refused = 0;
+  for (int axis = 0; axis < 6; ++axis) {
+    SCOPED_TRACE(axis);
+    RdtRecord r = record(newest + 1);
+    const double range = axis < 3
+                             ? config::link::kFtForceRange[static_cast<std::size_t>(axis)]
+                             : config::link::kFtTorqueRange[static_cast<std::size_t>(axis - 3)];
+    const double per_unit = axis < 3 ? counts_per_n : counts_per_nm;
+    r.counts[static_cast<std::size_t>(axis)] = static_cast<std::int32_t>(1.01 * range * per_unit);
+    EXPECT_EQ(protocol.onRecord(r, 20 * kMs), RdtRxStatus::kImplausible);
+    EXPECT_EQ(protocol.statistics().implausible, ++refused);
+    EXPECT_EQ(protocol.latest().record.rdt_sequence, newest) << "taken as the newest";
+  }
+  EXPECT_EQ(protocol.sequence().missing, gaps) << "the refused records moved the sequence";
+  EXPECT_EQ(protocol.onRecord(record(newest + 1), 21 * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.sequence().missing, gaps);
+  // Beyond the range with a fault bit: the sensor's own word, taken once it persists.
+  RdtRecord saturated = record(newest + 2, 0x00010000U);
+  saturated.counts[2] =
+      static_cast<std::int32_t>(2.0 * config::link::kFtForceRange[2] * counts_per_n);
+  for (int i = 1; i < config::link::kFtFaultRecords; ++i) {
+    EXPECT_EQ(protocol.onRecord(saturated, 22 * kMs), RdtRxStatus::kImplausible);
+    ++saturated.rdt_sequence;
+  }
+  EXPECT_EQ(protocol.onRecord(saturated, 22 * kMs), RdtRxStatus::kNewest);
+  EXPECT_FALSE(protocol.latest().healthy);
+  EXPECT_EQ(protocol.statistics().implausible, refused);
+  EXPECT_STREQ(toString(RdtRxStatus::kImplausible), "implausible");
 }
 
 TEST(RdtClientProtocol, DataOlderThanTheTimeoutIsStale) {
@@ -104,7 +206,8 @@ TEST(RdtClientProtocol, DataOlderThanTheTimeoutIsStale) {
 TEST(RdtClientProtocol, StatusFaultBitsFaultAndWarningBitsAreCountedOnly) {
   // The checks' mask, not config's (whose latch bit is not known): bit 16 a warning here.
   constexpr std::uint32_t kLatch = 1U << 16;
-  RdtClientProtocol protocol({}, kFtStaleTimeoutNs, RdtChecks{.warning_mask = kLatch});
+  RdtClientProtocol protocol({}, kFtStaleTimeoutNs,
+                             RdtChecks{.warning_mask = kLatch, .fault_records = 1});
   protocol.onRecord(record(1, kLatch), 0);
   EXPECT_TRUE(protocol.latest().healthy);
   EXPECT_TRUE(protocol.statusWarning());
@@ -118,7 +221,7 @@ TEST(RdtClientProtocol, StatusFaultBitsFaultAndWarningBitsAreCountedOnly) {
   EXPECT_EQ(protocol.statistics().status_warnings, 1U);
   // With config's checks every non-zero bit is a fault.
   static_assert(config::link::kRdtStatusWarningMask == 0U);
-  RdtClientProtocol strict;
+  RdtClientProtocol strict({}, kFtStaleTimeoutNs, RdtChecks{.fault_records = 1});
   strict.onRecord(record(1, kLatch), 0);
   EXPECT_EQ(strict.health(0), RdtHealth::kSensorFault);
   EXPECT_FALSE(strict.statusWarning());
