@@ -188,7 +188,8 @@ void ControlCore::fillSupervisorInput(const CycleInput& in) noexcept {
   s.ft_frozen = in.ft_health == link::RdtHealth::kFrozen;
   s.ft_cross_checked = cross_fresh_ && cross_.valid() && force_.tared();
   s.ft_disagreement = s.ft_cross_checked ? (force_.force() - cross_.force()).norm() : 0.0;
-  if (s.ft_cross_checked && supervisor_.commanding()) {
+  // Before the approach too: the supervisor stops a disagreement there (its model wrong).
+  if (s.ft_cross_checked && (supervisor_.commanding() || state == State::kWaitSession)) {
     // A non-finite one is the supervisor's fault to name, not a maximum.
     if (s.ft_disagreement > counters_.ft_disagreement_max) {
       counters_.ft_disagreement_max = s.ft_disagreement;

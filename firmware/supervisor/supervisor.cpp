@@ -207,10 +207,23 @@ void Supervisor::enter(const SupervisorInput& input, SupervisorState to, Cause c
   force_low_ = false;
 }
 
+std::int64_t Supervisor::trackDisagreement(const SupervisorInput& in) noexcept {
+  // Written so that a NaN disagreement counts as one.
+  const bool disagree = in.ft_cross_checked && !(in.ft_disagreement <= limits_.max_ft_disagreement);
+  if (disagree && !disagreeing_) disagree_ns_ = in.t_ns;
+  disagreeing_ = disagree;
+  return disagreeing_ ? in.t_ns - disagree_ns_ : -1;
+}
+
 void Supervisor::stepWaitSession(const SupervisorInput& in) noexcept {
   const double in_state_s = nsToSeconds(in.t_ns - entered_ns_);
+  // In free air, before any motion: a robot whose external torque disagrees with the tared F/T
+  // (its model wrong: a load in Sunrise that is not the tool's) would fault as soon as it moved.
+  const std::int64_t disagreed_ns = trackDisagreement(in);
   if (in.stop_requested) {
     enter(in, State::kDone, Cause::kStopRequested, in_state_s);
+  } else if (disagreed_ns > limits_.ft_disagreement_ns) {
+    enter(in, State::kHold, Cause::kFtDisagrees, in.ft_disagreement);
   } else if (in.session == SessionState::kCommandingActive && in.session_configured &&
              qualityAtLeast(in.quality, limits_.min_quality) && in.ft_fresh) {
     enter(in, State::kApproach, Cause::kSessionReady, wireValue(in.quality));
@@ -247,11 +260,7 @@ void Supervisor::stepMotion(const SupervisorInput& in) noexcept {
     }
   }
 
-  // Written so that a NaN disagreement counts as one.
-  const bool disagree = in.ft_cross_checked && !(in.ft_disagreement <= lim.max_ft_disagreement);
-  if (disagree && !disagreeing_) disagree_ns_ = in.t_ns;
-  disagreeing_ = disagree;
-  const std::int64_t disagreed_ns = disagreeing_ ? in.t_ns - disagree_ns_ : -1;
+  const std::int64_t disagreed_ns = trackDisagreement(in);
 
   Decision d = linkFault(in, lim);
   if (!d.made()) {

@@ -529,6 +529,8 @@ class Supervisor {
  private:
   void enter(const SupervisorInput& input, SupervisorState to, Cause cause, double value) noexcept;
   void stepWaitSession(const SupervisorInput& input) noexcept;
+  /// [ns] how long the F/T and the robot have disagreed, this cycle included (< 0: they agree).
+  std::int64_t trackDisagreement(const SupervisorInput& input) noexcept;
   void stepMotion(const SupervisorInput& input) noexcept;
 
   SupervisorLimits limits_;

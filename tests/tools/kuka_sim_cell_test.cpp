@@ -430,6 +430,8 @@ TEST(KukaSimOptions, ParsesEveryKindOfValueAndRejectsBadOnes) {
                                          "/tmp/s.json",
                                          "--robot-hold",
                                          "compliant",
+                                         "--pulse-phase",
+                                         "-1.5",
                                          "--recommand"};
   ASSERT_EQ(parseCommandLine(ok, c), "");
   EXPECT_EQ(c.simulator.clock, ClockKind::kRealTime);
@@ -444,6 +446,7 @@ TEST(KukaSimOptions, ParsesEveryKindOfValueAndRejectsBadOnes) {
   EXPECT_EQ(c.json_path, "/tmp/s.json");
   EXPECT_TRUE(c.simulator.link.fri.recommand);
   EXPECT_EQ(c.simulator.robot_hold, kuka_sim::RobotHold::kCompliant);
+  EXPECT_DOUBLE_EQ(c.simulator.surface.pulse_phase, -1.5);
   EXPECT_EQ(CommandLine{}.simulator.robot_hold, kuka_sim::RobotHold::kPosition);
 
   const std::vector<std::vector<std::string_view>> bad{
@@ -453,7 +456,7 @@ TEST(KukaSimOptions, ParsesEveryKindOfValueAndRejectsBadOnes) {
       {"--joint-stiffness", "1,2"}, {"--stiffness-map", "1,1,1,0"},
       {"--young", "nan"},           {"--duration"},
       {"--no-such-option", "1"},    {"--send-period-ms", "0"},
-      {"--robot-hold", "soft"}};
+      {"--robot-hold", "soft"},     {"--pulse-phase", "7"}};
   for (const auto& tokens : bad) {
     CommandLine d;
     EXPECT_NE(parseCommandLine(tokens, d), "") << tokens[0];

@@ -149,6 +149,34 @@ TEST(PlantMismatch, TrueGravityCompensationFollowsTheMismatchedArm) {
   }
 }
 
+// KUKA's external torque is its sensors' reading less its model's: at rest in free air, zero
+// when the controller's model is the arm's, the model's gravity error when it is not (a wrong
+// load in Sunrise, a heavier arm), which the firmware then sees as an external force.
+TEST(PlantMismatch, KukasExternalTorqueCarriesItsModelsErrorInFreeAir) {
+  GravityReference reference;
+  ASSERT_TRUE(reference.ok());
+  for (const bool true_model : {false, true}) {
+    SCOPED_TRACE(true_model ? "the controller knows the arm" : "the controller's model nominal");
+    SimOptions options;
+    options.mass_scale = 1.08;
+    options.com_offset = 0.01;
+    options.compensate_true_gravity = true_model;
+    const PlantOutput out = holdAtRest(options);
+    const JointVector truth = reference.torque(out.q, options.mass_scale, options.com_offset);
+    const JointVector believed = reference.torque(out.q, 1.0, 0.0);
+    double largest = 0.0;
+    for (int i = 0; i < kNq; ++i) {
+      const double expected = true_model ? 0.0 : truth[i] - believed[i];
+      EXPECT_NEAR(out.tau_external_estimate[i], expected, kGravityTolerance) << "joint " << i + 1;
+      EXPECT_EQ(out.tau_external[i], 0.0) << "no contact, no push";
+      largest = std::max(largest, std::abs(out.tau_external_estimate[i]));
+    }
+    if (!true_model) {
+      EXPECT_GT(largest, 50 * kGravityTolerance);
+    }
+  }
+}
+
 // Joint 7 free (no impedance) under a constant torque overlay reaches the speed where the
 // torque balances the damping and the friction. Joint 7 turns the tool about its own axis
 // (both centres of mass on it): no gravity, no coupling, constant inertia.

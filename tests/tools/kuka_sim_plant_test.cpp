@@ -309,6 +309,33 @@ TEST_F(PlantTest, TheCompliantHoldBacksOffAlongTheToolAxisAndYieldsToThePad) {
   }
 }
 
+// With the controller's model right, KUKA's external torque (sensors less the model's
+// M qdd + c + g) is the contact's -J^T F on a moving, pressed arm too: the dynamics cancel.
+TEST_F(PlantTest, KukasExternalTorqueIsTheContactsOnAMovingPressedArm) {
+  constexpr double kTolerance = 1e-3;  // [N m]
+  constexpr double kSwing = 0.05;      // [rad] joint 1, at 1 Hz
+  const JointVector q_touch = touchingPosture(plant_);
+  plant_.reset(q_touch);
+  PlantCommand cmd;
+  cmd.mode = ControlMode::kPosition;
+  cmd.q_cmd = q_touch;
+  double worst = 0.0, largest = 0.0;
+  for (int k = 0; k < steps(2.0); ++k) {
+    const double t = kDt * k;
+    cmd.pad_offset = std::min(hertzIndentation(kSlideForce), kPressSpeed * 4 * t);
+    cmd.q_cmd[0] = q_touch[0] + kSwing * std::sin(kTwoPi * t);
+    const PlantOutput& out = plant_.step(cmd);
+    for (int i = 0; i < kuka_sim::kNq; ++i) {
+      worst = std::max(worst, std::abs(out.tau_external_estimate[i] + out.tau_external[i]));
+      largest = std::max(largest, std::abs(out.tau_external[i]));
+    }
+  }
+  std::printf("external torque: largest %.3f N m, estimate off by at most %.2e N m\n", largest,
+              worst);
+  EXPECT_GT(largest, 0.1) << "the pad did not press";
+  EXPECT_LT(worst, kTolerance);
+}
+
 TEST_F(PlantTest, ClampsTorquesAtTheRobotsLimits) {
   constexpr double kExcess = 2.0;  // [-] overlay as a multiple of the limit
   plant_.reset(nominal());
@@ -407,6 +434,34 @@ TEST(PlantPulse, PadPulsesAtConfiguredAmplitudeAndFrequency) {
   RecordProperty("frequency_Hz", sci(frequency));
   EXPECT_NEAR((hi - lo) / 2, kAmplitude, kAmplitudeTolerance * kAmplitude);
   EXPECT_NEAR(frequency, kFrequency, kFrequencyTolerance * kFrequency);
+}
+
+// The phase shifts the pulse in time: with phase p the pad crosses zero upwards p / w earlier.
+TEST(PlantPulse, ThePhaseShiftsThePulse) {
+  constexpr double kPhase = 1.0;       // [rad]
+  constexpr double kTolerance = 2e-3;  // [s] of the servo's lag difference between the runs
+  const auto firstUpCrossing = [](double phase) {
+    kuka_sim::SurfaceParams surface;
+    surface.pulse_amplitude = 0.003;
+    surface.pulse_phase = phase;
+    Plant plant{SOFTMPC_KUKA_SIM_MODEL, surface};
+    plant.reset(nominal());
+    PlantCommand cmd;
+    cmd.q_cmd = nominal();
+    double prev = 0.0;
+    for (int k = 0; k < steps(2.5); ++k) {
+      const PlantOutput& out = plant.step(cmd);
+      const double z = out.truth.pad_position;
+      if (out.time > 0.5 && prev < 0 && z >= 0) return out.time - kDt * z / (z - prev);
+      prev = z;
+    }
+    return -1.0;
+  };
+  const double t0 = firstUpCrossing(0.0), t1 = firstUpCrossing(kPhase);
+  ASSERT_GT(t0, 0.0);
+  ASSERT_GT(t1, 0.0);
+  const double w = kTwoPi * config::sim::kPulseFrequency;
+  EXPECT_NEAR(t0 - t1, kPhase / w, kTolerance);
 }
 
 // MuJoCo is C: its heap goes through mju_user_malloc, not operator new.

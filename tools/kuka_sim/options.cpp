@@ -199,6 +199,10 @@ std::string parseValued(std::string_view name, std::string_view value, CommandLi
   if (name == "--friction-map") return parseMap(name, value, s.friction_map);
   if (name == "--pulse-amplitude") return parseNonNegative(name, value, s.pulse_amplitude);
   if (name == "--pulse-frequency") return parsePositive(name, value, s.pulse_frequency);
+  if (name == "--pulse-phase") {
+    return parseInRange(name, value, -2.0 * std::numbers::pi, 2.0 * std::numbers::pi,
+                        s.pulse_phase);
+  }
   if (name == "--start-q") {
     JointVector q{};
     std::string error = parseList(name, value, q);
@@ -269,6 +273,7 @@ std::string parseCommandLine(std::span<const std::string_view> tokens, CommandLi
                            "--friction-map",
                            "--pulse-amplitude",
                            "--pulse-frequency",
+                           "--pulse-phase",
                            "--start-q",
                            "--start-clearance",
                            "--start-seed",
@@ -341,7 +346,7 @@ std::string commandLineHelp() {
          "  --young PA  --poisson NU  --friction MU  --viscous KD  --hunt-crossley A\n"
          "  --bristle N/M  --tilt-deg DEG  --normal X,Y,Z\n"
          "  --stiffness-map GU,GV,RIPPLE,WAVELENGTH  --friction-map GU,GV,RIPPLE,WAVELENGTH\n"
-         "  --pulse-amplitude M  --pulse-frequency HZ\n"
+         "  --pulse-amplitude M  --pulse-frequency HZ  --pulse-phase RAD (A sin(w t + phase))\n"
          "  --start-q q1,..,q7  --start-clearance M\n"
          "  --start-seed N               a random start: tip 5-30 cm above the task's start,\n"
          "                               elbow and wrist turned (config::sim::kRandomStart*)\n"

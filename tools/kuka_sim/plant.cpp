@@ -196,6 +196,9 @@ Plant::Plant(const std::string& model_path, const SurfaceParams& surface, const 
   }
   g_.assign(static_cast<std::size_t>(m_->nv), 0.0);
   jac_.assign(6 * static_cast<std::size_t>(m_->nv), 0.0);
+  step_qpos_.assign(static_cast<std::size_t>(m_->nq), 0.0);
+  step_qvel_.assign(static_cast<std::size_t>(m_->nv), 0.0);
+  inverse_.assign(static_cast<std::size_t>(m_->nv), 0.0);
   reset(JointVector{});
 }
 
@@ -329,6 +332,7 @@ void Plant::reset(const JointVector& q0) {
   out_ = PlantOutput{};
   applyContact();  // at rest the bristle stays relaxed; a tip placed in the pad is pushed
   mj_forward(m_, d_);
+  saveStepStart();
   observe();
 }
 
@@ -444,13 +448,14 @@ void Plant::actuate(const PlantCommand& command) noexcept {
     out_.tau_applied[i] = tau;
     out_.tau_gravity[i] = g_[arm_dof_[i]];
   }
-  // The pad's servo: reference offset + A sin(w t), PD + gravity + acceleration feed-forward.
+  // The pad's servo: reference offset + A sin(w t + phase), PD + gravity + acceleration
+  // feed-forward.
   const double w = kTwoPi * surface_.pulse_frequency;
-  const double t = d_->time;
+  const double wt = w * d_->time + surface_.pulse_phase;
   const double a = surface_.pulse_amplitude;
-  const double z_ref = command.pad_offset + a * std::sin(w * t);
-  const double v_ref = a * w * std::cos(w * t);
-  const double acc_ref = -a * w * w * std::sin(w * t);
+  const double z_ref = command.pad_offset + a * std::sin(wt);
+  const double v_ref = a * w * std::cos(wt);
+  const double acc_ref = -a * w * w * std::sin(wt);
   const double z = d_->qpos[pad_qpos_];
   const double zd = d_->qvel[pad_dof_];
   d_->ctrl[pad_actuator_] = pad_mass_ * acc_ref + g_[pad_dof_] +
@@ -602,6 +607,27 @@ void Plant::readMujocoContact() noexcept {
   tr.sticking = tr.in_contact && tr.tangential_force < kStickFraction * tr.local_friction * f_n;
 }
 
+void Plant::saveStepStart() noexcept {
+  mju_copy(step_qpos_.data(), d_->qpos, m_->nq);
+  mju_copy(step_qvel_.data(), d_->qvel, m_->nv);
+}
+
+// KUKA's definition: the joint torque sensors' reading less the torque its model explains for
+// the motion (mj_rne: the rigid bodies' M qdd + c + g, without armature and passive forces, as
+// cfrc_int's reading is). The step's own acceleration, at the step's start.
+void Plant::estimateExternalTorque() noexcept {
+  mju_copy(scratch_->qpos, step_qpos_.data(), m_->nq);
+  mju_copy(scratch_->qvel, step_qvel_.data(), m_->nv);
+  mju_copy(scratch_->qacc, d_->qacc, m_->nv);
+  mj_kinematics(nominal_, scratch_);
+  mj_comPos(nominal_, scratch_);
+  mj_comVel(nominal_, scratch_);
+  mj_rne(nominal_, scratch_, 1, inverse_.data());
+  for (int i = 0; i < kNq; ++i) {
+    out_.tau_external_estimate[i] = out_.tau_measured[i] - inverse_[arm_dof_[i]];
+  }
+}
+
 void Plant::observe() noexcept {
   if (options_.contact == ContactLaw::kMujoco) readMujocoContact();
   out_.time = d_->time;
@@ -639,12 +665,14 @@ void Plant::observe() noexcept {
                               jac_[2 * nv + col] * push_force_[2];
     }
   }
+  estimateExternalTorque();
   out_.truth.pad_position = d_->qpos[pad_qpos_];
   out_.truth.pad_velocity = d_->qvel[pad_dof_];
 }
 
 const PlantOutput& Plant::step(const PlantCommand& command) noexcept {
   mj_step1(m_, d_);  // positions and velocities of the state at t
+  saveStepStart();
   computeGravity();
   actuate(command);
   if (options_.joint_friction != 0.0 || options_.joint_viscous != 0.0) applyMismatch();

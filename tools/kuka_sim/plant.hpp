@@ -85,6 +85,9 @@ struct SurfaceParams {
   SmoothMap friction_map;                                 ///< mu(u, v) = mu map(u, v)
   double pulse_amplitude = config::sim::kPulseAmplitude;  ///< [m] along the normal, 0 = static
   double pulse_frequency = config::sim::kPulseFrequency;  ///< [Hz]
+  /// [rad] A sin(w t + phase): where in its cycle the pad is when the tool meets it (on a cell,
+  /// anywhere; the landing must hold at every phase).
+  double pulse_phase = 0.0;
 };
 
 /// Controller-side options of the emulation (defaults: config::sim).
@@ -150,6 +153,12 @@ struct PlantOutput {
   /// [N m] J_p^T F of the true contact force on the tool (the torque it exerts on the joints).
   /// KUKA's estimate, measured minus model torque, is its negative in statics.
   JointVector tau_external{};
+  /// [N m] KUKA's external torque: tau_measured - ID(q, qd, qdd) of the model the emulated
+  /// controller believes (SimOptions::compensate_true_gravity), at the step's start. With that
+  /// model right it is -J^T F of every external force on the arm (gear friction and the
+  /// armature stay on the motor side of the torque sensors); with it wrong (a wrong load, a
+  /// heavier arm) it carries the model's error, as a real robot's does in free air.
+  JointVector tau_external_estimate{};
   JointVector tau_gravity{};    ///< [N m] G(q) the emulation compensated during the step
   bool torque_limited = false;  ///< some joint hit config::robot tau_max
   /// F/T sensor at the flange/tool interface, sensor frame (= flange frame): the load the tool
@@ -212,8 +221,10 @@ class Plant {
   void setMujocoMaterial(double u, double v) noexcept;  // solref, friction at (u, v)
   void readMujocoContact() noexcept;                    // truth contact force from MuJoCo's contact
   void actuate(const PlantCommand& command) noexcept;
-  void compliantHoldTorque() noexcept;  // hold_tau_ <- J^T W of the compliant hold
-  void observe() noexcept;              // out_ from the data after mj_step2 (or mj_forward)
+  void compliantHoldTorque() noexcept;     // hold_tau_ <- J^T W of the compliant hold
+  void observe() noexcept;                 // out_ from the data after mj_step2 (or mj_forward)
+  void saveStepStart() noexcept;           // step_qpos_, step_qvel_ <- the state at t
+  void estimateExternalTorque() noexcept;  // out_.tau_external_estimate (after tau_measured)
 
   mjModel_* m_ = nullptr;
   mjModel_* nominal_ = nullptr;  // the model the emulated controller believes (G(q)), or m_
@@ -246,6 +257,9 @@ class Plant {
   Vec3 hold_tip_{};
   Mat3 hold_rotation_{};
   JointVector hold_tau_{};  // [N m] J^T W of this step
+  // The state at the step's start (mj_step2 leaves qpos, qvel at its end), for the inverse
+  // dynamics of KUKA's external torque.
+  std::vector<double> step_qpos_, step_qvel_, inverse_;
 };
 
 }  // namespace kuka_sim

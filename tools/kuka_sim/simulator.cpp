@@ -143,7 +143,7 @@ bool Simulator::step() noexcept {
   const PlantOutput& now = plant_->output();
   state_.measured_position = now.q;
   state_.measured_torque = now.tau_measured;
-  for (int i = 0; i < kNq; ++i) state_.external_torque[i] = -now.tau_external[i];
+  for (int i = 0; i < kNq; ++i) state_.external_torque[i] = now.tau_external_estimate[i];
   const SensorWrench reported = ft_mismatch_.apply(now.ft_force, now.ft_torque, now.time);
   wrench_.force = reported.force;
   wrench_.torque = reported.torque;
@@ -308,6 +308,7 @@ bool writeSummaryJson(const SimulatorSummary& s, std::FILE* f) {
               {"damping", g9(pad.viscous)},
               {"pulse_amplitude_m", g9(pad.pulse_amplitude)},
               {"pulse_frequency_hz", g9(pad.pulse_frequency)},
+              {"pulse_phase_rad", g9(pad.pulse_phase)},
               {"uniform", uniform}};
   j["contact"] = {{"law", toString(s.plant.contact)}};
   if (s.plant.contact == ContactLaw::kMujoco) {

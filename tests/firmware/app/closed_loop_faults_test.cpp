@@ -147,6 +147,7 @@ struct Scenario {
   double pulse_frequency = config::sim::kPulseFrequency;  ///< [Hz]
   /// The robot application's hold once the FRI motion has ended.
   kuka_sim::RobotHold robot_hold = kuka_sim::RobotHold::kPosition;
+  double mass_scale = 1.0;  ///< [-] of the arm's links; the robot's own model stays nominal
 };
 
 struct LoopRun {
@@ -177,6 +178,7 @@ LoopRun runScenario(const Scenario& scenario) {
   so.surface.pulse_amplitude = scenario.pulse_amplitude;
   so.surface.pulse_frequency = scenario.pulse_frequency;
   so.robot_hold = scenario.robot_hold;
+  so.plant.mass_scale = scenario.mass_scale;
   so.lockstep_timeout_ns = kLockstepTimeoutNs;
   // With the planner on its thread (wall time) robot time must not run ahead of wall time: a
   // lockstep no faster than real time (inline, lockstep runs as fast as the answers come).
@@ -1317,6 +1319,38 @@ TEST(ClosedLoopFaults, CorruptedFtRecordsAreRefusedOrRetractOnTheForceChecks) {
     EXPECT_TRUE(std::isfinite(firstTimeIn(run.log, "fault_retract"))) << describe(run);
     EXPECT_EQ(s.final_state, sv::SupervisorState::kHold);
   }
+}
+
+// A robot whose own model is wrong (links 8 % heavier than the controller believes: a wrong
+// load in Sunrise): its gravity compensation leaves the arm pressing harder than the firmware
+// commands, and its external torque reads the error in free air. Before the simulator gave
+// KUKA's external torque as the robot measures it (sensors less model), the loop landed, the
+// force loop could not take the 3 N of extra press out (its integral is clamped) and the settle
+// timed out at 9.5 N. Now the F/T and the robot disagree from the first cycle in free air:
+// ft_disagrees, in the wait (the hold, no motion) or, the session ready sooner, 0.2 s into the
+// approach (the retract), never near the pad.
+TEST(ClosedLoopFaults, ARobotWhoseModelIsWrongIsStoppedInFreeAir) {
+  Scenario scenario;
+  scenario.name = "robot_model_wrong";
+  scenario.mass_scale = 1.08;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  const FirmwareSummary& s = run.firmware;
+  EXPECT_FALSE(s.completed);
+  EXPECT_EQ(s.fault, sv::Cause::kFtDisagrees) << describe(run);
+  EXPECT_EQ(s.final_state, sv::SupervisorState::kHold);
+  EXPECT_EQ(s.faults.find(' '), std::string::npos) << "one fault only: " << s.faults;
+  EXPECT_FALSE(std::isfinite(firstTimeIn(run.log, "descend"))) << "the arm went for the pad";
+  const double approach = firstTimeIn(run.log, "approach");
+  if (std::isfinite(approach)) {
+    EXPECT_LE(firstTimeIn(run.log, "fault_retract") - approach,
+              config::supervisor::kFtDisagreementTime + 3 * kHalfPeriod);
+  }
+  std::printf("  disagreement %.2f N (bound %.2f N), %s\n", s.core.ft_disagreement_max,
+              config::supervisor::kFtDisagreementForce,
+              std::isfinite(approach) ? "in the approach" : "before it");
+  EXPECT_GT(s.core.ft_disagreement_max, config::supervisor::kFtDisagreementForce);
+  EXPECT_EQ(peakTrueForce(run), 0.0) << "the tool touched the pad";
 }
 
 // The F/T status word gets a fault bit at T: ft_fault at the first such record, then the

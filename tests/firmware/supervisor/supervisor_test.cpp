@@ -894,6 +894,31 @@ TEST(Supervisor, AnFtDisagreeingWithTheRobotRetractsAfterItsTime) {
   }
 }
 
+// Before any motion: in free air the F/T reads ~0 after its tare, the robot's external torque
+// the error of its own model (a wrong load in Sunrise). Disagreeing for the disagreement time
+// before the session is ready, the run ends in the hold, the cause named, the arm not moved. A
+// session ready sooner starts the approach, where the same disagreement retracts (the FR).
+TEST(Supervisor, AnFtDisagreeingWithTheRobotBeforeTheApproachHolds) {
+  const std::int64_t time = config::time::secondsToNs(config::supervisor::kFtDisagreementTime);
+  Rig run;
+  SupervisorInput in = sitting(State::kWaitSession);
+  in.ft_cross_checked = true;
+  in.ft_disagreement = 4.0;
+  EXPECT_EQ(run.stepAt(0, in), State::kWaitSession);
+  EXPECT_EQ(run.stepAt(time, in), State::kWaitSession);
+  EXPECT_EQ(run.stepAt(time + 1, in), State::kHold);
+  EXPECT_EQ(run.sup.lastCause(), Cause::kFtDisagrees);
+  EXPECT_FALSE(run.sup.commanding());
+  // Brief, then within the bound: the approach begins as ever.
+  Rig brief;
+  in.ft_disagreement = 4.0;
+  EXPECT_EQ(brief.stepAt(0, in), State::kWaitSession);
+  in.ft_disagreement = 0.2;
+  EXPECT_EQ(brief.stepAt(time / 2, in), State::kWaitSession);
+  in.session = SessionState::kCommandingActive;
+  EXPECT_EQ(brief.stepAt(2 * time, in), State::kApproach);
+}
+
 TEST(Supervisor, ABriefOrUncheckedDisagreementDoesNotFault) {
   const std::int64_t time = config::time::secondsToNs(config::supervisor::kFtDisagreementTime);
   Rig run;
