@@ -432,4 +432,22 @@ INSTANTIATE_TEST_SUITE_P(TwentySeedsMujocoContact, ClosedLoopStarts,
                          ::testing::ValuesIn(startCases(kuka_sim::ContactLaw::kMujoco)),
                          startCaseName);
 
+// On a cell the pad is anywhere in its cycle when the tool first touches it. The landing holds
+// at every phase of the paper's pad: the circle completes, the true force within 1.1 F_d. The
+// 20 starts above touch it at whatever phase their approach ends; these sweep it.
+class ClosedLoopLanding : public ::testing::TestWithParam<int> {};
+
+constexpr int kLandingPhases = 8;
+
+TEST_P(ClosedLoopLanding, OnThePulsingPadAtEveryPhaseOfItsCycle) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  sim.surface.pulse_phase = 2.0 * config::kPi * GetParam() / kLandingPhases;
+  const std::string name = "landing_phase" + std::to_string(GetParam());
+  const LoopRun run = runClosedLoop(sim, kTrackSeconds, name);
+  expectTracked(run, name.c_str(), kPulsingPad);
+}
+
+INSTANTIATE_TEST_SUITE_P(EightPhases, ClosedLoopLanding, ::testing::Range(0, kLandingPhases));
+
 }  // namespace
