@@ -166,10 +166,13 @@ inline constexpr int kRdtMaxMissingPerWindow = 50;
 /// rdt_sequence jumps more than kRdtMaxSequenceJump ahead of the newest is refused (counted
 /// `sequence_jumps`; taken as the newest it made every true record after it look reordered:
 /// the stream lost at one flipped bit) unless kRdtJumpResyncRecords in a row jump alike (the
-/// box did restart its count: then taken). A status word with a fault bit is believed when
-/// kFtFaultRecords records in a row carry one (a real fault persists; a flipped status bit is
-/// one record); the ones before are refused, counted `unconfirmed_faults`.
-inline constexpr int kRdtMaxSequenceJump = 64;
+/// box did restart its count: then taken); a smaller jump is taken as a gap, and once
+/// kRdtJumpResyncRecords records in a row come in order behind it the count is re-synced to
+/// them (`sequence_resyncs`; a trial saw a jump of under 64 hold the true records off for 10 ms,
+/// ft_stale). The missing count then includes that false gap. A status word with a fault bit is
+/// believed when kFtFaultRecords records in a row carry one (a real fault persists; a flipped
+/// status bit is one record); the ones before are refused, counted `unconfirmed_faults`.
+inline constexpr int kRdtMaxSequenceJump = 16;
 inline constexpr double kRdtRecordPeriod = 0.001;  ///< [s] the box's RDT rate (1 kHz, its web page)
 inline constexpr int kRdtJumpResyncRecords = 3;
 inline constexpr int kFtFaultRecords = 3;
@@ -224,10 +227,10 @@ static_assert(kRdtStatusWarningMask != 0xFFFFFFFFU,
               "link: RDT status bits that fault remain (not every bit a warning)");
 static_assert(kFtFrozenTimeout > kFtStaleTimeout,
               "link: a frozen sensor is judged over longer than the stale timeout");
-// A jump past the refusal is a loss the window faults on anyway; confirmations within the
+// A false gap that is taken cannot make the window lossy alone; confirmations within the
 // staleness bound (1 kHz records: a confirmed fault is seen before the data goes stale).
-static_assert(kRdtMaxSequenceJump > kRdtMaxMissingPerWindow && kRdtJumpResyncRecords >= 2 &&
-                  kFtFaultRecords >= 1 && kRdtRecordPeriod > 0 &&
+static_assert(kRdtMaxSequenceJump >= 2 && kRdtMaxSequenceJump < kRdtMaxMissingPerWindow &&
+                  kRdtJumpResyncRecords >= 2 && kFtFaultRecords >= 1 && kRdtRecordPeriod > 0 &&
                   kFtFaultRecords * kRdtRecordPeriod < kFtStaleTimeout &&
                   kRdtJumpResyncRecords * kRdtRecordPeriod < kFtStaleTimeout,
               "link: RDT sequence jumps and fault confirmation");

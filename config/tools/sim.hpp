@@ -27,20 +27,23 @@ inline constexpr std::array<double, robot::kNq> kPositionDamping{200, 200, 100, 
 /// application does it (kuka_sim --robot-hold compliant): a Cartesian impedance in the tool
 /// frame (z the tool axis, into the pad), soft along z so that a moving surface lifts the tool
 /// instead of being pressed by it, its set point moved from the tip's pose at the end
-/// kCompliantRetractDistance back along the tool axis at kCompliantRetractSpeed, then held. A
-/// position hold there pressed the paper's pulsing pad to 10.6 N; a soft hold without the
-/// retract let the tool, a 0.6 Hz spring on its mass, swing into the next pulse at 2.7 N. The
-/// joints' damping is light (D_j's 20 N m s/rad at half a metre is some 80 N s/m at the tip,
-/// every joint: the pad rising at 19 mm/s pressed 2.4 N through it). [N/m], [N s/m] (x, y, z);
+/// kCompliantRetractDistance back along the tool axis at kCompliantRetractSpeed (faster than a
+/// pad pulsing 5 mm at 1 Hz rises), then held. A position hold there pressed the paper's
+/// pulsing pad to 10.6 N; a soft hold without the back-off let the tool, a 0.6 Hz spring on its
+/// mass, swing into the next pulse at 2.7 N; at 100 N/m a robot whose own model is 8 % light
+/// (a wrong load) sagged its tool 86 mm onto the pad at 14.5 N once the firmware had gone
+/// (trial): at 1000 N/m the same error sags it 9 mm, inside the 30 mm back-off. The joints'
+/// damping is light (D_j's 20 N m s/rad at half a metre is some 80 N s/m at the tip, every
+/// joint: the pad rising at 19 mm/s pressed 2.4 N through it). [N/m], [N s/m] (x, y, z);
 /// [N m/rad], [N m s/rad] about each axis; [N m s/rad] per joint; [m], [m/s].
-inline constexpr std::array<double, 3> kCompliantHoldStiffness{2000.0, 2000.0, 100.0};
-inline constexpr std::array<double, 3> kCompliantHoldDamping{120.0, 120.0, 40.0};
+inline constexpr std::array<double, 3> kCompliantHoldStiffness{2000.0, 2000.0, 1000.0};
+inline constexpr std::array<double, 3> kCompliantHoldDamping{120.0, 120.0, 120.0};
 inline constexpr double kCompliantHoldRotStiffness = 200.0;
 inline constexpr double kCompliantHoldRotDamping = 5.0;
 inline constexpr std::array<double, robot::kNq> kCompliantHoldJointDamping{2,   2,   1,  1,
                                                                            0.4, 0.2, 0.2};
-inline constexpr double kCompliantRetractDistance = 0.02;
-inline constexpr double kCompliantRetractSpeed = 0.02;
+inline constexpr double kCompliantRetractDistance = 0.03;
+inline constexpr double kCompliantRetractSpeed = 0.05;
 
 /// [s/m] Hunt-Crossley alpha: F_n = F_hertz (1 + 3/2 alpha dd/dt); silicone rubbers: 0.1-1.
 inline constexpr double kHuntCrossleyDamping = 0.5;

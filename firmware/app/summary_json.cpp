@@ -117,6 +117,7 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
              {"implausible", s.rdt.implausible},
              {"sequence_jumps", s.rdt.sequence_jumps},
              {"unconfirmed_faults", s.rdt.unconfirmed_faults},
+             {"sequence_resyncs", s.rdt.sequence_resyncs},
              {"unhealthy", s.rdt.unhealthy},
              {"status_warnings", s.rdt.status_warnings},
              {"last_status", s.rdt.last_status},

@@ -77,7 +77,23 @@ RdtRxStatus RdtClientProtocol::onRecord(const RdtRecord& record, std::int64_t no
       ++stats_.sequence_jumps;
       return RdtRxStatus::kImplausible;
     }
-    if (ahead > 0) jumps_in_a_row_ = 0;
+    if (ahead > 0) {
+      jumps_in_a_row_ = 0;
+      behind_in_a_row_ = 0;
+    } else if (ahead < 0) {
+      // Records in order among themselves but behind the newest: the newest was a damaged
+      // sequence number a little ahead (taken as a gap), and every true record after it would
+      // read as reordered until the count caught up (the data stale meanwhile). Re-synced.
+      behind_in_a_row_ = behind_in_a_row_ > 0 && record.rdt_sequence == behind_last_ + 1
+                             ? behind_in_a_row_ + 1
+                             : 1;
+      behind_last_ = record.rdt_sequence;
+      if (behind_in_a_row_ >= checks_.jump_resync_records) {
+        ++stats_.sequence_resyncs;
+        behind_in_a_row_ = 0;
+        sequence_.newest = record.rdt_sequence - 1;
+      }
+    }
   }
   faulty_in_a_row_ = fault_bits ? faulty_in_a_row_ + 1 : 0;
   if (fault_bits && faulty_in_a_row_ < checks_.fault_records) {

@@ -93,14 +93,16 @@ struct RdtStatistics {
   std::uint64_t implausible = 0;     ///< records refused as beyond the calibrated range
   std::uint64_t sequence_jumps = 0;  ///< records refused as rdt_sequence too far ahead
   std::uint64_t unconfirmed_faults = 0;  ///< records refused with a fault bit not yet confirmed
-  std::uint64_t unhealthy = 0;           ///< accepted records with a fault bit in their status
-  std::uint64_t status_warnings = 0;     ///< accepted records with only warning bits set
-  std::uint64_t frozen = 0;              ///< times the data became frozen
-  std::uint64_t lossy_windows = 0;       ///< loss windows over the missing-datagram bound
-  std::uint64_t start_requests = 0;      ///< start requests sent (retries included)
-  std::uint64_t wrong_source = 0;        ///< (RdtClient) the socket's count
-  std::uint64_t send_errors = 0;         ///< (RdtClient) failed request sends
-  std::uint32_t last_status = 0;         ///< status word of the newest record
+  /// times records behind the newest came in order (the newest a damaged number): re-synced
+  std::uint64_t sequence_resyncs = 0;
+  std::uint64_t unhealthy = 0;        ///< accepted records with a fault bit in their status
+  std::uint64_t status_warnings = 0;  ///< accepted records with only warning bits set
+  std::uint64_t frozen = 0;           ///< times the data became frozen
+  std::uint64_t lossy_windows = 0;    ///< loss windows over the missing-datagram bound
+  std::uint64_t start_requests = 0;   ///< start requests sent (retries included)
+  std::uint64_t wrong_source = 0;     ///< (RdtClient) the socket's count
+  std::uint64_t send_errors = 0;      ///< (RdtClient) failed request sends
+  std::uint32_t last_status = 0;      ///< status word of the newest record
 };
 
 class RdtClientProtocol {
@@ -156,6 +158,8 @@ class RdtClientProtocol {
   bool status_warning_ = false;
   int faulty_in_a_row_ = 0;  // records with a fault bit in a row (refused ones included)
   int jumps_in_a_row_ = 0;   // records refused as sequence jumps in a row
+  int behind_in_a_row_ = 0;  // consecutive records behind the newest, in order among themselves
+  std::uint32_t behind_last_ = 0;
   // Frozen sensor: when the counts and ft_sequence last changed [ns].
   std::int64_t counts_changed_ns_ = 0;
   std::int64_t ft_sequence_changed_ns_ = 0;

@@ -360,7 +360,7 @@ softmpc_config_rejects(NegativePositionDamping config/tools/sim.hpp
                        "kPositionDamping{200, 200, 100, 100, 40, 15, -15}"
                        "sim: joint gains non-negative")
 softmpc_config_rejects(CompliantHoldStiffestAlongTheToolAxis config/tools/sim.hpp
-                       "kCompliantHoldStiffness{2000.0, 2000.0, 100.0}"
+                       "kCompliantHoldStiffness{2000.0, 2000.0, 1000.0}"
                        "kCompliantHoldStiffness{2000.0, 2000.0, 3000.0}"
                        "sim: the compliant hold non-negative, softest along the tool axis")
 softmpc_config_rejects(NoBristleStiffness config/tools/sim.hpp "kBristleStiffness = 1e4;"

@@ -518,10 +518,17 @@ TEST(RdtSensorSide, StallMakesTheFirmwareClientReportStale) {
   EXPECT_EQ(health[9], fl::RdtHealth::kFresh);
   EXPECT_EQ(health[static_cast<std::size_t>(9 + stale_after)], fl::RdtHealth::kFresh);
   EXPECT_EQ(health[static_cast<std::size_t>(10 + stale_after)], fl::RdtHealth::kStale);
-  EXPECT_EQ(health[39], fl::RdtHealth::kStale);
-  EXPECT_EQ(health[40], fl::RdtHealth::kFresh);  // the stream resumes
+  // The stream resumes 31 ahead, past config::link::kRdtMaxSequenceJump: a jump, refused until
+  // kRdtJumpResyncRecords in a row agree, then taken; the refused ones are counted as jumps and,
+  // skipped in the sequence, as missing too.
+  const int resync = config::link::kRdtJumpResyncRecords;
+  static_assert(config::link::kRdtMaxSequenceJump < 30);
+  EXPECT_EQ(health[static_cast<std::size_t>(39 + resync - 1)], fl::RdtHealth::kStale);
+  EXPECT_EQ(health[static_cast<std::size_t>(40 + resync - 1)], fl::RdtHealth::kFresh);
+  EXPECT_EQ(client.statistics().sequence_jumps, static_cast<std::uint64_t>(resync - 1));
   EXPECT_EQ(filter.counters().stalled, 30U);
-  EXPECT_EQ(client.sequence().missing, 30U);  // rdt_sequence ran on during the stall
+  // rdt_sequence ran on during the stall
+  EXPECT_EQ(client.sequence().missing, 30U + static_cast<std::uint64_t>(resync - 1));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -291,7 +291,7 @@ TEST_F(PlantTest, TheCompliantHoldBacksOffAlongTheToolAxisAndYieldsToThePad) {
   // The pad raised into the held tip, to two heights past the set point: static force there.
   const double set_point_z = tip0[2] + sim::kCompliantRetractDistance * -axis0[2];
   double offset = cmd.pad_offset;
-  for (const double push : {0.01, 0.02}) {
+  for (const double push : {0.002, 0.004}) {
     const double to = sim::kCompliantRetractDistance + push;  // the pad touches the tip at 0
     while (offset < to) {
       offset = std::min(to, offset + kRaiseSpeed * kDt);

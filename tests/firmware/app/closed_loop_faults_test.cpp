@@ -1353,6 +1353,25 @@ TEST(ClosedLoopFaults, ARobotWhoseModelIsWrongIsStoppedInFreeAir) {
   EXPECT_EQ(peakTrueForce(run), 0.0) << "the tool touched the pad";
 }
 
+// ... and what the robot application does with such an arm once the firmware has gone: its
+// compliant hold compensates the same wrong gravity, so the tool sags by the error over the
+// hold's stiffness. At 100 N/m along the tool axis a fresh-clone trial (real time) saw the tool
+// sag 86 mm onto the pulsing pad at 14.5 N; at config::sim's stiffness the sag stays inside
+// the hold's back-off. 2 s of the robot's hold simulated after the firmware returns.
+TEST(ClosedLoopFaults, AWrongModelsArmIsHeldClearOfThePadByTheApplication) {
+  Scenario scenario;
+  scenario.name = "robot_model_wrong_hold";
+  scenario.mass_scale = 1.08;
+  scenario.pulse_amplitude = kPaperPulse;
+  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
+  scenario.periods_after = kHoldAfterPeriods;
+  const LoopRun run = runScenario(scenario);
+  expectSafeRun(run, scenario);
+  EXPECT_EQ(run.firmware.fault, sv::Cause::kFtDisagrees) << describe(run);
+  EXPECT_GT(run.sim.compliant_hold_periods, static_cast<std::uint64_t>(kHoldAfterPeriods / 2));
+  EXPECT_EQ(peakTrueForce(run), 0.0) << "the held tool touched the pad";
+}
+
 // The F/T status word gets a fault bit at T: ft_fault at the first such record, then the
 // retract and the hold (the retract needs no force reading).
 TEST(ClosedLoopFaults, AnFtStatusErrorRetractsAndHoldsWithFtFault) {

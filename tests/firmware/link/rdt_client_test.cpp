@@ -137,6 +137,32 @@ TEST(RdtClientProtocol, ASequenceJumpIsRefusedUnlessTheRecordsAfterItAgree) {
   EXPECT_EQ(protocol.statistics().sequence_jumps, 2U + static_cast<std::uint64_t>(resync - 1));
 }
 
+// A damaged rdt_sequence a little ahead (within the jump bound) is taken as a gap; the true
+// records after it come in order behind it, and three in a row re-sync the count to them (a
+// trial: the true records refused as reordered for 10 ms, ft_stale). One late record alone
+// (true reordering) does not.
+TEST(RdtClientProtocol, RecordsInOrderBehindADamagedSequenceReSyncTheCount) {
+  constexpr auto kJump = static_cast<std::uint32_t>(config::link::kRdtMaxSequenceJump);
+  const int resync = config::link::kRdtJumpResyncRecords;
+  RdtClientProtocol protocol;
+  ASSERT_EQ(protocol.onRecord(record(100), 0), RdtRxStatus::kNewest);
+  ASSERT_EQ(protocol.onRecord(record(100 + kJump), kMs), RdtRxStatus::kNewest);  // damaged
+  std::uint32_t seq = 101;
+  for (int i = 1; i < resync; ++i, ++seq) {
+    EXPECT_EQ(protocol.onRecord(record(seq), (1 + seq - 100) * kMs), RdtRxStatus::kReordered);
+  }
+  EXPECT_EQ(protocol.onRecord(record(seq), (1 + seq - 100) * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.statistics().sequence_resyncs, 1U);
+  EXPECT_EQ(protocol.latest().record.rdt_sequence, seq);
+  ++seq;
+  EXPECT_EQ(protocol.onRecord(record(seq), (1 + seq - 100) * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.health((1 + seq - 100) * kMs), RdtHealth::kFresh);
+  // True reordering: one late record, then the stream goes on.
+  EXPECT_EQ(protocol.onRecord(record(seq - 2), 20 * kMs), RdtRxStatus::kReordered);
+  EXPECT_EQ(protocol.onRecord(record(seq + 1), 21 * kMs), RdtRxStatus::kNewest);
+  EXPECT_EQ(protocol.statistics().sequence_resyncs, 1U);
+}
+
 // RDT has no checksum: a damaged record decodes. One that reads beyond the calibration's
 // range (config::link::kFtForceRange, kFtTorqueRange) without the sensor saying so in its status
 // is refused and counted, and neither becomes the newest nor moves the sequence on; a saturated
