@@ -134,6 +134,17 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
     const model::VecQ tau_ext =
         Eigen::Map<const model::VecQ>(m.monitor_data->external_torque->data());
     cross_fresh_ = cross_.update(in.t_ns, Jp_, tau_ext);
+    // In free air (the tared F/T reads no contact) the robot's external torque is its own
+    // model's error; low-passed with the force's cutoff (a gap restarts it).
+    if (force_.tared() && force_.force().norm() < config::supervisor::kContactLostForce &&
+        tau_ext.allFinite()) {
+      const double dt = static_cast<double>(in.t_ns - free_air_t_ns_) * config::time::kSecondsPerNs;
+      const double a = free_air_t_ns_ > 0 && dt > 0 && dt <= config::control::kMaxGap
+                           ? -std::expm1(-2.0 * config::kPi * config::control::kForceCutoff * dt)
+                           : 1.0;
+      free_air_tau_ext_ += a * (tau_ext - free_air_tau_ext_);
+      free_air_t_ns_ = in.t_ns;
+    }
   } else {
     ++counters_.no_external_torque;
   }
@@ -170,6 +181,13 @@ ControlCore::State ControlCore::supervise(const CycleInput& in) noexcept {
   const State state = supervisor_.step(sup_in_);
   if (state != before) {
     out_.transition = true;
+    // The F/T and the robot disagreeing before any contact: the robot's own model is wrong.
+    if ((state == State::kFaultRetract || state == State::kHold) &&
+        supervisor_.faultCause() == supervisor::Cause::kFtDisagrees &&
+        (before == State::kWaitSession || before == State::kApproach ||
+         before == State::kDescend)) {
+      model_error_ = true;
+    }
     enter(state);
   }
   return state;
@@ -346,6 +364,14 @@ void ControlCore::reference(State state) noexcept {
     case State::kHold:
       phase::Hold::reference(now_, ref_, li, tip_ref_);
       break;
+  }
+  // The robot's model is wrong (the F/T and it disagreed before any contact): in free air its
+  // external torque is that error, which its joint impedance lets sag the arm (at 12 % into the
+  // pad at 12 N during the retract). Supplied, so the retract and the hold stand where
+  // commanded.
+  if (model_error_ && (state == State::kFaultRetract || state == State::kHold)) {
+    li.u_ff += free_air_tau_ext_;  // held at its free-air value once in contact
+    ++counters_.model_error_compensated;
   }
 }
 

@@ -75,6 +75,9 @@ struct CoreCounters {
   std::uint64_t no_position = 0;         ///< messages without a measured position: q held
   std::uint64_t joints_rejected = 0;     ///< non-finite measured positions: q held
   std::uint64_t joints_implausible = 0;  ///< positions a step no joint can make: q held
+  /// cycles the robot's own model error (its free-air external torque) was supplied, after a
+  /// free-air ft_disagrees
+  std::uint64_t model_error_compensated = 0;
   std::uint64_t joint_resets = 0;        ///< velocity filter restarted (a gap, time not rising)
   std::uint64_t force_rejected = 0;      ///< non-finite F/T samples: the estimate held
   std::uint64_t force_resets = 0;        ///< force filter restarted (a gap, time not rising)
@@ -159,6 +162,11 @@ class ControlCore {
   control::TorqueEstimator torque_;  // the F/T's torque, tared with the force
   control::ForceCrossCheck cross_;   // the robot's own contact force, from its external torque
   bool cross_fresh_ = false;         // cross_ took this cycle's external torque
+  // [N m] the robot's external torque low-passed while the F/T reads free air: there it is the
+  // error of the robot's own model (a wrong load), which a free-air ft_disagrees compensates.
+  planner::model::VecQ free_air_tau_ext_ = planner::model::VecQ::Zero();
+  std::int64_t free_air_t_ns_ = 0;
+  bool model_error_ = false;  // a disagreement before any contact: free_air_tau_ext_ supplied
   bool tare_started_ = false;
   control::SurfaceFollower surface_;
   // Plan, supervisor, phases, law.

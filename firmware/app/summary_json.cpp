@@ -132,6 +132,7 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   j["core"] = {{"no_position", c.no_position},
                {"joints_rejected", c.joints_rejected},
                {"joints_implausible", c.joints_implausible},
+               {"model_error_compensated", c.model_error_compensated},
                {"joint_resets", c.joint_resets},
                {"force_rejected", c.force_rejected},
                {"force_resets", c.force_resets},

@@ -1328,29 +1328,39 @@ TEST(ClosedLoopFaults, CorruptedFtRecordsAreRefusedOrRetractOnTheForceChecks) {
 // force loop could not take the 3 N of extra press out (its integral is clamped) and the settle
 // timed out at 9.5 N. Now the F/T and the robot disagree from the first cycle in free air:
 // ft_disagrees, in the wait (the hold, no motion) or, the session ready sooner, 0.2 s into the
-// approach (the retract), never near the pad.
+// approach (the retract). 8 % and 12 % (the trial's 12.2 N).
 TEST(ClosedLoopFaults, ARobotWhoseModelIsWrongIsStoppedInFreeAir) {
-  Scenario scenario;
-  scenario.name = "robot_model_wrong";
-  scenario.mass_scale = 1.08;
-  const LoopRun run = runScenario(scenario);
-  expectSafeRun(run, scenario);
-  const FirmwareSummary& s = run.firmware;
-  EXPECT_FALSE(s.completed);
-  EXPECT_EQ(s.fault, sv::Cause::kFtDisagrees) << describe(run);
-  EXPECT_EQ(s.final_state, sv::SupervisorState::kHold);
-  EXPECT_EQ(s.faults.find(' '), std::string::npos) << "one fault only: " << s.faults;
-  EXPECT_FALSE(std::isfinite(firstTimeIn(run.log, "descend"))) << "the arm went for the pad";
-  const double approach = firstTimeIn(run.log, "approach");
-  if (std::isfinite(approach)) {
-    EXPECT_LE(firstTimeIn(run.log, "fault_retract") - approach,
-              config::supervisor::kFtDisagreementTime + 3 * kHalfPeriod);
+  for (const double scale : {1.08, 1.12}) {
+    SCOPED_TRACE(scale);
+    Scenario scenario;
+    scenario.name = "robot_model_wrong_" + std::to_string(scale);
+    scenario.mass_scale = scale;
+    const LoopRun run = runScenario(scenario);
+    expectSafeRun(run, scenario);
+    const FirmwareSummary& s = run.firmware;
+    EXPECT_FALSE(s.completed);
+    EXPECT_EQ(s.fault, sv::Cause::kFtDisagrees) << describe(run);
+    EXPECT_EQ(s.final_state, sv::SupervisorState::kHold);
+    EXPECT_EQ(s.faults.find(' '), std::string::npos) << "one fault only: " << s.faults;
+    EXPECT_FALSE(std::isfinite(firstTimeIn(run.log, "descend"))) << "the arm went for the pad";
+    const double approach = firstTimeIn(run.log, "approach");
+    if (std::isfinite(approach)) {
+      EXPECT_LE(firstTimeIn(run.log, "fault_retract") - approach,
+                config::supervisor::kFtDisagreementTime + 3 * kHalfPeriod);
+    }
+    std::printf("  disagreement %.2f N (bound %.2f N), %s\n", s.core.ft_disagreement_max,
+                config::supervisor::kFtDisagreementForce,
+                std::isfinite(approach) ? "in the approach" : "before it");
+    EXPECT_GT(s.core.ft_disagreement_max, config::supervisor::kFtDisagreementForce);
+    // The retract and the hold supply the robot's own error (its free-air external torque):
+    // before, at 12 % the arm's sag under the robot's joint impedance pressed the pad to 12.2 N
+    // during the retract (a trial). Its sag in the wait and the approach (0.6 s, before the
+    // disagreement's 0.2 s have passed) may still brush the pad, under the contact threshold.
+    EXPECT_GT(s.core.model_error_compensated, 0U);
+    const double peak = peakTrueForce(run);
+    std::printf("  peak true force %.3f N\n", peak);
+    EXPECT_LT(peak, cfg::kContactForce) << "the tool pressed the pad";
   }
-  std::printf("  disagreement %.2f N (bound %.2f N), %s\n", s.core.ft_disagreement_max,
-              config::supervisor::kFtDisagreementForce,
-              std::isfinite(approach) ? "in the approach" : "before it");
-  EXPECT_GT(s.core.ft_disagreement_max, config::supervisor::kFtDisagreementForce);
-  EXPECT_EQ(peakTrueForce(run), 0.0) << "the tool touched the pad";
 }
 
 // ... and what the robot application does with such an arm once the firmware has gone: its
