@@ -813,13 +813,19 @@ TEST(ClosedLoopFaults, AStalledPlannerThreadIsNamedAndHoldsTheForce) {
 constexpr std::uint64_t kUnseenAtTheEnd = 3;
 
 /// [N] the largest true normal force of the run from from_s [s] of simulated time on.
-double peakTrueForce(const LoopRun& run, double from_s = -1e9) {
+/// [N] the largest true normal force of the run in [from_s, to_s] of simulated time.
+double peakTrueForceBetween(const LoopRun& run, double from_s, double to_s) {
   const std::size_t f = run.truth.column("normal_force"), t = run.truth.column("t");
   double peak = 0.0;
   for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
-    if (run.truth.number(i, t) >= from_s) peak = std::max(peak, run.truth.number(i, f));
+    const double ti = run.truth.number(i, t);
+    if (ti >= from_s && ti <= to_s) peak = std::max(peak, run.truth.number(i, f));
   }
   return peak;
+}
+
+double peakTrueForce(const LoopRun& run, double from_s = -1e9) {
+  return peakTrueForceBetween(run, from_s, std::numeric_limits<double>::infinity());
 }
 
 /// [s] the oldest the tracked plan got while tracking (the log's plan_age).
@@ -830,17 +836,6 @@ double oldestTrackedPlan(const LoopRun& run) {
     if (run.log.text(i, state) == "track") oldest = std::max(oldest, run.log.number(i, age));
   }
   return oldest;
-}
-
-/// [N] the largest true normal force of the run in [from_s, to_s] of simulated time.
-double peakTrueForceBetween(const LoopRun& run, double from_s, double to_s) {
-  const std::size_t f = run.truth.column("normal_force"), t = run.truth.column("t");
-  double peak = 0.0;
-  for (std::size_t i = 0; i < run.truth.rows.size(); ++i) {
-    const double ti = run.truth.number(i, t);
-    if (ti >= from_s && ti <= to_s) peak = std::max(peak, run.truth.number(i, f));
-  }
-  return peak;
 }
 
 /// Periods of the robot's own hold simulated after the firmware has returned: two pulses.
@@ -1237,16 +1232,23 @@ TEST(ClosedLoopFaults, TheRobotLeavingCommandingHoldsWithSessionLost) {
 // 2026-12-21). The fault comes at the pad's lowest, so the hold meets its whole rise; the
 // simulator runs 2 s (two pulses) of the robot's hold after the firmware has returned: the true
 // force stays under the limit and the press is released.
+/// The paper's pulsing pad, the README's application's compliant hold after commanding, and
+/// 2 s of it simulated after the firmware has returned.
+Scenario pulsingHoldDrill(const char* name) {
+  Scenario scenario;
+  scenario.name = name;
+  scenario.pulse_amplitude = kPaperPulse;
+  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
+  scenario.periods_after = kHoldAfterPeriods;
+  return scenario;
+}
+
 TEST(ClosedLoopFaults, TheRobotLeavingCommandingOnAPulsingPadReleasesThePress) {
   const double track = pulsingTrackingStart();
   ASSERT_TRUE(std::isfinite(track));
-  Scenario scenario;
-  scenario.name = "commanding_end_pulsing";
-  scenario.pulse_amplitude = kPaperPulse;
-  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
+  Scenario scenario = pulsingHoldDrill("commanding_end_pulsing");
   const double at = nextPulseTrough(track + kFaultAfter);
   scenario.faults.commanding_end_at_s = at;
-  scenario.periods_after = kHoldAfterPeriods;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
@@ -1260,14 +1262,10 @@ TEST(ClosedLoopFaults, TheRobotLeavingCommandingOnAPulsingPadReleasesThePress) {
 TEST(ClosedLoopFaults, AQualityHoldOnAPulsingPadDoesNotPressHarder) {
   const double track = pulsingTrackingStart();
   ASSERT_TRUE(std::isfinite(track));
-  Scenario scenario;
-  scenario.name = "quality_fair_pulsing";
-  scenario.pulse_amplitude = kPaperPulse;
-  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
+  Scenario scenario = pulsingHoldDrill("quality_fair_pulsing");
   const double at = nextPulseTrough(track + kFaultAfter);
   scenario.faults.quality_drop_at_s = at;
   scenario.faults.quality_drop_to = firmware::link::ConnectionQuality::kFair;
-  scenario.periods_after = kHoldAfterPeriods;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   expectDrillInvariants(run);
@@ -1369,12 +1367,8 @@ TEST(ClosedLoopFaults, ARobotWhoseModelIsWrongIsStoppedInFreeAir) {
 // sag 86 mm onto the pulsing pad at 14.5 N; at config::sim's stiffness the sag stays inside
 // the hold's back-off. 2 s of the robot's hold simulated after the firmware returns.
 TEST(ClosedLoopFaults, AWrongModelsArmIsHeldClearOfThePadByTheApplication) {
-  Scenario scenario;
-  scenario.name = "robot_model_wrong_hold";
+  Scenario scenario = pulsingHoldDrill("robot_model_wrong_hold");
   scenario.mass_scale = 1.08;
-  scenario.pulse_amplitude = kPaperPulse;
-  scenario.robot_hold = kuka_sim::RobotHold::kCompliant;
-  scenario.periods_after = kHoldAfterPeriods;
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   EXPECT_EQ(run.firmware.fault, sv::Cause::kFtDisagrees) << describe(run);
