@@ -99,6 +99,22 @@ inline constexpr double kPathIntegralGain = 0.0;
 inline constexpr double kPathIntegralClamp = 1.5;
 /// [N] |f| is clamped to this: a tip thrown off its path (a slip, a bump) is not yanked back.
 inline constexpr double kPathCorrectionMax = 3.0;
+/// [N s/m] a damper along the surface normal on the tip's velocity against the reference's
+/// (which moves with the surface, control::SurfaceFollower), in the settle while the surface
+/// is measured: the tool on a moving pad, about 3 kg on the robot's soft impedance, followed it
+/// through the contact alone ~0.1 s late, and on a pad pulsing 5 mm (1-1.5 Hz, 31-47 mm/s)
+/// rose past its crest and off it (contact_lost); later in the settle the same arm swung at
+/// 1.5 times the pad's motion there (faded out over the press: 4.9 N, contact lost). Measured
+/// (lockstep, 4 phases each, tests/firmware/app/closed_loop_test.cpp): 0 lost 2 of 4 at 1 Hz
+/// and 4 of 4 at 1.5 Hz; 200 lands all, peaks up to 3.38 and 3.92 N, the paper's pad (3 mm,
+/// 1 Hz, 8 phases) up to 3.284 N (1.1 F_d = 3.3 N); 300 up to 3.38 and 4.22 N and 3.296 N.
+/// Before the gate on a measured surface (the damper on in the light touch too, where it kept
+/// the force loop from following a pad drawing away: 1 of the 8 phases lost): 150 up to 3.38
+/// and 4.01 N, 300 3.39 and 3.82 N, 600 4.8 N at 1.5 Hz.
+inline constexpr double kNormalDamping = 200.0;
+/// [N] |f_n| of the normal damper is clamped to this: a tool knocked off the surface is not
+/// thrown back at it.
+inline constexpr double kNormalDampingMax = 3.0;
 
 // ---------------------------------------------------------------------------------------------
 // Joint feedback fb, on top of the plan's feed-forward.
@@ -147,6 +163,11 @@ inline constexpr double kSurfaceInnovationGate = 0.002;
 /// stiffer), and the estimate restarts from them (counted). 50 control cycles: an inertial
 /// spike lasts a few.
 inline constexpr double kSurfaceGateHold = 0.05;
+/// [s] the estimate starts with the slope of the light touch's heights (between
+/// kSurfaceLostForce and kSurfaceMinForce) if they span at least this: 3 F/T samples. A pad
+/// rising at 45 mm/s crosses the light touch in about 10 ms, one met at the descent's 10 mm/s in
+/// about 90 ms.
+inline constexpr double kSurfaceStartSpan = 0.003;
 /// [m/s] out of contact the estimate coasts at its velocity (the pad went on moving), clamped
 /// to this and never above the tip (a surface out of contact is below it): 2.5 x the paper's
 /// pulsation (3 mm at 1 Hz peaks at 19 mm/s).
@@ -270,6 +291,8 @@ static_assert(kForceControlRate > 0 && kForceControlRate <= 1.0 / kPeriod &&
 static_assert(kForceGain >= 0 && kForceIntegralGain >= 0 && kForceIntegralClamp >= 0 &&
                   kForceCorrectionMax >= 0,
               "control: force-control gains and clamps non-negative");
+static_assert(kNormalDamping >= 0 && kNormalDampingMax >= 0,
+              "control: the normal damper's gain and clamp");
 static_assert(kPathGain >= 0 && kPathDamping >= 0 && kPathIntegralGain >= 0 &&
                   kPathIntegralClamp >= 0 && kPathCorrectionMax >= kPathIntegralClamp,
               "control: path-correction gains and clamps non-negative, the integral within the "
@@ -284,9 +307,10 @@ static_assert(kSurfaceBandwidth > 0 && kSurfaceBandwidth < 0.05 / kPeriod && kSu
                   allNonNegative(kRobotJointDamping),
               "control: surface observer bandwidth well below the control rate (its Euler "
               "discretisation), force threshold, coast speed, feed-forward scales");
-static_assert(kSurfaceInnovationGate > kSurfaceMaxSpeed * kPeriod && kSurfaceGateHold >= kPeriod,
+static_assert(kSurfaceInnovationGate > kSurfaceMaxSpeed * kPeriod && kSurfaceGateHold >= kPeriod &&
+                  kSurfaceStartSpan >= kPeriod,
               "control: the innovation gate wider than a cycle's motion at the speed clamp, its "
-              "hold at least a cycle");
+              "hold and the start's slope span at least a cycle");
 static_assert(motion::kPressStartForce >= kSurfaceMinForce,
               "control: the press starts at a force the surface observer measures");
 static_assert(kTorqueLimitFraction > 0 && kTorqueLimitFraction <= 1 && kTorqueRateLimit > 0,

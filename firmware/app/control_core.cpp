@@ -331,6 +331,7 @@ void ControlCore::reference(State state) noexcept {
   li.has_gains = false;
   li.force_control = false;
   li.path_control = false;
+  li.normal_damping = 0.0;
   li.force_integrate = true;
   li.use_feedback = false;
   li.F_d = 0.0;

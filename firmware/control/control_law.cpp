@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/control/estimator.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/kinematics.hpp"
 
@@ -54,6 +55,7 @@ void ControlLaw::reset() noexcept {
   tau_prev_.setZero();
   resetForceControl();
   resetPathControl();
+  normal_active_ = false;
 }
 
 void ControlLaw::resetPathControl() noexcept {
@@ -77,6 +79,11 @@ bool ControlLaw::finiteInput(const ControlInput& in) const noexcept {
         (!in.F.allFinite() || !in.F_ref.allFinite() || !in.K.allFinite())) {
       return false;
     }
+  }
+  if (!std::isfinite(in.normal_damping)) return false;
+  if (in.normal_damping > 0.0 &&
+      (!in.qd.allFinite() || !in.qd_ref.allFinite() || !in.n.allFinite())) {
+    return false;
   }
   if (in.path_control && (!in.p_path.allFinite() || !in.v_path.allFinite() || !in.n.allFinite())) {
     return false;
@@ -158,6 +165,20 @@ void ControlLaw::pathControl(const ControlInput& in, double dt) noexcept {
   cmd_.du_path.noalias() = Jp.transpose() * cmd_.path_force;
 }
 
+void ControlLaw::normalDamping(const ControlInput& in, double dt) noexcept {
+  const Jac3& Jp = contactJacobian(in.q);
+  const double v_ref = in.n.dot(Jp * in.qd_ref);
+  normal_v_ref_ = normal_active_ ? normal_v_ref_ + lowPassAlpha(gains_.velocity_cutoff, dt) *
+                                                       (v_ref - normal_v_ref_)
+                                 : v_ref;
+  normal_active_ = true;
+  const double dv = normal_v_ref_ - in.n.dot(Jp * in.qd);
+  cmd_.normal_force =
+      std::clamp(in.normal_damping * gains_.normal_kd * dv, -gains_.normal_max, gains_.normal_max);
+  cmd_.du_normal.noalias() = Jp.transpose() * in.n;
+  cmd_.du_normal *= cmd_.normal_force;
+}
+
 bool ControlLaw::clampTorque(const VecQ& g, const VecQ& imp) noexcept {
   bool limited = false;
   for (int i = 0; i < kNq; ++i) {
@@ -229,7 +250,14 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
   } else {
     resetPathControl();
   }
-  cmd_.tau_cmd = in.u_ff - g + cmd_.fb + du_fc_ + cmd_.du_path;
+  if (in.normal_damping > 0.0 && gains_.normal_kd != 0.0) {
+    normalDamping(in, dt_cmd);
+  } else {
+    normal_active_ = false;
+    cmd_.du_normal.setZero();
+    cmd_.normal_force = 0.0;
+  }
+  cmd_.tau_cmd = in.u_ff - g + cmd_.fb + du_fc_ + cmd_.du_path + cmd_.du_normal;
   bool torque_limited = clampTorque(g, imp);
 
   // Rate limit against the previous command (0 for the first: the robot was not commanding).

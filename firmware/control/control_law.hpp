@@ -3,7 +3,7 @@
 // holds it): from the plan sampled at t and the estimated state, the FRI torque-mode command
 //   q_cmd   = q_ref, limited (control::CommandLimiter: speed, acceleration, joint limits and a
 //             band about the measured q: it cannot jump)
-//   tau_cmd = u_ff - G(q) + fb + du_FC + du_path,
+//   tau_cmd = u_ff - G(q) + fb + du_FC + du_path + du_normal,
 // then limited. u_ff is the plan's total joint torque (gravity included, the planner's u); the
 // robot adds G(q) itself in torque mode, and its own joint impedance about q_cmd (MODEL.md).
 // - fb: with the plan's iLQR gains scale K (x_ref - x), x = [q, qd, F]; without them the joint
@@ -19,6 +19,10 @@
 //   de/dt = (I - n n^T)(v_path - J_p qd); the integral and f clamped in norm. Every cycle (the
 //   stick it breaks lasts tens of cycles). The plans start at the measured state, so without it
 //   nothing holds a position error (config).
+// - du_normal: a damper along n, du_normal = J_p^T n f_n, f_n = w Kd_n (v_ref - n.J_p qd),
+//   clamped, w the input's weight, v_ref = n.J_p qd_ref low-passed as the estimator's qd is: the
+//   tip's normal velocity held to the reference's, which moves with the surface (the settle on a
+//   moving pad: the contact alone drags a soft-held arm after the pad late).
 // - Limits: u = tau_cmd + G(q) + K_j (q_cmd - q) (the robot's impedance torque at the limited
 //   q_cmd counts too) clamped to +-fraction tau_max per joint, then
 //   |tau_cmd - tau_cmd_prev| <= rate dt (dt the time since the previous update, at most the
@@ -57,8 +61,14 @@ struct ControlGains {
   double path_ki = config::control::kPathIntegralGain;           ///< [N/(m s)] Ki_p
   double path_integral_clamp = config::control::kPathIntegralClamp;  ///< [N] on |Ki_p int e|
   double path_correction_max = config::control::kPathCorrectionMax;  ///< [N] on |f|
-  bool use_plan_gains = config::control::kUsePlanGains;              ///< else always the joint PD
-  double plan_gain_scale = config::control::kPlanGainScale;          ///< [-]
+  double normal_kd = config::control::kNormalDamping;                ///< [N s/m] Kd_n
+  double normal_max = config::control::kNormalDampingMax;            ///< [N] on |f_n|
+  /// [Hz] the estimator's joint-velocity low-pass, which the damper's reference velocity is
+  /// passed through too (a lagged measured velocity against an unlagged reference would push
+  /// the tool ahead of the surface with D_n x the lag of added mass).
+  double velocity_cutoff = config::control::kVelocityCutoff;
+  bool use_plan_gains = config::control::kUsePlanGains;      ///< else always the joint PD
+  double plan_gain_scale = config::control::kPlanGainScale;  ///< [-]
   VecQ joint_kp = Eigen::Map<const VecQ>(config::control::kJointStiffness.data());  ///< [N m/rad]
   VecQ joint_kd = Eigen::Map<const VecQ>(config::control::kJointDamping.data());    ///< [N m s/rad]
   double torque_limit_fraction = config::control::kTorqueLimitFraction;  ///< [-] of tau_max
@@ -96,9 +106,10 @@ struct ControlInput {
   bool force_control = false;   ///< add du_FC (else it is 0 and reset)
   bool force_integrate = true;  ///< with force_control: the integral runs (else it is held)
   bool use_feedback = config::control::kUseFeedback;  ///< add fb
-  bool path_control = false;   ///< add du_path toward p_path (else it is 0 and reset)
-  Vec3 p_path = Vec3::Zero();  ///< [m] the task's path point now (world)
-  Vec3 v_path = Vec3::Zero();  ///< [m/s] its velocity
+  bool path_control = false;    ///< add du_path toward p_path (else it is 0 and reset)
+  Vec3 p_path = Vec3::Zero();   ///< [m] the task's path point now (world)
+  Vec3 v_path = Vec3::Zero();   ///< [m/s] its velocity
+  double normal_damping = 0.0;  ///< [-] du_normal's weight, 0-1 (0: off, its filter reset)
 };
 
 /// Copies a plan sample's reference (x, u, K) into `in`.
@@ -126,6 +137,8 @@ struct ControlCommand {
   VecU du_fc = VecU::Zero();       ///< [N m] the force-control term of this cycle
   VecU du_path = VecU::Zero();     ///< [N m] the path-correction term of this cycle
   Vec3 path_force = Vec3::Zero();  ///< [N] its f (clamped), 0 when off
+  VecU du_normal = VecU::Zero();   ///< [N m] the normal damper's term of this cycle
+  double normal_force = 0.0;       ///< [N] its f_n (clamped), 0 when off
   double force_error = 0.0;        ///< [N] e = F_d - n.F of the last force-control update
   double force_correction = 0.0;   ///< [N] Kp_f e + Ki_f int e of the last update (clamped)
   bool torque_limited = false;     ///< the torque clamp changed a joint
@@ -175,6 +188,7 @@ class ControlLaw {
   /// J_p at q (and the contact point): computed once per update(), on first use.
   const Jac3& contactJacobian(const VecQ& q) noexcept;
   void resetPathControl() noexcept;
+  void normalDamping(const ControlInput& in, double dt) noexcept;
   /// Clamps tau_cmd so that tau_cmd + g + imp within +-torque_limit_; true if a joint changed
   /// (flagged in cmd_.torque_joints).
   [[nodiscard]] bool clampTorque(const VecQ& g, const VecQ& imp) noexcept;
@@ -198,6 +212,8 @@ class ControlLaw {
   std::int64_t t_prev_ns_ = 0;
   VecU tau_prev_ = VecU::Zero();
   VecQ hold_q_ = VecQ::Zero();  // [rad] the last finite measured q
+  bool normal_active_ = false;  // the damper ran last cycle (its filter holds v_ref)
+  double normal_v_ref_ = 0.0;   // [m/s] the damper's low-passed reference normal velocity
   int fc_count_ = 0;            // cycles since the last force-control update
   bool fc_active_ = false;      // du_fc_ holds a value of the current force-control run
   double integral_ = 0.0;       // [N]

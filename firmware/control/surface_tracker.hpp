@@ -21,6 +21,13 @@
 // tool that lost contact because the pad fell away is thus led after it instead of waiting where
 // the contact was.
 //
+// Start: the estimate starts at the first measurement with the velocity of a line fitted to the
+// surface heights read since the force first rose past lost_force in this touch (the light
+// touch before min_force, where a single height is too sensitive to trust but a slope over a
+// few of them is not). Started at rest instead, on a pad rising at 45 mm/s (5 mm at 1.5 Hz), the
+// triple pole caught up late and overshot the crest by 0.6 mm, and the reference after it
+// lifted the tool off.
+//
 // Innovation gate: a measurement further than innovation_gate from the prediction is not one
 // (the pad cannot move that far in a sample; an F/T spike of the arm's own acceleration with the
 // tool lifted reads as a contact at the tip's height): it is counted and the estimate coasts.
@@ -44,7 +51,8 @@ struct SurfaceTrackerParams {
   double max_coast_s = config::control::kSurfaceMaxCoast;    ///< [s] coasting, then it stops
   double max_gap_s = config::control::kMaxGap;               ///< [s] a longer gap restarts
   double innovation_gate = config::control::kSurfaceInnovationGate;  ///< [m] |z - s| accepted
-  double gate_hold_s = config::control::kSurfaceGateHold;  ///< [s] gated this long: restart
+  double gate_hold_s = config::control::kSurfaceGateHold;        ///< [s] gated this long: restart
+  double min_start_span_s = config::control::kSurfaceStartSpan;  ///< [s] of touch for a slope
   double E_star = 0.0;  ///< [Pa] effective modulus of the contact model (> 0)
   double R = 0.0;       ///< [m] tip radius of the contact model (> 0)
 };
@@ -101,7 +109,12 @@ class SurfaceTracker {
   [[nodiscard]] const SurfaceTrackerParams& params() const noexcept { return params_; }
 
  private:
-  void start(std::int64_t t_ns, double z) noexcept;
+  void start(std::int64_t t_ns, double z, double v) noexcept;
+  /// The light touch's line fit (see Start): a sample, its slope [m/s] (0 if under two samples
+  /// or under min_start_span_s), and forgetting it.
+  void addTouch(std::int64_t t_ns, double z) noexcept;
+  [[nodiscard]] double touchSlope() const noexcept;
+  void clearTouch() noexcept;
 
   SurfaceTrackerParams params_;
   double w_;  // [rad/s]
@@ -117,6 +130,10 @@ class SurfaceTracker {
   double s_ = 0.0;
   double v_ = 0.0;
   double a_ = 0.0;
+  // The light touch's sums for the line fit, times [s] from its first sample.
+  std::int64_t touch_t0_ns_ = 0;
+  int touch_n_ = 0;
+  double touch_st_ = 0.0, touch_sz_ = 0.0, touch_stt_ = 0.0, touch_stz_ = 0.0, touch_span_ = 0.0;
   std::uint64_t non_finite_ = 0;
   std::uint64_t gated_ = 0;
   std::uint64_t gate_restarts_ = 0;

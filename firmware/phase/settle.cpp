@@ -63,6 +63,11 @@ MotionStatus Settle::reference(const Cycle& c, double desired_force, double norm
   li.u_ff = pressing(c.q, li.F_d, n_);
   surface.follow(surface.offset() - surface_offset_, c.q, li);
   li.force_control = true;
+  // The damper holds the tool to the surface's velocity, only where the surface is measured:
+  // in the light touch the estimate is a prediction, and a damper after it kept the force loop
+  // from pressing the tool after a pad drawing away (0.45 N against a 1 N ramp, then lost).
+  // Never faded: faded out over the press, the arm swung at 1.5 times a 5 mm pad's motion.
+  li.normal_damping = surface.valid() && surface.observer().inContact() ? 1.0 : 0.0;
   return status;
 }
 

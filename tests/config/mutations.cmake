@@ -193,7 +193,11 @@ softmpc_config_rejects(InnovationGateNarrowerThanACycle config/control.hpp
                        "kSurfaceInnovationGate = 0.002;" "kSurfaceInnovationGate = 0.00001;"
                        "the innovation gate wider than a cycle's motion")
 softmpc_config_rejects(InnovationGateHeldNoTime config/control.hpp "kSurfaceGateHold = 0.05;"
-                       "kSurfaceGateHold = 0.0;" "its hold at least a cycle")
+                       "kSurfaceGateHold = 0.0;" "its hold and the start's slope span")
+softmpc_config_rejects(StartSlopeOverNoTime config/control.hpp "kSurfaceStartSpan = 0.003;"
+                       "kSurfaceStartSpan = 0.0;" "the start's slope span at least a cycle")
+softmpc_config_rejects(NegativeNormalDamping config/control.hpp "kNormalDamping = 200.0;"
+                       "kNormalDamping = -1.0;" "control: the normal damper's gain and clamp")
 softmpc_config_rejects(CommandFasterThanTheSpeedFault config/control.hpp
                        "kCommandSpeedFraction = 0.5;" "kCommandSpeedFraction = 0.8;"
                        "q_cmd's speed below the supervisor's joint-speed fault")

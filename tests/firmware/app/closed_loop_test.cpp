@@ -450,4 +450,56 @@ TEST_P(ClosedLoopLanding, OnThePulsingPadAtEveryPhaseOfItsCycle) {
 
 INSTANTIATE_TEST_SUITE_P(EightPhases, ClosedLoopLanding, ::testing::Range(0, kLandingPhases));
 
+// Issue 16's third reproduction: a pad pulsing 5 mm, faster than the paper's (at 1.5 Hz it rises
+// at up to 47 mm/s), forced 10.2 N in the settle, then (a watched settle) lifted the tool off
+// at its crest and ended in contact_lost. The landing holds on it at four phases of its cycle,
+// at 1 and 1.5 Hz: the circle completes, in contact all along, the force bounded (Bounds).
+struct HardPad {
+  double frequency = 1.0;  ///< [Hz]
+  int phase = 0;           ///< of kHardPadPhases
+};
+
+constexpr double kHardPulsation = 0.005;  // [m]
+constexpr int kHardPadPhases = 4;
+
+void PrintTo(const HardPad& c, std::ostream* out) {
+  *out << c.frequency << " Hz phase " << c.phase << "/" << kHardPadPhases;
+}
+
+std::vector<HardPad> hardPads() {
+  std::vector<HardPad> cases;
+  for (const double f : {1.0, 1.5}) {
+    for (int phase = 0; phase < kHardPadPhases; ++phase) cases.push_back({f, phase});
+  }
+  return cases;
+}
+
+std::string hardPadName(const ::testing::TestParamInfo<HardPad>& info) {
+  return "f" + std::to_string(static_cast<int>(10.0 * info.param.frequency)) + "_phase" +
+         std::to_string(info.param.phase);
+}
+
+/// Measured (lockstep, release) over the four phases: at 1 Hz path at most 0.242 mm, force
+/// 0.080 N, peak 3.33-3.38 N (1.13 F_d: the settle's swing at the press's end, not the touch);
+/// at 1.5 Hz 0.262 mm, 0.302 N, peak 3.84-3.92 N (the pad's 0.44 m/s^2 is not followed
+/// exactly: the force swings +-0.4 N while tracking, issue 17's to remove). Before the settle's
+/// normal damper and the observer's start slope: 2 of 4 at 1 Hz and 0 of 4 at 1.5 Hz landed.
+constexpr Bounds kHardPad1Hz{0.5e-3, 0.16, 1.15 * config::task::kNormalForce};
+constexpr Bounds kHardPad15Hz{0.55e-3, 0.6, 1.4 * config::task::kNormalForce};
+
+class ClosedLoopHardPad : public ::testing::TestWithParam<HardPad> {};
+
+TEST_P(ClosedLoopHardPad, LandsAndTracksOnAPadPulsingFiveMillimetres) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kHardPulsation;
+  sim.surface.pulse_frequency = GetParam().frequency;
+  sim.surface.pulse_phase = 2.0 * config::kPi * GetParam().phase / kHardPadPhases;
+  const std::string name = "hard_pad_" + hardPadName({GetParam(), 0});
+  const LoopRun run = runClosedLoop(sim, kTrackSeconds, name);
+  expectTracked(run, name.c_str(), GetParam().frequency > 1.0 ? kHardPad15Hz : kHardPad1Hz);
+}
+
+INSTANTIATE_TEST_SUITE_P(FiveMillimetres, ClosedLoopHardPad, ::testing::ValuesIn(hardPads()),
+                         hardPadName);
+
 }  // namespace

@@ -1,7 +1,8 @@
 // The control law against independent computations: gravity and the contact Jacobian from the
 // Orocos KDL chain (tools/reference), the feedback from explicit sums, the force control's sign
 // from a quasi-static equilibrium of the arm (the robot's joint impedance, a spring contact)
-// solved by Newton's method, and the limits, the schedule and the hold from hand-computed
+// solved by Newton's method, the normal damper from KDL's Jacobian and a low-pass written out,
+// and the limits, the schedule and the hold from hand-computed
 // sequences.
 
 #include "firmware/control/control_law.hpp"
@@ -16,6 +17,7 @@
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <utility>
 
@@ -566,6 +568,95 @@ TEST_F(ControlLawTest, PathDampingActsOnTheInPlaneVelocityAgainstThePaths) {
   }
 }
 
+// --- the normal damper -----------------------------------------------------------------------
+
+/// The normal damper alone (no force control, no feedback, no path correction): Kd_n, clamp.
+ControlGains normalGains(double kd, double max) {
+  ControlGains g = unlimitedGains();
+  g.path_kp = g.path_kd = g.path_ki = 0.0;
+  g.normal_kd = kd;
+  g.normal_max = max;
+  return g;
+}
+
+TEST_F(ControlLawTest, NormalDamperActsOnTheNormalVelocityAgainstTheReferences) {
+  // On its first cycle: f_n = w Kd_n n.J_p (qd_ref - qd) with KDL's Jacobian at the contact
+  // point, clamped, as a force along n there: J_p^T n f_n; nothing of the in-plane velocity.
+  const Vec3 n = Vec3(0.2, -0.1, 1.0).normalized();
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  for (int trial = 0; trial < 6; ++trial) {
+    const double weight = trial % 2 == 0 ? 1.0 : 0.4;
+    const double max = trial < 4 ? 100.0 : 0.5;  // the last two clamped
+    ControlLaw law(model, normalGains(200.0, max));
+    const VecQ q = sampler.position();
+    ControlInput in = restingInput(q, kdl);
+    for (int i = 0; i < kNq; ++i) {
+      in.qd[i] = u(rng);
+      in.qd_ref[i] = u(rng);
+    }
+    in.n = n;
+    in.normal_damping = weight;
+    const ControlCommand& cmd = law.update(in);
+    ASSERT_EQ(cmd.status, ControlStatus::kOk);
+    const Jac3 J = kdl.contactJacobian(q);
+    const double f = std::clamp(weight * 200.0 * n.dot(J * (in.qd_ref - in.qd)), -max, max);
+    EXPECT_NEAR(cmd.normal_force, f, 1e-9) << trial;
+    if (trial >= 4) {
+      EXPECT_EQ(std::abs(cmd.normal_force), max) << "clamped";
+    }
+    const VecU expected = J.transpose() * n * f;
+    EXPECT_LT((cmd.du_normal - expected).cwiseAbs().maxCoeff(), 1e-9) << trial;
+    EXPECT_LT((cmd.tau_cmd - (in.u_ff - kdl.gravity(q)) - expected).cwiseAbs().maxCoeff(), 1e-9)
+        << "the damper adds to the feed-forward";
+  }
+}
+
+TEST_F(ControlLawTest, NormalDamperLowPassesTheReferenceVelocityAsTheEstimatorDoesQd) {
+  // A step of the reference's normal velocity with the arm still: the damper's reference moves
+  // by alpha = 1 - exp(-2 pi f_c dt) of what is left each cycle (a first-order low-pass at the
+  // estimator's cutoff, written out here); off (weight 0) forgets it, and on again it starts at
+  // the reference.
+  const Vec3 n = configNormal();
+  const ControlGains g = normalGains(100.0, 1e3);
+  ControlLaw law(model, g);
+  const VecQ q = nominalPosture();
+  ControlInput in = restingInput(q, kdl);
+  in.n = n;
+  in.normal_damping = 1.0;
+  const Jac3 J = kdl.contactJacobian(q);
+  const VecQ dq = J.transpose() * n;  // a joint velocity with a normal tip velocity
+  const double v1 = n.dot(J * (0.05 * dq / dq.squaredNorm()));
+  const double alpha = 1.0 - std::exp(-2.0 * std::numbers::pi * g.velocity_cutoff * 1e-3);
+  (void)law.update(in);  // v_ref = 0
+  in.qd_ref = 0.05 * dq / dq.squaredNorm();
+  double expected_v = 0.0;
+  for (int k = 1; k <= 5; ++k) {
+    in.t_ns = k * kMs;
+    expected_v += alpha * (v1 - expected_v);
+    EXPECT_NEAR(law.update(in).normal_force, 100.0 * expected_v, 1e-9) << k;
+  }
+  in.normal_damping = 0.0;
+  in.t_ns = 6 * kMs;
+  const ControlCommand& off = law.update(in);
+  EXPECT_TRUE(off.du_normal.isZero());
+  EXPECT_EQ(off.normal_force, 0.0);
+  in.normal_damping = 1.0;
+  in.t_ns = 7 * kMs;
+  EXPECT_NEAR(law.update(in).normal_force, 100.0 * v1, 1e-9) << "restarted at the reference";
+}
+
+TEST_F(ControlLawTest, ANonFiniteNormalDamperInputHolds) {
+  ControlLaw law(model, normalGains(200.0, 3.0));
+  ControlInput in = restingInput(sampler.position(), kdl);
+  in.normal_damping = kNaN;
+  EXPECT_EQ(law.update(in).status, ControlStatus::kNonFinite);
+  in.normal_damping = 1.0;
+  in.qd_ref[2] = kNaN;
+  EXPECT_EQ(law.update(in).status, ControlStatus::kNonFinite);
+  in.normal_damping = 0.0;  // off: the reference velocity is not used
+  EXPECT_EQ(law.update(in).status, ControlStatus::kOk);
+}
+
 TEST_F(ControlLawTest, ANonFinitePathVelocityHolds) {
   ControlLaw law(model, pathGains(1000.0, 0.0, 1.5, 3.0));
   ControlInput in = restingInput(sampler.position(), kdl);
@@ -820,6 +911,7 @@ TEST_F(ControlLawTest, UpdateDoesNotAllocate) {
       in.t_ns = k * kMs;
       in.force_control = k < 40;
       in.path_control = k % 3 != 0;
+      in.normal_damping = k % 5 != 0 ? 1.0 : 0.0;
       in.p_path = Vec3(0.55, 0.01 * k, 0.16);
       (void)law.update(in);
       pressing += pressing_torque(in.q, 3.0, n);

@@ -3,7 +3,8 @@
 // indentation), the surface a sine or a ramp, the tip still or moving on its own. Checked: the
 // sine is followed in position, velocity and acceleration as the observer's error transfer
 // p^3 / (p + w)^3 predicts; the estimate does not move with the tip; the sensor noise is cut;
-// out of contact it coasts after a falling surface, never above the tip, and stops after its
+// it starts with the velocity of the light touch before it; out of contact it coasts after a
+// falling surface, never above the tip, and stops after its
 // coast time; non-finite input is rejected and counted; a gap restarts it; a measurement far
 // from the prediction (an F/T spike with the tool lifted) is gated, and one that persists
 // restarts it; no heap.
@@ -273,6 +274,64 @@ TEST(SurfaceTracker, AMeasurementThatStaysOffTheGateRestartsTheEstimate) {
   // A measurement in the gate ends a run of gated ones: the next run counts its hold anew.
   EXPECT_EQ(tracker.update(at(k + 1), raised - kPressDepth, hertzForce(kPressDepth), true),
             SurfaceStatus::kTracking);
+}
+
+// A pad rising fast under a still tip (5 mm at 1.5 Hz rises at 47 mm/s): the force passes the
+// light touch (lost_force to min_force) in a few samples, and the estimate starts with the
+// velocity of the surface heights read there, not at rest (a triple pole started at rest
+// overshot the crest by 0.6 mm in the closed loop). Truth: the ramp's own speed.
+TEST(SurfaceTracker, StartsWithTheVelocityOfTheLightTouch) {
+  for (const double speed : {0.047, 0.02, -0.01}) {
+    SurfaceTracker tracker(params());
+    // The tip still at 0, the surface at speed * t - 0.2 mm: it touches at k = 0.2 mm / speed;
+    // a falling surface (speed < 0) starts pressed and draws away, then is met by the tip
+    // moving down faster.
+    const double tip_speed = speed < 0 ? -0.03 : 0.0;
+    int k = 0;
+    SurfaceStatus status = SurfaceStatus::kNone;
+    for (; k < 2000 && status != SurfaceStatus::kStarted; ++k) {
+      const double t = k * kDt;
+      const double surface = speed * t - 0.0002;
+      const double tip = tip_speed * t;
+      status = tracker.update(at(k), tip, hertzForce(surface - tip), true);
+    }
+    ASSERT_EQ(status, SurfaceStatus::kStarted) << speed;
+    const double t = (k - 1) * kDt;
+    EXPECT_NEAR(tracker.offset(), speed * t - 0.0002, 1e-9) << speed;
+    EXPECT_NEAR(tracker.velocity(), speed, 0.02 * std::abs(speed)) << speed;
+  }
+}
+
+// The slope needs a touch that lasts: a force that jumps past min_force in one sample (a touch
+// spanning less than min_start_span_s) starts at rest, as does a touch broken by a lift-off.
+TEST(SurfaceTracker, AShortOrBrokenTouchStartsAtRest) {
+  {
+    SurfaceTracker tracker(params());
+    EXPECT_EQ(tracker.update(at(0), 0.0, 0.3, true), SurfaceStatus::kNone);
+    EXPECT_EQ(tracker.update(at(1), 0.0, 1.0, true), SurfaceStatus::kStarted);
+    EXPECT_EQ(tracker.velocity(), 0.0) << "two samples 1 ms apart: under the span";
+  }
+  {
+    SurfaceTracker tracker(params());
+    int k = 0;
+    // A light touch rising at 20 mm/s for 10 ms, then lifted off, then a jump into contact.
+    for (; k < 10; ++k) (void)tracker.update(at(k), 0.0, hertzForce(0.0003 + 0.02 * k * kDt), true);
+    EXPECT_EQ(tracker.update(at(k++), 0.0, 0.0, true), SurfaceStatus::kNone);
+    EXPECT_EQ(tracker.update(at(k++), 0.0, 0.2, true), SurfaceStatus::kNone);
+    EXPECT_EQ(tracker.update(at(k++), 0.0, 1.0, true), SurfaceStatus::kStarted);
+    EXPECT_EQ(tracker.velocity(), 0.0) << "the lifted-off touch forgotten";
+  }
+  {
+    // A steep touch whose slope is beyond the speed clamp starts at the clamp.
+    SurfaceTracker tracker(params());
+    int k = 0;
+    SurfaceStatus status = SurfaceStatus::kNone;
+    for (; k < 100 && status != SurfaceStatus::kStarted; ++k) {
+      status = tracker.update(at(k), 0.0, hertzForce(0.2 * k * kDt - 0.0002), true);
+    }
+    ASSERT_EQ(status, SurfaceStatus::kStarted);
+    EXPECT_EQ(tracker.velocity(), kMaxSpeed);
+  }
 }
 
 TEST(SurfaceTracker, UpdateDoesNotAllocate) {
