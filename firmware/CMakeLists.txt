@@ -21,7 +21,7 @@ add_library(firmware_control STATIC control/estimator.cpp control/control_law.cp
                                     control/surface_follower.cpp control/plan_tracker.cpp
                                     control/tracking_stats.cpp
                                     control/force_cross_check.cpp
-                                    control/torque_estimator.cpp)
+                                    control/torque_estimator.cpp control/low_pass.cpp)
 target_link_libraries(firmware_control PUBLIC planner config)
 target_include_directories(firmware_control PUBLIC ${PROJECT_SOURCE_DIR})
 softmpc_target(firmware_control)

@@ -156,6 +156,7 @@ softmpc_test(control_tests
   firmware/control/plan_test.cpp
   firmware/control/estimator_test.cpp
   firmware/control/control_law_test.cpp
+  firmware/control/low_pass_test.cpp
   firmware/control/command_limiter_test.cpp
   firmware/control/surface_tracker_test.cpp
   firmware/control/force_cross_check_test.cpp

@@ -138,12 +138,7 @@ void ControlCore::estimate(const CycleInput& in) noexcept {
     // model's error; low-passed with the force's cutoff (a gap restarts it).
     if (force_.tared() && force_.force().norm() < config::supervisor::kContactLostForce &&
         tau_ext.allFinite()) {
-      const double dt = static_cast<double>(in.t_ns - free_air_t_ns_) * config::time::kSecondsPerNs;
-      const double a = free_air_t_ns_ > 0 && dt > 0 && dt <= config::control::kMaxGap
-                           ? -std::expm1(-2.0 * config::kPi * config::control::kForceCutoff * dt)
-                           : 1.0;
-      free_air_tau_ext_ += a * (tau_ext - free_air_tau_ext_);
-      free_air_t_ns_ = in.t_ns;
+      (void)free_air_tau_ext_.update(in.t_ns, tau_ext);
     }
   } else {
     ++counters_.no_external_torque;
@@ -371,7 +366,7 @@ void ControlCore::reference(State state) noexcept {
   // pad at 12 N during the retract). Supplied, so the retract and the hold stand where
   // commanded.
   if (model_error_ && (state == State::kFaultRetract || state == State::kHold)) {
-    li.u_ff += free_air_tau_ext_;  // held at its free-air value once in contact
+    li.u_ff += free_air_tau_ext_.value();  // held at its free-air value once in contact
     ++counters_.model_error_compensated;
   }
 }

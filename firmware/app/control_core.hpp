@@ -18,11 +18,14 @@
 #include <array>
 #include <cstdint>
 
+#include "config/control.hpp"
+#include "config/time.hpp"
 #include "firmware/app/handoff.hpp"
 #include "firmware/app/task_spec.hpp"
 #include "firmware/control/control_law.hpp"
 #include "firmware/control/estimator.hpp"
 #include "firmware/control/force_cross_check.hpp"
+#include "firmware/control/low_pass.hpp"
 #include "firmware/control/plan_tracker.hpp"
 #include "firmware/control/pressing_torque.hpp"
 #include "firmware/control/surface_follower.hpp"
@@ -164,8 +167,9 @@ class ControlCore {
   bool cross_fresh_ = false;         // cross_ took this cycle's external torque
   // [N m] the robot's external torque low-passed while the F/T reads free air: there it is the
   // error of the robot's own model (a wrong load), which a free-air ft_disagrees compensates.
-  planner::model::VecQ free_air_tau_ext_ = planner::model::VecQ::Zero();
-  std::int64_t free_air_t_ns_ = 0;
+  control::TimedLowPass<planner::model::VecQ> free_air_tau_ext_{
+      config::control::kForceCutoff, config::time::secondsToNs(config::control::kMaxGap),
+      planner::model::VecQ::Zero()};
   bool model_error_ = false;  // a disagreement before any contact: free_air_tau_ext_ supplied
   bool tare_started_ = false;
   control::SurfaceFollower surface_;

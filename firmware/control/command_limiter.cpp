@@ -21,10 +21,11 @@ double brakingSpeed(double gap, double a, double dt) noexcept {
 
 }  // namespace
 
-CommandLimits CommandLimits::fromConfig(const planner::model::RobotModel& robot) noexcept {
+CommandLimits CommandLimits::fromConfig(const planner::model::RobotModel& robot,
+                                        double margin) noexcept {
   CommandLimits l;
-  l.q_min = robot.q_min.array() + config::control::kCommandJointMargin;
-  l.q_max = robot.q_max.array() - config::control::kCommandJointMargin;
+  l.q_min = robot.q_min.array() + margin;
+  l.q_max = robot.q_max.array() - margin;
   return l;
 }
 

@@ -33,7 +33,10 @@ struct CommandLimits {
   VecQ q_min = VecQ::Zero();  ///< [rad] the robot's limits less config::control's margin
   VecQ q_max = VecQ::Zero();
 
-  [[nodiscard]] static CommandLimits fromConfig(const planner::model::RobotModel& robot) noexcept;
+  /// The config's limits, the joint limits the robot's less margin [rad] (the config's).
+  [[nodiscard]] static CommandLimits fromConfig(
+      const planner::model::RobotModel& robot,
+      double margin = config::control::kCommandJointMargin) noexcept;
 };
 
 /// Which limit acted, per joint, bit i for joint i (the log's masks).

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "firmware/control/estimator.hpp"
+#include "firmware/control/low_pass.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/kinematics.hpp"
 
@@ -16,13 +16,11 @@ namespace {
 
 CommandLimits commandLimits(const planner::model::RobotModel& model,
                             const ControlGains& gains) noexcept {
-  CommandLimits l;
+  CommandLimits l = CommandLimits::fromConfig(model, gains.command_joint_margin);
   l.band = gains.command_band;
   l.speed = gains.command_speed;
   l.accel = gains.command_accel;
   l.report_tolerance = gains.command_report_tolerance;
-  l.q_min = model.q_min.array() + gains.command_joint_margin;
-  l.q_max = model.q_max.array() - gains.command_joint_margin;
   return l;
 }
 

@@ -22,10 +22,6 @@ bool continues(std::int64_t dt_ns, std::int64_t max_gap_ns) noexcept {
 
 }  // namespace
 
-double lowPassAlpha(double cutoff_hz, double dt) noexcept {
-  return -std::expm1(-2.0 * std::numbers::pi * cutoff_hz * dt);
-}
-
 // ---------------------------------------------------------------------------------------------
 
 JointEstimator::JointEstimator(const VecQ& qd_max) noexcept
@@ -85,11 +81,10 @@ ForceEstimator::ForceEstimator(double tool_mass, const Vec3& gravity, const Vec3
                                double max_tare_residual, double max_tare_offset) noexcept
     : weight_(tool_mass * gravity),
       n_(normal),
-      cutoff_hz_(cutoff_hz),
       tare_samples_(tare_samples < 1 ? 1 : tare_samples),
-      max_gap_ns_(secondsToNs(max_gap_s)),
       max_tare_residual_(max_tare_residual),
-      max_tare_offset_(max_tare_offset) {}
+      max_tare_offset_(max_tare_offset),
+      force_(cutoff_hz, secondsToNs(max_gap_s), Vec3::Zero()) {}
 
 void ForceEstimator::startTare() noexcept {
   taring_ = true;
@@ -97,9 +92,8 @@ void ForceEstimator::startTare() noexcept {
   tare_count_ = 0;
   tare_sum_.setZero();
   tare_square_sum_ = 0.0;
-  filter_valid_ = false;
   raw_.setZero();
-  force_.setZero();
+  force_.reset();
 }
 
 ForceEstimateStatus ForceEstimator::update(std::int64_t t_ns, const Vec3& f_s,
@@ -126,7 +120,7 @@ ForceEstimateStatus ForceEstimator::update(std::int64_t t_ns, const Vec3& f_s,
     }
     taring_ = false;
     tared_ = tare_check_ == TareCheck::kPassed;
-    filter_valid_ = false;
+    force_.reset();
     return ForceEstimateStatus::kTaring;  // the last tare sample carries no estimate
   }
   if (!tared_) return ForceEstimateStatus::kNotTared;
@@ -134,15 +128,7 @@ ForceEstimateStatus ForceEstimator::update(std::int64_t t_ns, const Vec3& f_s,
   const Vec3 f_tared = f_s - offset_;
   raw_.noalias() = R_s * f_tared;
   raw_ -= weight_;
-  const std::int64_t dt_ns = t_ns - t_ns_;
-  t_ns_ = t_ns;
-  if (!filter_valid_ || !continues(dt_ns, max_gap_ns_)) {
-    filter_valid_ = true;
-    force_ = raw_;
-    return ForceEstimateStatus::kReset;
-  }
-  force_ += lowPassAlpha(cutoff_hz_, seconds(dt_ns)) * (raw_ - force_);
-  return ForceEstimateStatus::kOk;
+  return force_.update(t_ns, raw_) ? ForceEstimateStatus::kOk : ForceEstimateStatus::kReset;
 }
 
 }  // namespace firmware::control

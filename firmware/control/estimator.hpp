@@ -15,6 +15,7 @@
 
 #include "config/config.hpp"
 #include "config/control.hpp"
+#include "firmware/control/low_pass.hpp"
 #include "planner/model/types.hpp"
 
 namespace firmware::control {
@@ -22,9 +23,6 @@ namespace firmware::control {
 using planner::model::Mat3;
 using planner::model::Vec3;
 using planner::model::VecQ;
-
-/// [-] alpha of the exact first-order low-pass for a step dt [s] at cutoff fc [Hz].
-[[nodiscard]] double lowPassAlpha(double cutoff_hz, double dt) noexcept;
 
 enum class JointEstimateStatus : std::uint8_t {
   kOk,
@@ -166,18 +164,16 @@ class ForceEstimator {
   [[nodiscard]] bool taring() const noexcept { return taring_; }
   [[nodiscard]] const Vec3& offset() const noexcept { return offset_; }  ///< [N] o_s
   /// [N] filtered world contact force on the tool (zero until tared).
-  [[nodiscard]] const Vec3& force() const noexcept { return force_; }
+  [[nodiscard]] const Vec3& force() const noexcept { return force_.value(); }
   /// [N] unfiltered world contact force of the last reading (zero until tared).
   [[nodiscard]] const Vec3& rawForce() const noexcept { return raw_; }
   /// [N] F_n = n . F of the filtered force: positive when the surface pushes on the tool.
-  [[nodiscard]] double normalForce() const noexcept { return n_.dot(force_); }
+  [[nodiscard]] double normalForce() const noexcept { return n_.dot(force_.value()); }
 
  private:
   Vec3 weight_;  // [N] m_tool g, world
   Vec3 n_;
-  double cutoff_hz_;
   int tare_samples_;
-  std::int64_t max_gap_ns_;
 
   bool tared_ = false;
   bool taring_ = false;
@@ -190,10 +186,8 @@ class ForceEstimator {
   double tare_residual_ = 0.0;
   Vec3 offset_ = Vec3::Zero();
 
-  bool filter_valid_ = false;
-  std::int64_t t_ns_ = 0;
   Vec3 raw_ = Vec3::Zero();
-  Vec3 force_ = Vec3::Zero();
+  TimedLowPass<Vec3> force_;
 };
 
 }  // namespace firmware::control

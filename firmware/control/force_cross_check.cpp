@@ -16,7 +16,7 @@ ForceCrossCheck::ForceCrossCheck(const VecQ& tau_max) noexcept
 
 ForceCrossCheck::ForceCrossCheck(double cutoff_hz, double max_gap_s, double sign,
                                  const VecQ& tau_max) noexcept
-    : cutoff_hz_(cutoff_hz), max_gap_ns_(secondsToNs(max_gap_s)), sign_(sign), tau_max_(tau_max) {}
+    : sign_(sign), tau_max_(tau_max), force_(cutoff_hz, secondsToNs(max_gap_s), Vec3::Zero()) {}
 
 bool ForceCrossCheck::update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_ext) noexcept {
   // Written so that NaN fails it.
@@ -34,16 +34,7 @@ bool ForceCrossCheck::update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_
     ++refused_;
     return false;
   }
-  const std::int64_t dt_ns = t_ns - t_ns_;
-  if (!valid_ || dt_ns <= 0 || dt_ns > max_gap_ns_) {
-    valid_ = true;
-    force_ = f;
-  } else {
-    force_ +=
-        lowPassAlpha(cutoff_hz_, static_cast<double>(dt_ns) / static_cast<double>(kNsPerSecond)) *
-        (f - force_);
-  }
-  t_ns_ = t_ns;
+  (void)force_.update(t_ns, f);
   return true;
 }
 

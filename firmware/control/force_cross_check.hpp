@@ -11,6 +11,7 @@
 
 #include "config/control.hpp"
 #include "config/link.hpp"
+#include "firmware/control/low_pass.hpp"
 #include "planner/model/types.hpp"
 
 namespace firmware::control {
@@ -34,20 +35,17 @@ class ForceCrossCheck {
   /// tau_ext [N m] the robot's external torque. False (counted, the estimate kept) if
   /// non-finite, beyond tau_max, or J_p J_p^T is singular.
   bool update(std::int64_t t_ns, const Jac3& Jp, const VecQ& tau_ext) noexcept;
-  void reset() noexcept { valid_ = false; }
+  void reset() noexcept { force_.reset(); }
 
-  [[nodiscard]] bool valid() const noexcept { return valid_; }
-  [[nodiscard]] const Vec3& force() const noexcept { return force_; }  ///< [N] filtered, world
+  [[nodiscard]] bool valid() const noexcept { return force_.valid(); }
+  /// [N] filtered, world
+  [[nodiscard]] const Vec3& force() const noexcept { return force_.value(); }
   [[nodiscard]] std::uint64_t refused() const noexcept { return refused_; }
 
  private:
-  double cutoff_hz_;
-  std::int64_t max_gap_ns_;
   double sign_;
   VecQ tau_max_;
-  bool valid_ = false;
-  std::int64_t t_ns_ = 0;
-  Vec3 force_ = Vec3::Zero();
+  TimedLowPass<Vec3> force_;
   std::uint64_t refused_ = 0;
 };
 

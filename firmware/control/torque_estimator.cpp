@@ -16,17 +16,15 @@ TorqueEstimator::TorqueEstimator(double tool_mass, const Vec3& com, const Vec3& 
                                  double cutoff_hz, int tare_samples, double max_gap_s) noexcept
     : weight_(tool_mass * gravity),
       com_(com),
-      cutoff_hz_(cutoff_hz),
       tare_samples_(tare_samples < 1 ? 1 : tare_samples),
-      max_gap_ns_(config::time::secondsToNs(max_gap_s)) {}
+      torque_(cutoff_hz, config::time::secondsToNs(max_gap_s), Vec3::Zero()) {}
 
 void TorqueEstimator::startTare() noexcept {
   taring_ = true;
   tared_ = false;
   tare_count_ = 0;
   tare_sum_.setZero();
-  filter_valid_ = false;
-  torque_.setZero();
+  torque_.reset();
 }
 
 ForceEstimateStatus TorqueEstimator::update(std::int64_t t_ns, const Vec3& tau_s,
@@ -39,22 +37,14 @@ ForceEstimateStatus TorqueEstimator::update(std::int64_t t_ns, const Vec3& tau_s
     offset_ = tare_sum_ / static_cast<double>(tare_count_);
     taring_ = false;
     tared_ = true;
-    filter_valid_ = false;
+    torque_.reset();
     return ForceEstimateStatus::kTaring;
   }
   if (!tared_) return ForceEstimateStatus::kNotTared;
 
   Vec3 raw = R_s * (tau_s - offset_);
   raw -= (R_s * com_).cross(weight_);
-  const std::int64_t dt_ns = t_ns - t_ns_;
-  t_ns_ = t_ns;
-  if (!filter_valid_ || dt_ns <= 0 || dt_ns > max_gap_ns_) {
-    filter_valid_ = true;
-    torque_ = raw;
-    return ForceEstimateStatus::kReset;
-  }
-  torque_ += lowPassAlpha(cutoff_hz_, config::time::nsToSeconds(dt_ns)) * (raw - torque_);
-  return ForceEstimateStatus::kOk;
+  return torque_.update(t_ns, raw) ? ForceEstimateStatus::kOk : ForceEstimateStatus::kReset;
 }
 
 }  // namespace firmware::control

@@ -40,14 +40,12 @@ class TorqueEstimator {
   [[nodiscard]] bool tared() const noexcept { return tared_; }
   [[nodiscard]] const Vec3& offset() const noexcept { return offset_; }  ///< [N m] o_s
   /// [N m] filtered torque of the contact load about the sensor origin, world (zero untared).
-  [[nodiscard]] const Vec3& torque() const noexcept { return torque_; }
+  [[nodiscard]] const Vec3& torque() const noexcept { return torque_.value(); }
 
  private:
   Vec3 weight_;  // [N] m_tool g, world
   Vec3 com_;     // [m] sensor frame
-  double cutoff_hz_;
   int tare_samples_;
-  std::int64_t max_gap_ns_;
 
   bool tared_ = false;
   bool taring_ = false;
@@ -55,9 +53,7 @@ class TorqueEstimator {
   Vec3 tare_sum_ = Vec3::Zero();
   Vec3 offset_ = Vec3::Zero();
 
-  bool filter_valid_ = false;
-  std::int64_t t_ns_ = 0;
-  Vec3 torque_ = Vec3::Zero();
+  TimedLowPass<Vec3> torque_;
 };
 
 /// [N m] the torque about `point` of a load whose torque about the sensor origin `origin` is
