@@ -40,6 +40,7 @@
 #include "config/tools/sim.hpp"
 #include "config/tools/sim_link.hpp"
 #include "firmware/app/firmware.hpp"
+#include "tests/support/closed_loop_cell.hpp"
 #include "tests/support/csv.hpp"
 #include "tests/support/truth_score.hpp"
 #include "tools/kuka_sim/simulator.hpp"
@@ -52,7 +53,6 @@ using test_support::readCsv;
 namespace sv = firmware::supervisor;
 namespace cfg = config::supervisor;
 
-constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
 constexpr double kTrackSeconds = 2.0;  // [s] of tracking asked for: the faults come well before
 constexpr double kFaultAfter = 0.3;    // [s] into tracking: past the first plans, mid-circle
 /// [ns] wall: the simulator waits this long for an answer, and the firmware this long for a
@@ -165,10 +165,7 @@ LoopRun runScenario(const Scenario& scenario) {
   // runs the nominal scenario first.
   const std::string prefix = ::testing::TempDir() + "/closed_loop_faults_" +
                              std::to_string(::getpid()) + "_" + scenario.name;
-  kuka_sim::SimulatorOptions so;
-  so.model_path = SOFTMPC_KUKA_SIM_MODEL;
-  so.link.robot = kLoopback;
-  so.link.sensor = kLoopback;
+  kuka_sim::SimulatorOptions so = test_support::loopbackSimulator(kLockstepTimeoutNs);
   so.link.faults = scenario.faults;
   so.link.fri.command_mode = scenario.command_mode;
   so.link.rdt.force_sigma = scenario.force_noise_n;
@@ -179,23 +176,17 @@ LoopRun runScenario(const Scenario& scenario) {
   so.surface.pulse_frequency = scenario.pulse_frequency;
   so.robot_hold = scenario.robot_hold;
   so.plant.mass_scale = scenario.mass_scale;
-  so.lockstep_timeout_ns = kLockstepTimeoutNs;
   // With the planner on its thread (wall time) robot time must not run ahead of wall time: a
   // lockstep no faster than real time (inline, lockstep runs as fast as the answers come).
   if (scenario.planner_thread) so.clock = kuka_sim::ClockKind::kPaced;
   so.truth_csv = prefix + "_truth.csv";
   kuka_sim::Simulator sim(so);
 
-  FirmwareOptions fw;
-  fw.fri.local = kLoopback;
-  fw.fri.robot = sim.robotEndpoint();
-  fw.rdt.local = kLoopback;
-  fw.rdt.sensor = sim.sensorEndpoint();
   // A scenario of silence tests the robot's own timeout; the others wait out a loaded machine.
-  if (!scenario.faults.silence_at_s) fw.fri.receive_timeout_ns = kLockstepTimeoutNs;
-  fw.planner = scenario.planner_thread ? PlannerMode::kThread : PlannerMode::kInline;
-  fw.rt_policy = rt::RtPolicy::kIgnore;
-  fw.realtime_threads = false;  // a shared CI machine
+  FirmwareOptions fw = test_support::loopbackFirmware(
+      sim,
+      scenario.faults.silence_at_s ? firmware::link::kFriReceiveTimeoutNs : kLockstepTimeoutNs);
+  if (scenario.planner_thread) fw.planner = PlannerMode::kThread;
   fw.task.duration_s = kTrackSeconds;
   fw.session_timeout_s = scenario.session_timeout_s;
   PlanDrillFault drill(scenario.plan_drill, kFaultAfter, scenario.plan_late_by_ns);
@@ -1568,11 +1559,7 @@ TEST(ClosedLoopFaults, AToolDraggedSideOnAtTheTipFaultsTangentialForceAndRetract
 
 /// The arm's default start (the posture above the pad), from a simulator of the same options.
 kuka_sim::JointVector defaultStart() {
-  kuka_sim::SimulatorOptions so;
-  so.model_path = SOFTMPC_KUKA_SIM_MODEL;
-  so.link.robot = kLoopback;
-  so.link.sensor = kLoopback;
-  return kuka_sim::Simulator(so).startPosture();
+  return kuka_sim::Simulator(test_support::loopbackSimulator(kLockstepTimeoutNs)).startPosture();
 }
 
 // A start with joint 7 within the supervisor's margin of its limit (4 deg, the margin 5 deg):

@@ -25,6 +25,7 @@
 #include "config/supervisor.hpp"
 #include "config/tools/sim.hpp"
 #include "firmware/app/firmware.hpp"
+#include "tests/support/closed_loop_cell.hpp"
 #include "tests/support/csv.hpp"
 #include "tests/support/truth_score.hpp"
 #include "tools/kuka_sim/simulator.hpp"
@@ -37,7 +38,6 @@ using namespace firmware::app;
 using test_support::TruthScore;
 namespace sv = firmware::supervisor;
 
-constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
 /// [ns] wall that either side of the lockstep waits for the other (see runClosedLoop).
 constexpr std::int64_t kLockstepTimeoutNs = 3 * kuka_sim::kNsPerS;
 constexpr double kTrackSeconds = 3.0;      // [s] of tracking: a few seconds of the circle
@@ -54,28 +54,21 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
                       const std::string& name, RunMode mode = RunMode::kMpcFc,
                       const std::function<void(TaskSpec&)>& task = {},
                       const PadMaterial& pad = {}) {
-  sim_options.model_path = SOFTMPC_KUKA_SIM_MODEL;
-  sim_options.link.robot = kLoopback;
-  sim_options.link.sensor = kLoopback;
   // Robot time stands still while either side waits: the simulator for every answer, however
   // long an inline solve takes (sanitizers), the firmware for every message, however long the
   // simulator's thread is stalled (a loaded machine; the real robot's 50 ms would end the run).
-  sim_options.lockstep_timeout_ns = kLockstepTimeoutNs;
+  const kuka_sim::SimulatorOptions cell = test_support::loopbackSimulator(kLockstepTimeoutNs);
+  sim_options.model_path = cell.model_path;
+  sim_options.link.robot = cell.link.robot;
+  sim_options.link.sensor = cell.link.sensor;
+  sim_options.lockstep_timeout_ns = cell.lockstep_timeout_ns;
   // Per process: ctest runs the tests of this file in parallel processes.
   const std::string prefix =
       ::testing::TempDir() + "/closed_loop_" + std::to_string(::getpid()) + "_" + name;
   sim_options.truth_csv = prefix + ".csv";
   kuka_sim::Simulator sim(sim_options);
 
-  FirmwareOptions fw;
-  fw.fri.local = kLoopback;
-  fw.fri.robot = sim.robotEndpoint();
-  fw.rdt.local = kLoopback;
-  fw.rdt.sensor = sim.sensorEndpoint();
-  fw.fri.receive_timeout_ns = kLockstepTimeoutNs;
-  fw.planner = PlannerMode::kInline;
-  fw.rt_policy = rt::RtPolicy::kIgnore;
-  fw.realtime_threads = false;  // a shared CI machine
+  FirmwareOptions fw = test_support::loopbackFirmware(sim, kLockstepTimeoutNs);
   if (task) task(fw.task);
   fw.task.duration_s = track_seconds;
   fw.task.mode = mode;

@@ -18,6 +18,7 @@
 #include "config/control.hpp"
 #include "config/link.hpp"
 #include "firmware/app/firmware.hpp"
+#include "tests/support/closed_loop_cell.hpp"
 #include "tests/support/csv.hpp"
 #include "tools/kuka_sim/simulator.hpp"
 
@@ -26,7 +27,6 @@ namespace {
 using namespace firmware::app;
 namespace sv = firmware::supervisor;
 
-constexpr rt::Ipv4Endpoint kLoopback = *rt::parseIpv4("127.0.0.1", 0);
 constexpr std::int64_t kMs = 1'000'000;
 /// [ns] the simulator's lockstep wall timeout: longer than the stall, so that the robot waits
 /// for the stalled answer.
@@ -46,26 +46,14 @@ struct TimingRun {
 TimingRun runTimed(const kuka_sim::FaultOptions& faults, const ControlStall& stall,
                    const std::string& name,
                    kuka_sim::ClockKind clock = kuka_sim::ClockKind::kLockstep) {
-  kuka_sim::SimulatorOptions so;
-  so.model_path = SOFTMPC_KUKA_SIM_MODEL;
-  so.link.robot = kLoopback;
-  so.link.sensor = kLoopback;
+  kuka_sim::SimulatorOptions so = test_support::loopbackSimulator(kLockstepTimeoutNs);
   so.link.faults = faults;
-  so.lockstep_timeout_ns = kLockstepTimeoutNs;
   so.duration_s = kSimSeconds;
   so.clock = clock;
   kuka_sim::Simulator sim(so);
 
-  FirmwareOptions fw;
-  fw.fri.local = kLoopback;
-  fw.fri.robot = sim.robotEndpoint();
-  fw.rdt.local = kLoopback;
-  fw.rdt.sensor = sim.sensorEndpoint();
   // The run ends when the simulator does: the robot silent for this long (wall).
-  fw.fri.receive_timeout_ns = 500 * kMs;
-  fw.planner = PlannerMode::kInline;
-  fw.rt_policy = rt::RtPolicy::kIgnore;
-  fw.realtime_threads = false;
+  FirmwareOptions fw = test_support::loopbackFirmware(sim, 500 * kMs);
   fw.control_stall = stall;
   fw.log_path = ::testing::TempDir() + "/closed_loop_timing_" + std::to_string(::getpid()) + "_" +
                 name + ".csv";
