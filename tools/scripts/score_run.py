@@ -235,9 +235,13 @@ def print_table(result: dict, summary: dict, sim: dict) -> None:
         wait = summary.get("receive_wait_us")
         if wait and wait.get("samples"):
             waits = "/".join(fmt(wait.get(k), digits=1) for k in ("p50", "p99", "max"))
+            # In lockstep the simulator waits while a plan is solved inline, so the messages
+            # queued meanwhile measure the solves, not a latency a robot would see.
+            lockstep = bool(sim) and sim.get("clock") == "lockstep"
             print(f"monitoring message queued before the control thread took it: "
                   f"p50/p99/max={waits} us, {wait.get('over_period', '-')} of "
-                  f"{wait.get('samples')} a period or more")
+                  f"{wait.get('samples')} a period or more"
+                  + (" (lockstep: the inline solves, not a latency)" if lockstep else ""))
     if sim:
         print(f"simulator: {fmt(sim.get('sim_seconds'), digits=2)} s simulated, "
               f"real-time factor {fmt(sim.get('real_time_factor'), digits=3)}, "
