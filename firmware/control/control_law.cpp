@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "firmware/control/low_pass.hpp"
+#include "config/time.hpp"
 #include "planner/model/dynamics.hpp"
 #include "planner/model/kinematics.hpp"
 
@@ -44,7 +44,8 @@ ControlLaw::ControlLaw(const planner::model::RobotModel& model, const ControlGai
       data_(model),
       torque_limit_(gains.torque_limit_fraction * model.tau_max),
       fc_period_(std::max(gains.fc_decimation, 1) * gains.period),
-      limiter_(commandLimits(model, gains)) {
+      limiter_(commandLimits(model, gains)),
+      normal_v_ref_(gains.velocity_cutoff, config::time::secondsToNs(gains.max_gap), 0.0) {
   gains_.fc_decimation = std::max(gains_.fc_decimation, 1);
 }
 
@@ -53,7 +54,7 @@ void ControlLaw::reset() noexcept {
   tau_prev_.setZero();
   resetForceControl();
   resetPathControl();
-  normal_active_ = false;
+  normal_v_ref_.reset();
 }
 
 void ControlLaw::resetPathControl() noexcept {
@@ -163,14 +164,11 @@ void ControlLaw::pathControl(const ControlInput& in, double dt) noexcept {
   cmd_.du_path.noalias() = Jp.transpose() * cmd_.path_force;
 }
 
-void ControlLaw::normalDamping(const ControlInput& in, double dt) noexcept {
+void ControlLaw::normalDamping(const ControlInput& in) noexcept {
   const Jac3& Jp = contactJacobian(in.q);
   const double v_ref = in.n.dot(Jp * in.qd_ref);
-  normal_v_ref_ = normal_active_ ? normal_v_ref_ + lowPassAlpha(gains_.velocity_cutoff, dt) *
-                                                       (v_ref - normal_v_ref_)
-                                 : v_ref;
-  normal_active_ = true;
-  const double dv = normal_v_ref_ - in.n.dot(Jp * in.qd);
+  (void)normal_v_ref_.update(in.t_ns, v_ref);
+  const double dv = normal_v_ref_.value() - in.n.dot(Jp * in.qd);
   cmd_.normal_force =
       std::clamp(in.normal_damping * gains_.normal_kd * dv, -gains_.normal_max, gains_.normal_max);
   cmd_.du_normal.noalias() = Jp.transpose() * in.n;
@@ -249,9 +247,9 @@ const ControlCommand& ControlLaw::update(const ControlInput& in) noexcept {
     resetPathControl();
   }
   if (in.normal_damping > 0.0 && gains_.normal_kd != 0.0) {
-    normalDamping(in, dt_cmd);
+    normalDamping(in);
   } else {
-    normal_active_ = false;
+    normal_v_ref_.reset();
     cmd_.du_normal.setZero();
     cmd_.normal_force = 0.0;
   }

@@ -40,6 +40,7 @@
 #include "config/contact.hpp"
 #include "config/control.hpp"
 #include "firmware/control/command_limiter.hpp"
+#include "firmware/control/low_pass.hpp"
 #include "firmware/control/plan.hpp"
 #include "planner/model/robot_model.hpp"
 
@@ -188,7 +189,7 @@ class ControlLaw {
   /// J_p at q (and the contact point): computed once per update(), on first use.
   const Jac3& contactJacobian(const VecQ& q) noexcept;
   void resetPathControl() noexcept;
-  void normalDamping(const ControlInput& in, double dt) noexcept;
+  void normalDamping(const ControlInput& in) noexcept;
   /// Clamps tau_cmd so that tau_cmd + g + imp within +-torque_limit_; true if a joint changed
   /// (flagged in cmd_.torque_joints).
   [[nodiscard]] bool clampTorque(const VecQ& g, const VecQ& imp) noexcept;
@@ -211,12 +212,11 @@ class ControlLaw {
   bool has_prev_ = false;  // tau_prev_ and t_prev_ hold a previous command
   std::int64_t t_prev_ns_ = 0;
   VecU tau_prev_ = VecU::Zero();
-  VecQ hold_q_ = VecQ::Zero();  // [rad] the last finite measured q
-  bool normal_active_ = false;  // the damper ran last cycle (its filter holds v_ref)
-  double normal_v_ref_ = 0.0;   // [m/s] the damper's low-passed reference normal velocity
-  int fc_count_ = 0;            // cycles since the last force-control update
-  bool fc_active_ = false;      // du_fc_ holds a value of the current force-control run
-  double integral_ = 0.0;       // [N]
+  VecQ hold_q_ = VecQ::Zero();         // [rad] the last finite measured q
+  TimedLowPass<double> normal_v_ref_;  // [m/s] the damper's reference normal velocity
+  int fc_count_ = 0;                   // cycles since the last force-control update
+  bool fc_active_ = false;             // du_fc_ holds a value of the current force-control run
+  double integral_ = 0.0;              // [N]
   VecU du_fc_ = VecU::Zero();
   Jac3 Jp_ = Jac3::Zero();           // contact Jacobian at this update's q (jacobian_fresh_)
   Vec3 contact_pos_ = Vec3::Zero();  // [m] contact point at this update's q
