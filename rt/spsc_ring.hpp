@@ -1,23 +1,31 @@
 #pragma once
-// Bounded single-producer single-consumer ring (after rigtorp/SPSCQueue), slots stored inline.
+// Bounded single-producer single-consumer ring, slots stored inline, each slot carrying its own
+// sequence word (the per-slot turn of Vyukov's bounded queue, specialised to one producer and
+// one consumer).
 //
 // - One producer thread calls try_push, one consumer thread calls try_pop; both are wait-free
 //   (a bounded number of steps, no lock, no retry loop) and never allocate.
 // - A full ring is reported to the producer (try_push returns false); nothing is overwritten.
-// - Usable capacity is the full Capacity: the indices run free (they are never wrapped; a slot
-//   is index & (Capacity - 1)), so full (head - tail == Capacity) and empty (head == tail) are
-//   told apart without a spare slot. 64-bit indices do not wrap in the lifetime of a process,
-//   and if they did, the unsigned differences would still be right (Capacity divides 2^64).
-// - Ordering: the producer writes a slot, then publishes head_ with release; the consumer reads
-//   head_ with acquire before reading the slot, and publishes tail_ with release after it, which
-//   the producer acquires before it reuses the slot.
-// - Each side keeps a cached copy of the other side's index and reloads it only when the cache
-//   says full (producer) or empty (consumer), so in steady state each side touches only its own
-//   cache line and the slots.
+// - Usable capacity is the full Capacity: positions run free (a slot is position &
+//   (Capacity - 1)) and a slot's sequence word says whose turn it is: `pos` free for the push
+//   of position pos, `pos + 1` holding that position's value for its pop (which sets it to
+//   `pos + Capacity`, the next lap's push). 64-bit positions do not wrap in the lifetime of a
+//   process, and if they did, the comparisons would still be right (Capacity divides 2^64).
+// - Ordering: the producer writes the value, then the slot's sequence with release; the
+//   consumer reads the sequence with acquire before the value, and releases the slot with a
+//   release store that the producer acquires before it writes the slot again.
+// - Why per-slot turns rather than two shared indices (rigtorp's SPSCQueue, the design this
+//   replaced): a push or pop touches only its slot's line (the sequence word shares it with the
+//   value when the value is small), so a handoff moves one cache line between the cores, not
+//   three (slot, producer index, consumer index). Measured: `bench --benchmark_filter=rt/`, the
+//   round trip over two rings against Boost.Lockfree's spsc_queue (README, rt/).
+// - Each side's own position is a plain member on its own cache line; the atomic copies that
+//   sizeApprox() reads are written with relaxed stores and never read on the hot path.
 
 #include <array>
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 
 namespace rt {
@@ -30,7 +38,11 @@ class SpscRing {
                 "SpscRing: Capacity must be a power of two (the slot index is a mask)");
 
  public:
-  SpscRing() noexcept = default;
+  SpscRing() noexcept {
+    for (std::size_t i = 0; i < Capacity; ++i) {
+      slots_[i].seq.store(i, std::memory_order_relaxed);
+    }
+  }
   SpscRing(const SpscRing&) = delete;
   SpscRing& operator=(const SpscRing&) = delete;
   SpscRing(SpscRing&&) = delete;
@@ -39,36 +51,37 @@ class SpscRing {
 
   /// Producer only. Copies `value` into the ring; false (and nothing written) if it is full.
   [[nodiscard]] bool try_push(const T& value) noexcept {  // NOLINT(readability-identifier-naming)
-    const std::size_t head = head_.load(std::memory_order_relaxed);  // only we write it
-    if (head - tail_cache_ == Capacity) {
-      tail_cache_ = tail_.load(std::memory_order_acquire);
-      if (head - tail_cache_ == Capacity) return false;
-    }
-    slots_[head & kMask] = value;
-    head_.store(head + 1, std::memory_order_release);
+    const std::uint64_t pos = producer_.pos;
+    Slot& slot = slots_[pos & kMask];
+    if (slot.seq.load(std::memory_order_acquire) != pos) return false;  // last lap not popped
+    slot.value = value;
+    slot.seq.store(pos + 1, std::memory_order_release);
+    producer_.pos = pos + 1;
+    producer_.published.store(pos + 1, std::memory_order_relaxed);
     return true;
   }
 
   /// Consumer only. Copies the oldest element into `out` and frees its slot; false (`out`
   /// untouched) if the ring is empty.
   [[nodiscard]] bool try_pop(T& out) noexcept {  // NOLINT(readability-identifier-naming)
-    const std::size_t tail = tail_.load(std::memory_order_relaxed);  // only we write it
-    if (tail == head_cache_) {
-      head_cache_ = head_.load(std::memory_order_acquire);
-      if (tail == head_cache_) return false;
-    }
-    out = slots_[tail & kMask];
-    tail_.store(tail + 1, std::memory_order_release);
+    const std::uint64_t pos = consumer_.pos;
+    Slot& slot = slots_[pos & kMask];
+    if (slot.seq.load(std::memory_order_acquire) != pos + 1) return false;  // not pushed yet
+    out = slot.value;
+    slot.seq.store(pos + Capacity, std::memory_order_release);
+    consumer_.pos = pos + 1;
+    consumer_.published.store(pos + 1, std::memory_order_relaxed);
     return true;
   }
 
-  /// Elements in the ring, from either thread; a snapshot that may be stale when it returns.
+  /// Elements in the ring, from either thread; a snapshot that may be stale when it returns
+  /// (exact when the other side is idle).
   [[nodiscard]] std::size_t sizeApprox() const noexcept {
-    // tail first: head only grows, so a later head is never behind an earlier tail.
-    const std::size_t tail = tail_.load(std::memory_order_acquire);
-    const std::size_t head = head_.load(std::memory_order_acquire);
-    const std::size_t size = head - tail;
-    return size < Capacity ? size : Capacity;  // both sides may have moved between the loads
+    // popped first: pushes only grow, so a later push count is never behind an earlier pop one.
+    const std::uint64_t popped = consumer_.published.load(std::memory_order_acquire);
+    const std::uint64_t pushed = producer_.published.load(std::memory_order_acquire);
+    const std::uint64_t size = pushed - popped;
+    return size < Capacity ? static_cast<std::size_t>(size) : Capacity;
   }
 
   /// Whether the ring is empty, from either thread; a snapshot as sizeApprox().
@@ -78,20 +91,26 @@ class SpscRing {
   [[nodiscard]] static constexpr std::size_t capacity() noexcept { return Capacity; }
 
  private:
-  static constexpr std::size_t kMask = Capacity - 1;
+  static constexpr std::uint64_t kMask = Capacity - 1;
   // Not std::hardware_destructive_interference_size: GCC warns that its value may change with
   // the compiler or -mtune (an ABI hazard in a header). 64 bytes is the line of x86-64 and of
   // the Cortex-A cores a controller might run on.
   static constexpr std::size_t kCacheLine = 64;
 
-  // Producer's line: its index (read by the consumer) and its copy of the consumer's index.
-  alignas(kCacheLine) std::atomic<std::size_t> head_{0};
-  std::size_t tail_cache_{0};
-  // Consumer's line.
-  alignas(kCacheLine) std::atomic<std::size_t> tail_{0};
-  std::size_t head_cache_{0};
-  // Own line(s), so that neither index shares a line with the first or last slot.
-  alignas(kCacheLine) alignas(std::array<T, Capacity>) std::array<T, Capacity> slots_{};
+  /// A slot starts a line: a small value shares it with its turn, two slots never share one.
+  struct alignas(kCacheLine) Slot {
+    std::atomic<std::uint64_t> seq{0};
+    T value{};
+  };
+  /// One side's position, on its own line.
+  struct alignas(kCacheLine) Side {
+    std::uint64_t pos = 0;                    ///< the owner's next position (owner only)
+    std::atomic<std::uint64_t> published{0};  ///< its copy for sizeApprox()
+  };
+
+  Side producer_;
+  Side consumer_;
+  std::array<Slot, Capacity> slots_{};
 };
 
 }  // namespace rt
