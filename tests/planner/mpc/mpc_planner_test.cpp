@@ -171,32 +171,80 @@ TEST(MpcPlanner, ClosedLoopOnTheModelKeepsPublishingAndReturnsToThePath) {
   EXPECT_LT(path_error(x, kN * r.m.dt), 0.2 * first_error);
 }
 
+/// Central differences of the step in x and u (independent of stepLinearization's exact
+/// Jacobians), at a tight friction tolerance so that the differences see a smooth map.
+void finiteDifferenceStep(model::CoupledModel m, const model::VecX& x, const model::VecU& u,
+                          model::MatXX& A, model::MatXU& B) {
+  m.newton_tolerance = 1e-13;
+  model::CoupledData cd(m);
+  constexpr double kH = 1e-6;
+  model::VecX plus, minus;
+  for (int j = 0; j < model::kNx; ++j) {
+    model::VecX xp = x, xm = x;
+    xp(j) += kH;
+    xm(j) -= kH;
+    ASSERT_EQ(model::step(m, cd, xp, u, plus), model::ModelStatus::kOk);
+    ASSERT_EQ(model::step(m, cd, xm, u, minus), model::ModelStatus::kOk);
+    A.col(j) = (plus - minus) / (2 * kH);
+  }
+  for (int j = 0; j < model::kNu; ++j) {
+    model::VecU up = u, um = u;
+    up(j) += kH;
+    um(j) -= kH;
+    ASSERT_EQ(model::step(m, cd, x, up, plus), model::ModelStatus::kOk);
+    ASSERT_EQ(model::step(m, cd, x, um, minus), model::ModelStatus::kOk);
+    B.col(j) = (plus - minus) / (2 * kH);
+  }
+}
+
 TEST(MpcPlanner, GainsHaveTheStabilisingSign) {
-  // Known bug: with the rotor inertia in the model (config::robot::kRotorInertia) the exported
-  // gains overshoot: the first knot's feedback turns a 0.05 rad/s kick (1 mm of open-loop drift
-  // per knot) into a 0.14 rad error in one 20 ms step, and the closed loop ends 3x further off
-  // than the open loop (0.088 vs 0.026 rad); without it they stabilise (0.014 vs 0.068). The
-  // firmware does not use the gains (config::control::kUseFeedback = false: the robot's joint
-  // impedance is the feedback), so this stays a recorded bug, not a hidden one.
-  GTEST_SKIP() << "known bug: the plan's gains overshoot with the rotor inertia modelled";
+  // The exported gains (du = K (x_plan - x)) are the DDP's time-varying LQR of the plan's
+  // linearisation: they must damp a small deviation from the plan where that linearisation
+  // holds. Over the first 10 knots (0.2 s; the plan starts from rest and slides into the circle)
+  // a velocity kick on each joint in turn, against the open loop (u_plan alone):
+  // - the finite-difference closed loop: the kick through the product of (A - B K) of the
+  //   step's central differences (not the solver's Jacobians) against the product of A;
+  // - the nonlinear step itself, kicked by 1 mrad/s.
+  // Measured: the closed loop ends 0.07-0.34x the open loop's deviation on joints 1-6 (both
+  // ways alike), 4e-5 on joint 7; with the gains' sign flipped, 3400-12000x. Not for large
+  // kicks: at 0.05 rad/s the tip slides where the plan sticks, the friction saturates at
+  // mu F_n, and the gains (of the stiff stuck contact) over-correct, 2-4x the open loop on
+  // joints 1, 3, 4 and 5 (the test this replaced kicked by 0.05 rad/s and was skipped as a bug).
   Rig r;
   ASSERT_EQ(r.planner->start(r.start, *r.plan).status, MpcStatus::kPublished);
+  constexpr int kKnotsChecked = 10;
+  constexpr double kKick = 1e-3;  // [rad/s]
+  model::MatXX closed = model::MatXX::Identity(), open = model::MatXX::Identity();
+  for (int k = 0; k < kKnotsChecked; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    model::MatXX A;
+    model::MatXU B;
+    finiteDifferenceStep(r.m, r.plan->x[i], r.plan->u[i], A, B);
+    closed = (A - B * r.plan->K[i]) * closed;
+    open = A * open;
+  }
   model::CoupledData cd(r.m);
-  // Open loop (u_plan) against closed loop (u_plan + K (x_plan - x)) from the same disturbance.
-  auto rollout = [&](bool feedback) {
-    model::VecX x = r.plan->x[0];
-    model::velocities(x)(3) += 0.05;
-    for (int k = 0; k < 10; ++k) {
-      model::VecU u = r.plan->u[static_cast<std::size_t>(k)];
-      if (feedback)
-        u += r.plan->K[static_cast<std::size_t>(k)] * (r.plan->x[static_cast<std::size_t>(k)] - x);
-      model::VecX x_next;
-      EXPECT_EQ(model::step(r.m, cd, x, u, x_next), model::ModelStatus::kOk);
-      x = x_next;
-    }
-    return (model::positions(x) - model::positions(r.plan->x[10])).norm();
-  };
-  EXPECT_LT(rollout(true), 0.5 * rollout(false));
+  for (int joint = 0; joint < model::kNq; ++joint) {
+    model::VecX kick = model::VecX::Zero();
+    kick(model::kStateQd + joint) = kKick;
+    const double fd_closed = model::positions(model::VecX(closed * kick)).norm();
+    const double fd_open = model::positions(model::VecX(open * kick)).norm();
+    EXPECT_LT(fd_closed, 0.5 * fd_open) << "joint " << joint + 1 << ", finite differences";
+    auto rollout = [&](bool feedback) {
+      model::VecX x = r.plan->x[0] + kick;
+      for (int k = 0; k < kKnotsChecked; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        model::VecU u = r.plan->u[i];
+        if (feedback) u += r.plan->K[i] * (r.plan->x[i] - x);
+        model::VecX x_next;
+        EXPECT_EQ(model::step(r.m, cd, x, u, x_next), model::ModelStatus::kOk);
+        x = x_next;
+      }
+      const auto end = static_cast<std::size_t>(kKnotsChecked);
+      return (model::positions(x) - model::positions(r.plan->x[end])).norm();
+    };
+    EXPECT_LT(rollout(true), 0.5 * rollout(false)) << "joint " << joint + 1 << ", the step";
+  }
 }
 
 TEST(MpcPlanner, FailuresPublishNothing) {
