@@ -32,7 +32,7 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   target_link_libraries(ipopt_baseline PUBLIC planner softmpc_ipopt)
   softmpc_target(ipopt_baseline)
 
-  # The paper's solver comparison (all five methods) and the MPC solve times.
+  # The paper's solver comparison (all six methods) and the MPC solve times.
   add_executable(to_benchmark to_benchmark/main.cpp)
   target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline firmware_setup
                                              firmware_setup_json)

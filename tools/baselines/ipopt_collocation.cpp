@@ -95,8 +95,8 @@ CollocationStatus statusOf(Ipopt::ApplicationReturnStatus s) {
 struct CollocationNlp::Knot {
   VecX x = VecX::Zero();
   VecU u = VecU::Zero();
-  VecX f = VecX::Zero();  // continuous dynamics
-  model::MatXX A = model::MatXX::Zero();
+  VecX f = VecX::Zero();  // continuous dynamics, or the next state of the planner's step
+  model::MatXX A = model::MatXX::Zero();  // of f
   model::MatXU B = model::MatXU::Zero();
   ocp::CostDerivatives cost;
   model::ContactConstraintValue contact;
@@ -140,6 +140,15 @@ void CollocationNlp::forEachJacobianEntry(Emit&& emit) const {
     const int row = kNx + kNx * k;
     const Knot& a = knots_[at(k)];
     const Knot& b = knots_[at(k + 1)];
+    if (problem_.transcription == Transcription::kPlannerStep) {
+      // x_{k+1} - step(x_k, u_k): the step's Jacobians are dense in x_k and u_k.
+      for (int i = 0; i < kNx; ++i) {
+        for (int j = 0; j < kNx; ++j) emit(row + i, xIndex(k) + j, -a.A(i, j));
+        for (int j = 0; j < kNu; ++j) emit(row + i, uIndex(k) + j, -a.B(i, j));
+        emit(row + i, xIndex(k + 1) + i, 1.0);
+      }
+      continue;
+    }
     // q rows: d q / dt = qd, so A's q rows are [0 I 0] and B's are zero.
     for (int i = 0; i < kNq; ++i) {
       const int qd = static_cast<int>(kStateQd) + i;
@@ -181,8 +190,13 @@ bool CollocationNlp::evaluate(const Number* z, bool new_z) {
     Knot& kn = knots_[at(k)];
     kn.x = Eigen::Map<const VecX>(z + xIndex(k));
     kn.u = Eigen::Map<const VecU>(z + uIndex(k));
-    ok = model::continuousLinearization(problem_.model, data_, kn.x, kn.u, kn.f, kn.A, kn.B) ==
-         model::ModelStatus::kOk;
+    if (problem_.transcription == Transcription::kTrapezoidal) {
+      ok = model::continuousLinearization(problem_.model, data_, kn.x, kn.u, kn.f, kn.A, kn.B) ==
+           model::ModelStatus::kOk;
+    } else if (k < N) {  // the last knot starts no step
+      ok = model::stepLinearization(problem_.model, data_, kn.x, kn.u, kn.f, kn.A, kn.B) ==
+           model::ModelStatus::kOk;
+    }
     const ocp::KnotTarget& target = problem_.targets[at(k)];
     const ocp::CostStatus cs =
         k < N ? ocp::stageCost(problem_.model, data_, problem_.weights, kn.x, kn.u, target, kn.cost)
@@ -222,6 +236,10 @@ bool CollocationNlp::get_bounds_info(Index n, Number* x_l, Number* x_u, Index m,
     model::force(hi).setConstant(kInf);
     Eigen::Map<VecU>(x_l + uIndex(k)) = -b.tau_max;
     Eigen::Map<VecU>(x_u + uIndex(k)) = b.tau_max;
+  }
+  if (problem_.transcription == Transcription::kPlannerStep) {  // u_N: in no defect, fixed
+    Eigen::Map<VecU>(x_l + uIndex(N)) = problem_.u_guess[at(N)];
+    Eigen::Map<VecU>(x_u + uIndex(N)) = problem_.u_guess[at(N)];
   }
   const int force_row = kNx + kNx * N;
   std::fill(g_l, g_l + force_row, 0.0);  // initial state and defects
@@ -299,7 +317,9 @@ bool CollocationNlp::eval_g(Index n, const Number* x, bool new_x, Index m, Numbe
     const Knot& a = knots_[at(k)];
     const Knot& b = knots_[at(k + 1)];
     const int row = kNx + kNx * k;
-    Eigen::Map<VecX>(g + row) = b.x - a.x - h * (a.f + b.f);
+    Eigen::Map<VecX>(g + row) = problem_.transcription == Transcription::kPlannerStep
+                                    ? VecX(b.x - a.f)
+                                    : VecX(b.x - a.x - h * (a.f + b.f));
   }
   const int force_row = kNx + kNx * N;
   for (int k = 0; k <= N; ++k) {

@@ -15,6 +15,12 @@
 // and declared with its exact sparsity: the q rows of a defect touch only q and qd of its two
 // knots (q-dot = qd), the qd and F rows are dense in both knots' x and u.
 //
+// Transcription::kPlannerStep replaces the trapezoidal defects by the planner's own discrete
+// step, x_{k+1} - step(x_k, u_k) = 0 (model::stepLinearization, exact Jacobians), so that Ipopt
+// solves exactly the problem the planner's solvers solve (their costs then compare; the
+// trapezoidal problem's optimum is another discretisation's). u_N is then fixed at its guess
+// (no defect uses it).
+//
 // Debian's Ipopt 3.11.9 has no TNLP::get_curr_iterate (3.14+): the per-iteration history holds
 // the scalars Ipopt passes to intermediate_callback, not the iterates.
 
@@ -47,6 +53,12 @@ struct KnotPath {
   double kappa = 0.0;          ///< [1/m] curvature
 };
 
+/// How the dynamics become constraints.
+enum class Transcription : std::uint8_t {
+  kTrapezoidal,  ///< x_{k+1} - x_k - dt/2 (f(x_k, u_k) + f(x_{k+1}, u_{k+1})) = 0
+  kPlannerStep,  ///< x_{k+1} - step(x_k, u_k) = 0, the planner's discrete dynamics
+};
+
 /// One problem instance; the horizon N is targets.size() - 1 (any N >= 1, so that tests can
 /// use short horizons), at model.dt.
 struct CollocationProblem {
@@ -58,6 +70,7 @@ struct CollocationProblem {
   std::vector<KnotPath> path;                     ///< N + 1
   std::vector<VecX> x_guess;                      ///< N + 1, initial guess of the states
   std::vector<VecU> u_guess;                      ///< N + 1, initial guess of the controls
+  Transcription transcription = Transcription::kTrapezoidal;
 
   [[nodiscard]] int horizon() const noexcept { return static_cast<int>(targets.size()) - 1; }
 };
@@ -193,8 +206,7 @@ class CollocationNlp final : public Ipopt::TNLP {
   bool evaluated_ = false;  // knots_ belong to the current point
   bool evaluation_ok_ = false;
   double scaling_floor_;
-  std::chrono::steady_clock::time_point
-      start_;  // of the solve, for the history's time_s  // of the solve, for the history's time_s
+  std::chrono::steady_clock::time_point start_;  // of the solve, for the history's time_s
 };
 
 /// Ipopt's name for an ApplicationReturnStatus value.

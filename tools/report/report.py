@@ -196,7 +196,7 @@ def benchmark_section(r: Report) -> bool:
     if bench is None:
         r.add("Not run (no benchmark/to_benchmark.json).", "")
         return False
-    r.add("The five methods on the same problem (circle, 3 N, N = 50, dt = 0.02 s) from the same "
+    r.add("The six methods on the same problem (circle, 3 N, N = 50, dt = 0.02 s) from the same "
           "guess. Time to an ADMM residual of 1e-2 (the paper's stop; the ADMM's primal residual "
           "measures the blocks' agreement and is small at once) and to feasibility (the largest "
           "constraint violation of the method's own dynamic trajectory below 1e-2, one measure "

@@ -3,10 +3,11 @@
 //
 //   to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]
 //                [--admm-iterations N] [--ddp-iterations N]   (the offline ADMM caps)
-//                [--methods NAME,NAME]                        (a subset; default all five)
+//                [--methods NAME,NAME]                        (a subset; default all six)
 //                [--circle-period S]    (a faster lap, where the contact constraint binds)
 //                [--rho-joint R] [--rho-torque R] [--rho-lambda R] [--relaxation A]
 //                [--residual-balancing]                       (ADMM settings to explore)
+//                [--ilqr-iterations N]  (ilqr_penalty's cap: to run it to convergence)
 //
 // Every method solves the same problem (tools/reference/arm_task.hpp: the default circle at
 // 3 N, N = 50, dt = 0.02, from the holding-torque guess) and is recorded after every DDP
@@ -20,8 +21,10 @@
 // `time_to_feasible_s`: the first record whose dynamic trajectory violates no constraint by more
 // than 1e-2 (one measure for every method: the ADMM's primal residual is a consistency measure,
 // small at once from a consistent start, so it alone does not say the plan is feasible).
-// Ipopt optimises its own transcription (trapezoidal, continuous dynamics), so its cost is also
-// given for its controls rolled out through the planner's discrete step (`final_cost_rollout`).
+// ipopt_collocation optimises its own transcription (trapezoidal, continuous dynamics), so its
+// cost is also given for its controls rolled out through the planner's discrete step
+// (`final_cost_rollout`); ipopt_step optimises the planner's own problem (its discrete step as
+// the defects), the optimum our solvers' costs compare with.
 
 #include <algorithm>
 #include <chrono>
@@ -49,6 +52,8 @@ constexpr double kCostWithin = 1.01;  // of the method's own final cost
 
 /// [s] lap time of the circle every method solves (default: the configured one).
 double g_circle_period = config::task::kCirclePeriod;
+/// [-] ilqr_penalty's iteration cap.
+int g_ilqr_cap = config::ilqr::kMaxIterations;
 
 reference::Path circle() {
   const reference::Path c = reference::Path::fromConfig(reference::PathKind::kCircle);
@@ -152,7 +157,8 @@ Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cos
 }
 
 /// iLQR on the penalised cost; the record after k iterations is a fresh solve capped at k
-/// (deterministic, so its trajectory and wall time are those of the first k iterations).
+/// (deterministic, so its trajectory and wall time are those of the first k iterations), for
+/// k = 1..50 and then doubling up to the cap.
 Method runPenalty(double initial_cost) {
   reference_task::ArmTask task(circle());
   Method m;
@@ -166,7 +172,7 @@ Method runPenalty(double initial_cost) {
   auto traj = std::make_unique<reference_task::Solver::Traj>();
   solver::SolveInfo info;
   m.records.push_back({0, 0.0, 1.0, 0.0, 0.0});
-  for (int cap = 1; cap <= config::ilqr::kMaxIterations; ++cap) {
+  for (int cap = 1; cap <= g_ilqr_cap; cap = cap < 50 ? cap + 1 : std::min(2 * cap, g_ilqr_cap)) {
     *traj = task.guess;
     task.solver->settings().max_iterations = cap;
     const auto t0 = Clock::now();
@@ -181,6 +187,7 @@ Method runPenalty(double initial_cost) {
     m.records.push_back({info.iterations, t, c, v, v});
     m.status = st == solver::SolverStatus::kConverged ? "converged" : "max_iterations";
     if (st != solver::SolverStatus::kMaxIterations) break;  // converged or no descent: done
+    if (cap == g_ilqr_cap) break;
   }
   m.records[0].residual = m.records[0].violation = maxViolation(task, task.guess);
   m.final_cost = m.records.back().cost;
@@ -189,11 +196,13 @@ Method runPenalty(double initial_cost) {
   return m;
 }
 
-Method runIpopt(double initial_cost) {
+Method runIpopt(double initial_cost, baselines::Transcription transcription) {
   reference_task::ArmTask task(circle());
   Method m;
-  m.name = "ipopt_collocation";
-  const baselines::CollocationProblem problem = baselines::armTaskProblem(task);
+  m.name =
+      transcription == baselines::Transcription::kPlannerStep ? "ipopt_step" : "ipopt_collocation";
+  baselines::CollocationProblem problem = baselines::armTaskProblem(task);
+  problem.transcription = transcription;
   baselines::CollocationSettings settings;
   settings.print_level = 0;
   const baselines::CollocationResult r = baselines::solveCollocation(problem, {}, settings);
@@ -291,7 +300,7 @@ const char* const kUsage =
     "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]\n"
     "                    [--admm-iterations N] [--ddp-iterations N] [--methods A,B]\n"
     "                    [--circle-period S] [--rho-joint R] [--rho-torque R] [--rho-lambda R]\n"
-    "                    [--relaxation A] [--residual-balancing]\n";
+    "                    [--relaxation A] [--residual-balancing] [--ilqr-iterations N]\n";
 
 }  // namespace
 
@@ -299,7 +308,7 @@ int main(int argc, char** argv) {
   std::string csv_path = "to_benchmark.csv", png_path, json_path;
   bool mpc = false;
   int mpc_solves = 1000;
-  std::string only;  // comma-separated method names; empty: all five
+  std::string only;  // comma-separated method names; empty: all six
   solver::AdmmSettings admm_settings;
   {
     firmware::setup::CommandLine cl;
@@ -331,6 +340,7 @@ int main(int argc, char** argv) {
     positive("--rho-torque", admm_settings.rho_torque);
     positive("--rho-lambda", admm_settings.rho_lambda);
     positive("--circle-period", g_circle_period);
+    positive("--ilqr-iterations", g_ilqr_cap);
     cl.option("--relaxation", [&admm_settings](std::string_view v) {
       const double a = std::atof(std::string(v).c_str());
       if (!(a > 0 && a < 2)) return std::string("--relaxation must be in (0, 2)");
@@ -380,7 +390,12 @@ int main(int argc, char** argv) {
                               admm_settings));
   }
   if (wanted("ilqr_penalty")) methods.push_back(runPenalty(initial_cost));
-  if (wanted("ipopt_collocation")) methods.push_back(runIpopt(initial_cost));
+  if (wanted("ipopt_collocation")) {
+    methods.push_back(runIpopt(initial_cost, baselines::Transcription::kTrapezoidal));
+  }
+  if (wanted("ipopt_step")) {
+    methods.push_back(runIpopt(initial_cost, baselines::Transcription::kPlannerStep));
+  }
 
   std::FILE* csv = std::fopen(csv_path.c_str(), "w");
   if (csv == nullptr) {
