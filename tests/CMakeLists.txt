@@ -68,6 +68,19 @@ softmpc_test(baseline_tests
   tools/ipopt_collocation_test.cpp
 )
 target_link_libraries(baseline_tests PRIVATE ipopt_baseline)
+softmpc_test(horizon_problem_tests tools/horizon_problems_test.cpp)
+target_link_libraries(horizon_problem_tests PRIVATE horizon_problems)
+# The long optimality checks (label long: ctest --preset long; excluded from the others).
+add_executable(optimality_long_tests tools/optimality_long_test.cpp)
+target_link_libraries(optimality_long_tests PRIVATE horizon_problems planner GTest::gtest
+                                                    GTest::gtest_main)
+target_include_directories(optimality_long_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(
+  optimality_long_tests
+  PRIVATE SOFTMPC_HORIZON_SAMPLES="${CMAKE_CURRENT_SOURCE_DIR}/tools/data/horizon_samples_circle.csv")
+softmpc_target(optimality_long_tests)
+gtest_discover_tests(optimality_long_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS long TIMEOUT 1800)
 softmpc_test(config_tests
   config/config_checks_test.cpp
   config/time_test.cpp

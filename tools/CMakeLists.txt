@@ -33,9 +33,13 @@ if(SOFTMPC_BUILD_TESTS OR SOFTMPC_BUILD_BENCH)
   softmpc_target(ipopt_baseline)
 
   # The paper's solver comparison (all six methods) and the MPC solve times.
+  # Horizon problems from a closed-loop log, solved by every solver (to_benchmark --problems).
+  add_library(horizon_problems STATIC to_benchmark/horizon_problems.cpp)
+  target_link_libraries(horizon_problems PUBLIC planner ipopt_baseline)
+  softmpc_target(horizon_problems)
   add_executable(to_benchmark to_benchmark/main.cpp)
-  target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline firmware_setup
-                                             firmware_setup_json)
+  target_link_libraries(to_benchmark PRIVATE planner ipopt_baseline horizon_problems
+                                             firmware_setup firmware_setup_json)
   target_compile_definitions(to_benchmark PRIVATE SOFTMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   softmpc_target(to_benchmark)
 

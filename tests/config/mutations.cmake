@@ -334,6 +334,10 @@ softmpc_config_rejects(SmallThreadStack config/firmware.hpp
                        "kThreadStackBytes = std::size_t{8} << 20;"
                        "kThreadStackBytes = std::size_t{8} << 10;" "firmware: thread stack")
 
+# tools/to_benchmark.hpp
+softmpc_config_rejects(NoHorizonProblems config/tools/to_benchmark.hpp "kProblemCount = 10;"
+                       "kProblemCount = 0;" "to_benchmark: counts and tolerances positive")
+
 # tools/ipopt.hpp
 softmpc_config_rejects(IpoptPrintLevelBeyondTwelve config/tools/ipopt.hpp "kPrintLevel = 0;"
                        "kPrintLevel = 13;" "ipopt: tolerances and caps positive")

@@ -1,7 +1,10 @@
 #pragma once
 // A ready arm task for tests and benchmarks: the arm pressed 3 N into the pad at the start of the
 // configured circle (damped least-squares IK, tool normal to the pad), the torques that hold it
-// there as the initial guess of every knot, and the circle's knots as the targets.
+// there as the initial guess of every knot, and the circle's knots as the targets. Or a horizon
+// problem from a measured state (a closed-loop run's): that state at a task time, the path's
+// knots from there on the surface as it was measured, the torques holding that posture against
+// the desired force as the guess.
 
 #include <Eigen/Dense>
 #include <memory>
@@ -70,6 +73,25 @@ struct ArmTask {
     for (auto& u : guess.u) u = hold;
     ok = reference::sampleHorizon(path, force, 0.0, m.dt, ref) == reference::ReferenceStatus::kOk;
     for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
+      problem->targets[k] = ocp::pressedTarget(m, ref[k], hold);
+    }
+  }
+
+  /// The horizon problem of the planner at task time t0 [s] from the measured state x0, the
+  /// surface displaced by surface_offset [m] along its normal (as planner::mpc samples it).
+  ArmTask(const reference::Path& path, const reference::ForceProfile& force, double t0,
+          const model::VecX& x0, double surface_offset) {
+    model::RobotData d(m.robot);
+    const model::VecQ q = model::positions(x0);
+    model::forwardKinematics(m.robot, d, q);
+    const model::Jac3 Jp = model::contactJacobian(m.robot, d).topRows<3>();
+    hold = model::gravityTorque(m.robot, d, q) - Jp.transpose() * (force.value(t0) * m.contact.n);
+    guess.x[0] = x0;
+    for (auto& u : guess.u) u = hold;
+    ok = x0.allFinite() &&
+         reference::sampleHorizon(path, force, t0, m.dt, ref) == reference::ReferenceStatus::kOk;
+    for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
+      ref[k].path.p += surface_offset * m.contact.n;
       problem->targets[k] = ocp::pressedTarget(m, ref[k], hold);
     }
   }

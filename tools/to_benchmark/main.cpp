@@ -8,6 +8,9 @@
 //                [--rho-joint R] [--rho-torque R] [--rho-lambda R] [--relaxation A]
 //                [--residual-balancing]                       (ADMM settings to explore)
 //                [--ilqr-iterations N]  (ilqr_penalty's cap: to run it to convergence)
+//   to_benchmark --problems LOG.csv [--problem-count K] [--problems-out FILE]
+//                [--problem-task circle|eight|line] [--json PATH]
+//                (horizon problems from a closed-loop run: tools/to_benchmark/horizon_problems.hpp)
 //
 // Every method solves the same problem (tools/reference/arm_task.hpp: the default circle at
 // 3 N, N = 50, dt = 0.02, from the holding-torque guess) and is recorded after every DDP
@@ -36,16 +39,22 @@
 #include <type_traits>
 #include <vector>
 
+#include "config/tools/to_benchmark.hpp"
 #include "firmware/setup/command_line.hpp"
 #include "firmware/setup/json.hpp"
 #include "planner/ocp/penalty_problem.hpp"
 #include "tools/baselines/ipopt_collocation.hpp"
 #include "tools/reference/mpc_loop.hpp"
+#include "tools/to_benchmark/horizon_problems.hpp"
+#include "tools/to_benchmark/measures.hpp"
 
 namespace {
 
 using namespace planner;
 using reference_task::kN;
+using to_benchmark::admmStatus;
+using to_benchmark::fullCost;
+using to_benchmark::maxViolation;
 using Clock = std::chrono::steady_clock;
 constexpr double kResidualThreshold = config::admm::kPrimalTolerance;
 constexpr double kCostWithin = 1.01;  // of the method's own final cost
@@ -77,48 +86,6 @@ struct Method {
 
 double seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
-}
-
-double fullCost(ocp::ArmProblem<kN>& p, const reference_task::Solver::Traj& t) {
-  return p.trajectoryCost(t);
-}
-
-double maxViolation(const reference_task::ArmTask& task, const reference_task::Solver::Traj& t) {
-  const ocp::Bounds b = ocp::Bounds::fromRobot(task.m.robot);
-  model::CoupledData d(task.m);
-  double v = 0;
-  for (std::size_t k = 1; k <= static_cast<std::size_t>(kN); ++k) {
-    ocp::KnotViolation kv;
-    const model::VecU* u = k < static_cast<std::size_t>(kN) ? &t.u[k] : nullptr;
-    if (!ocp::knotViolation(task.m, d, b, t.x[k], u, task.ref[k].path.normal,
-                            task.ref[k].path.kappa, kv)) {
-      return std::nan("");
-    }
-    v = std::max(v, kv.max());
-  }
-  return v;
-}
-
-const char* admmStatus(solver::AdmmStatus s) {
-  switch (s) {
-    case solver::AdmmStatus::kConverged:
-      return "converged";
-    case solver::AdmmStatus::kMaxIterations:
-      return "max_iterations";
-    case solver::AdmmStatus::kStopped:
-      return "stopped";
-    case solver::AdmmStatus::kNonFinite:
-      return "non_finite";
-    case solver::AdmmStatus::kInfeasibleInitialState:
-      return "infeasible_initial_state";
-    case solver::AdmmStatus::kUnreachable:
-      return "unreachable";
-    case solver::AdmmStatus::kDynamicsFailed:
-      return "dynamics_failed";
-    case solver::AdmmStatus::kNotInitialized:
-      return "not_initialized";
-  }
-  return "?";
 }
 
 Method runAdmm(const char* name, solver::AdmmVariant variant, double initial_cost,
@@ -163,12 +130,7 @@ Method runPenalty(double initial_cost) {
   reference_task::ArmTask task(circle());
   Method m;
   m.name = "ilqr_penalty";
-  const ocp::Bounds b = ocp::Bounds::fromRobot(task.m.robot);
-  ocp::PenaltyProblem<kN> problem(*task.problem, task.m, b);
-  for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
-    problem.path_normal[k] = task.ref[k].path.normal;
-    problem.kappa[k] = task.ref[k].path.kappa;
-  }
+  ocp::PenaltyProblem<kN> problem = to_benchmark::penaltyProblem(task);
   auto traj = std::make_unique<reference_task::Solver::Traj>();
   solver::SolveInfo info;
   m.records.push_back({0, 0.0, 1.0, 0.0, 0.0});
@@ -296,11 +258,87 @@ MpcFigures runMpc(int solves) {
   return f;
 }
 
+/// --problems: every sample's problem by every solver, printed and, with a path, as JSON.
+int runProblems(const std::string& samples_path, int count, const std::string& samples_out,
+                const std::string& task_name, const std::string& json_path) {
+  std::vector<to_benchmark::HorizonSample> samples;
+  if (const std::string e = to_benchmark::readHorizonSamples(samples_path, count, samples);
+      !e.empty()) {
+    std::fprintf(stderr, "to_benchmark: %s\n", e.c_str());
+    return 2;
+  }
+  if (!samples_out.empty()) {
+    if (const std::string e = to_benchmark::writeHorizonSamples(samples_out, samples); !e.empty()) {
+      std::fprintf(stderr, "to_benchmark: %s\n", e.c_str());
+      return 2;
+    }
+  }
+  reference::PathKind kind = reference::PathKind::kCircle;
+  if (task_name == "eight") {
+    kind = reference::PathKind::kEight;
+  } else if (task_name == "line") {
+    kind = reference::PathKind::kLine;
+  } else if (task_name != "circle") {
+    std::fprintf(stderr, "to_benchmark: --problem-task: circle, eight or line\n");
+    return 2;
+  }
+  const reference::Path path = reference::Path::fromConfig(kind);
+  const reference::ForceProfile force =
+      reference::ForceProfile::fromConfig(reference::ForceProfileKind::kConstant);
+  using firmware::setup::significant;
+  const auto g6 = [](double v) { return significant(v, 6); };
+  firmware::setup::Json json;
+  json["samples"] = samples_path;
+  json["task"] = task_name;
+  json["problems"] = firmware::setup::Json::array();
+  std::printf("%d horizon problems of %s (%s), N = %d; costs absolute\n",
+              static_cast<int>(samples.size()), samples_path.c_str(), task_name.c_str(), kN);
+  std::printf("%8s %10s | %10s %5s %8s | %10s %5s | %10s %5s %7s | %10s %10s | %s\n", "t_s",
+              "guess", "ilqr", "its", "ilqr_s", "admm", "its", "ipopt", "its", "ipopt_s",
+              "ipopt@ilqr", "ilqr@ipopt", "ilqr vs ipopt");
+  auto answer = [&](const to_benchmark::SolverAnswer& a) {
+    return firmware::setup::Json{{"status", a.status},
+                                 {"cost", g6(a.cost)},
+                                 {"violation", g6(a.violation)},
+                                 {"iterations", a.iterations},
+                                 {"time_s", g6(a.time_s)}};
+  };
+  for (const auto& sample : samples) {
+    const to_benchmark::ProblemComparison c = to_benchmark::compareOnProblem(sample, path, force);
+    const double gap = c.ilqr.cost / c.ipopt.cost - 1.0;
+    std::printf(
+        "%8.3f %10.4g | %10.4g %5d %8.3f | %10.4g %5d | %10.4g %5d %7.2f | %10.4g %10.4g |"
+        " %+.2f %%\n",
+        sample.task_time, c.guess_cost, c.ilqr.cost, c.ilqr.iterations, c.ilqr.time_s, c.admm.cost,
+        c.admm.iterations, c.ipopt.cost, c.ipopt.iterations, c.ipopt.time_s, c.ipopt_from_ilqr.cost,
+        c.ilqr_from_ipopt.cost, 100.0 * gap);
+    std::fflush(stdout);
+    json["problems"].push_back({{"task_time", g6(sample.task_time)},
+                                {"surface_offset", g6(sample.surface_offset)},
+                                {"guess_cost", g6(c.guess_cost)},
+                                {"ilqr", answer(c.ilqr)},
+                                {"admm", answer(c.admm)},
+                                {"ipopt", answer(c.ipopt)},
+                                {"ipopt_from_ilqr", answer(c.ipopt_from_ilqr)},
+                                {"ilqr_from_ipopt", answer(c.ilqr_from_ipopt)},
+                                {"ilqr_vs_ipopt", g6(gap)}});
+  }
+  if (!json_path.empty()) {
+    if (!firmware::setup::writeJsonFile(json, json_path)) {
+      std::fprintf(stderr, "to_benchmark: cannot write %s\n", json_path.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
+
 const char* const kUsage =
     "usage: to_benchmark [--csv PATH] [--png PATH] [--json PATH] [--mpc] [--mpc-solves N]\n"
     "                    [--admm-iterations N] [--ddp-iterations N] [--methods A,B]\n"
     "                    [--circle-period S] [--rho-joint R] [--rho-torque R] [--rho-lambda R]\n"
-    "                    [--relaxation A] [--residual-balancing] [--ilqr-iterations N]\n";
+    "                    [--relaxation A] [--residual-balancing] [--ilqr-iterations N]\n"
+    "       to_benchmark --problems LOG.csv [--problem-count K] [--problems-out FILE]\n"
+    "                    [--problem-task circle|eight|line] [--json PATH]\n";
 
 }  // namespace
 
@@ -309,6 +347,8 @@ int main(int argc, char** argv) {
   bool mpc = false;
   int mpc_solves = 1000;
   std::string only;  // comma-separated method names; empty: all six
+  std::string problems, problems_out, problem_task = "circle";
+  int problem_count = config::to_benchmark::kProblemCount;
   solver::AdmmSettings admm_settings;
   {
     firmware::setup::CommandLine cl;
@@ -341,6 +381,10 @@ int main(int argc, char** argv) {
     positive("--rho-lambda", admm_settings.rho_lambda);
     positive("--circle-period", g_circle_period);
     positive("--ilqr-iterations", g_ilqr_cap);
+    text("--problems", problems);
+    text("--problems-out", problems_out);
+    text("--problem-task", problem_task);
+    positive("--problem-count", problem_count);
     cl.option("--relaxation", [&admm_settings](std::string_view v) {
       const double a = std::atof(std::string(v).c_str());
       if (!(a > 0 && a < 2)) return std::string("--relaxation must be in (0, 2)");
@@ -359,6 +403,9 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (!problems.empty()) {
+    return runProblems(problems, problem_count, problems_out, problem_task, json_path);
+  }
   reference_task::ArmTask task(circle());
   if (!task.ok) {
     std::fprintf(stderr, "to_benchmark: the reference could not be sampled\n");
