@@ -103,3 +103,17 @@ static_assert(kStartPlanBudget > 1.0 / kMinRate,
               "mpc: the cold first solve gets more than a replan");
 
 }  // namespace config::mpc
+
+// ---------------------------------------------------------------------------------------------
+// rti: the planner at the control rate (planner/mpc/rti_planner.hpp): one real-time iteration
+// of the penalised iLQR per measured state.
+// ---------------------------------------------------------------------------------------------
+namespace config::rti {
+
+/// [-] iteration cap of the cold first plan (the iLQR to convergence from the pressed start:
+/// 216 iterations on the configured circle at config::ilqr's tolerances).
+inline constexpr int kStartIterations = 400;
+
+static_assert(kStartIterations >= 1, "rti: the first plan's cap");
+
+}  // namespace config::rti

@@ -39,11 +39,15 @@ inline constexpr double kRegularizationMax = 1e9;
 inline constexpr double kRegularizationFactor = 10.0;  ///< [-] raise/lower factor
 inline constexpr int kLineSearchSteps = 10;            ///< [-] halvings of the step
 inline constexpr double kLineSearchArmijo = 1e-4;      ///< [-] accepted fraction of the prediction
+/// [-] the real-time iteration's full step is taken unless its rollout costs more than this
+/// many times the prepared nominal's (a diverging step); then halved (kLineSearchSteps).
+inline constexpr double kRtiCostGrowth = 10.0;
 
 static_assert(kMaxIterations > 0 && kCostTolerance > 0 && kGradientTolerance > 0 &&
                   kRegularizationMin > 0 && kRegularizationMin <= kRegularizationInit &&
                   kRegularizationInit <= kRegularizationMax && kRegularizationFactor > 1 &&
-                  kLineSearchSteps >= 1 && kLineSearchArmijo > 0 && kLineSearchArmijo < 1,
+                  kLineSearchSteps >= 1 && kLineSearchArmijo > 0 && kLineSearchArmijo < 1 &&
+                  kRtiCostGrowth >= 1,
               "ilqr: caps, tolerances and regularisation ordered");
 
 }  // namespace config::ilqr

@@ -60,7 +60,8 @@ softmpc_test(solver_tests
   planner/solver/differential_ik_test.cpp
   planner/solver/admm_convex_test.cpp
 )
-softmpc_test(mpc_tests planner/mpc/mpc_planner_test.cpp planner/mpc/arrival_delay_test.cpp)
+softmpc_test(mpc_tests planner/mpc/mpc_planner_test.cpp planner/mpc/arrival_delay_test.cpp
+             planner/mpc/rti_planner_test.cpp)
 softmpc_test(motion_tests firmware/motion/linear_motion_test.cpp)
 target_link_libraries(motion_tests PRIVATE firmware_motion kdl_reference)
 target_link_libraries(mpc_tests PRIVATE kdl_reference)

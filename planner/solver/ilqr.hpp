@@ -7,6 +7,14 @@
 //   stopping:      relative cost change, feed-forward norm, iteration cap, or an external stop
 //                  request (the planner owns no clock: the caller's `stop()` decides budgets);
 //   exports:       the feed-forward and feedback gains of the last backward pass.
+// Or one iteration per measured state (Diehl's real-time iteration on iLQR), in two parts:
+//   prepare():     the warm start's controls (the last plan on the new grid) rolled out from
+//                  the predicted initial state, linearising each knot on the way (one pass),
+//                  then the backward pass;
+//   feedback():    the forward pass from the measured initial state with the prepared step and
+//                  gains at full step (the iteration's Newton step), halved only while the
+//                  rollout fails or its cost grows past `rti_cost_growth` x the nominal's.
+// prepare() can run before the measurement arrives; feedback() is then the only latency.
 //
 // A Problem provides, for k = 0..N-1 (stage) and the terminal knot:
 //   static constexpr int kNx, kNu, kN;
@@ -49,6 +57,7 @@ struct IlqrSettings {
   double reg_factor = config::ilqr::kRegularizationFactor;
   int line_search_steps = config::ilqr::kLineSearchSteps;
   double armijo = config::ilqr::kLineSearchArmijo;
+  double rti_cost_growth = config::ilqr::kRtiCostGrowth;
 };
 
 template <int Nx, int Nu>
@@ -142,6 +151,74 @@ class Ilqr {
     }
     return finish(info, SolverStatus::kMaxIterations, mu);
   }
+
+  /// Real-time iteration, part 1: rolls warm.u out from x0, linearising and costing every knot
+  /// on the way, then the backward pass (mu raised on a failed factorisation). The rollout is
+  /// the nominal of feedback(); false (nothing prepared) on a non-finite evaluation or no
+  /// positive Q_uu.
+  template <class Problem>
+  bool prepare(Problem& problem, const X& x0, const Traj& warm) noexcept {
+    static_assert(Problem::kNx == Nx && Problem::kNu == Nu && Problem::kN == N);
+    prepared_ = false;
+    Traj& nom = nominal_;
+    nom.x[0] = x0;
+    double cost = 0;
+    for (int k = 0; k < N; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      nom.u[i] = warm.u[i];
+      if (!problem.linearize(k, nom.x[i], nom.u[i], nom.x[i + 1], A_[i], B_[i])) return false;
+      if (!problem.stageCost(k, nom.x[i], nom.u[i], l_[i], true)) return false;
+      cost += l_[i].value;
+    }
+    if (!problem.terminalCost(nom.x[N], l_[N], true)) return false;
+    cost += l_[N].value;
+    if (!std::isfinite(cost)) return false;
+    double mu = settings_.reg_init, dV1 = 0, dV2 = 0;
+    while (!backward(mu, dV1, dV2)) {
+      mu *= settings_.reg_factor;
+      if (mu > settings_.reg_max) return false;
+    }
+    nominal_cost_ = cost;
+    prepared_mu_ = mu;
+    prepared_ = true;
+    return true;
+  }
+
+  /// Real-time iteration, part 2: the forward pass from x0 with the prepared k and K into out
+  /// (u = nominal u + alpha k + K (x - nominal x), alpha = 1 unless the rollout fails or its
+  /// cost exceeds rti_cost_growth x the nominal's: then halved, at most line_search_steps times,
+  /// the last try alpha = 0, the prepared gains alone). info: 1 iteration, the cost, the mu of
+  /// the backward pass. kNonFinite without a successful prepare() or when no try rolls out;
+  /// kConverged when the step was below the gradient tolerance, else kMaxIterations.
+  template <class Problem>
+  SolverStatus feedback(Problem& problem, const X& x0, Traj& out, SolveInfo& info) noexcept {
+    info = SolveInfo{};
+    if (!prepared_) {
+      info.status = SolverStatus::kNonFinite;
+      return info.status;
+    }
+    const double bound = settings_.rti_cost_growth * std::max(nominal_cost_, 0.0);
+    double alpha = 1.0;
+    for (int ls = 0; ls <= settings_.line_search_steps; ++ls, alpha *= 0.5) {
+      if (ls == settings_.line_search_steps) alpha = 0.0;
+      double cost = 0;
+      constexpr double kNoBound = std::numeric_limits<double>::infinity();
+      if (rollout(problem, x0, nominal_.u, &nominal_, alpha, kNoBound, out, cost) &&
+          (cost <= bound || alpha == 0.0)) {
+        info.iterations = 1;
+        info.cost = cost;
+        const SolverStatus s = k_norm_ <= settings_.gradient_tolerance
+                                   ? SolverStatus::kConverged
+                                   : SolverStatus::kMaxIterations;
+        return finish(info, s, prepared_mu_);
+      }
+    }
+    return finish(info, SolverStatus::kNonFinite, prepared_mu_);
+  }
+
+  /// The nominal of the last prepare() (its rollout) and its cost.
+  const Traj& preparedNominal() const noexcept { return nominal_; }
+  [[nodiscard]] double preparedCost() const noexcept { return nominal_cost_; }
 
   /// Feedback gains u = u_ff + K (x - x_nominal) of the last backward pass, and feed-forward
   /// steps k (the controller uses K with the solution trajectory).
@@ -292,6 +369,11 @@ class Ilqr {
   Derivs scratch_;
   Traj candidate_;
   double k_norm_ = 0;
+  // Real-time iteration.
+  Traj nominal_;
+  double nominal_cost_ = 0;
+  double prepared_mu_ = 0;
+  bool prepared_ = false;
 };
 
 }  // namespace planner::solver

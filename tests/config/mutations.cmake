@@ -53,6 +53,8 @@ softmpc_config_rejects(SlideBelowTheFitsContactForce config/task.hpp
                        "sysid: the slide keeps contact")
 
 # planner.hpp
+softmpc_config_rejects(NoRtiStartIterations config/planner.hpp "kStartIterations = 400;"
+                       "kStartIterations = 0;" "rti: the first plan's cap")
 softmpc_config_rejects(ZeroTimeStep config/planner.hpp "kDt = 0.02;" "kDt = 0.0;"
                        "horizon: dt and N positive")
 softmpc_config_rejects(OfflinePlanShorterThanAHorizon config/planner.hpp "kKnots = 1000;"
@@ -98,6 +100,8 @@ softmpc_config_rejects(ZeroIkStepTolerance config/solver.hpp "kStepTolerance = 1
 softmpc_config_rejects(RegularizationFactorOfOne config/solver.hpp
                        "kRegularizationFactor = 10.0;" "kRegularizationFactor = 1.0;"
                        "ilqr: caps, tolerances and regularisation ordered")
+softmpc_config_rejects(RtiCostShrinking config/solver.hpp "kRtiCostGrowth = 10.0;"
+                       "kRtiCostGrowth = 0.5;" "ilqr: caps, tolerances and regularisation ordered")
 softmpc_config_rejects(NoBoxQpIterations config/solver.hpp "kBoxQpIterations = 50;"
                        "kBoxQpIterations = 0;" "projection: box QP cap")
 softmpc_config_rejects(NegativeInitialStateTolerance config/solver.hpp

@@ -299,6 +299,88 @@ TEST(Ilqr, StopsWhenAskedAndReportsNonFiniteInitialGuesses) {
   EXPECT_EQ(solver->solve(p, traj, info, never), SolverStatus::kNonFinite);
 }
 
+TEST(Ilqr, OneRealTimeIterationSolvesALinearQuadraticProblemFromAnyGuessAndState) {
+  // Prepared on a guess rolled out from one initial state, fed back from another: on an LQ
+  // problem the iteration's step is the exact Newton step and the affine feedback law is exact,
+  // so the result is the dense solution from the second state (to the backward pass's
+  // Levenberg-Marquardt mu on Q_uu, set near zero here: at config's 1e-6 it is 1e-6 off).
+  for (unsigned seed : {5u, 6u, 7u}) {
+    const LqProblem p(seed);
+    planner::solver::IlqrSettings exact;
+    exact.reg_init = 1e-13;
+    auto solver = std::make_unique<LqSolver>(exact);
+    LqSolver::Traj warm, out;
+    std::mt19937 g(seed);
+    std::uniform_real_distribution<double> d(-2, 2);
+    for (auto& u : warm.u) u = LqProblem::U(d(g), d(g));
+    const LqProblem::X predicted(0.5, -1.0, 0.3), measured(0.45, -0.9, 0.4);
+    ASSERT_TRUE(solver->prepare(p, predicted, warm));
+    EXPECT_EQ(solver->preparedNominal().x[0], predicted);
+    SolveInfo info;
+    const SolverStatus st = solver->feedback(p, measured, out, info);
+    EXPECT_TRUE(st == SolverStatus::kMaxIterations || st == SolverStatus::kConverged);
+    EXPECT_EQ(info.iterations, 1);
+    const Eigen::VectorXd u_star = p.denseSolution(measured);
+    for (int k = 0; k < LqProblem::kN; ++k) {
+      EXPECT_LT((out.u[static_cast<std::size_t>(k)] - u_star.segment<2>(2 * k)).norm(), 1e-9)
+          << "seed " << seed << " knot " << k;
+    }
+    EXPECT_EQ(out.x[0], measured);
+  }
+}
+
+TEST(Ilqr, RealTimeIterationsOnANonlinearProblemConvergeToTheSolversOptimum) {
+  // Repeated prepare + feedback from the same state, each warm-started from the last result:
+  // Gauss-Newton iterations, which must reach the optimum that solve() finds.
+  const Pendulum p;
+  auto reference = std::make_unique<PendulumSolver>();
+  auto best = pendulumGuess();
+  SolveInfo info;
+  planner::solver::IlqrSettings tight;
+  tight.cost_tolerance = 1e-15;
+  tight.gradient_tolerance = 1e-12;
+  tight.max_iterations = 500;
+  reference->settings() = tight;
+  ASSERT_EQ(reference->solve(p, best, info, never), SolverStatus::kConverged);
+  const double best_cost = info.cost;
+  auto solver = std::make_unique<PendulumSolver>();
+  auto traj = pendulumGuess();
+  for (int it = 0; it < 60; ++it) {
+    ASSERT_TRUE(solver->prepare(p, traj.x[0], traj)) << it;
+    const SolverStatus st = solver->feedback(p, traj.x[0], traj, info);
+    ASSERT_NE(st, SolverStatus::kNonFinite) << it;
+  }
+  EXPECT_NEAR(info.cost, best_cost, 1e-9 * best_cost);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(Pendulum::kN); ++k) {
+    EXPECT_NEAR(traj.u[k][0], best.u[k][0], 1e-6) << "knot " << k;
+  }
+}
+
+TEST(Ilqr, FeedbackWithoutAPreparationIsRefusedAndAFailedRolloutIsReported) {
+  const Pendulum p;
+  auto solver = std::make_unique<PendulumSolver>();
+  auto traj = pendulumGuess();
+  SolveInfo info;
+  EXPECT_EQ(solver->feedback(p, traj.x[0], traj, info), SolverStatus::kNonFinite);
+  traj.u[3][0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(solver->prepare(p, traj.x[0], traj));
+  EXPECT_EQ(solver->feedback(p, traj.x[0], traj, info), SolverStatus::kNonFinite);
+}
+
+TEST(Ilqr, ARealTimeIterationAllocatesNothing) {
+  const Pendulum p;
+  auto solver = std::make_unique<PendulumSolver>();
+  auto traj = pendulumGuess();
+  SolveInfo info;
+  SolverStatus st = SolverStatus::kNonFinite;
+  EXPECT_EQ(test_support::allocationsDuring([&] {
+              if (solver->prepare(p, traj.x[0], traj))
+                st = solver->feedback(p, traj.x[0], traj, info);
+            }),
+            0u);
+  EXPECT_NE(st, SolverStatus::kNonFinite);
+}
+
 TEST(Ilqr, SolveAllocatesNothing) {
   const Pendulum p;
   auto solver = std::make_unique<PendulumSolver>();
