@@ -19,8 +19,10 @@
 //   value when the value is small), so a handoff moves one cache line between the cores, not
 //   three (slot, producer index, consumer index). Measured: `bench --benchmark_filter=rt/`, the
 //   round trip over two rings against Boost.Lockfree's spsc_queue (README, rt/).
-// - Each side's own position is a plain member on its own cache line; the atomic copies that
-//   sizeApprox() reads are written with relaxed stores and never read on the hot path.
+// - Each side's own position is a plain member on its own cache line; the counts that
+//   sizeApprox() reads are stored beside it and never read on the hot path (the producer's
+//   before its turn is released, the consumer's with release, so that a reader never sees more
+//   pops than pushes).
 
 #include <array>
 #include <atomic>
@@ -55,9 +57,10 @@ class SpscRing {
     Slot& slot = slots_[pos & kMask];
     if (slot.seq.load(std::memory_order_acquire) != pos) return false;  // last lap not popped
     slot.value = value;
-    slot.seq.store(pos + 1, std::memory_order_release);
     producer_.pos = pos + 1;
+    // The count before the turn: a consumer that sees the turn sees the count (sizeApprox).
     producer_.published.store(pos + 1, std::memory_order_relaxed);
+    slot.seq.store(pos + 1, std::memory_order_release);
     return true;
   }
 
@@ -70,7 +73,8 @@ class SpscRing {
     out = slot.value;
     slot.seq.store(pos + Capacity, std::memory_order_release);
     consumer_.pos = pos + 1;
-    consumer_.published.store(pos + 1, std::memory_order_relaxed);
+    // Release: a reader of this count then sees a push count at least as large.
+    consumer_.published.store(pos + 1, std::memory_order_release);
     return true;
   }
 
@@ -80,6 +84,7 @@ class SpscRing {
     // popped first: pushes only grow, so a later push count is never behind an earlier pop one.
     const std::uint64_t popped = consumer_.published.load(std::memory_order_acquire);
     const std::uint64_t pushed = producer_.published.load(std::memory_order_acquire);
+    // pushed >= popped (the orders above); a push or pop between the loads is the staleness.
     const std::uint64_t size = pushed - popped;
     return size < Capacity ? static_cast<std::size_t>(size) : Capacity;
   }
