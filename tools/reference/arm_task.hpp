@@ -71,6 +71,7 @@ struct ArmTask {
     model::positions(guess.x[0]) = q;
     model::force(guess.x[0]) = F0 * m.contact.n;
     for (auto& u : guess.u) u = hold;
+    rollOutGuess();
     ok = reference::sampleHorizon(path, force, 0.0, m.dt, ref) == reference::ReferenceStatus::kOk;
     for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
       problem->targets[k] = ocp::pressedTarget(m, ref[k], hold);
@@ -88,11 +89,23 @@ struct ArmTask {
     hold = model::gravityTorque(m.robot, d, q) - Jp.transpose() * (force.value(t0) * m.contact.n);
     guess.x[0] = x0;
     for (auto& u : guess.u) u = hold;
+    rollOutGuess();
     ok = x0.allFinite() &&
          reference::sampleHorizon(path, force, t0, m.dt, ref) == reference::ReferenceStatus::kOk;
     for (std::size_t k = 0; k <= static_cast<std::size_t>(kN); ++k) {
       ref[k].path.p += surface_offset * m.contact.n;
       problem->targets[k] = ocp::pressedTarget(m, ref[k], hold);
+    }
+  }
+
+ private:
+  /// guess.x: the states the guess's controls roll out to (a failed step repeats the last).
+  void rollOutGuess() {
+    model::CoupledData d(m);
+    for (std::size_t k = 0; k < static_cast<std::size_t>(kN); ++k) {
+      if (model::step(m, d, guess.x[k], guess.u[k], guess.x[k + 1]) != model::ModelStatus::kOk) {
+        guess.x[k + 1] = guess.x[k];
+      }
     }
   }
 };
