@@ -25,7 +25,43 @@ void contactVelocityPartials(const RobotData& rd, Jac3& dv_dq) noexcept {
   }
 }
 
+/// m_eff along e at q (M, its Cholesky and J_p in rd) and w = M^-1 J_p^T e; false as the
+/// statuses of contactConstraint.
+ModelStatus effectiveMass(const RobotModel& robot, RobotData& rd, const VecQ& q, const Vec3& e,
+                          double& m_eff, VecQ& w) noexcept {
+  massMatrix(robot, rd, q);  // kinematics, world and composite inertias, M
+  contactJacobian(robot, rd);
+  rd.llt.compute(rd.M);
+  if (rd.llt.info() != Eigen::Success) return ModelStatus::kNotPositiveDefinite;
+  const VecQ Jt_e = rd.J.topRows<3>().transpose() * e;
+  w = rd.llt.solve(Jt_e);
+  const double s = Jt_e.dot(w);
+  if (!(s > 0)) return ModelStatus::kNotPositiveDefinite;
+  m_eff = 1.0 / s;
+  return ModelStatus::kOk;
+}
+
 }  // namespace
+
+ModelStatus contactConstraintValue(const CoupledModel& model, CoupledData& data, const VecX& x,
+                                   const Vec3& path_normal, double kappa,
+                                   ContactConstraintValue& out) noexcept {
+  if (!(x.allFinite() && path_normal.allFinite() && std::isfinite(kappa))) {
+    return ModelStatus::kNonFinite;
+  }
+  RobotData& rd = data.robot;
+  double m_eff = 0;
+  VecQ w;
+  if (const ModelStatus st = effectiveMass(model.robot, rd, positions(x), path_normal, m_eff, w);
+      st != ModelStatus::kOk) {
+    return st;
+  }
+  const Vec3 v = rd.J.topRows<3>() * velocities(x);
+  const CentripetalConstraint c = centripetalConstraint(model.contact, m_eff, v, kappa, force(x));
+  out.g = c.g;
+  out.m_eff = m_eff;
+  return ModelStatus::kOk;
+}
 
 ModelStatus contactConstraint(const CoupledModel& model, CoupledData& data, const VecX& x,
                               const Vec3& path_normal, double kappa,
@@ -41,16 +77,12 @@ ModelStatus contactConstraint(const CoupledModel& model, CoupledData& data, cons
   const Vec3& e = path_normal;
 
   // m_eff = 1 / s, s = e^T J_p M^-1 J_p^T e = (J_p^T e).w.
-  massMatrix(robot, rd, q);  // kinematics, world and composite inertias, M
-  contactJacobian(robot, rd);
-  rd.llt.compute(rd.M);
-  if (rd.llt.info() != Eigen::Success) return ModelStatus::kNotPositiveDefinite;
+  double m_eff = 0;
+  VecQ w;
+  if (const ModelStatus st = effectiveMass(robot, rd, q, e, m_eff, w); st != ModelStatus::kOk) {
+    return st;
+  }
   const Jac3 Jp = rd.J.topRows<3>();
-  const VecQ Jt_e = Jp.transpose() * e;
-  const VecQ w = rd.llt.solve(Jt_e);
-  const double s = Jt_e.dot(w);
-  if (!(s > 0)) return ModelStatus::kNotPositiveDefinite;
-  const double m_eff = 1.0 / s;
 
   // Contact point velocity at qd and its q-partials.
   passes::motionPass(robot, rd, qd, VecQ::Zero(), false);

@@ -27,4 +27,13 @@ struct ContactConstraintValue {
                                             const VecX& x, const Vec3& path_normal, double kappa,
                                             ContactConstraintValue& out) noexcept;
 
+/// The constraint's value and m_eff alone (out.dg_dx left unchanged): the same g as
+/// contactConstraint without the motion passes and partials of its gradient, for a cost
+/// evaluated without derivatives (a line search's rollout). Overwrites the kinematics, M, its
+/// Cholesky and J in data.robot; the statuses as contactConstraint's.
+[[nodiscard]] ModelStatus contactConstraintValue(const CoupledModel& model, CoupledData& data,
+                                                 const VecX& x, const Vec3& path_normal,
+                                                 double kappa,
+                                                 ContactConstraintValue& out) noexcept;
+
 }  // namespace planner::model

@@ -34,6 +34,15 @@ struct RtiOutcome {
   solver::SolverStatus solver_status = solver::SolverStatus::kNonFinite;
   solver::SolveInfo info;
   double shifted_knots = 0.0;  ///< warm-start shift applied (fractional)
+  /// [ns] the two parts of the iteration by the caller's clock (0 without one): prepare (the
+  /// rollout with every knot's linearisation, the backward pass) and feedback (the forward pass).
+  std::int64_t prepare_ns = 0;
+  std::int64_t feedback_ns = 0;
+};
+
+/// The default clock of replan(): none (the planner owns no clock).
+struct NoClock {
+  constexpr std::int64_t operator()() const noexcept { return 0; }
 };
 
 /// The settings of the cold first solve: the iLQR to convergence within config::rti's cap.
@@ -92,9 +101,12 @@ class RtiPlanner {
 
   /// One real-time iteration from x_meas measured at task time t_ns: the plan starts at
   /// t_ns + delay_ns from the state predicted over the delay along `current` (id 0: none).
-  /// surface_offset [m]: the surface's displacement along n from the configured plane.
+  /// surface_offset [m]: the surface's displacement along n from the configured plane. `clock()`
+  /// [ns], if given, times the iteration's two parts.
+  template <class Clock = NoClock>
   RtiOutcome replan(std::int64_t t_ns, const VecX& x_meas, std::int64_t delay_ns,
-                    const PlanN& current, PlanN& out, double surface_offset = 0.0) noexcept {
+                    const PlanN& current, PlanN& out, double surface_offset = 0.0,
+                    Clock&& clock = {}) noexcept {
     RtiOutcome outcome;
     if (!started_) return outcome;
     if (!x_meas.allFinite() || !std::isfinite(surface_offset)) {
@@ -106,11 +118,15 @@ class RtiPlanner {
     outcome.shifted_knots =
         static_cast<double>(t_start - last_.start_ns) / static_cast<double>(dt_ns_);
     warmStartAt(t_start);
+    const std::int64_t t0 = clock();
     if (!setReference(t_start, surface_offset) || !solver_->prepare(*penalised_, x0, *work_)) {
       outcome.status = MpcStatus::kNonFinite;
       return outcome;
     }
+    const std::int64_t t1 = clock();
     outcome.solver_status = solver_->feedback(*penalised_, x0, *work_, outcome.info);
+    outcome.prepare_ns = t1 - t0;
+    outcome.feedback_ns = clock() - t1;
     outcome.status = publish(outcome.solver_status, *work_, solver_->feedbackGains(), t_start, t_ns,
                              surface_offset, out);
     return outcome;

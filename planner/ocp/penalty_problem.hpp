@@ -82,11 +82,11 @@ class PenaltyProblem {
     for (int i = 0; i < kNu; ++i) {  // torque box
       box(u[i], -bounds_.tau_max[i], bounds_.tau_max[i], w_.torque, d.value, g.lu[i], g.luu(i, i));
     }
-    return k == 0 || statePenalties(k, x, d, g);  // x_0 is given: nothing to penalise
+    return k == 0 || statePenalties(k, x, d, g, derivatives);  // x_0 is given: nothing to penalise
   }
   bool terminalCost(const VecX& x, Derivs& d, bool derivatives) noexcept {
     return base_.terminalCost(x, d, derivatives) &&
-           statePenalties(N, x, d, derivatives ? d : scratch_);
+           statePenalties(N, x, d, derivatives ? d : scratch_, derivatives);
   }
 
  private:
@@ -100,8 +100,9 @@ class PenaltyProblem {
     h += w;
   }
 
-  /// Values onto d, gradients and Hessians onto g (d itself, or scratch).
-  bool statePenalties(int k, const VecX& x, Derivs& d, Derivs& g) noexcept {
+  /// Values onto d, gradients and Hessians onto g (d itself, or scratch); without derivatives
+  /// the contact constraint's value alone (its gradient costs two motion passes more).
+  bool statePenalties(int k, const VecX& x, Derivs& d, Derivs& g, bool derivatives) noexcept {
     for (int i = 0; i < model::kNq; ++i) {
       const int iq = model::kStateQ + i, iv = model::kStateQd + i;
       box(x[iq], bounds_.q_min[i], bounds_.q_max[i], w_.joint, d.value, g.lx[iq], g.lxx(iq, iq));
@@ -118,9 +119,13 @@ class PenaltyProblem {
       g.lxx.block<model::kNf, model::kNf>(model::kStateF, model::kStateF) += hn * n * n.transpose();
     }
     const auto i = static_cast<std::size_t>(k);
-    if (model::contactConstraint(model_, data_, x, path_normal[i], kappa[i], c_) !=
-        model::ModelStatus::kOk) {
-      return false;
+    const model::ModelStatus st =
+        derivatives ? model::contactConstraint(model_, data_, x, path_normal[i], kappa[i], c_)
+                    : model::contactConstraintValue(model_, data_, x, path_normal[i], kappa[i], c_);
+    if (st != model::ModelStatus::kOk) return false;
+    if (!derivatives) {
+      if (c_.g > 0) d.value += 0.5 * w_.contact * c_.g * c_.g;
+      return std::isfinite(d.value);
     }
     if (c_.g > 0) {
       d.value += 0.5 * w_.contact * c_.g * c_.g;

@@ -1,9 +1,9 @@
 // The planner at the control rate (planner/mpc/rti_planner.hpp): one replan per measured state
 // as the planner thread would run it at 1 kHz, on a closed loop on the model (the plant stepped
 // at 1 ms by the plan's first control), from the converged first plan of the configured circle:
-// the whole replan, and its two parts (prepare: the rollout with every knot's linearisation
-// and the backward pass; feedback: the forward pass from the measured state), whose sum is the
-// replan less sampling the warm start and the reference.
+// the whole replan (per call: median, p99, worst) and its two parts timed inside it (means and
+// worst: prepare, the rollout with every knot's linearisation and the backward pass; feedback,
+// the forward pass from the measured state).
 
 #include <benchmark/benchmark.h>
 
@@ -52,8 +52,23 @@ struct RtiLoop {
     ok = start && planner->start(*start, *plan).status == mpc::MpcStatus::kPublished;
     if (ok) x = start->x;
   }
+  double prepare_s = 0, feedback_s = 0, prepare_max_s = 0, feedback_max_s = 0;
+  std::int64_t steps = 0;
+
   void step() {
-    const mpc::RtiOutcome o = planner->replan(t, x, 0, *plan, *next);
+    const auto clock = [] {
+      return std::chrono::duration_cast<std::chrono::nanoseconds>(
+                 std::chrono::steady_clock::now().time_since_epoch())
+          .count();
+    };
+    const mpc::RtiOutcome o = planner->replan(t, x, 0, *plan, *next, 0.0, clock);
+    const double p = 1e-9 * static_cast<double>(o.prepare_ns);
+    const double f = 1e-9 * static_cast<double>(o.feedback_ns);
+    prepare_s += p;
+    feedback_s += f;
+    prepare_max_s = std::max(prepare_max_s, p);
+    feedback_max_s = std::max(feedback_max_s, f);
+    ++steps;
     failures += o.status != mpc::MpcStatus::kPublished;
     if (o.status == mpc::MpcStatus::kPublished) std::swap(plan, next);
     model::VecX x_next;
@@ -71,51 +86,14 @@ void rtiReplan(benchmark::State& state) {
   constexpr std::size_t kCalls = 2000;  // 2 s of the loop
   bench::perCall(
       state, [&] { loop.step(); }, kCalls);
-  state.counters["failures"] = loop.failures;
-}
-
-/// The parts of one replan: after each step of the loop, prepare() and feedback() again on the
-/// state and warm start of that step's replan, each timed (mean and worst as counters).
-void rtiParts(benchmark::State& state) {
-  RtiLoop loop;
-  if (!loop.ok) {
-    state.SkipWithError("the first plan failed");
-    return;
-  }
-  using Clock = std::chrono::steady_clock;
-  auto& solver = loop.planner->solver();
-  auto warm = std::make_unique<mpc::RtiPlanner<kN>::Traj>();
-  auto out = std::make_unique<mpc::RtiPlanner<kN>::Traj>();
-  solver::SolveInfo info;
-  double prepare_s = 0, feedback_s = 0, prepare_max = 0, feedback_max = 0;
-  std::int64_t calls = 0;
-  for ([[maybe_unused]] auto _ : state) {
-    const model::VecX x0 = loop.x;
-    loop.step();
-    *warm = solver.preparedNominal();
-    const auto a = Clock::now();
-    const bool prepared = solver.prepare(loop.planner->penalised(), x0, *warm);
-    const auto b = Clock::now();
-    benchmark::DoNotOptimize(solver.feedback(loop.planner->penalised(), x0, *out, info));
-    const auto c = Clock::now();
-    if (!prepared) ++loop.failures;
-    const double p = std::chrono::duration<double>(b - a).count();
-    const double f = std::chrono::duration<double>(c - b).count();
-    prepare_s += p;
-    feedback_s += f;
-    prepare_max = std::max(prepare_max, p);
-    feedback_max = std::max(feedback_max, f);
-    ++calls;
-  }
-  const double n = static_cast<double>(std::max<std::int64_t>(calls, 1));
-  state.counters["prepare_us"] = 1e6 * prepare_s / n;
-  state.counters["feedback_us"] = 1e6 * feedback_s / n;
-  state.counters["prepare_max_us"] = 1e6 * prepare_max;
-  state.counters["feedback_max_us"] = 1e6 * feedback_max;
+  const double n = static_cast<double>(std::max<std::int64_t>(loop.steps, 1));
+  state.counters["prepare_us"] = 1e6 * loop.prepare_s / n;
+  state.counters["feedback_us"] = 1e6 * loop.feedback_s / n;
+  state.counters["prepare_max_us"] = 1e6 * loop.prepare_max_s;
+  state.counters["feedback_max_us"] = 1e6 * loop.feedback_max_s;
   state.counters["failures"] = loop.failures;
 }
 
 BENCHMARK(rtiReplan)->Name("solver/rti_replan")->Apply(bench::reportWorstCase);
-BENCHMARK(rtiParts)->Name("solver/rti_parts")->Apply(bench::reportWorstCase);
 
 }  // namespace

@@ -102,6 +102,13 @@ TEST(ContactConstraint, ValueMatchesADenseComputation) {
     ASSERT_EQ(contactConstraint(m, d, s.x, s.e, s.kappa, out), ModelStatus::kOk);
     const double dense = denseConstraint(m, s);
     EXPECT_NEAR(out.g, dense, 1e-10 * std::max(1.0, std::abs(dense)));
+    // The value alone: the same g and m_eff, the gradient left as it was.
+    ContactConstraintValue value_only{};
+    value_only.dg_dx.setConstant(7.0);
+    ASSERT_EQ(contactConstraintValue(m, d, s.x, s.e, s.kappa, value_only), ModelStatus::kOk);
+    EXPECT_NEAR(value_only.g, dense, 1e-10 * std::max(1.0, std::abs(dense)));
+    EXPECT_DOUBLE_EQ(value_only.m_eff, out.m_eff);
+    EXPECT_TRUE((value_only.dg_dx.array() == 7.0).all());
   }
 }
 
@@ -140,6 +147,11 @@ TEST(ContactConstraint, DoesNotAllocate) {
                 [&] { st = contactConstraint(m, d, s.x, s.e, s.kappa, out); }),
             0u);
   EXPECT_EQ(st, ModelStatus::kOk);
+  st = ModelStatus::kNonFinite;
+  EXPECT_EQ(test_support::allocationsDuring(
+                [&] { st = contactConstraintValue(m, d, s.x, s.e, s.kappa, out); }),
+            0u);
+  EXPECT_EQ(st, ModelStatus::kOk);
 }
 
 TEST(ContactConstraint, ReportsNonFiniteInputAndLeavesTheOutputUnchanged) {
@@ -160,6 +172,9 @@ TEST(ContactConstraint, ReportsNonFiniteInputAndLeavesTheOutputUnchanged) {
   e.y() = std::numeric_limits<double>::infinity();
   EXPECT_EQ(contactConstraint(m, d, s.x, e, s.kappa, out), ModelStatus::kNonFinite);
   EXPECT_EQ(contactConstraint(m, d, s.x, s.e, nan, out), ModelStatus::kNonFinite);
+  EXPECT_EQ(contactConstraintValue(m, d, x, s.e, s.kappa, out), ModelStatus::kNonFinite);
+  EXPECT_EQ(contactConstraintValue(m, d, s.x, e, s.kappa, out), ModelStatus::kNonFinite);
+  EXPECT_EQ(contactConstraintValue(m, d, s.x, s.e, nan, out), ModelStatus::kNonFinite);
   EXPECT_EQ(out.g, before.g);
   EXPECT_EQ(out.m_eff, before.m_eff);
   EXPECT_EQ(out.dg_dx, before.dg_dx);
