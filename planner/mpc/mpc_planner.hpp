@@ -151,12 +151,7 @@ class MpcPlanner {
       return outcome;
     }
     const std::int64_t t_start = t_ns + delay_ns;
-    VecX x0 = x_meas;
-    PlanSample now, then;
-    if (samplePlan(current, t_ns, now) == PlanSampleStatus::kOk &&
-        samplePlan(current, t_start, then) == PlanSampleStatus::kOk) {
-      x0 += then.x - now.x;
-    }
+    const VecX x0 = predictAlongPlan(current, t_ns, t_start, x_meas);
     // The previous solution, moved onto the new grid (whole knots; the rest is the warm start's
     // approximation, corrected by the solve).
     const std::int64_t elapsed = t_start - last_start_ns_;

@@ -153,4 +153,19 @@ template <int Knots>
   return status;
 }
 
+/// The measured state carried from t_ns to t_start_ns along `plan`: x_meas + x_plan(t_start) -
+/// x_plan(t) (a plan solved from it starts where the arm will be); x_meas itself where the plan
+/// does not cover both times.
+template <int Knots>
+[[nodiscard]] VecX predictAlongPlan(const Plan<Knots>& plan, std::int64_t t_ns,
+                                    std::int64_t t_start_ns, const VecX& x_meas) noexcept {
+  PlanSample now, then;
+  VecX x0 = x_meas;
+  if (samplePlan(plan, t_ns, now) == PlanSampleStatus::kOk &&
+      samplePlan(plan, t_start_ns, then) == PlanSampleStatus::kOk) {
+    x0 += then.x - now.x;
+  }
+  return x0;
+}
+
 }  // namespace planner::mpc

@@ -114,7 +114,7 @@ class RtiPlanner {
       return outcome;
     }
     const std::int64_t t_start = t_ns + delay_ns;
-    const VecX x0 = predictOverDelay(current, t_ns, t_start, x_meas);
+    const VecX x0 = predictAlongPlan(current, t_ns, t_start, x_meas);
     outcome.shifted_knots =
         static_cast<double>(t_start - last_.start_ns) / static_cast<double>(dt_ns_);
     warmStartAt(t_start);
@@ -167,18 +167,6 @@ class RtiPlanner {
       w.x[i] = s.x;
       if (k < N) w.u[i] = s.u;
     }
-  }
-
-  /// The executing plan's motion over the delay added to the measurement (as MpcPlanner).
-  static VecX predictOverDelay(const PlanN& current, std::int64_t t_ns, std::int64_t t_start,
-                               const VecX& x_meas) noexcept {
-    PlanSample now, then;
-    VecX x0 = x_meas;
-    if (samplePlan(current, t_ns, now) == PlanSampleStatus::kOk &&
-        samplePlan(current, t_start, then) == PlanSampleStatus::kOk) {
-      x0 += then.x - now.x;
-    }
-    return x0;
   }
 
   MpcStatus publish(solver::SolverStatus s, const Traj& traj, const Gains& gains,
