@@ -4,10 +4,12 @@
 // (unless --quiet), runs until --duration or SIGINT/SIGTERM, and writes --json and --truth.
 // Exit status: 0 done, 1 run-time error, 2 bad command line.
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <string>
 
 #include "firmware/setup/command_line.hpp"
@@ -20,14 +22,25 @@ namespace {
 constexpr double kProgressPeriod = 1.0;  // [s] simulated
 constexpr int kExitError = 1;
 
-void printProgress(const kuka_sim::Simulator& sim) {
+/// The pad's lowest and highest position since the last progress line [m]: one sample a second
+/// of a 1 Hz pulse is always the same phase, so the line gives the range it swept.
+struct PadRange {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  void add(double p) noexcept {
+    lo = std::min(lo, p);
+    hi = std::max(hi, p);
+  }
+};
+
+void printProgress(const kuka_sim::Simulator& sim, const PadRange& pad) {
   const kuka_sim::SimLinkSummary link = sim.link().summary();
   const kuka_sim::PlantOutput& out = sim.plant().output();
-  std::printf("kuka_sim t=%.1f s  %s %s  commands=%llu late=%llu  Fn=%.2f N  pad=%.2f mm\n",
+  std::printf("kuka_sim t=%.1f s  %s %s  commands=%llu late=%llu  Fn=%.2f N  pad=%.2f..%.2f mm\n",
               out.time, toString(link.fri.session_state), toString(link.fri.quality),
               static_cast<unsigned long long>(link.fri.commands_applied),
-              static_cast<unsigned long long>(link.fri.late), out.truth.normal_force,
-              1e3 * out.truth.pad_position);
+              static_cast<unsigned long long>(link.fri.late), out.truth.normal_force, 1e3 * pad.lo,
+              1e3 * pad.hi);
   std::fflush(stdout);
 }
 
@@ -54,11 +67,14 @@ int main(int argc, char** argv) {
 
     double next_progress = kProgressPeriod;
     bool socket_ok = true;
+    PadRange pad;
     while (!sim.finished() && !rt::stopRequested().load(std::memory_order_relaxed)) {
       socket_ok = sim.step();
       if (!socket_ok) break;
+      pad.add(sim.plant().output().truth.pad_position);
       if (!command_line.quiet && sim.simTime() >= next_progress) {
-        printProgress(sim);
+        printProgress(sim, pad);
+        pad = PadRange{};
         next_progress += kProgressPeriod;
       }
     }

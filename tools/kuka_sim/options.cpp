@@ -347,7 +347,11 @@ std::string commandLineHelp() {
          "  --bristle N/M  --tilt-deg DEG  --normal X,Y,Z\n"
          "  --stiffness-map GU,GV,RIPPLE,WAVELENGTH  --friction-map GU,GV,RIPPLE,WAVELENGTH\n"
          "  --pulse-amplitude M  --pulse-frequency HZ  --pulse-phase RAD (A sin(w t + phase))\n"
-         "  --start-q q1,..,q7  --start-clearance M\n"
+         "  --start-q q1,..,q7           start joints [rad] (default: the tip above the pad)\n"
+         "  --start-clearance M          the tip sphere M metres above the pad's configured\n"
+         "                               point, in the configured posture (default " +
+         number(sim::kStartClearance) +
+         ")\n"
          "  --start-seed N               a random start: tip 5-30 cm above the task's start,\n"
          "                               elbow and wrist turned (config::sim::kRandomStart*)\n"
          "  --truth PATH.csv  --truth-every N   ground truth log\n"
