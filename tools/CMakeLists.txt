@@ -66,9 +66,10 @@ endif()
 if(SOFTMPC_BUILD_BENCH)
   add_executable(bench bench/main.cpp bench/model_bench.cpp bench/kdl_bench.cpp
                        bench/solver_bench.cpp bench/admm_bench.cpp bench/rti_bench.cpp bench/rt_bench.cpp
+                       bench/handoff_bench.cpp
                        bench/link_bench.cpp bench/sim_bench.cpp)
   target_link_libraries(bench PRIVATE planner kdl_reference benchmark::benchmark Boost::headers
-                                      firmware_link kuka_sim_cell)
+                                      firmware_link firmware_control kuka_sim_cell)
   softmpc_target(bench)
 endif()
 
