@@ -116,7 +116,7 @@ class RtiPlanner {
     const std::int64_t t_start = t_ns + delay_ns;
     const VecX x0 = predictAlongPlan(current, t_ns, t_start, x_meas);
     outcome.shifted_knots =
-        static_cast<double>(t_start - last_.start_ns) / static_cast<double>(dt_ns_);
+        static_cast<double>(t_start - last_->start_ns) / static_cast<double>(dt_ns_);
     warmStartAt(t_start);
     const std::int64_t t0 = clock();
     if (!setReference(t_start, surface_offset) || !solver_->prepare(*penalised_, x0, *work_)) {
@@ -133,7 +133,7 @@ class RtiPlanner {
   }
 
   [[nodiscard]] bool started() const noexcept { return started_; }
-  [[nodiscard]] std::uint64_t published() const noexcept { return last_.id; }
+  [[nodiscard]] std::uint64_t published() const noexcept { return last_->id; }
   [[nodiscard]] const model::CoupledModel& model() const noexcept { return model_; }
   Solver& solver() noexcept { return *solver_; }
   Problem& problem() noexcept { return *problem_; }
@@ -163,7 +163,7 @@ class RtiPlanner {
     for (int k = 0; k <= N; ++k) {
       const auto i = static_cast<std::size_t>(k);
       // Past the plan's end the sample holds its last knot (kExpired): a usable warm start.
-      (void)samplePlan(last_, t_start + static_cast<std::int64_t>(k) * dt_ns_, s);
+      (void)samplePlan(*last_, t_start + static_cast<std::int64_t>(k) * dt_ns_, s);
       w.x[i] = s.x;
       if (k < N) w.u[i] = s.u;
     }
@@ -181,20 +181,20 @@ class RtiPlanner {
     for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k) {
       if (!traj.u[k].allFinite() || !gains[k].allFinite()) return MpcStatus::kNonFinite;
     }
-    last_.id += 1;
-    last_.start_ns = t_start;
-    last_.dt_ns = dt_ns_;
-    last_.knots = N;
-    last_.source = s == solver::SolverStatus::kConverged ? PlanSource::kMpcConverged
-                                                         : PlanSource::kMpcIterations;
-    last_.has_gains = true;
-    last_.surface_offset = surface_offset;
-    last_.state_seq = 0;
-    last_.measured_ns = t_measured;
-    last_.x = traj.x;
-    last_.u = traj.u;
-    for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k) last_.K[k] = -gains[k];
-    out = last_;
+    last_->id += 1;
+    last_->start_ns = t_start;
+    last_->dt_ns = dt_ns_;
+    last_->knots = N;
+    last_->source = s == solver::SolverStatus::kConverged ? PlanSource::kMpcConverged
+                                                          : PlanSource::kMpcIterations;
+    last_->has_gains = true;
+    last_->surface_offset = surface_offset;
+    last_->state_seq = 0;
+    last_->measured_ns = t_measured;
+    last_->x = traj.x;
+    last_->u = traj.u;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k) last_->K[k] = -gains[k];
+    out = *last_;
     return MpcStatus::kPublished;
   }
 
@@ -205,8 +205,7 @@ class RtiPlanner {
   std::unique_ptr<Penalised> penalised_;
   std::unique_ptr<Solver> solver_;
   std::unique_ptr<Traj> work_ = std::make_unique<Traj>();
-  std::unique_ptr<PlanN> last_plan_ = std::make_unique<PlanN>();
-  PlanN& last_ = *last_plan_;
+  std::unique_ptr<PlanN> last_ = std::make_unique<PlanN>();  ///< the last published plan
   std::int64_t dt_ns_;
   model::VecU hold_ = model::VecU::Zero();
   reference::ReferenceHorizon<N> ref_{};
