@@ -84,6 +84,11 @@ inline constexpr int kDdpIterations = 3;
 /// sequential (planner/solver/admm.hpp).
 enum class AdmmVariant { k3BlockConsensus, k3BlockSequential, k2BlockSequential };
 inline constexpr AdmmVariant kVariant = AdmmVariant::k3BlockConsensus;
+/// The MPC's solver: the ADMM above (kVariant, its caps, replanning between kMinRate and
+/// kMaxRate) or one real-time iteration of the penalised iLQR per measured state
+/// (planner/mpc/rti_planner.hpp, config::rti). `--solver` on the firmware's command line.
+enum class Solver { kAdmm, kRealTimeIteration };
+inline constexpr Solver kSolver = Solver::kAdmm;
 /// [s] wall budget of the first plan of a task, a cold solve (config::admm's caps) from the
 /// settled arm while the settle phase holds the force; stopped past it, counted and tried again
 /// from the newest state (the supervisor's kStartPlanTimeout bounds the tries).
@@ -113,7 +118,20 @@ namespace config::rti {
 /// [-] iteration cap of the cold first plan (the iLQR to convergence from the pressed start:
 /// 216 iterations on the configured circle at config::ilqr's tolerances).
 inline constexpr int kStartIterations = 400;
+/// [Hz] replans at most this often (0: one per new state snapshot, the control rate); each is
+/// still stopped past 1 / mpc::kMinRate.
+inline constexpr double kMaxRate = 0.0;
+/// [s] the planner thread's poll for a new snapshot while it waits: a tenth of a control cycle,
+/// so a plan follows its state within a cycle (the ADMM planner's 0.5 ms is a quarter of its
+/// solve).
+inline constexpr double kPollPeriod = 0.0001;
+/// [Hz] the inline planner's rate in robot time (lockstep tests, --planner inline): every
+/// control cycle, as the thread does on the robot.
+inline constexpr double kInlineRate = 1000.0;
 
 static_assert(kStartIterations >= 1, "rti: the first plan's cap");
+static_assert((kMaxRate == 0 || kMaxRate >= mpc::kMinRate) && kInlineRate >= mpc::kMinRate,
+              "rti: rates at least the MPC's floor");
+static_assert(kPollPeriod > 0 && kPollPeriod < 1.0 / mpc::kMinRate, "rti: the poll period");
 
 }  // namespace config::rti

@@ -68,7 +68,8 @@ Firmware::Firmware(const FirmwareOptions& options)
           secondsToNsTruncated(config::control::kPeriod))),
       answer_timing_(std::make_unique<link::AnswerTiming>()) {
   core_ = std::make_unique<ControlCore>(*model_, options_.task);
-  worker_ = std::make_unique<PlannerWorker>(*model_, options_.task.path, options_.task.force);
+  worker_ = std::make_unique<PlannerWorker>(*model_, options_.task.path, options_.task.force,
+                                            options_.solver);
   const auto start = planner::mpc::pressedStart(
       *model_, options_.task.path.sample(0.0).p, options_.task.force.value(0.0),
       Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data()));
@@ -122,6 +123,7 @@ Firmware::Firmware(const FirmwareOptions& options)
   }
   summary_.accept_any_source = options_.fri.accept_any_source || options_.rdt.accept_any_source;
   summary_.mode = options_.task.mode;
+  summary_.solver = options_.solver;
   summary_.task = planner::reference::toString(options_.task.path.kind());
   summary_.pulsation_mm = options_.pulsation_mm;
 }
@@ -140,7 +142,7 @@ void Firmware::controlLoop(const std::atomic<bool>* stop) noexcept {
   const std::int64_t receive_timeout = options_.fri.receive_timeout_ns;
   const std::int64_t session_deadline =
       link::FriClient::now() + secondsToNsTruncated(options_.session_timeout_s);
-  const std::int64_t inline_period = config::time::periodNs(config::mpc::kMinRate);
+  const std::int64_t inline_period = worker_->inlinePeriodNs();
   const std::int64_t linger = secondsToNsTruncated(config::firmware::kEndLinger);
   std::int64_t last_inline_solve = 0;
   std::int64_t first_t = -1, last_t = 0, ended_at = -1;

@@ -68,6 +68,7 @@ struct FirmwareOptions {
   TaskSpec task;
   PadMaterial pad;
   PlannerMode planner = PlannerMode::kThread;
+  MpcSolver solver = config::mpc::kSolver;  ///< the MPC's solver (mpc_fc)
   rt::RtPolicy rt_policy =
       config::firmware::kEnforceRealTime ? rt::RtPolicy::kEnforce : rt::RtPolicy::kIgnore;
   /// SCHED_FIFO, pinning and locked memory for the control and planner threads (config::
@@ -91,6 +92,7 @@ inline constexpr std::size_t kCycleHistogramBins = 2000;
 
 struct FirmwareSummary {
   RunMode mode = RunMode::kMpcFc;
+  MpcSolver solver = config::mpc::kSolver;
   std::string task;
   double pulsation_mm = 0.0;
   bool completed = false;  ///< the supervisor reached Done

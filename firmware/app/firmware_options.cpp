@@ -159,6 +159,13 @@ std::string parseValued(std::string_view name, std::string_view value, FirmwareC
             {{"thread", PlannerMode::kThread}, {"inline", PlannerMode::kInline}}},
         o.planner);
   }
+  if (name == "--solver") {
+    return setup::parseChoice(
+        name, value,
+        std::array<std::pair<std::string_view, MpcSolver>, 2>{
+            {{"admm", MpcSolver::kAdmm}, {"rti", MpcSolver::kRealTimeIteration}}},
+        o.solver);
+  }
   if (name == "--rt-policy") {
     return setup::parseChoice(
         name, value,
@@ -212,8 +219,8 @@ std::string parseFirmwareCommandLine(std::span<const std::string_view> tokens,
   setup::CommandLine cl;
   for (const char* name :
        {"--robot", "--fri-bind", "--fri-port", "--sensor", "--rdt-bind", "--task", "--force",
-        "--duration", "--mode", "--planner", "--rt-policy", "--log", "--log-max-mb", "--json",
-        "--pulsation-mm", "--session-timeout", "--receive-timeout"}) {
+        "--duration", "--mode", "--planner", "--solver", "--rt-policy", "--log", "--log-max-mb",
+        "--json", "--pulsation-mm", "--session-timeout", "--receive-timeout"}) {
     cl.option(name, [name, &parsed, &pending](std::string_view value) {
       return parseValued(name, value, parsed, pending);
     });
@@ -284,6 +291,11 @@ std::string firmwareCommandLineHelp() {
          "                       the robot's impedance alone, offline_fc adds the admittance\n"
          "                       force control, mpc_fc replans asynchronously\n"
          "  --planner thread|inline   MPC on its own thread (default) or in the control loop\n"
+         "  --solver admm|rti    the MPC's solver (default " +
+         std::string(toString(d.solver)) +
+         "): the paper's ADMM, replanning at\n"
+         "                       50-200 Hz, or one real-time iteration of the penalised iLQR\n"
+         "                       per measured state, a plan every control cycle\n"
          "  --rt-policy enforce|ignore   refuse to run without SCHED_FIFO and locked memory,\n"
          "                       or warn and go on (default " +
          (d.rt_policy == rt::RtPolicy::kEnforce ? "enforce" : "ignore") +

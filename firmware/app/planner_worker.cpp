@@ -14,7 +14,7 @@ namespace {
 
 using config::time::kNsPerSecond;
 using config::time::periodNs;
-/// [ns] the idle poll of the planner thread while there is nothing to solve.
+/// [ns] the ADMM planner thread's poll while there is nothing to solve (config::rti's own).
 constexpr std::int64_t kIdlePollNs = 500'000;
 
 void sleepUntil(std::int64_t wall_ns) noexcept {
@@ -34,12 +34,51 @@ std::int64_t PlannerWorker::wallNow() noexcept {
 
 PlannerWorker::PlannerWorker(const planner::model::CoupledModel& model,
                              const planner::reference::Path& path,
-                             const planner::reference::ForceProfile& force,
+                             const planner::reference::ForceProfile& force, MpcSolver solver,
                              planner::solver::AdmmVariant variant)
-    : planner_(model, path, force, variant) {}
+    : model_(model), force_(force), solver_(solver) {
+  if (solver == MpcSolver::kAdmm) {
+    admm_ = std::make_unique<AdmmPlanner>(model, path, force, variant);
+  } else {
+    rti_ = std::make_unique<RtiPlanner>(model, path, force);
+  }
+}
+
+PlannerWorker::~PlannerWorker() = default;
+
+std::int64_t PlannerWorker::inlinePeriodNs() const noexcept {
+  return periodNs(solver_ == MpcSolver::kAdmm ? config::mpc::kMinRate : config::rti::kInlineRate);
+}
+
+template <class Stop>
+SolveRecord PlannerWorker::start(const planner::mpc::PressedStart& start, Stop&& stop) noexcept {
+  if (admm_) {
+    const planner::mpc::MpcOutcome o =
+        admm_->start(start, *next_, planner::solver::AdmmSettings{}, std::forward<Stop>(stop));
+    return {o.status, o.info.iterations};
+  }
+  const planner::mpc::RtiOutcome o =
+      rti_->start(start, *next_, planner::mpc::rtiStartSettings(), std::forward<Stop>(stop));
+  return {o.status, o.info.iterations};
+}
+
+template <class Stop>
+SolveRecord PlannerWorker::replan(const StateSnapshot& snapshot, std::int64_t delay_ns,
+                                  Stop&& stop) noexcept {
+  if (admm_) {
+    const planner::mpc::MpcOutcome o = admm_->replan(snapshot.task_time_ns, snapshot.x, delay_ns,
+                                                     *current_, *next_, std::forward<Stop>(stop));
+    return {o.status, o.info.iterations};
+  }
+  // One iteration, not stoppable in it: past its budget it is discarded as the ADMM's would be.
+  const planner::mpc::RtiOutcome o =
+      rti_->replan(snapshot.task_time_ns, snapshot.x, delay_ns, *current_, *next_);
+  if (o.status == MpcStatus::kPublished && stop()) return {MpcStatus::kDeadline, 1};
+  return {o.status, 1};
+}
 
 MpcStatus PlannerWorker::check(const planner::mpc::PressedStart& start) {
-  last_ = planner_.start(start, *next_);
+  last_ = this->start(start, [] { return false; });
   return last_.status;
 }
 
@@ -78,14 +117,12 @@ MpcStatus PlannerWorker::solveStart(const StateSnapshot& snapshot, std::int64_t 
   const std::int64_t t0 = wallNow();
   ++counters_.solves;
   ++counters_.start_solves;
-  const std::optional<planner::mpc::PressedStart> start = planner::mpc::pressedStartAt(
-      planner_.model(), snapshot.x, planner_.forceProfile().value(0.0));
-  if (!start) {
-    last_ = planner::mpc::MpcOutcome{};
-    last_.status = MpcStatus::kNonFinite;
+  const std::optional<planner::mpc::PressedStart> pressed =
+      planner::mpc::pressedStartAt(model_, snapshot.x, force_.value(0.0));
+  if (!pressed) {
+    last_ = SolveRecord{MpcStatus::kNonFinite, 0};
   } else {
-    last_ = planner_.start(*start, *next_, planner::solver::AdmmSettings{},
-                           [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
+    last_ = start(*pressed, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
   }
   solve_times_->record(wallNow() - t0);
   count(last_.status);
@@ -107,9 +144,8 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
                  config::time::secondsToNs(config::mpc::kMaxPlanDelay));
   if (delay != snapshot.plan_delay_ns) ++counters_.delay_clamped;
   counters_.plan_delay_max_ns = std::max(counters_.plan_delay_max_ns, delay);
-  last_ =
-      planner_.replan(snapshot.task_time_ns, snapshot.x, delay, *current_, *next_,
-                      [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
+  last_ = replan(snapshot, delay,
+                 [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
   solve_times_->record(wallNow() - t0);
   count(last_.status);
   if (last_.status == MpcStatus::kPublished) {
@@ -126,7 +162,10 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
 void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
                         const std::atomic<bool>& stop) noexcept {
   const std::int64_t budget = periodNs(config::mpc::kMinRate);
-  const std::int64_t min_spacing = periodNs(config::mpc::kMaxRate);
+  const bool admm = solver_ == MpcSolver::kAdmm;
+  const std::int64_t min_spacing = periodNs(admm ? config::mpc::kMaxRate : config::rti::kMaxRate);
+  const std::int64_t poll =
+      admm ? kIdlePollNs : config::time::secondsToNs(config::rti::kPollPeriod);
   std::int64_t last_start = 0;
   while (!stop.load(std::memory_order_relaxed)) {
     const bool fresh = snapshots.fetch();
@@ -144,7 +183,7 @@ void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestVal
       continue;
     }
     if (!fresh || !snapshot.tracking) {
-      sleepUntil(now + kIdlePollNs);
+      sleepUntil(now + poll);
       continue;
     }
     if (now < last_start + min_spacing) {

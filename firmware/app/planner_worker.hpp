@@ -1,17 +1,21 @@
 #pragma once
 // The planner thread's work (ARCHITECTURE.md, paper Fig. 5): take the newest state snapshot,
-// solve the MPC from it (planner::mpc::MpcPlanner: prediction over the delay until the plan
-// arrives, which the control thread measures and passes in the snapshot; shifted warm start),
-// publish the plan. A solve that fails, returns non-finite values or runs
-// past its budget (1 / config::mpc::kMinRate) publishes nothing and is counted; the control
-// thread keeps the last good plan.
+// solve the MPC from it (prediction over the delay until the plan arrives, which the control
+// thread measures and passes in the snapshot), publish the plan. A solve that fails, returns
+// non-finite values or runs past its budget (1 / config::mpc::kMinRate) publishes nothing and
+// is counted; the control thread keeps the last good plan.
+//
+// Two solvers (config::mpc::kSolver, `--solver`): the paper's ADMM (planner::mpc::MpcPlanner,
+// shifted warm start, paced between kMinRate and kMaxRate) or one real-time iteration of the
+// penalised iLQR per snapshot (planner::mpc::RtiPlanner, config::rti: a plan every control
+// cycle). Only the chosen one is allocated.
 //
 // The first plan of a task is solved from the settled arm, not from a configured posture (a
 // customer's arm never starts where the header says): the control thread asks for it with its
 // snapshot (start_plan), the worker answers with a cold solve from that state (solveStart).
 //
-// run() is the thread body (the first plan when asked; then paced between kMinRate and
-// kMaxRate while tracking, idle otherwise; a heartbeat every pass, which the control thread
+// run() is the thread body (the first plan when asked; then paced by the solver's rates while
+// tracking, idle otherwise; a heartbeat every pass, which the control thread
 // watches);
 // solveOnce() is one solve, also called inline by the control thread in the deterministic
 // lockstep mode of the tests, where the planner runs at its configured rate in robot time.
@@ -25,6 +29,7 @@
 #include "firmware/app/handoff.hpp"
 #include "firmware/app/plan_fault.hpp"
 #include "planner/mpc/mpc_planner.hpp"
+#include "planner/mpc/rti_planner.hpp"
 #include "rt/latency_histogram.hpp"
 #include "rt/latest_value.hpp"
 
@@ -58,14 +63,36 @@ struct PlannerCounters {
   }
 };
 
+using MpcSolver = config::mpc::Solver;
+
+[[nodiscard]] constexpr const char* toString(MpcSolver solver) noexcept {
+  return solver == MpcSolver::kAdmm ? "admm" : "rti";
+}
+
+/// What the last solve did, whichever the solver.
+struct SolveRecord {
+  MpcStatus status = MpcStatus::kNotStarted;
+  int iterations = 0;  ///< ADMM or iLQR iterations
+};
+
 class PlannerWorker {
  public:
-  using Planner = planner::mpc::MpcPlanner<planner::mpc::kMpcKnots>;
+  using AdmmPlanner = planner::mpc::MpcPlanner<planner::mpc::kMpcKnots>;
+  using RtiPlanner = planner::mpc::RtiPlanner<planner::mpc::kMpcKnots>;
 
-  /// Set-up (allocates the solver once). `model` must outlive the worker.
+  /// Set-up (allocates the chosen solver once). `model` must outlive the worker.
   PlannerWorker(const planner::model::CoupledModel& model, const planner::reference::Path& path,
                 const planner::reference::ForceProfile& force,
+                MpcSolver solver = config::mpc::kSolver,
                 planner::solver::AdmmVariant variant = planner::mpc::variantFromConfig());
+  ~PlannerWorker();
+  PlannerWorker(const PlannerWorker&) = delete;
+  PlannerWorker& operator=(const PlannerWorker&) = delete;
+
+  [[nodiscard]] MpcSolver solver() const noexcept { return solver_; }
+  /// [ns] robot time between the inline (lockstep) planner's solves: the ADMM's slowest rate
+  /// (config::mpc::kMinRate), the real-time iteration's config::rti::kInlineRate.
+  [[nodiscard]] std::int64_t inlinePeriodNs() const noexcept;
 
   /// Set-up check: a cold solve of the task's start from the configured pressed start `start`,
   /// before the arm moves (a task out of reach or unsolvable refuses to start). Not published:
@@ -87,8 +114,8 @@ class PlannerWorker {
   MpcStatus solveOnce(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
                       rt::LatestValue<MpcPlan>& plans) noexcept;
 
-  /// The thread body: until `stop`, solve from each new tracking snapshot, at most kMaxRate,
-  /// each within 1 / kMinRate; sleeps while there is nothing to do.
+  /// The thread body: until `stop`, solve from each new tracking snapshot, at most the solver's
+  /// max rate, each within 1 / kMinRate; sleeps (the solver's poll) while there is nothing to do.
   void run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
            const std::atomic<bool>& stop) noexcept;
 
@@ -100,7 +127,7 @@ class PlannerWorker {
   [[nodiscard]] const rt::LatencyHistogram<kSolveHistogramBins>& solveTimes() const noexcept {
     return *solve_times_;
   }
-  [[nodiscard]] const planner::mpc::MpcOutcome& lastOutcome() const noexcept { return last_; }
+  [[nodiscard]] const SolveRecord& lastSolve() const noexcept { return last_; }
   /// [ns] CLOCK_MONOTONIC of the planner thread's last pass through its loop (0: none yet):
   /// the control thread tells a stalled planner from a failing one by it.
   [[nodiscard]] std::int64_t heartbeatNs() const noexcept {
@@ -114,13 +141,22 @@ class PlannerWorker {
   void publish(rt::LatestValue<MpcPlan>& plans, std::uint64_t state_seq,
                std::int64_t task_time_ns = 0) noexcept;
   void count(MpcStatus status) noexcept;
+  /// The chosen planner's start / replan into next_, stopped by `stop`.
+  template <class Stop>
+  SolveRecord start(const planner::mpc::PressedStart& start, Stop&& stop) noexcept;
+  template <class Stop>
+  SolveRecord replan(const StateSnapshot& snapshot, std::int64_t delay_ns, Stop&& stop) noexcept;
 
-  Planner planner_;
+  const planner::model::CoupledModel& model_;
+  planner::reference::ForceProfile force_;
+  MpcSolver solver_;
+  std::unique_ptr<AdmmPlanner> admm_;  // one of the two, as chosen
+  std::unique_ptr<RtiPlanner> rti_;
   std::unique_ptr<MpcPlan> current_ = std::make_unique<MpcPlan>();  // the last published
   std::unique_ptr<MpcPlan> next_ = std::make_unique<MpcPlan>();     // being solved
   std::unique_ptr<rt::LatencyHistogram<kSolveHistogramBins>> solve_times_ =
       std::make_unique<rt::LatencyHistogram<kSolveHistogramBins>>();
-  planner::mpc::MpcOutcome last_;
+  SolveRecord last_;
   PlannerCounters counters_;
   PlanFault* fault_ = nullptr;        // the test seam; nullptr in production
   std::uint64_t served_request_ = 0;  // the newest start request with a published plan

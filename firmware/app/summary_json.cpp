@@ -20,6 +20,7 @@ bool writeSummaryJson(const FirmwareSummary& s, std::FILE* f) {
   setup::Json j;
   j["task"] = s.task;
   j["mode"] = toString(s.mode);
+  j["solver"] = toString(s.solver);
   j["pulsation_mm"] = rounded(s.pulsation_mm, 3);
   j["rmse_path_m"] = rounded(s.stats.rmsePath(), 6);
   j["rmse_force_n"] = rounded(s.stats.rmseForce(), 6);

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <utility>
 
 #include "config/planner.hpp"
 #include "planner/mpc/mpc_planner.hpp"
@@ -80,6 +81,12 @@ class RtiPlanner {
   /// start, its hold torques the guess and the torque regulariser's nominal.
   RtiOutcome start(const PressedStart& pressed, PlanN& out,
                    const solver::IlqrSettings& cold = rtiStartSettings()) noexcept {
+    return start(pressed, out, cold, [] { return false; });
+  }
+  /// The same, stopped by the caller's budget `stop()` (kDeadline: nothing written).
+  template <class Stop>
+  RtiOutcome start(const PressedStart& pressed, PlanN& out, const solver::IlqrSettings& cold,
+                   Stop&& stop) noexcept {
     RtiOutcome outcome;
     hold_ = pressed.hold;
     Traj& guess = *work_;
@@ -91,7 +98,8 @@ class RtiPlanner {
     }
     const solver::IlqrSettings rti = solver_->settings();
     solver_->settings() = cold;
-    outcome.solver_status = solver_->solve(*penalised_, guess, outcome.info, [] { return false; });
+    outcome.solver_status =
+        solver_->solve(*penalised_, guess, outcome.info, std::forward<Stop>(stop));
     solver_->settings() = rti;
     outcome.status =
         publish(outcome.solver_status, guess, solver_->feedbackGains(), 0, 0, 0.0, out);

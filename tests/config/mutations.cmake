@@ -55,6 +55,12 @@ softmpc_config_rejects(SlideBelowTheFitsContactForce config/task.hpp
 # planner.hpp
 softmpc_config_rejects(NoRtiStartIterations config/planner.hpp "kStartIterations = 400;"
                        "kStartIterations = 0;" "rti: the first plan's cap")
+softmpc_config_rejects(RtiMaxRateBelowTheFloor config/planner.hpp "kMaxRate = 0.0;"
+                       "kMaxRate = 10.0;" "rti: rates at least the MPC's floor")
+softmpc_config_rejects(RtiInlineRateBelowTheFloor config/planner.hpp "kInlineRate = 1000.0;"
+                       "kInlineRate = 10.0;" "rti: rates at least the MPC's floor")
+softmpc_config_rejects(NoRtiPollPeriod config/planner.hpp "kPollPeriod = 0.0001;"
+                       "kPollPeriod = 0.0;" "rti: the poll period")
 softmpc_config_rejects(ZeroTimeStep config/planner.hpp "kDt = 0.02;" "kDt = 0.0;"
                        "horizon: dt and N positive")
 softmpc_config_rejects(OfflinePlanShorterThanAHorizon config/planner.hpp "kKnots = 1000;"

@@ -80,7 +80,8 @@ constexpr const char* kPython = "/usr/bin/python3";
 struct DemoOptions {
   std::string task = "circle";
   std::string mode = "mpc_fc";
-  std::string force;  // empty: the task's own profile (constant; probe and slide their sines)
+  std::string force;   // empty: the task's own profile (constant; probe and slide their sines)
+  std::string solver;  // empty: the firmware's default (config::mpc::kSolver)
   /// [mm] default: the paper's for the tracking tasks, 0 for probe and slide (the pad is
   /// identified standing still, as in the paper's section VI-B).
   double pulsation_mm = kPaperPulsationMm;
@@ -111,6 +112,7 @@ std::string usage() {
          "  --mode offline|offline_fc|mpc_fc   (default mpc_fc; the offline modes optimise\n"
          "                               the whole task once and do not replan)\n"
          "  --force constant|ramp|sine   (default: the task's, constant but for probe and slide)\n"
+         "  --solver admm|rti  the MPC's solver (default: the firmware's, firmware --help)\n"
          "  --pulsation-mm X   pad pulsation amplitude at 1 Hz (default 3, the paper's; 0: "
          "static;\n"
          "                     probe and slide default to 0: the pad is identified still;\n"
@@ -164,6 +166,7 @@ std::string parseDemoOptions(std::span<const std::string_view> tokens, DemoOptio
   };
   text("--task", parsed.task);
   text("--mode", parsed.mode);
+  text("--solver", parsed.solver);
   text("--force", parsed.force);
   text("--out", parsed.out_dir);
   text("--json", parsed.json_path);
@@ -454,6 +457,7 @@ std::string firmwareArgs(const DemoOptions& o, const Paths& paths, const RunFile
           format(o.pulsation_mm)};
   if (o.duration) args.insert(args.end(), {"--duration", format(*o.duration)});
   if (!o.force.empty()) args.insert(args.end(), {"--force", o.force});
+  if (!o.solver.empty()) args.insert(args.end(), {"--solver", o.solver});
   if (!o.rt_threads) args.emplace_back("--no-rt-threads");
   if (o.spin_wait) args.emplace_back("--spin-wait");
   // Lockstep waits on no clock, so the control CPU's wake-up latency is of no account there.

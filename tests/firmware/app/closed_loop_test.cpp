@@ -52,8 +52,8 @@ struct LoopRun {
 
 LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_seconds,
                       const std::string& name, RunMode mode = RunMode::kMpcFc,
-                      const std::function<void(TaskSpec&)>& task = {},
-                      const PadMaterial& pad = {}) {
+                      const std::function<void(TaskSpec&)>& task = {}, const PadMaterial& pad = {},
+                      MpcSolver solver = config::mpc::kSolver) {
   // Robot time stands still while either side waits: the simulator for every answer, however
   // long an inline solve takes (sanitizers), the firmware for every message, however long the
   // simulator's thread is stalled (a loaded machine; the real robot's 50 ms would end the run).
@@ -74,6 +74,7 @@ LoopRun runClosedLoop(kuka_sim::SimulatorOptions sim_options, double track_secon
   fw.task.mode = mode;
   fw.log_path = prefix + "_firmware.csv";
   fw.pad = pad;
+  fw.solver = solver;
   Firmware firmware(fw);
   sim.setClient(firmware.friEndpoint());
 
@@ -207,6 +208,73 @@ TEST(ClosedLoop, CircleOnThePaperPulsingPadWithMujocoContactAndTheMismatchSet) {
   sim.link.rdt.torque_sigma = 0.05 * config::sim::kFtNoiseTorqueLever;  // as kuka_sim --ft-noise
   expectTracked(runClosedLoop(sim, kTrackSeconds, "pulsing_mismatch"), "pulsing_mismatch",
                 kMismatchSet);
+}
+
+// A plan from every measured state (issue 17): the real-time iteration at the control rate,
+// inline in lockstep as on its thread on the robot. It tracks the pulsing pad on both contact
+// laws, a new plan reaches the control law every cycle, and the hand-over is seamless: no plan
+// steps the command enough for the command limiter to act (its speed and acceleration bounds,
+// per joint and cycle) or for the torque overlay to reach its rate limit. (The ADMM at 50 Hz
+// inline fails both: its plans step q_cmd into the acceleration bound on 3/4 of the tracking
+// cycles, 2179 of 2990 on this test's circle, and tau_cmd into the rate limit.)
+/// Measured (lockstep, release, 3 s): Hertz pad path 0.027 mm, force 0.0225 N, peak 3.229 N
+/// (the ADMM's: 0.197 mm, 0.0481 N, 3.229 N); largest tau_cmd step 0.35 N m. The path bound
+/// is kPathResolution above it.
+constexpr Bounds kRtiPulsingPad{0.2e-3, 0.05, 1.1 * config::task::kNormalForce};
+/// MuJoCo's contact: path 0.022 mm, force 0.0248 N, peak 3.241 N.
+constexpr Bounds kRtiPulsingPadMujoco{0.2e-3, 0.05, 1.1 * config::task::kNormalForce};
+
+void expectSeamlessHandOvers(const LoopRun& run) {
+  const test_support::Csv log = test_support::readCsv(run.log_csv);
+  const std::size_t state = log.column("state"), plan = log.column("plan_id");
+  const std::size_t rate = log.column("cmd_rate"), band = log.column("cmd_band");
+  std::array<std::size_t, 7> tau{};
+  for (std::size_t i = 0; i < 7; ++i) tau[i] = log.column("tau_cmd" + std::to_string(i + 1));
+  // The first cycles of tracking are the phase change from the settle's law to the plan's
+  // feed-forward, limited by design (ClosedLoopStarts bounds that command): 5 ms measured.
+  constexpr std::size_t kPhaseChangeCycles = 10;
+  std::size_t rows = 0, new_plans = 0, limited = 0, tracked = 0;
+  double worst_tau_step = 0.0;
+  for (std::size_t r = 1; r < log.rows.size(); ++r) {
+    if (log.text(r, state) != "track") continue;
+    if (++tracked <= kPhaseChangeCycles) continue;
+    ++rows;
+    if (log.number(r, plan) != log.number(r - 1, plan)) ++new_plans;
+    if (log.number(r, rate) != 0 || log.number(r, band) != 0) ++limited;
+    for (std::size_t i = 0; i < 7; ++i) {
+      worst_tau_step =
+          std::max(worst_tau_step, std::abs(log.number(r, tau[i]) - log.number(r - 1, tau[i])));
+    }
+  }
+  const double tau_rate_step = config::control::kTorqueRateLimit * config::control::kPeriod;
+  std::printf(
+      "hand-overs: %zu new plans in %zu tracking cycles, %zu limited, tau step %.3f N m "
+      "(rate limit %.3f)\n",
+      new_plans, rows, limited, worst_tau_step, tau_rate_step);
+  ASSERT_GT(rows, 0U);
+  EXPECT_GE(static_cast<double>(new_plans), 0.99 * static_cast<double>(rows));
+  EXPECT_LE(static_cast<double>(limited), 1e-3 * static_cast<double>(rows));
+  EXPECT_LT(worst_tau_step, 0.75 * tau_rate_step);
+}
+
+TEST(ClosedLoopRti, CircleOnThePaperPulsingPadWithAPlanEveryCycle) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  const LoopRun run = runClosedLoop(sim, kTrackSeconds, "rti_pulsing", RunMode::kMpcFc, {}, {},
+                                    MpcSolver::kRealTimeIteration);
+  EXPECT_EQ(run.firmware.solver, MpcSolver::kRealTimeIteration);
+  expectTracked(run, "rti_pulsing", kRtiPulsingPad);
+  expectSeamlessHandOvers(run);
+}
+
+TEST(ClosedLoopRti, CircleOnThePaperPulsingPadWithMujocoContact) {
+  kuka_sim::SimulatorOptions sim;
+  sim.surface.pulse_amplitude = kPaperPulsation;
+  sim.plant.contact = kuka_sim::ContactLaw::kMujoco;
+  const LoopRun run = runClosedLoop(sim, kTrackSeconds, "rti_pulsing_mujoco", RunMode::kMpcFc, {},
+                                    {}, MpcSolver::kRealTimeIteration);
+  expectTracked(run, "rti_pulsing_mujoco", kRtiPulsingPadMujoco);
+  expectSeamlessHandOvers(run);
 }
 
 // The paper's open-loop case with force control: the whole task optimised once before the run

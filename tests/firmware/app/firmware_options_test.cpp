@@ -49,6 +49,7 @@ TEST(FirmwareOptions, DefaultsAreConfigs) {
   EXPECT_EQ(o.task.mode, RunMode::kMpcFc);
   EXPECT_DOUBLE_EQ(o.task.duration_s, config::task::kCirclePeriod);
   EXPECT_EQ(o.planner, PlannerMode::kThread);
+  EXPECT_EQ(o.solver, config::mpc::kSolver);
   EXPECT_TRUE(o.realtime_threads);
   EXPECT_EQ(o.idle_poll, config::firmware::kIdlePollControlCpu);
   EXPECT_DOUBLE_EQ(o.session_timeout_s, config::firmware::kSessionStartTimeout);
@@ -113,6 +114,14 @@ TEST(FirmwareOptions, ParsesEveryOption) {
   EXPECT_DOUBLE_EQ(o.session_timeout_s, 5.0);
   EXPECT_EQ(o.fri.receive_timeout_ns, 1'500'000'000);
   EXPECT_TRUE(c.help);
+}
+
+TEST(FirmwareOptions, SolverChoosesTheMpcsSolver) {
+  FirmwareCommandLine c;
+  ASSERT_EQ(parse({"--solver", "rti"}, c), "");
+  EXPECT_EQ(c.firmware.solver, firmware::app::MpcSolver::kRealTimeIteration);
+  ASSERT_EQ(parse({"--solver", "admm"}, c), "");
+  EXPECT_EQ(c.firmware.solver, firmware::app::MpcSolver::kAdmm);
 }
 
 TEST(FirmwareOptions, FriPortSetsTheLocalPortAlone) {
@@ -238,6 +247,7 @@ TEST(FirmwareOptions, RejectsBadValuesNamingTheOptionAndLeavesTheOptionsUntouche
       {"--force", "pulse"},
       {"--mode", "mpc"},
       {"--planner", "async"},
+      {"--solver", "ipopt"},
       {"--rt-policy", "maybe"},
       {"--robot", "300.0.0.1:30200"},
       {"--robot", "127.0.0.1:70000"},
@@ -295,6 +305,7 @@ TEST(FirmwareOptions, HelpNamesEveryOption) {
                              "--duration",
                              "--mode",
                              "--planner",
+                             "--solver",
                              "--rt-policy",
                              "--no-rt-threads",
                              "--no-idle-poll",

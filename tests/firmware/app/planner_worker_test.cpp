@@ -2,12 +2,14 @@
 // null-space configuration other than the configured posture (elbow and wrist turned), it starts
 // exactly at that state, is marked with its state, presses towards the task's force, serves
 // each request once, and allocates nothing. Replans are planned over the snapshot's delay.
+// Each with both solvers (config::mpc::Solver): the ADMM and the real-time iteration.
 
 #include "firmware/app/planner_worker.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "config/task.hpp"
 #include "firmware/app/task_spec.hpp"
@@ -26,12 +28,14 @@ using planner::mpc::MpcStatus;
 /// [ns] a wall budget no solve here reaches.
 constexpr std::int64_t kGenerousNs = 60'000'000'000;
 
-class PlannerWorkerStart : public ::testing::Test {
+using firmware::app::MpcSolver;
+
+class PlannerWorkerStart : public ::testing::TestWithParam<MpcSolver> {
  protected:
   PlannerWorkerStart()
       : coupled(model::CoupledModel::fromConfig()),
         task(firmware::app::configuredTask(planner::reference::PathKind::kCircle)),
-        worker(coupled, task.path, task.force) {}
+        worker(coupled, task.path, task.force, GetParam()) {}
 
   /// The task's pressed start from the nominal posture with joints 1, 3, 5, 7 turned (the IK
   /// keeps the tip there, in another null-space configuration).
@@ -59,7 +63,7 @@ class PlannerWorkerStart : public ::testing::Test {
   rt::LatestValue<MpcPlan> plans;
 };
 
-TEST_F(PlannerWorkerStart, TheFirstPlanStartsAtTheSettledStateNotTheConfiguredPosture) {
+TEST_P(PlannerWorkerStart, TheFirstPlanStartsAtTheSettledStateNotTheConfiguredPosture) {
   const StateSnapshot snap = settledElsewhere();
   const model::VecQ nominal = Eigen::Map<const model::VecQ>(config::task::kNominalPosture.data());
   ASSERT_GT((model::positions(snap.x) - nominal).cwiseAbs().maxCoeff(), 0.5);
@@ -91,7 +95,7 @@ TEST_F(PlannerWorkerStart, TheFirstPlanStartsAtTheSettledStateNotTheConfiguredPo
   EXPECT_EQ(worker.counters().published, 1U);
 }
 
-TEST_F(PlannerWorkerStart, ANonFiniteStateIsRefusedAndCounted) {
+TEST_P(PlannerWorkerStart, ANonFiniteStateIsRefusedAndCounted) {
   StateSnapshot snap = settledElsewhere();
   snap.x[3] = std::nan("");
   EXPECT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
@@ -101,14 +105,14 @@ TEST_F(PlannerWorkerStart, ANonFiniteStateIsRefusedAndCounted) {
   EXPECT_TRUE(worker.startWanted(settledElsewhere())) << "not served: tried again";
 }
 
-TEST_F(PlannerWorkerStart, AStartPastItsBudgetPublishesNothing) {
+TEST_P(PlannerWorkerStart, AStartPastItsBudgetPublishesNothing) {
   const StateSnapshot snap = settledElsewhere();
   EXPECT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() - 1, plans), MpcStatus::kDeadline);
   EXPECT_FALSE(plans.fetch());
   EXPECT_EQ(worker.counters().deadline, 1U);
 }
 
-TEST_F(PlannerWorkerStart, SolvingTheFirstPlanAllocatesNothing) {
+TEST_P(PlannerWorkerStart, SolvingTheFirstPlanAllocatesNothing) {
   const StateSnapshot snap = settledElsewhere();
   const std::int64_t deadline = PlannerWorker::wallNow() + kGenerousNs;
   MpcStatus status = MpcStatus::kNotStarted;
@@ -121,7 +125,7 @@ TEST_F(PlannerWorkerStart, SolvingTheFirstPlanAllocatesNothing) {
 // Replans start where the arm will be when they arrive: over the delay the control thread
 // measured and passed in the snapshot, within the configured bounds (a corrupt one clamped and
 // counted); each plan carries its measurement's time.
-TEST_F(PlannerWorkerStart, ReplansArePlannedOverTheSnapshotsDelay) {
+TEST_P(PlannerWorkerStart, ReplansArePlannedOverTheSnapshotsDelay) {
   StateSnapshot snap = settledElsewhere();
   ASSERT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
             MpcStatus::kPublished);
@@ -150,5 +154,40 @@ TEST_F(PlannerWorkerStart, ReplansArePlannedOverTheSnapshotsDelay) {
   EXPECT_EQ(worker.counters().plan_delay_max_ns,
             config::time::secondsToNs(config::mpc::kMaxPlanDelay));
 }
+
+// A replan of either solver from a tracking snapshot allocates nothing, and one that ends
+// past its budget publishes nothing and is counted.
+TEST_P(PlannerWorkerStart, ReplansAllocateNothingAndLateOnesAreDiscarded) {
+  StateSnapshot snap = settledElsewhere();
+  ASSERT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
+            MpcStatus::kPublished);
+  ASSERT_TRUE(plans.fetch());
+  snap.start_plan = false;
+  snap.tracking = true;
+  MpcStatus status = MpcStatus::kNotStarted;
+  const std::uint64_t n = test_support::allocationsDuring([&] {
+    for (int i = 1; i <= 5; ++i) {
+      snap.seq += 1;
+      snap.task_time_ns = i * 1'000'000;
+      status = worker.solveOnce(snap, PlannerWorker::wallNow() + kGenerousNs, plans);
+    }
+  });
+  EXPECT_EQ(status, MpcStatus::kPublished);
+  EXPECT_EQ(n, 0U);
+  ASSERT_TRUE(plans.fetch());
+  const std::uint64_t published = worker.counters().published;
+  snap.seq += 1;
+  snap.task_time_ns += 1'000'000;
+  EXPECT_EQ(worker.solveOnce(snap, PlannerWorker::wallNow() - 1, plans), MpcStatus::kDeadline);
+  EXPECT_FALSE(plans.fetch());
+  EXPECT_EQ(worker.counters().published, published);
+  EXPECT_EQ(worker.counters().deadline, 1U);
+}
+
+INSTANTIATE_TEST_SUITE_P(Solvers, PlannerWorkerStart,
+                         ::testing::Values(MpcSolver::kAdmm, MpcSolver::kRealTimeIteration),
+                         [](const ::testing::TestParamInfo<MpcSolver>& param) {
+                           return std::string(firmware::app::toString(param.param));
+                         });
 
 }  // namespace

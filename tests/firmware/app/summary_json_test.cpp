@@ -33,6 +33,7 @@ TEST(SummaryJson, HoldsEveryFieldTheIssueNames) {
   s.task = "circle";
   s.pulsation_mm = 3.0;
   s.mpc_rate_hz = 123.0;
+  s.solver = firmware::app::MpcSolver::kRealTimeIteration;
   s.deadline_misses = 7;
   s.faults = "fri_quality@1.5";
   s.cycle_p50_us = 12.3456;  // written to 2 places, as it always was ("%.2f")
@@ -40,6 +41,7 @@ TEST(SummaryJson, HoldsEveryFieldTheIssueNames) {
   const Json j = Json::parse(text);
   EXPECT_EQ(j.at("task"), "circle");
   EXPECT_EQ(j.at("mode"), "mpc_fc");
+  EXPECT_EQ(j.at("solver"), "rti");
   EXPECT_DOUBLE_EQ(j.at("pulsation_mm").get<double>(), 3.0);
   EXPECT_DOUBLE_EQ(j.at("mpc_rate_hz").get<double>(), 123.0);
   EXPECT_DOUBLE_EQ(j.at("control_cycle_us").at("p50").get<double>(), 12.35);
