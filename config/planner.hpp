@@ -128,10 +128,19 @@ inline constexpr double kPollPeriod = 0.0001;
 /// [Hz] the inline planner's rate in robot time (lockstep tests, --planner inline): every
 /// control cycle, as the thread does on the robot.
 inline constexpr double kInlineRate = 1000.0;
+/// [N m] the trust region of each iteration: no knot's torque moves by more than this from
+/// the warm start's (solver::IlqrSettings::rti_max_step). The plan from a measured state its
+/// model does not explain is otherwise the model's optimum at once: the pad's stiffness
+/// doubled under the tool (lockstep drill), the first plans swung joints 2 and 4 by 15 N m
+/// within 20 ms and the tip_speed fault ended the task. At 0.5 the drill tracks on (last
+/// second 0.005 mm, 0.006 N) and the pulsing circle is unchanged (0.027 mm, 0.0225 N; at 0.1-0.2
+/// 0.057-0.066 mm). Plan-to-plan, not per second: 1 kHz of plans can still move 500 N m/s.
+inline constexpr double kMaxControlStep = 0.5;
 
 static_assert(kStartIterations >= 1, "rti: the first plan's cap");
 static_assert((kMaxRate == 0 || kMaxRate >= mpc::kMinRate) && kInlineRate >= mpc::kMinRate,
               "rti: rates at least the MPC's floor");
 static_assert(kPollPeriod > 0 && kPollPeriod < 1.0 / mpc::kMinRate, "rti: the poll period");
+static_assert(kMaxControlStep > 0, "rti: the trust region");
 
 }  // namespace config::rti

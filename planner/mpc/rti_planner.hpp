@@ -10,6 +10,9 @@
 //   initial state: with its gains as well, a 12 mm push off the path diverged within 24 plans
 //   (the stuck contact's gains over-correct large errors, mpc_planner_test), open loop it came
 //   back to 1.4 um in 1 s (rti_planner_test).
+// - Trust region: no torque of the warm start moves by more than config::rti::kMaxControlStep
+//   per iteration, so a measured state the model does not explain (a stiffer pad) is followed
+//   over several plans, not at once.
 // - Constraints: the penalty formulation of ocp/penalty_problem.hpp (the boxes, the force band
 //   and the contact cone as quadratic penalties, exact gradients).
 // - Start: a cold iLQR solve to convergence (config::rti's caps) from the pressed start.
@@ -75,7 +78,9 @@ class RtiPlanner {
         penalised_(std::make_unique<Penalised>(*problem_, model,
                                                ocp::Bounds::fromRobot(model.robot), penalties)),
         solver_(std::make_unique<Solver>()),
-        dt_ns_(secondsToNs(model.dt)) {}
+        dt_ns_(secondsToNs(model.dt)) {
+    solver_->settings().rti_max_step = config::rti::kMaxControlStep;
+  }
 
   /// The first plan, from task time 0: the iLQR to convergence (`cold`'s caps) from the pressed
   /// start, its hold torques the guess and the torque regulariser's nominal.

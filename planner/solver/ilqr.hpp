@@ -13,7 +13,8 @@
 //                  then the backward pass;
 //   feedback():    the forward pass from the measured initial state with the prepared step and
 //                  gains at full step (the iteration's Newton step), halved only while the
-//                  rollout fails or its cost grows past `rti_cost_growth` x the nominal's.
+//                  rollout fails or its cost grows past `rti_cost_growth` x the nominal's;
+//                  no control moved by more than `rti_max_step` from the nominal's.
 // prepare() can run before the measurement arrives; feedback() is then the only latency.
 //
 // A Problem provides, for k = 0..N-1 (stage) and the terminal knot:
@@ -58,6 +59,10 @@ struct IlqrSettings {
   int line_search_steps = config::ilqr::kLineSearchSteps;
   double armijo = config::ilqr::kLineSearchArmijo;
   double rti_cost_growth = config::ilqr::kRtiCostGrowth;
+  /// The real-time iteration's trust region [the controls' units]: feedback() changes no
+  /// control of the prepared nominal by more than this (each element of alpha k + K dx is
+  /// clamped to it). Unbounded by default; the RTI planner sets config::rti's.
+  double rti_max_step = std::numeric_limits<double>::infinity();
 };
 
 template <int Nx, int Nu>
@@ -203,7 +208,8 @@ class Ilqr {
       if (ls == settings_.line_search_steps) alpha = 0.0;
       double cost = 0;
       constexpr double kNoBound = std::numeric_limits<double>::infinity();
-      if (rollout(problem, x0, nominal_.u, &nominal_, alpha, kNoBound, out, cost) &&
+      if (rollout(problem, x0, nominal_.u, &nominal_, alpha, kNoBound, out, cost,
+                  settings_.rti_max_step) &&
           (cost <= bound || alpha == 0.0)) {
         info.iterations = 1;
         info.cost = cost;
@@ -236,11 +242,13 @@ class Ilqr {
   }
 
   /// Rolls the dynamics from x0. With `nominal`, u_k = nominal.u_k + alpha k_k + K_k (x_k -
-  /// nominal.x_k) (a forward pass); without, u_k = u[k] as given. Writes out and its cost; for a
-  /// non-negative cost, gives up (false) once the partial cost exceeds `bound`.
+  /// nominal.x_k) (a forward pass; the change clamped to +-max_change); without, u_k = u[k] as
+  /// given. Writes out and its cost; for a non-negative cost, gives up (false) once the partial
+  /// cost exceeds `bound`.
   template <class Problem>
   bool rollout(Problem& problem, const X& x0, const std::array<U, N>& u, const Traj* nominal,
-               double alpha, double bound, Traj& out, double& cost) noexcept {
+               double alpha, double bound, Traj& out, double& cost,
+               double max_change = std::numeric_limits<double>::infinity()) noexcept {
     bool bounded = false;
     if constexpr (requires { problem.nonNegativeCost(); }) bounded = problem.nonNegativeCost();
     out.x[0] = x0;
@@ -249,7 +257,8 @@ class Ilqr {
       const auto i = static_cast<std::size_t>(k);
       out.u[i] = u[i];
       if (nominal != nullptr) {
-        out.u[i] += alpha * k_[i] + K_[i] * (out.x[i] - nominal->x[i]);
+        const U du = alpha * k_[i] + K_[i] * (out.x[i] - nominal->x[i]);
+        out.u[i] += du.cwiseMax(-max_change).cwiseMin(max_change);
       }
       if (!problem.step(k, out.x[i], out.u[i], out.x[i + 1])) return false;
       if (!problem.stageCost(k, out.x[i], out.u[i], scratch_, false)) return false;

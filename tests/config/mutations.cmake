@@ -61,6 +61,8 @@ softmpc_config_rejects(RtiInlineRateBelowTheFloor config/planner.hpp "kInlineRat
                        "kInlineRate = 10.0;" "rti: rates at least the MPC's floor")
 softmpc_config_rejects(NoRtiPollPeriod config/planner.hpp "kPollPeriod = 0.0001;"
                        "kPollPeriod = 0.0;" "rti: the poll period")
+softmpc_config_rejects(NoRtiTrustRegion config/planner.hpp "kMaxControlStep = 0.5;"
+                       "kMaxControlStep = 0.0;" "rti: the trust region")
 softmpc_config_rejects(ZeroTimeStep config/planner.hpp "kDt = 0.02;" "kDt = 0.0;"
                        "horizon: dt and N positive")
 softmpc_config_rejects(OfflinePlanShorterThanAHorizon config/planner.hpp "kKnots = 1000;"

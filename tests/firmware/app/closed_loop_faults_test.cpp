@@ -148,6 +148,7 @@ struct Scenario {
   /// The robot application's hold once the FRI motion has ended.
   kuka_sim::RobotHold robot_hold = kuka_sim::RobotHold::kPosition;
   double mass_scale = 1.0;  ///< [-] of the arm's links; the robot's own model stays nominal
+  MpcSolver solver = config::mpc::kSolver;  ///< the MPC's
 };
 
 struct LoopRun {
@@ -187,6 +188,7 @@ LoopRun runScenario(const Scenario& scenario) {
       sim,
       scenario.faults.silence_at_s ? firmware::link::kFriReceiveTimeoutNs : kLockstepTimeoutNs);
   if (scenario.planner_thread) fw.planner = PlannerMode::kThread;
+  fw.solver = scenario.solver;
   fw.task.duration_s = kTrackSeconds;
   fw.session_timeout_s = scenario.session_timeout_s;
   PlanDrillFault drill(scenario.plan_drill, kFaultAfter, scenario.plan_late_by_ns);
@@ -684,9 +686,7 @@ constexpr double kDoublingPathRmse = 0.9e-3;  // [m]
 constexpr double kDoublingForceRmse = 0.13;   // [N]
 constexpr double kDoublingPeakForce = 6.6;    // [N]
 
-TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl) {
-  ASSERT_TRUE(std::isfinite(trackingStart()));
-  const Scenario scenario = stiffnessJump("stiffness_double", 2.0);
+void expectDoublingAbsorbed(const Scenario& scenario) {
   const LoopRun run = runScenario(scenario);
   expectSafeRun(run, scenario);
   EXPECT_TRUE(run.firmware.completed) << describe(run);
@@ -706,6 +706,21 @@ TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl
   EXPECT_LT(last.max_force, kDoublingPeakForce);
   EXPECT_LT(last.rmse_path, kDoublingPathRmse);
   EXPECT_LT(last.rmse_force, kDoublingForceRmse);
+}
+
+TEST(ClosedLoopFaults, StiffnessDoublingWhileTrackingIsAbsorbedByTheForceControl) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  expectDoublingAbsorbed(stiffnessJump("stiffness_double", 2.0));
+}
+
+// The same under the plan of every cycle (issue 17): without its trust region
+// (config::rti::kMaxControlStep) the first plans after the step swung joints 2 and 4 by 15 N m
+// within 20 ms and the tip_speed fault ended the task 35 ms after the step.
+TEST(ClosedLoopFaults, StiffnessDoublingUnderThePlanOfEveryCycleIsAbsorbedToo) {
+  ASSERT_TRUE(std::isfinite(trackingStart()));
+  Scenario scenario = stiffnessJump("stiffness_double_rti", 2.0);
+  scenario.solver = MpcSolver::kRealTimeIteration;
+  expectDoublingAbsorbed(scenario);
 }
 
 TEST(ClosedLoopFaults, NonFinitePlansWhileTrackingHoldTheForceThenRetract) {

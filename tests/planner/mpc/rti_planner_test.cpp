@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 
 #include "config/task.hpp"
@@ -110,6 +111,25 @@ TEST(RtiPlanner, ClosedLoopAtTheControlRateOnTheModelReturnsToThePath) {
   EXPECT_LT(last_error, 1e-3 * first_error) << "from " << first_error;
   RecordProperty("first_error_m", std::to_string(first_error));
   RecordProperty("last_error_m", std::to_string(last_error));
+}
+
+// A measured force the model does not explain (2 N more than the plan's, a stiffer pad): the
+// plan follows it within the trust region, no torque moved by more than
+// config::rti::kMaxControlStep from the last plan's at the same time.
+TEST(RtiPlanner, AForceTheModelDoesNotExplainMovesEachTorqueWithinTheTrustRegion) {
+  Rig r;
+  ASSERT_EQ(r.planner->start(r.start, *r.plan).status, MpcStatus::kPublished);
+  model::VecX x = r.plan->x[0];
+  model::force(x) += 2.0 * r.m.contact.n;
+  const mpc::RtiOutcome o = r.planner->replan(0, x, 0, *r.plan, *r.next);
+  ASSERT_EQ(o.status, MpcStatus::kPublished);
+  double largest = 0;
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kN); ++k) {
+    largest = std::max(largest, (r.next->u[k] - r.plan->u[k]).lpNorm<Eigen::Infinity>());
+  }
+  std::printf("largest torque change %.3f N m\n", largest);
+  EXPECT_LE(largest, config::rti::kMaxControlStep + 1e-12);
+  EXPECT_GT(largest, 0.5 * config::rti::kMaxControlStep) << "the plan does respond";
 }
 
 TEST(RtiPlanner, FailuresPublishNothing) {

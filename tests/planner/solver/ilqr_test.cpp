@@ -329,6 +329,49 @@ TEST(Ilqr, OneRealTimeIterationSolvesALinearQuadraticProblemFromAnyGuessAndState
   }
 }
 
+TEST(Ilqr, TheRealTimeIterationsTrustRegionBoundsEveryControlsChange) {
+  // Fed back from a state far from the prepared one, the exact step moves the controls by
+  // more than the trust region: each element then moves by at most rti_max_step, the rollout
+  // stays the dynamics' (x_k+1 = A x_k + B u_k of the controls returned), and a region wider
+  // than the exact step changes nothing (the dense solution, as above).
+  const LqProblem p(11u);
+  planner::solver::IlqrSettings s;
+  s.reg_init = 1e-13;
+  auto solver = std::make_unique<LqSolver>(s);
+  LqSolver::Traj warm, out;
+  for (auto& u : warm.u) u.setZero();
+  const LqProblem::X predicted(0.5, -1.0, 0.3), measured(2.5, 1.0, -1.7);
+  const Eigen::VectorXd u_star = p.denseSolution(measured);
+  ASSERT_TRUE(solver->prepare(p, predicted, warm));
+  const LqSolver::Traj nominal = solver->preparedNominal();
+  double exact_change = 0;
+  for (int k = 0; k < LqProblem::kN; ++k) {
+    exact_change =
+        std::max(exact_change, (u_star.segment<2>(2 * k) - nominal.u[static_cast<std::size_t>(k)])
+                                   .lpNorm<Eigen::Infinity>());
+  }
+  ASSERT_GT(exact_change, 0.2);
+  const double region = 0.25 * exact_change;
+  solver->settings().rti_max_step = region;
+  SolveInfo info;
+  ASSERT_NE(solver->feedback(p, measured, out, info), SolverStatus::kNonFinite);
+  double largest = 0;
+  for (int k = 0; k < LqProblem::kN; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    largest = std::max(largest, (out.u[i] - nominal.u[i]).lpNorm<Eigen::Infinity>());
+    LqProblem::X next;
+    ASSERT_TRUE(p.step(k, out.x[i], out.u[i], next));
+    EXPECT_LT((next - out.x[i + 1]).norm(), 1e-12) << "knot " << k;
+  }
+  EXPECT_LE(largest, region + 1e-12);
+  EXPECT_GT(largest, region - 1e-12) << "the region is active";
+  solver->settings().rti_max_step = 2 * exact_change;
+  ASSERT_NE(solver->feedback(p, measured, out, info), SolverStatus::kNonFinite);
+  for (int k = 0; k < LqProblem::kN; ++k) {
+    EXPECT_LT((out.u[static_cast<std::size_t>(k)] - u_star.segment<2>(2 * k)).norm(), 1e-9);
+  }
+}
+
 TEST(Ilqr, RealTimeIterationsOnANonlinearProblemConvergeToTheSolversOptimum) {
   // Repeated prepare + feedback from the same state, each warm-started from the last result:
   // Gauss-Newton iterations, which must reach the optimum that solve() finds.
