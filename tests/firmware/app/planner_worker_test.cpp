@@ -57,6 +57,18 @@ class PlannerWorkerStart : public ::testing::TestWithParam<MpcSolver> {
     return snap;
   }
 
+  /// Serves `snap`'s first plan and turns it into a tracking snapshot (false: no first plan).
+  bool startTracking(StateSnapshot& snap) {
+    if (worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans) !=
+            MpcStatus::kPublished ||
+        !plans.fetch()) {
+      return false;
+    }
+    snap.start_plan = false;
+    snap.tracking = true;
+    return true;
+  }
+
   model::CoupledModel coupled;
   firmware::app::TaskSpec task;
   PlannerWorker worker;
@@ -127,11 +139,7 @@ TEST_P(PlannerWorkerStart, SolvingTheFirstPlanAllocatesNothing) {
 // counted); each plan carries its measurement's time.
 TEST_P(PlannerWorkerStart, ReplansArePlannedOverTheSnapshotsDelay) {
   StateSnapshot snap = settledElsewhere();
-  ASSERT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
-            MpcStatus::kPublished);
-  ASSERT_TRUE(plans.fetch());
-  snap.start_plan = false;
-  snap.tracking = true;
+  ASSERT_TRUE(startTracking(snap));
   snap.seq += 100;
   snap.task_time_ns = 100'000'000;
   EXPECT_EQ(snap.plan_delay_ns, config::time::secondsToNs(config::mpc::kExpectedSolveTime))
@@ -159,11 +167,7 @@ TEST_P(PlannerWorkerStart, ReplansArePlannedOverTheSnapshotsDelay) {
 // past its budget publishes nothing and is counted.
 TEST_P(PlannerWorkerStart, ReplansAllocateNothingAndLateOnesAreDiscarded) {
   StateSnapshot snap = settledElsewhere();
-  ASSERT_EQ(worker.solveStart(snap, PlannerWorker::wallNow() + kGenerousNs, plans),
-            MpcStatus::kPublished);
-  ASSERT_TRUE(plans.fetch());
-  snap.start_plan = false;
-  snap.tracking = true;
+  ASSERT_TRUE(startTracking(snap));
   MpcStatus status = MpcStatus::kNotStarted;
   const std::uint64_t n = test_support::allocationsDuring([&] {
     for (int i = 1; i <= 5; ++i) {
