@@ -82,11 +82,12 @@ int main(int argc, char** argv) {
   const bool stopped = rt::stopRequested().load(std::memory_order_relaxed);
   std::printf(
       "firmware done completed=%s state=%s rmse_path=%.3f mm rmse_force=%.3f N max_force=%.3f N "
-      "tracking=%llu samples mpc=%.1f Hz cycles=%llu p99=%.1f us misses=%llu faults=\"%s\"%s\n",
+      "tracking=%llu samples solver=%s mpc=%.1f Hz cycles=%llu p99=%.1f us misses=%llu "
+      "faults=\"%s\"%s\n",
       summary.completed ? "yes" : "no", firmware::supervisor::toString(summary.final_state),
       kMmPerM * summary.stats.rmsePath(), summary.stats.rmseForce(), summary.stats.max_force,
-      static_cast<unsigned long long>(summary.stats.samples), summary.mpc_rate_hz,
-      static_cast<unsigned long long>(summary.cycles), summary.cycle_p99_us,
+      static_cast<unsigned long long>(summary.stats.samples), app::toString(summary.solver),
+      summary.mpc_rate_hz, static_cast<unsigned long long>(summary.cycles), summary.cycle_p99_us,
       static_cast<unsigned long long>(summary.deadline_misses), summary.faults.c_str(),
       stopped ? " (stopped by signal)" : "");
   std::fflush(stdout);

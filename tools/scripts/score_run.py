@@ -229,6 +229,7 @@ def print_table(result: dict, summary: dict, sim: dict) -> None:
         print(f"completed={'yes' if summary.get('completed') else 'no'} "
               f"final_state={summary.get('final_state', '-')} "
               f"faults=\"{summary.get('faults', '')}\" "
+              f"solver={summary.get('solver', '-')} "
               f"mpc={fmt(summary.get('mpc_rate_hz'), digits=1)} Hz "
               f"cycle p50/p99/max={us} us "
               f"deadline_misses={summary.get('deadline_misses', '-')}")
