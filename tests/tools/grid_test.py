@@ -94,5 +94,20 @@ class Table(unittest.TestCase):
         self.assertEqual(grid.cell(math.nan), "-")
 
 
+class DemoCommand(unittest.TestCase):
+    def test_the_solver_reaches_the_demo_only_when_chosen(self):
+        args = ("demo", "runs/x", "runs/x/summary.json", "circle", 3.0, "mpc_fc", "lockstep",
+                5.0, "mujoco")
+        default = grid.demo_command(*args, None)
+        self.assertNotIn("--solver", default)
+        for solver in grid.SOLVERS:
+            cmd = grid.demo_command(*args, solver)
+            i = cmd.index("--solver")
+            self.assertEqual(cmd[i + 1], solver)
+            # The plant's options stay the last, as the demo's --sim takes them.
+            self.assertEqual(cmd[-2:], ["--sim", "--contact mujoco"])
+            self.assertEqual([c for c in cmd if c not in ("--solver", solver)], default)
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -27,7 +27,7 @@ allows a loose margin: the better one's RMSE <= (1 + --margin) x the other's.
 
 usage: /usr/bin/python3 grid.py [--quick] [--build-dir DIR | --demo EXE] [--out DIR] [--check]
            [--margin X] [--clock realtime|lockstep] [--duration S] [--jobs N] [--tasks LIST]
-           [--modes LIST] [--contact hertz|mujoco]
+           [--modes LIST] [--contact hertz|mujoco] [--solver admm|rti]
 exit status: 0 done (and the checks pass with --check), 1 a run or a check failed,
              2 bad arguments or a missing executable
 """
@@ -45,6 +45,7 @@ import time
 TASKS = ("circle", "eight", "line")
 MODES = ("offline", "offline_fc", "mpc_fc")
 CONTACTS = ("hertz", "mujoco")  # kuka_sim --contact: the planner's own law, MuJoCo's
+SOLVERS = ("admm", "rti")  # firmware --solver: the paper's ADMM, a plan every control cycle
 SURFACES = (("static", 0.0), ("pulsing", 3.0))  # [mm] pulsation amplitude at 1 Hz
 QUICK_SECONDS = 5.0  # [s] of tracking per run in --quick
 MODE_LABEL = {"offline": "without FC", "offline_fc": "with FC", "mpc_fc": "MPC + FC"}
@@ -67,7 +68,7 @@ PAPER = {
 }
 # The firmware issue's targets for mpc_fc in simulation: (path [m], force [N]) per surface.
 TARGETS = {"static": (0.002, 0.1), "pulsing": (0.003, 0.3)}
-CSV_COLUMNS = ("task", "surface", "pulsation_mm", "mode", "contact", "completed",
+CSV_COLUMNS = ("task", "surface", "pulsation_mm", "mode", "contact", "solver", "completed",
                "exit_status", "rmse_path_m", "rmse_force_n", "max_force_n", "tracking_seconds",
                "mpc_rate_hz", "cycle_p50_us", "cycle_p99_us", "cycle_max_us", "deadline_misses",
                "faults", "wall_seconds", "figure")
@@ -84,18 +85,29 @@ def number(value) -> float:
     return float(value) if isinstance(value, (int, float)) else float("nan")
 
 
+def demo_command(demo: str, run_dir: str, summary_path: str, task: str, pulsation: float,
+                 mode: str, clock: str, duration: float | None, contact: str,
+                 solver: str | None) -> list:
+    """The demo's command line of one run (solver None: the firmware's default)."""
+    cmd = [demo, "--task", task, "--mode", mode, "--pulsation-mm", f"{pulsation:g}", "--out",
+           run_dir, "--json", summary_path, "--clock", clock]
+    if duration is not None:
+        cmd += ["--duration", f"{duration:g}"]
+    if solver is not None:
+        cmd += ["--solver", solver]
+    return cmd + ["--sim", f"--contact {contact}"]
+
+
 def run_one(demo: str, out: str, task: str, surface: str, pulsation: float, mode: str,
-            clock: str, duration: float | None, contact: str = "hertz") -> dict:
+            clock: str, duration: float | None, contact: str = "hertz",
+            solver: str | None = None) -> dict:
     run_dir = os.path.join(out, "runs", f"{task}-{surface}-{mode}")
     os.makedirs(run_dir, exist_ok=True)
     summary_path = os.path.join(run_dir, "summary.json")
     if os.path.exists(summary_path):
         os.remove(summary_path)  # a stale one must not score this run
-    cmd = [demo, "--task", task, "--mode", mode, "--pulsation-mm", f"{pulsation:g}", "--out",
-           run_dir, "--json", summary_path, "--clock", clock]
-    if duration is not None:
-        cmd += ["--duration", f"{duration:g}"]
-    cmd += ["--sim", f"--contact {contact}"]
+    cmd = demo_command(demo, run_dir, summary_path, task, pulsation, mode, clock, duration,
+                       contact, solver)
     start = time.monotonic()
     with open(os.path.join(run_dir, "demo.log"), "w") as log:
         status = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
@@ -104,7 +116,7 @@ def run_one(demo: str, out: str, task: str, surface: str, pulsation: float, mode
     cycle = summary.get("control_cycle_us") or {}
     row = {
         "task": task, "surface": surface, "pulsation_mm": pulsation, "mode": mode,
-        "contact": contact,
+        "contact": contact, "solver": summary.get("solver", ""),
         "completed": bool(summary.get("completed")) and status == 0, "exit_status": status,
         "rmse_path_m": number(summary.get("rmse_path_m")),
         "rmse_force_n": number(summary.get("rmse_force_n")),
@@ -273,6 +285,8 @@ def main() -> int:
     parser.add_argument("--contact", choices=CONTACTS, default=CONTACTS[0],
                         help="the plant's contact law (kuka_sim --contact): hertz (default), "
                         "the planner's own law; mujoco, MuJoCo's soft contact")
+    parser.add_argument("--solver", choices=SOLVERS,
+                        help="the MPC's solver (demo --solver; default: the firmware's)")
     args = parser.parse_args()
     if args.duration is not None and not (args.duration > 0):
         parser.error("--duration must be > 0")
@@ -293,15 +307,16 @@ def main() -> int:
         QUICK_SECONDS if args.quick else None)
     out = args.out or os.path.join(
         source, "build", ("experiments-quick" if args.quick else "experiments") +
-        ("" if args.contact == CONTACTS[0] else "-" + args.contact))
+        ("" if args.contact == CONTACTS[0] else "-" + args.contact) +
+        ("" if args.solver is None else "-" + args.solver))
     os.makedirs(out, exist_ok=True)
 
     start = time.monotonic()
     runs = [(t, s, p, m) for s, p in SURFACES for t in args.tasks for m in args.modes]
     rows = []
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        pending = [pool.submit(run_one, demo, out, t, s, p, m, clock, duration, args.contact)
-                   for t, s, p, m in runs]
+        pending = [pool.submit(run_one, demo, out, t, s, p, m, clock, duration, args.contact,
+                               args.solver) for t, s, p, m in runs]
         for i, future in enumerate(concurrent.futures.as_completed(pending), 1):
             row = future.result()
             rows.append(row)
@@ -315,7 +330,9 @@ def main() -> int:
     wall = time.monotonic() - start
     kind = (f"quick ({duration:g} s per run, {clock})" if args.quick else
             f"{clock}" + (f", {duration:g} s per run" if duration else ", one period per path"))
-    title = f"Tracking grid: {kind}, {args.contact} contact, {len(rows)} runs in {wall:.0f} s"
+    solver = f", solver {args.solver}" if args.solver else ""
+    title = (f"Tracking grid: {kind}, {args.contact} contact{solver}, {len(rows)} runs in "
+             f"{wall:.0f} s")
     with open(os.path.join(out, "grid.md"), "w") as f:
         f.write(markdown(rows, results, title))
     with open(os.path.join(out, "grid.csv"), "w", newline="") as f:
@@ -325,7 +342,7 @@ def main() -> int:
             writer.writerow({k: csv_value(r[k]) for k in CSV_COLUMNS})
     with open(os.path.join(out, "grid.json"), "w") as f:
         json.dump(json_value({"title": title, "quick": args.quick, "clock": clock,
-                              "contact": args.contact,
+                              "contact": args.contact, "solver": args.solver,
                               "duration_s": duration, "wall_seconds": round(wall, 1),
                               "margin": args.margin, "runs": rows, "checks": results}), f,
                   indent=2)
