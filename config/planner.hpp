@@ -71,6 +71,9 @@ inline constexpr double kMaxPlanDelay = 0.019;
 inline constexpr double kMinRate = 50.0;
 /// [Hz] and at most this often (0: as fast as it can); spares the planner's core on a fast PC.
 inline constexpr double kMaxRate = 200.0;
+/// [s] the planner thread's poll for a new snapshot while it waits: a quarter of a solve
+/// (config::rti's own for the real-time iteration).
+inline constexpr double kPollPeriod = 0.0005;
 /// [-] caps of one MPC solve in the firmware: ADMM iterations, DDP iterations per ADMM
 /// iteration. config::admm's MPC caps (4 x 1, the solver benchmark's) keep the open-loop
 /// receding-horizon test on the nominal model on the path, but not the closed loop on the
@@ -103,6 +106,7 @@ static_assert(kMinPlanDelay > 0 && kMinPlanDelay <= kExpectedSolveTime &&
 static_assert(kMaxPlanDelay < horizon::kDt * horizon::kKnots,
               "mpc: the longest plan delay fits in the horizon");
 static_assert(kMinRate > 0 && (kMaxRate == 0 || kMaxRate >= kMinRate), "mpc: rates");
+static_assert(kPollPeriod > 0 && kPollPeriod < 1.0 / kMinRate, "mpc: the poll period");
 static_assert(kAdmmIterations >= 1 && kDdpIterations >= 1, "mpc: solve caps");
 static_assert(kStartPlanBudget > 1.0 / kMinRate,
               "mpc: the cold first solve gets more than a replan");
@@ -122,8 +126,8 @@ inline constexpr int kStartIterations = 400;
 /// still stopped past 1 / mpc::kMinRate.
 inline constexpr double kMaxRate = 0.0;
 /// [s] the planner thread's poll for a new snapshot while it waits: a tenth of a control cycle,
-/// so a plan follows its state within a cycle (the ADMM planner's 0.5 ms is a quarter of its
-/// solve).
+/// so a plan follows its state within a cycle (mpc::kPollPeriod, 0.5 ms, is a quarter of an
+/// ADMM solve).
 inline constexpr double kPollPeriod = 0.0001;
 /// [Hz] the inline planner's rate in robot time (lockstep tests, --planner inline): every
 /// control cycle, as the thread does on the robot.

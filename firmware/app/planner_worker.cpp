@@ -14,8 +14,6 @@ namespace {
 
 using config::time::kNsPerSecond;
 using config::time::periodNs;
-/// [ns] the ADMM planner thread's poll while there is nothing to solve (config::rti's own).
-constexpr std::int64_t kIdlePollNs = 500'000;
 
 void sleepUntil(std::int64_t wall_ns) noexcept {
   const timespec t{static_cast<time_t>(wall_ns / kNsPerSecond),
@@ -36,7 +34,7 @@ PlannerWorker::PlannerWorker(const planner::model::CoupledModel& model,
                              const planner::reference::Path& path,
                              const planner::reference::ForceProfile& force, MpcSolver solver,
                              planner::solver::AdmmVariant variant)
-    : model_(model), force_(force), solver_(solver) {
+    : model_(model), force_(force) {
   if (solver == MpcSolver::kAdmm) {
     admm_ = std::make_unique<AdmmPlanner>(model, path, force, variant);
   } else {
@@ -47,39 +45,36 @@ PlannerWorker::PlannerWorker(const planner::model::CoupledModel& model,
 PlannerWorker::~PlannerWorker() = default;
 
 std::int64_t PlannerWorker::inlinePeriodNs() const noexcept {
-  return periodNs(solver_ == MpcSolver::kAdmm ? config::mpc::kMinRate : config::rti::kInlineRate);
+  return periodNs(admm_ ? config::mpc::kMinRate : config::rti::kInlineRate);
 }
 
 template <class Stop>
-SolveRecord PlannerWorker::start(const planner::mpc::PressedStart& start, Stop&& stop) noexcept {
+MpcStatus PlannerWorker::start(const planner::mpc::PressedStart& start, Stop&& stop) noexcept {
   if (admm_) {
-    const planner::mpc::MpcOutcome o =
-        admm_->start(start, *next_, planner::solver::AdmmSettings{}, std::forward<Stop>(stop));
-    return {o.status, o.info.iterations};
+    return admm_->start(start, *next_, planner::solver::AdmmSettings{}, std::forward<Stop>(stop))
+        .status;
   }
-  const planner::mpc::RtiOutcome o =
-      rti_->start(start, *next_, planner::mpc::rtiStartSettings(), std::forward<Stop>(stop));
-  return {o.status, o.info.iterations};
+  return rti_->start(start, *next_, planner::mpc::rtiStartSettings(), std::forward<Stop>(stop))
+      .status;
 }
 
 template <class Stop>
-SolveRecord PlannerWorker::replan(const StateSnapshot& snapshot, std::int64_t delay_ns,
-                                  Stop&& stop) noexcept {
+MpcStatus PlannerWorker::replan(const StateSnapshot& snapshot, std::int64_t delay_ns,
+                                Stop&& stop) noexcept {
   if (admm_) {
-    const planner::mpc::MpcOutcome o = admm_->replan(snapshot.task_time_ns, snapshot.x, delay_ns,
-                                                     *current_, *next_, std::forward<Stop>(stop));
-    return {o.status, o.info.iterations};
+    return admm_
+        ->replan(snapshot.task_time_ns, snapshot.x, delay_ns, *current_, *next_,
+                 std::forward<Stop>(stop))
+        .status;
   }
   // One iteration, not stoppable in it: past its budget it is discarded as the ADMM's would be.
-  const planner::mpc::RtiOutcome o =
-      rti_->replan(snapshot.task_time_ns, snapshot.x, delay_ns, *current_, *next_);
-  if (o.status == MpcStatus::kPublished && stop()) return {MpcStatus::kDeadline, 1};
-  return {o.status, 1};
+  const MpcStatus s =
+      rti_->replan(snapshot.task_time_ns, snapshot.x, delay_ns, *current_, *next_).status;
+  return s == MpcStatus::kPublished && stop() ? MpcStatus::kDeadline : s;
 }
 
 MpcStatus PlannerWorker::check(const planner::mpc::PressedStart& start) {
-  last_ = this->start(start, [] { return false; });
-  return last_.status;
+  return this->start(start, [] { return false; });
 }
 
 void PlannerWorker::publish(rt::LatestValue<MpcPlan>& plans, std::uint64_t state_seq,
@@ -119,18 +114,16 @@ MpcStatus PlannerWorker::solveStart(const StateSnapshot& snapshot, std::int64_t 
   ++counters_.start_solves;
   const std::optional<planner::mpc::PressedStart> pressed =
       planner::mpc::pressedStartAt(model_, snapshot.x, force_.value(0.0));
-  if (!pressed) {
-    last_ = SolveRecord{MpcStatus::kNonFinite, 0};
-  } else {
-    last_ = start(*pressed, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; });
-  }
+  const MpcStatus status =
+      pressed ? start(*pressed, [wall_deadline_ns] { return wallNow() >= wall_deadline_ns; })
+              : MpcStatus::kNonFinite;
   solve_times_->record(wallNow() - t0);
-  count(last_.status);
-  if (last_.status == MpcStatus::kPublished) {
+  count(status);
+  if (status == MpcStatus::kPublished) {
     publish(plans, snapshot.seq);
     served_request_ = snapshot.start_request;
   }
-  return last_.status;
+  return status;
 }
 
 MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t wall_deadline_ns,
@@ -144,11 +137,11 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
                  config::time::secondsToNs(config::mpc::kMaxPlanDelay));
   if (delay != snapshot.plan_delay_ns) ++counters_.delay_clamped;
   counters_.plan_delay_max_ns = std::max(counters_.plan_delay_max_ns, delay);
-  last_ = replan(snapshot, delay,
-                 [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
+  const MpcStatus status = replan(
+      snapshot, delay, [wall_deadline_ns, over] { return over || wallNow() >= wall_deadline_ns; });
   solve_times_->record(wallNow() - t0);
-  count(last_.status);
-  if (last_.status == MpcStatus::kPublished) {
+  count(status);
+  if (status == MpcStatus::kPublished) {
     if (fault_ != nullptr) {
       if (const std::int64_t late = fault_->lateByNs(snapshot.task_time_ns); late > 0) {
         sleepUntil(wallNow() + late);  // the drill's preempted thread
@@ -156,23 +149,23 @@ MpcStatus PlannerWorker::solveOnce(const StateSnapshot& snapshot, std::int64_t w
     }
     publish(plans, snapshot.seq, snapshot.task_time_ns);
   }
-  return last_.status;
+  return status;
 }
 
 void PlannerWorker::run(rt::LatestValue<StateSnapshot>& snapshots, rt::LatestValue<MpcPlan>& plans,
                         const std::atomic<bool>& stop) noexcept {
   const std::int64_t budget = periodNs(config::mpc::kMinRate);
-  const bool admm = solver_ == MpcSolver::kAdmm;
+  const bool admm = admm_ != nullptr;
   const std::int64_t min_spacing = periodNs(admm ? config::mpc::kMaxRate : config::rti::kMaxRate);
   const std::int64_t poll =
-      admm ? kIdlePollNs : config::time::secondsToNs(config::rti::kPollPeriod);
+      config::time::secondsToNs(admm ? config::mpc::kPollPeriod : config::rti::kPollPeriod);
   std::int64_t last_start = 0;
   while (!stop.load(std::memory_order_relaxed)) {
     const bool fresh = snapshots.fetch();
     const StateSnapshot& snapshot = snapshots.front();
     const std::int64_t now = wallNow();
     if (fault_ != nullptr && snapshot.tracking && fault_->stalls(snapshot.task_time_ns)) {
-      sleepUntil(now + kIdlePollNs);  // the drill's hung thread: no heartbeat, no solve
+      sleepUntil(now + poll);  // the drill's hung thread: no heartbeat, no solve
       continue;
     }
     heartbeat_ns_.store(now, std::memory_order_relaxed);

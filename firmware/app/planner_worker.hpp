@@ -69,12 +69,6 @@ using MpcSolver = config::mpc::Solver;
   return solver == MpcSolver::kAdmm ? "admm" : "rti";
 }
 
-/// What the last solve did, whichever the solver.
-struct SolveRecord {
-  MpcStatus status = MpcStatus::kNotStarted;
-  int iterations = 0;  ///< ADMM or iLQR iterations
-};
-
 class PlannerWorker {
  public:
   using AdmmPlanner = planner::mpc::MpcPlanner<planner::mpc::kMpcKnots>;
@@ -89,7 +83,6 @@ class PlannerWorker {
   PlannerWorker(const PlannerWorker&) = delete;
   PlannerWorker& operator=(const PlannerWorker&) = delete;
 
-  [[nodiscard]] MpcSolver solver() const noexcept { return solver_; }
   /// [ns] robot time between the inline (lockstep) planner's solves: the ADMM's slowest rate
   /// (config::mpc::kMinRate), the real-time iteration's config::rti::kInlineRate.
   [[nodiscard]] std::int64_t inlinePeriodNs() const noexcept;
@@ -127,7 +120,6 @@ class PlannerWorker {
   [[nodiscard]] const rt::LatencyHistogram<kSolveHistogramBins>& solveTimes() const noexcept {
     return *solve_times_;
   }
-  [[nodiscard]] const SolveRecord& lastSolve() const noexcept { return last_; }
   /// [ns] CLOCK_MONOTONIC of the planner thread's last pass through its loop (0: none yet):
   /// the control thread tells a stalled planner from a failing one by it.
   [[nodiscard]] std::int64_t heartbeatNs() const noexcept {
@@ -143,20 +135,18 @@ class PlannerWorker {
   void count(MpcStatus status) noexcept;
   /// The chosen planner's start / replan into next_, stopped by `stop`.
   template <class Stop>
-  SolveRecord start(const planner::mpc::PressedStart& start, Stop&& stop) noexcept;
+  MpcStatus start(const planner::mpc::PressedStart& start, Stop&& stop) noexcept;
   template <class Stop>
-  SolveRecord replan(const StateSnapshot& snapshot, std::int64_t delay_ns, Stop&& stop) noexcept;
+  MpcStatus replan(const StateSnapshot& snapshot, std::int64_t delay_ns, Stop&& stop) noexcept;
 
   const planner::model::CoupledModel& model_;
   planner::reference::ForceProfile force_;
-  MpcSolver solver_;
   std::unique_ptr<AdmmPlanner> admm_;  // one of the two, as chosen
   std::unique_ptr<RtiPlanner> rti_;
   std::unique_ptr<MpcPlan> current_ = std::make_unique<MpcPlan>();  // the last published
   std::unique_ptr<MpcPlan> next_ = std::make_unique<MpcPlan>();     // being solved
   std::unique_ptr<rt::LatencyHistogram<kSolveHistogramBins>> solve_times_ =
       std::make_unique<rt::LatencyHistogram<kSolveHistogramBins>>();
-  SolveRecord last_;
   PlannerCounters counters_;
   PlanFault* fault_ = nullptr;        // the test seam; nullptr in production
   std::uint64_t served_request_ = 0;  // the newest start request with a published plan
